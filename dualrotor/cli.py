@@ -1,0 +1,214 @@
+"""``dualrotor`` command line: presets, linear analysis, simulation and signatures."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+import numpy as np
+
+
+def _scenario_from_args(args: argparse.Namespace):
+    from sim_core.presets import build_scenario
+    from sim_core.scenario import ScenarioError, parse_set_options
+
+    overrides = parse_set_options(args.set or [])
+    if args.scenario:
+        try:
+            with open(args.scenario) as fh:
+                data = json.load(fh)
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ScenarioError([("--scenario", f"cannot read {args.scenario}: {exc}")]) from None
+        return build_scenario(scenario=data, overrides=overrides)
+    return build_scenario(preset=args.preset or "paper", overrides=overrides)
+
+
+def _add_scenario_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--preset", help="preset name (see `dualrotor presets`); default paper")
+    g.add_argument("--scenario", metavar="FILE.json", help="full scenario as JSON (SI units)")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE",
+                   help="override a scenario value by dotted path, e.g. operating.omega_H=240")
+
+
+def _print_json(obj: Any) -> None:
+    print(json.dumps(obj, indent=2, allow_nan=False))
+
+
+def cmd_presets(args: argparse.Namespace) -> int:
+    from sim_core.presets import PRESETS, preset_dict
+
+    if args.name:
+        _print_json(preset_dict(args.name))
+        return 0
+    width = max(map(len, PRESETS))
+    for name, (description, _) in PRESETS.items():
+        print(f"{name:<{width}}  {description}")
+    return 0
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    from sim_core.linear import modal_analysis
+    from sim_core.model import build_model
+
+    result = modal_analysis(build_model(_scenario_from_args(args)), n_modes=args.n_modes)
+    if args.json:
+        _print_json(result.to_dict())
+        return 0
+    print(f"speeds: omega_L = {result.speeds['LP']:g} rad/s, omega_H = {result.speeds['HP']:g} rad/s")
+    print(f"{'#':>3} {'f [Hz]':>10} {'zeta [-]':>9} {'whirl':>9} {'lives in':>9}")
+    for i, m in enumerate(result.modes):
+        print(f"{i:>3} {m.frequency_hz:>10.2f} {m.damping_ratio:>9.4f} {m.whirl:>9} {m.dominant:>9}")
+    print(f"highest linearised eigenfrequency: {result.highest_frequency_hz:.0f} Hz")
+    return 0
+
+
+def cmd_campbell(args: argparse.Namespace) -> int:
+    from sim_core.linear import campbell
+    from sim_core.model import build_model
+
+    result = campbell(build_model(_scenario_from_args(args)), eta=args.eta, max_speed=args.max_speed,
+                      n_speeds=args.n_speeds, n_modes=args.n_modes)
+    if args.json:
+        _print_json(json.loads(json.dumps(result.to_dict()).replace("NaN", "null")))
+        return 0
+    print(f"eta = {result.eta:g}; critical speeds (1X crossings):")
+    for c in result.critical_speeds:
+        print(f"  omega_L = {c.omega_L:8.1f} rad/s  omega_H = {c.omega_H:8.1f} rad/s  "
+              f"f = {c.frequency_hz:7.2f} Hz  {c.excitation}  mode {c.mode_index} ({c.whirl})")
+    return 0
+
+
+def summary(result) -> dict[str, Any]:
+    """Peak and RMS per channel, rub facts and run facts of a simulation result."""
+    from sim_core.result import channel_unit
+
+    channels = {}
+    for name, values in result.channels.items():
+        channels[name] = {"peak": float(np.max(np.abs(values))) if values.size else 0.0,
+                          "rms": float(np.sqrt(np.mean(values**2))) if values.size else 0.0,
+                          "unit": channel_unit(name)}
+    rub = {}
+    for rotor in ("rub_L", "rub_H"):
+        contacts = result.channels[f"{rotor}.contacts"]
+        rub[rotor] = {"peak_force_N": channels[f"{rotor}.force"]["peak"],
+                      "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0}
+    info = result.info
+    return {"scenario": result.scenario.get("name"), "channels": channels, "rub": rub,
+            "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
+            "method": info.get("method"), "transient": info.get("transient"),
+            "reduction": info.get("reduction")}
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from sim_core.simulate import simulate
+
+    scenario = _scenario_from_args(args)
+    with tqdm(total=100, unit="%", desc="simulating", file=sys.stderr, disable=args.quiet,
+              bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}") as bar:
+        def progress(share: float) -> None:
+            bar.n = round(100 * share)
+            bar.refresh()
+
+        result = simulate(scenario, progress)
+    if args.out:
+        result.save_npz(args.out)
+    if args.json:
+        out = summary(result)
+        out["fingerprint"] = _fingerprint(result)
+        _print_json(out)
+    elif not args.out:
+        s = summary(result)
+        for rotor, facts in s["rub"].items():
+            print(f"{rotor}: peak force {facts['peak_force_N']:.3g} N, contact fraction "
+                  f"{facts['contact_fraction']:.3f}")
+        print(f"wall time {s['wall_time_s']:.2f} s, {s['steps']} steps of {s['step_s']:.3e} s")
+    return 0
+
+
+def _fingerprint(result) -> dict[str, Any]:
+    from sim_core.signatures import fingerprint
+
+    return fingerprint(result)
+
+
+def cmd_signature(args: argparse.Namespace) -> int:
+    from sim_core.result import SimulationResult
+
+    try:
+        result = SimulationResult.from_npz(args.file)
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"error: FILE: cannot read {args.file} as a dualrotor result: {exc}", file=sys.stderr)
+        return 2
+    _print_json(_fingerprint(result))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="dualrotor", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("presets", help="list the presets, or print one as JSON")
+    p.add_argument("name", nargs="?", help="print this preset's full scenario")
+    p.set_defaults(func=cmd_presets)
+
+    p = sub.add_parser("modes", help="damped natural frequencies and mode facts at the operating point")
+    _add_scenario_options(p)
+    p.add_argument("--n-modes", type=int, default=12)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_modes)
+
+    p = sub.add_parser("campbell", help="Campbell diagram along omega_H = eta omega_L")
+    _add_scenario_options(p)
+    p.add_argument("--eta", type=float, default=1.2, help="speed ratio omega_H/omega_L [-]")
+    p.add_argument("--max-speed", type=float, default=600.0, help="highest omega_L [rad/s]")
+    p.add_argument("--n-speeds", type=int, default=100)
+    p.add_argument("--n-modes", type=int, default=10)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_campbell)
+
+    p = sub.add_parser("simulate", help="time simulation of a scenario")
+    _add_scenario_options(p)
+    p.add_argument("--out", metavar="FILE.npz", help="write t, every channel and the scenario")
+    p.add_argument("--json", action="store_true", help="print a summary with the fingerprint")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("signature", help="print the fingerprint of a saved result")
+    p.add_argument("file", metavar="FILE.npz")
+    p.set_defaults(func=cmd_signature)
+    return parser
+
+
+def _check_positive(args: argparse.Namespace) -> None:
+    from sim_core.scenario import ScenarioError
+
+    for name in ("n_modes", "n_speeds", "max_speed"):
+        value = getattr(args, name, None)
+        if value is not None and value <= 0:
+            raise ScenarioError([(f"--{name.replace('_', '-')}", "must be > 0")])
+
+
+def main(argv: list[str] | None = None) -> int:
+    from sim_core.scenario import ScenarioError
+    from sim_core.simulate import SimulationDiverged
+
+    args = build_parser().parse_args(argv)
+    try:
+        _check_positive(args)
+        return args.func(args)
+    except ScenarioError as exc:
+        for path, message in exc.errors:
+            print(f"error: {path}: {message}", file=sys.stderr)
+        return 2
+    except SimulationDiverged as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""The result of a time simulation: a time vector, named channels, the scenario and run facts.
+
+Channel names are ``{station}.{x|y}`` in metres for every station (``LP_turbine_disc.x``,
+``inner_casing.y``, ``bearing3_pedestal.x``, ...) and, per turbine rotor ``L``/``H``,
+``rub_L.force`` (magnitude of the resultant normal blade force on the disc, N) and
+``rub_L.contacts`` (blades in contact, -).  Channels are sampled at
+``simulation.sample_rate`` after ``simulation.discard``.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: unit of each channel suffix
+CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-"}
+
+
+def channel_unit(name: str) -> str:
+    return CHANNEL_UNITS.get(name.rsplit(".", 1)[-1], "-")
+
+
+@dataclass
+class SimulationResult:
+    t: np.ndarray                                   # [s]
+    channels: dict[str, np.ndarray]
+    scenario: dict[str, Any]                        # the validated scenario (JSON form)
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def omega_L(self) -> float:
+        return float(self.scenario["operating"]["omega_L"])
+
+    @property
+    def omega_H(self) -> float:
+        return float(self.scenario["operating"]["omega_H"])
+
+    @property
+    def sample_rate(self) -> float:
+        return float(self.scenario["simulation"]["sample_rate"])
+
+    def stations(self) -> list[str]:
+        return sorted({n.rsplit(".", 1)[0] for n in self.channels if n.endswith((".x", ".y"))
+                       and not n.startswith("rub_")})
+
+    def to_npz_bytes(self) -> bytes:
+        buf = io.BytesIO()
+        np.savez_compressed(buf, t=self.t, **self.channels,
+                            scenario=np.array(json.dumps(self.scenario)),
+                            info=np.array(json.dumps(self.info)))
+        return buf.getvalue()
+
+    def save_npz(self, path: str) -> None:
+        with open(path, "wb") as fh:
+            fh.write(self.to_npz_bytes())
+
+    @classmethod
+    def from_npz(cls, source: str | bytes | io.BytesIO) -> "SimulationResult":
+        if isinstance(source, bytes):
+            source = io.BytesIO(source)
+        with np.load(source, allow_pickle=False) as data:
+            t = data["t"]
+            scenario = json.loads(str(data["scenario"]))
+            info = json.loads(str(data["info"])) if "info" in data else {}
+            channels = {k: data[k] for k in data.files if k not in ("t", "scenario", "info")}
+        return cls(t=t, channels=channels, scenario=scenario, info=info)

@@ -1,0 +1,348 @@
+"""The one scenario format: a nested, JSON-able pydantic model in SI units.
+
+Every parameter of the model is named, documented (with its unit) and bounded here once.
+The API, the CLI, the worker and the presets all speak this format.  Values the paper
+(Yang, Ouyang et al., Table 1) does not give are marked ``assumed`` in their description,
+following ``shared/MODEL_NOTES.md``.
+
+Overrides use dotted paths (``operating.omega_H=240``) on the JSON form; see
+:func:`apply_overrides`.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+import math
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic_core import InitErrorDetails, PydanticCustomError
+
+
+class _Strict(BaseModel):
+    """Unknown keys are refused, NaN and Infinity too."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+
+
+def _f(default: float, unit: str, doc: str, **bounds: float) -> Any:
+    return Field(default, description=f"{doc} [{unit}]", json_schema_extra={"unit": unit}, **bounds)
+
+
+# --------------------------------------------------------------------------- geometry
+class Shaft(_Strict):
+    length: float = _f(0.706, "m", "shaft length", gt=0.0, le=20.0)
+    outer_radius: float = _f(0.0125, "m", "outer radius of the hollow section", gt=0.0, le=2.0)
+    inner_radius: float = _f(0.0075, "m", "inner radius of the hollow section (0 = solid)", ge=0.0, le=2.0)
+    n_elements: int = Field(20, ge=1, le=200, description="number of Rayleigh beam elements (uniform mesh) [-]")
+    axial_offset: float = _f(0.0, "m", "axial position of node 0 from the LP front end", ge=-20.0, le=20.0)
+
+
+class Disc(_Strict):
+    node: int = Field(..., ge=0, description="shaft node carrying the rigid disc [-]")
+    outer_radius: float = _f(0.125, "m", "disc outer radius R_d", gt=0.0, le=5.0)
+    inner_radius: float = _f(0.0125, "m", "disc inner radius r_d", ge=0.0, le=5.0)
+    thickness: float = _f(0.0273, "m", "disc thickness T_d", gt=0.0, le=5.0)
+    density: float = _f(7850.0, "kg/m^3", "disc density rho_d", gt=0.0, le=3.0e4)
+
+
+class Blades(_Strict):
+    count: int = Field(8, ge=1, le=200, description="number of turbine blades N (Table 1) [-]")
+    length: float = _f(0.03, "m", "blade length l_b (assumed; only enters the sliding-velocity sign, eq. 30)",
+                       ge=0.0, le=5.0)
+
+
+class TurbineDisc(Disc):
+    blades: Blades = Blades()
+
+
+class Rotor(_Strict):
+    shaft: Shaft
+    compressor_disc: Disc
+    turbine_disc: TurbineDisc
+
+
+class Material(_Strict):
+    youngs_modulus: float = _f(210e9, "Pa", "elastic modulus E of both shafts", gt=0.0, le=1e13)
+    density: float = _f(7850.0, "kg/m^3", "density rho of both shafts", gt=0.0, le=3.0e4)
+
+
+class Damping(_Strict):
+    alpha: float = _f(10.0, "1/s", "mass-proportional Rayleigh damping of the shafts and discs (assumed)",
+                      ge=0.0, le=1e4)
+    beta: float = _f(0.0, "s", "stiffness-proportional Rayleigh damping of the shafts (shrinks the stable step)",
+                     ge=0.0, le=1e-2)
+
+
+# --------------------------------------------------------------------------- bearings
+class BallSet(_Strict):
+    """Hertz ball bearing with clearance (eqs. 16-20); the same law for all four bearings."""
+
+    n_balls: int = Field(8, ge=1, le=64, description="number of rolling balls N_r [-]")
+    contact_stiffness: float = _f(13340e6, "N/m^1.5", "Hertz contact stiffness C_b", gt=0.0, le=1e14)
+    clearance: float = _f(4e-6, "m", "radial clearance r_0", ge=0.0, le=1e-2)
+    outer_race_radius: float = _f(0.030, "m", "outer race radius R_b (assumed)", gt=0.0, le=2.0)
+    inner_race_radius: float = _f(0.020, "m", "inner race radius r_b (assumed)", gt=0.0, le=2.0)
+    linearization_deflection: float = _f(
+        1e-5, "m", "radial deflection at which the balls are linearised for modal analysis, the linear "
+        "initial state and the time-step estimate, when gravity does not set a static load", gt=0.0, le=1e-2)
+
+
+class SupportBearing(_Strict):
+    node: int = Field(..., ge=0, description="shaft node of the bearing inner ring [-]")
+    casing: Literal["inner", "outer"] = Field(..., description="casing carrying this bearing's pedestal")
+
+
+class InterShaftBearing(_Strict):
+    LP_node: int = Field(16, ge=0, description="LP shaft node (inner ring) [-]")
+    HP_node: int = Field(13, ge=0, description="HP shaft node (outer ring) [-]")
+
+
+class Bearings(_Strict):
+    balls: BallSet = BallSet()
+    bearing1: SupportBearing = SupportBearing(node=0, casing="outer")
+    bearing2: InterShaftBearing = InterShaftBearing()
+    bearing3: SupportBearing = SupportBearing(node=0, casing="inner")
+    bearing4: SupportBearing = SupportBearing(node=20, casing="outer")
+
+
+class Ring(_Strict):
+    mass: float = _f(2.0, "kg", "bearing outer ring mass m_br", gt=0.0, le=1e5)
+    stiffness: float = _f(25e6, "N/m", "ring-pedestal stiffness k_br", gt=0.0, le=1e13)
+    damping: float = _f(1050.0, "N s/m", "ring-pedestal damping c_br", ge=0.0, le=1e9)
+
+
+class Pedestal(_Strict):
+    mass: float = _f(10.0, "kg", "pedestal mass m_p", gt=0.0, le=1e6)
+    stiffness: float = _f(250e6, "N/m", "pedestal-casing stiffness without looseness k_p2", gt=0.0, le=1e13)
+    damping: float = _f(2100.0, "N s/m", "pedestal-casing damping without looseness c_p2", ge=0.0, le=1e9)
+
+
+class Casing(_Strict):
+    mass: float = _f(50.0, "kg", "lumped casing mass", gt=0.0, le=1e7)
+    stiffness: float = _f(2500e6, "N/m", "support stiffness (inner: to the outer casing; outer: to ground)",
+                          gt=0.0, le=1e14)
+    damping: float = _f(2100.0, "N s/m", "support damping", ge=0.0, le=1e10)
+
+
+class Casings(_Strict):
+    inner: Casing = Casing()
+    outer: Casing = Casing()
+
+
+class Gravity(_Strict):
+    enabled: bool = Field(False, description="apply gravity in -x; static equilibrium first, rub gaps from it")
+    g: float = _f(9.81, "m/s^2", "gravitational acceleration", ge=0.0, le=100.0)
+
+
+class Structure(_Strict):
+    material: Material = Material()
+    LP: Rotor
+    HP: Rotor
+    bearings: Bearings = Bearings()
+    ring: Ring = Ring()
+    pedestal: Pedestal = Pedestal()
+    casings: Casings = Casings()
+    damping: Damping = Damping()
+    gravity: Gravity = Gravity()
+
+
+# --------------------------------------------------------------------------- operation and faults
+class Operating(_Strict):
+    omega_L: float = _f(200.0, "rad/s", "LP rotor speed", ge=-5000.0, le=5000.0)
+    omega_H: float = _f(240.0, "rad/s", "HP rotor speed (negative = counter-rotation)", ge=-5000.0, le=5000.0)
+    eta: float | None = Field(None, ge=-10.0, le=10.0,
+                              description="speed ratio omega_H/omega_L; when given, omega_H = eta*omega_L [-]")
+
+    @model_validator(mode="after")
+    def _apply_eta(self) -> "Operating":
+        if self.eta is not None:
+            self.omega_H = self.eta * self.omega_L
+        return self
+
+
+class Imbalance(_Strict):
+    e_L: float = _f(1e-5, "m", "mass eccentricity of the LP turbine disc", ge=0.0, le=1e-2)
+    e_H: float = _f(1e-5, "m", "mass eccentricity of the HP turbine disc", ge=0.0, le=1e-2)
+    phase_L: float = _f(0.0, "rad", "angle of the LP imbalance at t = 0, from x towards y", ge=-7.0, le=7.0)
+    phase_H: float = _f(0.0, "rad", "angle of the HP imbalance at t = 0, from x towards y", ge=-7.0, le=7.0)
+
+
+class Looseness(_Strict):
+    enabled: bool = Field(False, description="tri-linear vertical looseness of one pedestal (eqs. 21-22)")
+    pedestal: Literal["bearing1", "bearing3", "bearing4"] = Field("bearing3", description="loose pedestal")
+    k_p1: float = _f(0.0, "N/m", "pedestal stiffness inside the looseness gap (0 = most serious)", ge=0.0, le=1e13)
+    c_p1: float = _f(0.0, "N s/m", "pedestal damping inside the looseness gap (assumed 0)", ge=0.0, le=1e9)
+    delta_1: float = _f(5e-5, "m", "looseness gap delta_1 (assumed)", ge=0.0, le=1e-2)
+
+
+class Rub(_Strict):
+    enabled: bool = Field(False, description="blade-casing rub of both turbine discs (eqs. 24-32)")
+    gap_L: float = _f(2e-5, "m", "initial gap LP turbine blades - outer casing delta_L0", ge=0.0, le=1e-2)
+    gap_H: float = _f(2e-5, "m", "initial gap HP turbine blades - inner casing delta_H0", ge=0.0, le=1e-2)
+    k_L: float = _f(2500e6, "N/m^1.5", "impact stiffness LP blades - outer casing (soft coating)", gt=0.0, le=1e15)
+    k_H: float = _f(50000e6, "N/m^1.5", "impact stiffness HP blades - inner casing (hard coating)", gt=0.0, le=1e15)
+    mu_L: float = _f(0.1, "-", "Coulomb friction coefficient LP blades - outer casing", ge=0.0, le=2.0)
+    mu_H: float = _f(0.1, "-", "Coulomb friction coefficient HP blades - inner casing (assumed)", ge=0.0, le=2.0)
+    restitution: float = _f(0.9, "-", "coefficient of restitution c_e (assumed)", gt=0.0, le=1.0)
+    grazing_velocity: float = _f(
+        1e-4, "m/s", "floor on the recorded approach velocity, guarding grazing contacts (eqs. 27-28)",
+        gt=0.0, le=10.0)
+
+
+class Faults(_Strict):
+    looseness: Looseness = Looseness()
+    rub: Rub = Rub()
+
+
+class Reduction(_Strict):
+    enabled: bool = Field(True, description="Craig-Bampton reduction of the shafts for time integration")
+    cutoff_hz: float = _f(3000.0, "Hz", "highest fixed-interface shaft mode kept", gt=10.0, le=1e6)
+
+
+class Simulation(_Strict):
+    duration: float = _f(1.0, "s", "simulated time", gt=0.0, le=600.0)
+    discard: float = _f(0.3, "s", "initial time not stored (transient)", ge=0.0, le=600.0)
+    sample_rate: float = _f(10000.0, "Hz", "rate of the stored channels", gt=10.0, le=1e6)
+    step_safety: float = _f(0.8, "-", "time step as a share of the RK4 stability limit 2.83/omega_max",
+                            gt=0.0, le=1.0)
+    step: float | None = Field(None, gt=0.0, le=1e-2,
+                               description="fixed time step; overrides the automatic step [s]")
+    initial_state: Literal["linear_steady", "rest"] = Field(
+        "linear_steady", description="start from the linear steady-state response, or from rest")
+    initial_offset: float = _f(0.0, "m", "extra initial x-displacement of the LP turbine disc (for ensembles)",
+                               ge=-1e-3, le=1e-3)
+    reduction: Reduction = Reduction()
+
+
+class Scenario(_Strict):
+    name: str = Field("custom", max_length=200, description="free label")
+    structure: Structure
+    operating: Operating = Operating()
+    imbalance: Imbalance = Imbalance()
+    faults: Faults = Faults()
+    simulation: Simulation = Simulation()
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> "Scenario":
+        problems: list[tuple[tuple[str | int, ...], str, Any]] = []
+        st = self.structure
+        for rotor_name in ("LP", "HP"):
+            rotor: Rotor = getattr(st, rotor_name)
+            base = ("structure", rotor_name)
+            shaft = rotor.shaft
+            if shaft.inner_radius >= shaft.outer_radius:
+                problems.append((base + ("shaft", "inner_radius"),
+                                 f"must be < shaft.outer_radius = {shaft.outer_radius} m", shaft.inner_radius))
+            for disc_name in ("compressor_disc", "turbine_disc"):
+                disc: Disc = getattr(rotor, disc_name)
+                if disc.inner_radius >= disc.outer_radius:
+                    problems.append((base + (disc_name, "inner_radius"),
+                                     f"must be < outer_radius = {disc.outer_radius} m", disc.inner_radius))
+                if disc.node > shaft.n_elements:
+                    problems.append((base + (disc_name, "node"),
+                                     f"must be <= {shaft.n_elements} (nodes 0..{shaft.n_elements})", disc.node))
+        b = st.bearings
+        for name, rotor_name in (("bearing1", "LP"), ("bearing3", "HP"), ("bearing4", "LP")):
+            n_el = getattr(st, rotor_name).shaft.n_elements
+            node = getattr(b, name).node
+            if node > n_el:
+                problems.append((("structure", "bearings", name, "node"),
+                                 f"must be <= {n_el} ({rotor_name} nodes 0..{n_el})", node))
+        for key, rotor_name in (("LP_node", "LP"), ("HP_node", "HP")):
+            n_el = getattr(st, rotor_name).shaft.n_elements
+            node = getattr(b.bearing2, key)
+            if node > n_el:
+                problems.append((("structure", "bearings", "bearing2", key),
+                                 f"must be <= {n_el} ({rotor_name} nodes 0..{n_el})", node))
+        if b.bearing1.node == b.bearing4.node:
+            problems.append((("structure", "bearings", "bearing4", "node"),
+                             "must differ from bearing1.node", b.bearing4.node))
+        sim = self.simulation
+        if sim.discard >= sim.duration:
+            problems.append((("simulation", "discard"), f"must be < simulation.duration = {sim.duration} s",
+                             sim.discard))
+        if problems:
+            raise ValidationError.from_exception_data(
+                "Scenario",
+                [InitErrorDetails(type=PydanticCustomError("bound", msg), loc=loc, input=value)
+                 for loc, msg, value in problems])
+        return self
+
+    # ------------------------------------------------------------------ helpers
+    def canonical_json(self) -> str:
+        """Sorted, compact JSON: equal scenarios give equal strings."""
+        return json.dumps(self.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+
+    def content_hash(self, code_version: str) -> str:
+        """Hash of the scenario and the code version: the cache key of a result."""
+        return hashlib.sha256((code_version + "\n" + self.canonical_json()).encode()).hexdigest()
+
+
+class ScenarioError(ValueError):
+    """A scenario or override that cannot be accepted; ``errors`` lists (path, message)."""
+
+    def __init__(self, errors: list[tuple[str, str]]):
+        self.errors = errors
+        super().__init__("; ".join(f"{p}: {m}" for p, m in errors))
+
+
+def error_list(exc: ValidationError) -> list[tuple[str, str]]:
+    """pydantic errors as (dotted path, message) pairs."""
+    return [(".".join(str(p) for p in e["loc"]) or "<root>", e["msg"]) for e in exc.errors()]
+
+
+def parse_scenario(data: dict[str, Any]) -> Scenario:
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(error_list(exc)) from None
+
+
+def parse_value(text: str) -> Any:
+    """CLI override value: JSON if it parses (numbers, true/false, null), else the string."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        return text
+    if isinstance(value, float) and not math.isfinite(value):
+        return text
+    return value
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
+    """Return a copy of the scenario dict with dotted-path overrides set.
+
+    Only existing keys can be set (``operating.eta``, which defaults to null, exists).
+    """
+    out = copy.deepcopy(data)
+    errors = []
+    for path, value in overrides.items():
+        parts = path.split(".")
+        node: Any = out
+        for i, part in enumerate(parts):
+            if not isinstance(node, dict) or part not in node:
+                known = ", ".join(sorted(node)) if isinstance(node, dict) else "none (not an object)"
+                errors.append((path, f"unknown key '{part}' at '{'.'.join(parts[:i]) or '<root>'}' "
+                                     f"(known: {known})"))
+                break
+            if i == len(parts) - 1:
+                node[part] = value
+            else:
+                node = node[part]
+    if errors:
+        raise ScenarioError(errors)
+    return out
+
+
+def parse_set_options(items: list[str]) -> dict[str, Any]:
+    """``path=value`` strings from the CLI's ``--set`` into an overrides dict."""
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ScenarioError([(item, "expected path=value, e.g. operating.omega_H=240")])
+        path, text = item.split("=", 1)
+        out[path.strip()] = parse_value(text.strip())
+    return out
