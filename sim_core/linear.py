@@ -220,8 +220,8 @@ def _classify(vec: np.ndarray, structure, M: np.ndarray) -> tuple[str, float, di
         if st.phi < 0:      # whirl is read on rotor nodes only
             continue
         X, Y = vec[st.x], vec[st.y]
-        fwd += abs(X - 1j * Y) ** 2   # e^{+i w t} component of x + i y
-        bwd += abs(X + 1j * Y) ** 2
+        fwd += abs(X + 1j * Y) ** 2   # e^{+i w t} component of x + i y
+        bwd += abs(X - 1j * Y) ** 2
     forward_share = fwd / (fwd + bwd) if fwd + bwd > 0 else 0.5
     if shares["LP"] + shares["HP"] < 0.05:
         whirl = "planar"

@@ -1,0 +1,89 @@
+"""Plain-numpy right-hand side of the time-integration model: the readable twin of
+:func:`sim_core.integrator.state_derivative`.
+
+Same equations, same data (a :class:`~sim_core.simulate.PreparedRun`, full mesh or
+reduced), written with :mod:`sim_core.forces_numpy` and numpy matrix products instead of
+numba loops::
+
+    s = [p, p'],   p'' = B f(t, s) - A s + a_const
+
+Used by the tests as the reference of the compiled kernel and by the ``solve_ivp``
+benchmark.  Blade contact history (``rub_onset``, ``rub_contact``) is an input here, as in
+the kernel; :func:`numpy_update_contacts` is the twin of the kernel's bookkeeping after
+an accepted step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import forces_numpy
+from .integrator import (RUB_E, RUB_GAP, RUB_K, RUB_MU, RUB_N, RUB_OFFX, RUB_OFFY, RUB_OMEGA,
+                         RUB_TIP, RUB_VGRAZE)
+
+
+def _rub_relative(s, n, dof, par):
+    """Disc-minus-casing displacement (less the static offset) and velocity of one rub."""
+    d = s[dof[:2]] - s[dof[2:]] - par[[RUB_OFFX, RUB_OFFY]]
+    v = s[n + dof[:2]] - s[n + dof[2:]]
+    return d[0], d[1], v[0], v[1]
+
+
+def numpy_forces(t, s, prep, rub_onset, rub_contact):
+    """Force-column vector ``f`` (one entry per boundary DOF) at (t, s)."""
+    el = prep.el
+    n = prep.lin.A.shape[0]
+    f = np.zeros(prep.lin.B.shape[1])
+    for dof, col, (cage, n_balls, clearance, stiffness) in zip(el.bearing_dof, el.bearing_col,
+                                                               el.bearing_par):
+        F = forces_numpy.ball_bearing_force(s[dof[0]] - s[dof[2]], s[dof[1]] - s[dof[3]], cage * t,
+                                            int(n_balls), clearance, stiffness)
+        f[col[:2]] -= F                       # inner member
+        f[col[2:]] += F                       # outer member
+    for dof, col, par in zip(el.loose_dof, el.loose_col, el.loose_par):
+        F = forces_numpy.looseness_force(s[dof[0]] - s[dof[1]], s[n + dof[0]] - s[n + dof[1]], *par)
+        f[col[0]] -= F                        # pedestal
+        f[col[1]] += F                        # casing
+    for r, (dof, col, par) in enumerate(zip(el.rub_dof, el.rub_col, el.rub_par)):
+        dx, dy, vx, vy = _rub_relative(s, n, dof, par)
+        fx, fy, *_ = forces_numpy.blade_rub_force(
+            dx, dy, vx, vy, par[RUB_OMEGA] * t, par[RUB_OMEGA], int(par[RUB_N]), par[RUB_GAP], par[RUB_K],
+            par[RUB_MU], par[RUB_E], par[RUB_TIP], par[RUB_VGRAZE], rub_onset[r], rub_contact[r])
+        f[col[:2]] += (fx, fy)                # disc
+        f[col[2:]] -= (fx, fy)                # casing
+    for col, (w, me, phase) in zip(el.imb_col, el.imb_par):
+        f[col] += me * w * w * np.array([np.cos(w * t + phase), np.sin(w * t + phase)])
+    return f
+
+
+def numpy_state_derivative(t, s, prep, rub_onset, rub_contact):
+    """``ds = [p', B f - A s + a_const]`` for the prepared run."""
+    lin = prep.lin
+    n = lin.A.shape[0]
+    acc = lin.B @ numpy_forces(t, s, prep, rub_onset, rub_contact) - lin.A @ s + lin.a_const
+    return np.concatenate([s[n:], acc])
+
+
+def numpy_update_contacts(t0, h, s0, s1, prep, rub_onset, rub_contact):
+    """Blade contact bookkeeping after an accepted step (t0, s0) -> (t0 + h, s1), in place.
+
+    A blade that stops penetrating loses its record; one that starts gets the approach
+    velocity at the onset instant, located by linear interpolation of its penetration
+    inside the step (floored at the grazing velocity).
+    """
+    n = prep.lin.A.shape[0]
+    for r, (dof, par) in enumerate(zip(prep.el.rub_dof, prep.el.rub_par)):
+        n_blades = int(par[RUB_N])
+        angles0 = par[RUB_OMEGA] * t0 + 2.0 * np.pi * np.arange(n_blades) / n_blades
+        angles1 = par[RUB_OMEGA] * (t0 + h) + 2.0 * np.pi * np.arange(n_blades) / n_blades
+        dx0, dy0, vx0, vy0 = _rub_relative(s0, n, dof, par)
+        dx1, dy1, vx1, vy1 = _rub_relative(s1, n, dof, par)
+        d0 = dx0 * np.cos(angles0) + dy0 * np.sin(angles0) - par[RUB_GAP]
+        rate0 = vx0 * np.cos(angles0) + vy0 * np.sin(angles0)
+        d1 = dx1 * np.cos(angles1) + dy1 * np.sin(angles1) - par[RUB_GAP]
+        rate1 = vx1 * np.cos(angles1) + vy1 * np.sin(angles1)
+        share = np.where(d0 < 0.0, d0 / np.where(d0 < 0.0, d0 - d1, 1.0), 0.0)
+        onset = np.maximum(rate0 + share * (rate1 - rate0), par[RUB_VGRAZE])
+        starts = (d1 > 0.0) & ~rub_contact[r, :n_blades]
+        rub_onset[r, :n_blades] = np.where(starts, onset, rub_onset[r, :n_blades])
+        rub_contact[r, :n_blades] = d1 > 0.0
