@@ -12,7 +12,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import root
 
 from . import forces_numpy
 from .model import BallBearing, RotorModel
@@ -102,39 +101,43 @@ def nonlinear_static_force(model: RotorModel, q: np.ndarray) -> np.ndarray:
     return f
 
 
-def static_equilibrium(model: RotorModel) -> np.ndarray:
-    """Solve K q = f_gravity + f_nonlinear(q) (zero without gravity).
+def static_equilibrium(model: RotorModel, rtol: float = 1e-10, max_iter: int = 200) -> np.ndarray:
+    """Solve K q = f_gravity + f_nonlinear(q) (zero without gravity) by damped Newton.
 
-    Interior shaft DOFs are condensed statically; the nonlinear unknowns are the boundary DOFs.
+    The tangent is the structure plus the cage-averaged bearing Jacobian; a bearing still
+    inside its clearance (zero Hertz stiffness, a mechanism) contributes its reference
+    linearised stiffness instead, which only steers the iteration.  Backtracking halves the
+    step until the residual decreases.
     """
     n = model.structure.n_dof
     if model.gravity_force is None:
         return np.zeros(n)
     K = model.structure.K
     fg = model.gravity_force
-    bnd = boundary_dofs(model)
-    inner = np.setdiff1d(np.arange(n), bnd)
-    Kii = sla.cho_factor(K[np.ix_(inner, inner)])
-    Kib = K[np.ix_(inner, bnd)]
 
-    def expand(qb: np.ndarray) -> np.ndarray:
-        q = np.zeros(n)
-        q[bnd] = qb
-        q[inner] = sla.cho_solve(Kii, fg[inner] - Kib @ qb)
-        return q
+    def residual(q: np.ndarray) -> np.ndarray:
+        return fg + nonlinear_static_force(model, q) - K @ q
 
-    def residual(qb_scaled: np.ndarray) -> np.ndarray:
-        q = expand(qb_scaled * 1e-6)
-        r = K @ q - fg - nonlinear_static_force(model, q)
-        return r[bnd] * 1e-3
-
-    # start from the solution with bearings linearised at the reference deflection
-    K_lin, _ = nonlinear_linearization(model, None, model.linearization_deflection)
-    q0 = sla.solve(K + K_lin, fg)
-    sol = root(residual, q0[bnd] * 1e6, method="hybr", options={"xtol": 1e-12})
-    if not sol.success:
-        raise RuntimeError(f"static equilibrium did not converge: {sol.message}")
-    return expand(sol.x * 1e-6)
+    K_ref, _ = nonlinear_linearization(model, None, model.linearization_deflection)
+    q = sla.solve(K + K_ref, fg)
+    r = residual(q)
+    scale = np.linalg.norm(fg)
+    for _ in range(max_iter):
+        norm = np.linalg.norm(r)
+        if norm <= rtol * scale:
+            return q
+        K_t, _ = nonlinear_linearization(model, q, model.linearization_deflection)
+        dq = sla.solve(K + K_t, r)
+        step = 1.0
+        while step > 1e-6:
+            q_new = q + step * dq
+            r_new = residual(q_new)
+            if np.linalg.norm(r_new) < (1.0 - 1e-4 * step) * norm:
+                break
+            step *= 0.5
+        q, r = q_new, r_new
+    raise RuntimeError(f"static equilibrium did not converge: residual {np.linalg.norm(r):.3e} N "
+                       f"after {max_iter} Newton iterations")
 
 
 def boundary_dofs(model: RotorModel) -> np.ndarray:
