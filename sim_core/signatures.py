@@ -60,10 +60,11 @@ RUB_NONE_PEAK_FORCE = 1e-6
 #: rub class ``full_annular`` from this contact fraction on; ``partial`` in between
 RUB_FULL_ANNULAR_CONTACT_FRACTION = 0.95
 
-#: envelope low-pass cut-off as a share of the carrier (dominant) frequency
-BEAT_CUTOFF_RATIO = 0.5
-#: Butterworth order of the (zero-phase) envelope low-pass
-BEAT_FILTER_ORDER = 4
+#: envelope low-pass cut-off as a share of the carrier (dominant) frequency: beat harmonics
+#: below it pass, envelope ripple at the carrier (e.g. from a 2X harmonic) is cut ~30-fold
+BEAT_CUTOFF_RATIO = 0.7
+#: Butterworth order of the (zero-phase, sosfiltfilt) envelope low-pass
+BEAT_FILTER_ORDER = 8
 #: share of the record ignored at each end (Hilbert and filter end effects)
 BEAT_TRIM_FRACTION = 0.05
 #: normalised envelope autocorrelation a beat period must reach; no beat (None) below
@@ -510,12 +511,12 @@ def orbit(x: Any, y: Any, sample_rate: float, filter: str | None = None, omega_L
     if x.size != y.size:
         raise ValueError("x and y must have the same length")
     if filter is None:
-        xc, yc = x - x.mean(), y - y.mean()
-        covariance = np.array([[np.dot(xc, xc), np.dot(xc, yc)], [np.dot(xc, yc), np.dot(yc, yc)]]) / x.size
-        eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+        centred = np.vstack((x - x.mean(), y - y.mean()))
+        eigenvalues, eigenvectors = np.linalg.eigh(np.einsum("in,jn->ij", centred, centred) / x.size)
         major, minor = (math.sqrt(2.0 * max(float(v), 0.0)) for v in eigenvalues[::-1])
         inclination = _wrap_half_pi(math.atan2(eigenvectors[1, 1], eigenvectors[0, 1]))
-        area = 0.5 * float(np.dot(xc[:-1], yc[1:]) - np.dot(xc[1:], yc[:-1]))
+        xc, yc = centred
+        area = 0.5 * float(np.einsum("n,n->", xc[:-1], yc[1:]) - np.einsum("n,n->", xc[1:], yc[:-1]))
         return OrbitShape(x=x, y=y, filter=None, omega=None, major=major, minor=minor, inclination=inclination,
                           whirl=_whirl(major, minor, area), whirl_vs_rotor=None,
                           forward_radius=None, backward_radius=None)
@@ -527,17 +528,19 @@ def orbit(x: Any, y: Any, sample_rate: float, filter: str | None = None, omega_L
         raise ValueError(f"filter {filter!r} needs a non-zero rotor speed")
     w = abs(float(speed))
     phase = w * np.arange(x.size) / sample_rate
-    design = np.column_stack((np.ones_like(phase), np.cos(phase), np.sin(phase)))
-    weighted = design * _window("hann", x.size)[0][:, None]
-    coefficients = np.linalg.solve(design.T @ weighted, weighted.T @ np.column_stack((x, y)))
-    cos_part = complex(coefficients[1, 0], coefficients[1, 1])
-    sin_part = complex(coefficients[2, 0], coefficients[2, 1])
+    basis = np.vstack((np.ones_like(phase), np.cos(phase), np.sin(phase)))
+    weighted = basis * _window("hann", x.size)[0]
+    # einsum, not BLAS: long-vector BLAS calls stall on thread wake-ups on a busy machine
+    coefficients = np.linalg.solve(np.einsum("in,jn->ij", basis, weighted),
+                                   np.einsum("in,jn->ij", weighted, np.vstack((x, y))))
+    (mean_x, mean_y), (cos_x, cos_y), (sin_x, sin_y) = coefficients
+    cos_part, sin_part = complex(cos_x, cos_y), complex(sin_x, sin_y)
     forward, backward = 0.5 * (cos_part - 1j * sin_part), 0.5 * (cos_part + 1j * sin_part)
     major, minor = abs(forward) + abs(backward), abs(abs(forward) - abs(backward))
-    fitted = design @ coefficients
     whirl = _whirl(major, minor, abs(forward) - abs(backward))
     flipped = {"forward": "backward", "backward": "forward", "none": "none"}
-    return OrbitShape(x=fitted[:, 0], y=fitted[:, 1], filter=filter, omega=float(speed), major=major, minor=minor,
+    return OrbitShape(x=mean_x + cos_x * basis[1] + sin_x * basis[2], y=mean_y + cos_y * basis[1] + sin_y * basis[2],
+                      filter=filter, omega=float(speed), major=major, minor=minor,
                       inclination=_wrap_half_pi(0.5 * (np.angle(forward) + np.angle(backward))),
                       whirl=whirl, whirl_vs_rotor=whirl if speed > 0 else flipped[whirl],
                       forward_radius=abs(forward), backward_radius=abs(backward))
@@ -548,19 +551,33 @@ def orbit(x: Any, y: Any, sample_rate: float, filter: str | None = None, omega_L
 class BeatAnalysis(_Serialisable):
     """Envelope of a signal and its beat.
 
+    The signal is tapered over BEAT_TRIM_FRACTION of the record at each end (Tukey) before the
+    Hilbert transform, which keeps the envelope error of the finite record below ~0.2 % of the
+    amplitude in between (Bedrosian); only that middle part is analysed and returned.
     ``period`` is the first maximum of the envelope's autocorrelation after its first zero
-    crossing (None if that maximum is below BEAT_MIN_CORRELATION); ``depth`` is
-    ``(max - min)/(max + min)`` of the envelope.  Both ignore BEAT_TRIM_FRACTION of the
-    record at each end.
+    crossing, searched up to half the analysed length (None if there is none or it is below
+    BEAT_MIN_CORRELATION); ``depth`` is
+    ``(max - min)/(max + min)`` of the envelope.  The low-pass removes beat harmonics above
+    ``cutoff_hz``: a two-tone beat of depth <= 0.5 reads within ~1 % while the beat frequency
+    is <= 0.2 times the carrier; deeper beats (depth -> 1) need more harmonics and read low.
     """
 
-    envelope: np.ndarray       # [signal unit] low-passed Hilbert envelope, full length
+    envelope: np.ndarray       # [signal unit] low-passed Hilbert envelope of the analysed part
+    start_index: int           # sample index of envelope[0] in the signal
     period: float | None       # [s]
     frequency_hz: float | None  # [Hz] 1/period
     depth: float | None        # [-] None for a zero envelope
     envelope_max: float
     envelope_min: float
     cutoff_hz: float           # [Hz] envelope low-pass cut-off (0 = not filtered)
+
+
+@lru_cache(maxsize=8)
+def _taper(n: int) -> np.ndarray:
+    """Read-only Tukey window, cosine tapers over BEAT_TRIM_FRACTION of n at each end."""
+    w = scipy.signal.windows.tukey(n, 2.0 * BEAT_TRIM_FRACTION)
+    w.setflags(write=False)
+    return w
 
 
 def _autocorrelation_period(values: np.ndarray, sample_rate: float) -> float | None:
@@ -600,21 +617,21 @@ def beat(signal: Any, sample_rate: float, cutoff_hz: float | None = None) -> Bea
     ``cutoff_hz`` defaults to BEAT_CUTOFF_RATIO times the signal's dominant frequency.
     """
     x = _as_signal(signal)
-    centred = x - x.mean()
     if cutoff_hz is None:
         omega, _ = amplitude_spectrum(x, sample_rate).dominant()
         cutoff_hz = BEAT_CUTOFF_RATIO * omega / (2.0 * math.pi)
-    envelope = np.abs(scipy.signal.hilbert(centred))
+    envelope = np.abs(scipy.signal.hilbert((x - x.mean()) * _taper(x.size)))
     if 0.0 < cutoff_hz < 0.5 * sample_rate:
         sos = scipy.signal.butter(BEAT_FILTER_ORDER, cutoff_hz, fs=sample_rate, output="sos")
         envelope = scipy.signal.sosfiltfilt(sos, envelope)
     else:
         cutoff_hz = 0.0
-    trim = int(BEAT_TRIM_FRACTION * x.size)
+    trim = int(math.ceil(BEAT_TRIM_FRACTION * x.size))
     steady = envelope[trim: x.size - trim]
     e_max, e_min = float(steady.max()), float(steady.min())
     period = _autocorrelation_period(steady, sample_rate)
-    return BeatAnalysis(envelope=envelope, period=period, frequency_hz=None if period is None else 1.0 / period,
+    return BeatAnalysis(envelope=steady, start_index=trim, period=period,
+                        frequency_hz=None if period is None else 1.0 / period,
                         depth=(e_max - e_min) / (e_max + e_min) if e_max + e_min > 0.0 else None,
                         envelope_max=e_max, envelope_min=e_min, cutoff_hz=float(cutoff_hz))
 
@@ -688,12 +705,25 @@ def reference_omega(station: str, omega_L: float, omega_H: float) -> float:
     return abs(omega_H if station in HP_SIDE_STATIONS else omega_L)
 
 
-def _crest_and_kurtosis(centred: np.ndarray) -> tuple[float, float | None, float | None]:
-    rms = float(np.sqrt(np.mean(centred ** 2)))
-    if rms == 0.0:
-        return 0.0, None, None
-    crest = float(np.abs(centred).max()) / rms
-    return rms, crest, _number(scipy.stats.kurtosis(centred, fisher=False))
+def _crest_and_kurtosis(centred: np.ndarray) -> list[tuple[float, float | None, float | None]]:
+    """(RMS, crest factor, Pearson kurtosis) of each row of mean-removed signals; crest and
+    kurtosis are None for a zero row."""
+    rms = np.sqrt(np.mean(centred ** 2, axis=1))
+    peak = np.abs(centred).max(axis=1)
+    kurtosis = scipy.stats.kurtosis(centred, axis=1, fisher=False)
+    return [(float(r), float(p) / r if r > 0 else None, _number(k) if r > 0 else None)
+            for r, p, k in zip(rms, peak, kurtosis)]
+
+
+def _harmonic_ratios(spectrum: Spectrum, omega_ref: float) -> tuple[float | None, dict[str, float | None]]:
+    """1X amplitude at ``omega_ref`` and the LOOSENESS_ORDERS amplitudes over it."""
+    fundamental = spectrum.line(omega_ref)
+    base = fundamental[1] if fundamental else None
+    ratios: dict[str, float | None] = {}
+    for order in LOOSENESS_ORDERS:
+        line = spectrum.line(order * omega_ref)
+        ratios[order_name(order)] = line[1] / base if line and base else None
+    return base, ratios
 
 
 def channel_looseness(signal: Any, sample_rate: float, omega_ref: float,
@@ -702,14 +732,9 @@ def channel_looseness(signal: Any, sample_rate: float, omega_ref: float,
     x = _as_signal(signal)
     spectrum = spectrum if spectrum is not None else amplitude_spectrum(x, sample_rate)
     omega_ref = abs(float(omega_ref))
-    fundamental = spectrum.line(omega_ref)
-    base = fundamental[1] if fundamental else None
-    ratios: dict[str, float | None] = {}
-    for order in LOOSENESS_ORDERS:
-        line = spectrum.line(order * omega_ref)
-        ratios[order_name(order)] = line[1] / base if line and base else None
+    base, ratios = _harmonic_ratios(spectrum, omega_ref)
     mean = float(x.mean())
-    rms, crest, kurt = _crest_and_kurtosis(x - mean)
+    rms, crest, kurt = _crest_and_kurtosis((x - mean)[None, :])[0]
     return LoosenessIndicators(omega_ref=omega_ref, amplitude_1X=base, ratios=ratios, mean_offset=mean,
                                rms=rms, crest_factor=crest, kurtosis=kurt)
 
@@ -750,7 +775,8 @@ def _fingerprint_keys() -> dict[str, tuple[str, str]]:
                 "m", f"amplitude of {ch} at |{m} omega_L + {n} omega_H| (Hann, interpolated); None at 0 Hz")
         keys[f"{ch}.dominant_omega"] = ("rad/s", f"frequency of the largest line of {ch}")
         keys[f"{ch}.dominant_amp"] = ("m", f"amplitude of the largest line of {ch}")
-        keys[f"{ch}.dominant_label"] = ("-", f"label of the largest line of {ch} (find_peaks_labelled rules)")
+        keys[f"{ch}.dominant_label"] = (
+            "-", f"label of the largest line of {ch} (find_peaks_labelled rules); 'none' if zero")
     for ch in LOOSENESS_CHANNELS:
         keys[f"{ch}.crest_factor"] = ("-", f"max |s - mean| / RMS of {ch}; None if constant")
         keys[f"{ch}.kurtosis"] = ("-", f"Pearson kurtosis (normal = 3) of {ch}; None if constant")
@@ -826,15 +852,14 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{name}.dominant_amp"] = amplitude
         out[f"{name}.dominant_label"] = _label(omega, tolerance, combinations, extra)[0] if amplitude > 0 else "none"
 
-    for name in LOOSENESS_CHANNELS:
-        _, crest, kurt = _crest_and_kurtosis(signals[name] - means[name])
+    statistics = _crest_and_kurtosis(np.vstack([signals[name] - means[name] for name in LOOSENESS_CHANNELS]))
+    for name, (_, crest, kurt) in zip(LOOSENESS_CHANNELS, statistics):
         out[f"{name}.crest_factor"] = crest
         out[f"{name}.kurtosis"] = kurt
     for name in RATIO_CHANNELS:
         omega_ref = reference_omega(name.rsplit(".", 1)[0], omega_L, omega_H)
-        indicators = channel_looseness(signals[name], fs, omega_ref, spectrum=spectra[name])
         out[f"{name}.ref_omega"] = omega_ref
-        for order, ratio in indicators.ratios.items():
+        for order, ratio in _harmonic_ratios(spectra[name], omega_ref)[1].items():
             out[f"{name}.ratio_{order}"] = ratio
 
     for rotor in ROTORS:
@@ -870,10 +895,10 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
 
 
 # --------------------------------------------------------------------------- sweeps
-def _check_length(items: Sequence[Any], axis_values: Any, what: str = "results") -> np.ndarray:
+def _check_length(items: Sequence[Any], axis_values: Any) -> np.ndarray:
     axis = np.asarray(axis_values, dtype=float)
     if axis.ndim != 1 or axis.size != len(items):
-        raise ValueError(f"{what} ({len(items)}) and axis values ({axis.size}) must match")
+        raise ValueError(f"results ({len(items)}) and axis values ({axis.size}) must match")
     return axis
 
 
