@@ -1,9 +1,34 @@
-"""numba flags in one place: every kernel is compiled with these."""
+"""numba flags in one place: every kernel is compiled with these.
+
+numba's on-disk cache keys a kernel on its own source file only, not on the kernels it
+calls from other modules; editing ``forces.py`` would leave a stale ``integrator.advance``
+in the cache.  The cache therefore lives in a folder named by a hash of every kernel
+module's source (under ``NUMBA_CACHE_DIR`` when set, else the user cache folder).
+"""
 
 from __future__ import annotations
 
+import hashlib
+import os
+import pathlib
+
 import numba
 
-#: cache compiled kernels on disk (NUMBA_CACHE_DIR moves the cache); no fastmath, so NaN
-#: and Inf checks in the integrator stay meaningful and results reproducible.
+_KERNEL_MODULES = ("jit.py", "forces.py", "integrator.py")
+
+
+def _source_hash() -> str:
+    here = pathlib.Path(__file__).parent
+    digest = hashlib.sha256()
+    for name in _KERNEL_MODULES:
+        digest.update((here / name).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+_base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+    os.environ.get("XDG_CACHE_HOME", os.path.expanduser("~/.cache")), "dualrotor", "numba")
+numba.config.CACHE_DIR = os.path.join(_base, _source_hash())
+
+#: cache compiled kernels on disk; no fastmath, so NaN and Inf checks in the integrator stay
+#: meaningful and results reproducible.
 kernel = numba.njit(cache=True, fastmath=False, nogil=True)

@@ -9,6 +9,7 @@ entry point is checked separately through the package metadata.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from importlib.metadata import entry_points
@@ -21,10 +22,13 @@ from sim_core.scenario import ScenarioError, parse_scenario, parse_set_options
 
 CLI = [sys.executable, "-m", "dualrotor.cli"]
 CODE_VERSION = "test-1"
+# one BLAS thread in the child: the eigenproblems are ~300 x 300, where OpenBLAS threading
+# on a shared 2-core machine is up to 10x slower (see bench/assembly.py); results are equal
+CLI_ENV = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
 def run_cli(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
-    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([*CLI, *args], capture_output=True, text=True, timeout=timeout, env=CLI_ENV)
 
 
 def strict_json(text: str):

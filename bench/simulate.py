@@ -1,0 +1,273 @@
+#!/usr/bin/env python
+"""Benchmark of the simulation core: compile time, speed, a scipy comparison, reduction
+accuracy and memory.  Run once: ``python bench/simulate.py [--quick]``.
+
+Printed, in one run:
+
+1. numba compile time: cold (a subprocess with a fresh ``NUMBA_CACHE_DIR``, time from
+   import to the first result of a tiny scenario) and cached (a second subprocess with the
+   same cache directory).
+2. wall seconds per simulated second of loose_rub at 200/240 rad/s after warm-up, and the
+   step size.
+3. the same model through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12) on
+   :func:`sim_core.reference.numpy_state_derivative`, over a short window scaled to one
+   simulated second, and the speed ratio (target >= 50).  Blade contact bookkeeping: the
+   onset record of each blade is updated once per *accepted* step, from the step's end
+   points, by :func:`sim_core.reference.numpy_update_contacts` (the twin of the kernel's
+   bookkeeping).  solve_ivp has no step hook, so this is done in an ``events`` function,
+   which solve_ivp calls exactly once per accepted step (it always returns 1.0, so no
+   event ever fires).  Inside a step, including rejected trials, a blade that starts to
+   penetrate uses its present approach velocity (the kernel's provisional rule); RK45's
+   first-same-as-last stage is evaluated before the update, so a new contact's record
+   enters one stage late.  Both runs are also compared with RK4 at h/16 over the window.
+4. steady-window line amplitudes at omega_L and omega_H of LP_turbine_disc.x for the
+   reduced model vs the full mesh (``simulation.reduction.enabled=false``), ensemble means
+   over runs whose initial LP disc position differs by 0..1e-11 m (the response is chaotic:
+   MODEL_NOTES "Chaos"); target within 2 %.  The paper preset, which is regular, is
+   shown as well for a single-run comparison free of chaos scatter.
+5. peak memory (``ru_maxrss`` of a fresh subprocess) of a 2 s loose_rub run; target < 300 MB.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:
+    sys.path.insert(0, ROOT)
+
+from sim_core.presets import build_scenario  # noqa: E402
+from sim_core.reference import numpy_state_derivative, numpy_update_contacts  # noqa: E402
+from sim_core.simulate import prepare, run  # noqa: E402
+
+SPEED_RATIO_TARGET = 50.0
+LINE_TARGET = 0.02
+MEMORY_TARGET_MB = 300.0
+CHANNEL = "LP_turbine_disc.x"
+
+_COMPILE_CHILD = """
+import json, time
+t0 = time.perf_counter()
+from sim_core.presets import build_scenario
+from sim_core.simulate import simulate
+t1 = time.perf_counter()
+simulate(build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.01, "simulation.discard": 0.0}))
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "first_result_s": t2 - t0}))
+"""
+
+_MEMORY_CHILD = """
+import json, resource, time
+from sim_core.presets import build_scenario
+from sim_core.simulate import simulate
+t0 = time.perf_counter()
+r = simulate(build_scenario(preset="loose_rub", overrides={"simulation.duration": %r, "simulation.discard": 0.3}))
+print(json.dumps({"maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+                  "samples": int(r.t.size), "channels": len(r.channels), "wall_s": time.perf_counter() - t0}))
+"""
+
+
+def _child(code: str, env: dict) -> dict:
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT,
+                          check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _scenario(preset: str, **overrides):
+    return build_scenario(preset=preset, overrides=overrides)
+
+
+def line_amplitudes(t, x, omegas):
+    """Joint least-squares fit of cos/sin at exactly ``omegas`` plus a constant."""
+    cols = [np.ones_like(t)]
+    for w in omegas:
+        cols += [np.cos(w * t), np.sin(w * t)]
+    coef = np.linalg.lstsq(np.column_stack(cols), x, rcond=None)[0]
+    return np.hypot(coef[1::2], coef[2::2])
+
+
+def _verdict(ok: bool) -> str:
+    return "PASS" if ok else "FAIL"
+
+
+# ----------------------------------------------------------------------------- 1. compile time
+def bench_compile() -> dict:
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        cold = _child(_COMPILE_CHILD, env)
+        cached = _child(_COMPILE_CHILD, env)
+    return {"cold": cold, "cached": cached}
+
+
+# ----------------------------------------------------------------------------- 2. RK4 speed
+def bench_rk4(duration: float) -> dict:
+    run(prepare(_scenario("loose_rub", **{"simulation.duration": 0.02, "simulation.discard": 0.0})))  # warm-up
+    t0 = time.perf_counter()
+    prep = prepare(_scenario("loose_rub", **{"simulation.duration": duration, "simulation.discard": 0.1}))
+    t1 = time.perf_counter()
+    result = run(prep)
+    return {"duration_s": duration, "prepare_s": t1 - t0, "wall_s": result.info["wall_time_s"],
+            "wall_per_simulated_s": result.info["wall_per_simulated_s"], "step_s": prep.step,
+            "steps": result.info["steps"], "coordinates": prep.lin.A.shape[0],
+            "highest_linearized_frequency_hz": prep.info["highest_linearized_frequency_hz"]}
+
+
+# ----------------------------------------------------------------------------- 3. solve_ivp
+def solve_ivp_reference(prep, window: float, rtol: float = 1e-6, atol: float = 1e-12) -> dict:
+    from scipy.integrate import solve_ivp
+
+    n_rub = prep.el.rub_dof.shape[0]
+    width = max([int(p[1]) for p in prep.el.rub_par] + [1])
+    onset = np.zeros((max(n_rub, 1), width))
+    contact = np.zeros((max(n_rub, 1), width), dtype=np.bool_)
+    last = {}
+
+    def rhs(t, y):
+        return numpy_state_derivative(t, y, prep, onset, contact)
+
+    def contact_bookkeeping(t, y):
+        """Called by solve_ivp once per accepted step: update the blade onset records."""
+        if last and n_rub:
+            numpy_update_contacts(last["t"], t - last["t"], last["y"], y, prep, onset, contact)
+        last["t"], last["y"] = t, np.array(y, copy=True)
+        return 1.0
+
+    fs = prep.scenario.simulation.sample_rate
+    t_eval = (np.arange(int(round(window * fs))) + 1) / fs
+    t0 = time.perf_counter()
+    sol = solve_ivp(rhs, (0.0, window), prep.s0.copy(), method="RK45", rtol=rtol, atol=atol,
+                    t_eval=t_eval, events=contact_bookkeeping)
+    wall = time.perf_counter() - t0
+    if not sol.success:
+        raise RuntimeError(f"solve_ivp failed: {sol.message}")
+    n = prep.lin.A.shape[0]
+    x = prep.R[prep.channel_names.index(CHANNEL)] @ sol.y[:n]
+    return {"wall_s": wall, "nfev": int(sol.nfev), "x": x, "t": sol.t}
+
+
+def bench_solve_ivp(window: float, rk4_wall_per_s: float) -> dict:
+    common = {"simulation.duration": window, "simulation.discard": 0.0}
+    prep = prepare(_scenario("loose_rub", **common))
+    ivp = solve_ivp_reference(prep, window)
+    rk4 = run(prep)
+    ref = run(prepare(_scenario("loose_rub", **common, **{"simulation.step": prep.step / 16})))
+    x_ref = ref.channels[CHANNEL]
+    peak = np.abs(x_ref).max()
+    ivp_per_s = ivp["wall_s"] / window
+    return {"window_s": window, "wall_s": ivp["wall_s"], "nfev": ivp["nfev"], "wall_per_simulated_s": ivp_per_s,
+            "ratio": ivp_per_s / rk4_wall_per_s,
+            "err_ivp_vs_rk4_h16": float(np.abs(ivp["x"] - x_ref).max() / peak),
+            "err_rk4_vs_rk4_h16": float(np.abs(rk4.channels[CHANNEL] - x_ref).max() / peak)}
+
+
+# ----------------------------------------------------------------------------- 4. reduced vs full
+def ensemble_lines(preset: str, reduced: bool, offsets, duration: float, discard: float) -> dict:
+    amps, walls = [], []
+    for off in offsets:
+        r = run(prepare(_scenario(preset, **{
+            "simulation.duration": duration, "simulation.discard": discard,
+            "simulation.reduction.enabled": reduced, "simulation.initial_offset": float(off)})))
+        amps.append(line_amplitudes(r.t, r.channels[CHANNEL], (r.omega_L, r.omega_H)))
+        walls.append(r.info["wall_time_s"])
+    amps = np.array(amps)
+    sem = amps.std(0, ddof=1) / math.sqrt(len(offsets)) if len(offsets) > 1 else np.zeros(2)
+    return {"mean": amps.mean(0), "sem": sem, "runs": amps, "wall_s": float(np.sum(walls)),
+            "step": r.info["step"]}
+
+
+def bench_reduction(n_runs: int, duration: float, discard: float, with_paper: bool) -> dict:
+    offsets = np.linspace(0.0, 1e-11, n_runs)
+    out = {}
+    cases = [("loose_rub", offsets)] + ([("paper", [0.0])] if with_paper else [])
+    for preset, offs in cases:
+        red = ensemble_lines(preset, True, offs, duration, discard)
+        full = ensemble_lines(preset, False, offs, duration, discard)
+        out[preset] = {"reduced": red, "full": full, "ratio": red["mean"] / full["mean"]}
+    return out
+
+
+# ----------------------------------------------------------------------------- 5. memory
+def bench_memory(duration: float) -> dict:
+    return _child(_MEMORY_CHILD % duration, dict(os.environ))
+
+
+# ----------------------------------------------------------------------------- main
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="shorter windows and 2-run ensembles (minutes less; verdicts less certain)")
+    args = parser.parse_args(argv)
+    q = args.quick
+    cfg = {"rk4_duration": 0.4 if q else 1.0, "ivp_window": 0.005 if q else 0.02,
+           "n_runs": 2 if q else 4, "line_duration": 0.4 if q else 0.6, "line_discard": 0.15 if q else 0.2,
+           "memory_duration": 2.0}
+    print(f"bench/simulate.py {'--quick ' if q else ''}config: {json.dumps(cfg)}", flush=True)
+    verdicts = []
+
+    c = bench_compile()
+    print(f"[compile] cold cache: import {c['cold']['import_s']:.2f} s, import -> first result "
+          f"{c['cold']['first_result_s']:.2f} s | cached: import -> first result "
+          f"{c['cached']['first_result_s']:.2f} s | compile share ~ "
+          f"{c['cold']['first_result_s'] - c['cached']['first_result_s']:.2f} s", flush=True)
+
+    r = bench_rk4(cfg["rk4_duration"])
+    print(f"[rk4] loose_rub 200/240 rad/s, {r['duration_s']} s simulated after warm-up: "
+          f"{r['wall_per_simulated_s']:.2f} wall s per simulated s (run {r['wall_s']:.2f} s, prepare "
+          f"{r['prepare_s']:.2f} s), step {r['step_s']:.3e} s, {r['steps']} steps, {r['coordinates']} "
+          f"coordinates, highest linearised mode {r['highest_linearized_frequency_hz']:.0f} Hz", flush=True)
+
+    s = bench_solve_ivp(cfg["ivp_window"], r["wall_per_simulated_s"])
+    print(f"[solve_ivp] RK45 rtol 1e-6 atol 1e-12 on the numpy RHS over {s['window_s']} s: wall {s['wall_s']:.1f} s, "
+          f"{s['nfev']} evaluations -> {s['wall_per_simulated_s']:.0f} wall s per simulated s", flush=True)
+    print(f"[solve_ivp] max |x - x_RK4(h/16)| / peak of {CHANNEL} over the window: solve_ivp "
+          f"{s['err_ivp_vs_rk4_h16']:.2e}, RK4 at the default step {s['err_rk4_vs_rk4_h16']:.2e}", flush=True)
+    ok = s["ratio"] >= SPEED_RATIO_TARGET
+    verdicts.append(f"{_verdict(ok)} speed ratio solve_ivp/RK4: {s['wall_per_simulated_s']:.1f} / "
+                    f"{r['wall_per_simulated_s']:.2f} wall s per simulated s = {s['ratio']:.0f} (target >= "
+                    f"{SPEED_RATIO_TARGET:.0f})")
+
+    red = bench_reduction(cfg["n_runs"], cfg["line_duration"], cfg["line_discard"], with_paper=not q)
+    for preset, res in red.items():
+        for k, name in enumerate(("omega_L", "omega_H")):
+            rr, ff = res["reduced"], res["full"]
+            print(f"[reduction] {preset} {name} line of {CHANNEL}: reduced {rr['mean'][k] * 1e6:.4f} "
+                  f"+- {rr['sem'][k] * 1e6:.4f} um, full {ff['mean'][k] * 1e6:.4f} +- {ff['sem'][k] * 1e6:.4f} um "
+                  f"(runs reduced {np.round(rr['runs'][:, k] * 1e6, 4).tolist()}, full "
+                  f"{np.round(ff['runs'][:, k] * 1e6, 4).tolist()})", flush=True)
+        print(f"[reduction] {preset} wall: reduced {res['reduced']['wall_s']:.1f} s (step "
+              f"{res['reduced']['step']:.2e}), full {res['full']['wall_s']:.1f} s (step {res['full']['step']:.2e})",
+              flush=True)
+        for k, name in enumerate(("omega_L", "omega_H")):
+            dev = abs(res["ratio"][k] - 1.0)
+            sem = math.hypot(res["reduced"]["sem"][k] / res["reduced"]["mean"][k],
+                             res["full"]["sem"][k] / res["full"]["mean"][k])
+            label = (f"{len(res['reduced']['runs'])}-run ensemble means" if len(res["reduced"]["runs"]) > 1
+                     else "single runs")
+            verdicts.append(f"{_verdict(dev <= LINE_TARGET)} {preset} {name} line reduced/full: "
+                            f"{res['reduced']['mean'][k] * 1e6:.4f} / {res['full']['mean'][k] * 1e6:.4f} um = "
+                            f"{res['ratio'][k]:.4f} ({label}, combined standard error {100 * sem:.1f} %; "
+                            f"target within {100 * LINE_TARGET:.0f} %)")
+
+    m = bench_memory(cfg["memory_duration"])
+    print(f"[memory] {cfg['memory_duration']} s loose_rub run in a fresh process: peak RSS {m['maxrss_mb']:.0f} MB, "
+          f"{m['samples']} samples x {m['channels']} channels, {m['wall_s']:.1f} s", flush=True)
+    verdicts.append(f"{_verdict(m['maxrss_mb'] < MEMORY_TARGET_MB)} peak memory of a 2 s run: "
+                    f"{m['maxrss_mb']:.0f} MB (target < {MEMORY_TARGET_MB:.0f} MB)")
+
+    print()
+    for line in verdicts:
+        print(line)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
