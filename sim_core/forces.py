@@ -89,11 +89,7 @@ def blade_rub_force(dx: float, dy: float, vx: float, vy: float, first_blade_angl
         if delta > 0.0:
             rate = vx * c + vy * s
             v0 = onset_velocity[i] if in_contact[i] else max(rate, grazing_velocity)
-            # eqs. 27-28; the rate ratio is bounded to [-1, 1], its range in a free impact
-            # (approach +v0, separation -c_e v0): a grazing record v0 would otherwise make the
-            # hysteresis a damper far stiffer than anything the explicit step resolves
-            ratio = min(max(rate / v0, -1.0), 1.0)
-            normal = stiffness * delta * math.sqrt(delta) * (1.0 + hysteresis * ratio)
+            normal = stiffness * delta * math.sqrt(delta) * (1.0 + hysteresis * rate / v0)  # eqs. 27-28
             if normal > 0.0:
                 slide = omega * tip_radius - vx * s + vy * c      # eq. 30
                 tangential = friction * normal * (1.0 if slide > 0.0 else (-1.0 if slide < 0.0 else 0.0))

@@ -32,7 +32,7 @@ def blade_rub_force(dx, dy, vx, vy, first_blade_angle, omega, n_blades, gap, sti
     v0 = np.where(np.asarray(in_contact[:n_blades], bool), onset_velocity[:n_blades],
                   np.maximum(rate, grazing_velocity))
     normal = stiffness * np.clip(delta, 0.0, None) ** 1.5 * (
-        1.0 + 0.75 * (1.0 - restitution**2) * np.clip(rate / v0, -1.0, 1.0))
+        1.0 + 0.75 * (1.0 - restitution**2) * rate / v0)
     normal = np.where(touching, np.clip(normal, 0.0, None), 0.0)
     slide = omega * tip_radius - vx * s + vy * c
     tangential = friction * normal * np.sign(slide)

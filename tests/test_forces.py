@@ -174,7 +174,7 @@ def _rub_case(rng, case, n):
         v = direction * rng.uniform(0.0, 0.5 * RUB["grazing_velocity"])
     elif case == "recorded_onset":
         contact[:] = rng.random(n) < 0.7
-    elif case == "separating_bounded":                     # rate / v0 below -1: bounded to -1
+    elif case == "separating_clipped":                     # 1 + hyst rate / v0 < 0: no force
         v = -direction * rng.uniform(1e-2, 1e-1)
         onset[:] = 1e-4
         contact[:] = True
@@ -187,7 +187,7 @@ def _rub_case(rng, case, n):
     return d[0], d[1], v[0], v[1], a, omega, onset, contact
 
 
-RUB_CASES = ["apart", "new_fast_approach", "new_grazing", "recorded_onset", "separating_bounded", "random"]
+RUB_CASES = ["apart", "new_fast_approach", "new_grazing", "recorded_onset", "separating_clipped", "random"]
 
 
 @pytest.mark.parametrize("case", RUB_CASES)
@@ -206,12 +206,8 @@ def test_blade_rub_twins(case, n_blades, seed):
             assert got == (0.0, 0.0, 0.0, 0.0, 0)
         if case in ("new_fast_approach", "new_grazing"):
             assert got[4] >= 1                     # blade 0 penetrates and approaches
-        if case == "separating_bounded":
-            # the rate ratio is bounded to -1: each penetrating blade pushes k delta^1.5 (1 - HYST)
-            angles = a + 2 * np.pi * np.arange(n_blades) / n_blades
-            delta = dx * np.cos(angles) + dy * np.sin(angles) - RUB["gap"]
-            push = RUB["stiffness"] * np.clip(delta, 0, None) ** 1.5 * (1.0 - HYST)
-            _close(got[2:4], (-np.sum(push * np.cos(angles)), -np.sum(push * np.sin(angles))), scale)
+        if case == "separating_clipped":
+            assert got[:4] == (0.0, 0.0, 0.0, 0.0)  # hysteresis term below -1: clipped, eqs. 27-28
 
 
 @pytest.mark.parametrize("case,in_contact,onset,rate,v0", [
@@ -225,7 +221,7 @@ def test_blade_normal_force_lankarani_nikravesh(case, in_contact, onset, rate, v
     a, delta = 0.7, 4e-6
     r = RUB["gap"] + delta
     c, s = math.cos(a), math.sin(a)
-    expected = RUB["stiffness"] * delta**1.5 * (1.0 + HYST * np.clip(rate / v0, -1.0, 1.0))
+    expected = RUB["stiffness"] * delta**1.5 * (1.0 + HYST * rate / v0)
     for kernel in (forces.blade_rub_force, forces_numpy.blade_rub_force):
         fx, fy, nx, ny, count = _rub(kernel, r * c, r * s, rate * c, rate * s, a, 200.0, 1, [onset], [in_contact])
         # delta is rebuilt from cos/sin: ~1e-16 m rounding on 4e-6 m -> rel 1e-9
