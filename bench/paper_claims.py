@@ -14,10 +14,10 @@ import pathlib
 import sys
 
 import numpy as np
-from scipy.signal import hilbert
 
 from sim_core.presets import build_scenario
-from sim_core.signatures import rub_indicators
+from sim_core.signatures import envelope_period, rub_indicators
+from sim_core.signatures import line_amplitude_lsq as line
 from sim_core.simulate import simulate
 
 STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3}
@@ -27,22 +27,6 @@ def sim(preset: str, **overrides):
     settings = dict(STEADY)
     settings.update(overrides)
     return simulate(build_scenario(preset, overrides=settings))
-
-
-def line(x: np.ndarray, t: np.ndarray, omega: float) -> float:
-    basis = np.c_[np.cos(omega * t), np.sin(omega * t), np.ones_like(t)]
-    c = np.linalg.lstsq(basis, x, rcond=None)[0]
-    return float(np.hypot(c[0], c[1]))
-
-
-def envelope_period(x: np.ndarray, fs: float) -> float:
-    env = np.abs(hilbert(x - x.mean()))
-    env -= env.mean()
-    pad = 16 * env.size
-    spec = np.abs(np.fft.rfft(env * np.hanning(env.size), pad))
-    f = np.fft.rfftfreq(pad, 1 / fs)
-    band = (f > 0.5) & (f < 100)
-    return float(1 / f[band][np.argmax(spec[band])])
 
 
 def table(header: list[str], rows: list[list]) -> str:

@@ -12,9 +12,10 @@ import functools
 
 import numpy as np
 import pytest
-from scipy.signal import hilbert
 
 from sim_core.presets import build_scenario
+from sim_core.signatures import envelope_period
+from sim_core.signatures import line_amplitude_lsq as line_amplitude
 from sim_core.simulate import simulate
 
 
@@ -24,24 +25,6 @@ def run(preset: str, **overrides):
     settings.update(overrides)
     return simulate(build_scenario(preset, overrides=settings))
 
-
-
-def line_amplitude(x: np.ndarray, t: np.ndarray, omega: float) -> float:
-    """Amplitude of the line at exactly omega [rad/s] (least squares with a mean term)."""
-    basis = np.c_[np.cos(omega * t), np.sin(omega * t), np.ones_like(t)]
-    c = np.linalg.lstsq(basis, x, rcond=None)[0]
-    return float(np.hypot(c[0], c[1]))
-
-
-def envelope_period(x: np.ndarray, sample_rate: float) -> float:
-    """Period of the strongest envelope modulation between 0.5 and 100 Hz [s]."""
-    env = np.abs(hilbert(x - x.mean()))
-    env = env - env.mean()
-    pad = 16 * env.size                        # zero padding: frequency grid ~0.04 Hz
-    spectrum = np.abs(np.fft.rfft(env * np.hanning(env.size), pad))
-    freq = np.fft.rfftfreq(pad, 1.0 / sample_rate)
-    band = (freq > 0.5) & (freq < 100.0)
-    return float(1.0 / freq[band][np.argmax(spectrum[band])])
 
 
 @pytest.mark.parametrize("omega_L, omega_H, beat_omega", [
