@@ -1,12 +1,18 @@
 #!/usr/bin/env python
-"""Benchmark of the simulation core: compile time, speed, a scipy comparison, reduction
+"""Benchmark of the simulation core: start-up time, speed, a scipy comparison, reduction
 accuracy and memory.  Run once: ``python bench/simulate.py [--quick]``.
 
 Printed, in one run:
 
-1. numba compile time: cold (a subprocess with a fresh ``NUMBA_CACHE_DIR``, time from
-   import to the first result of a tiny scenario) and cached (a second subprocess with the
-   same cache directory).
+1. start-up time, cold and cached.  "Start" is measured in a fresh ``python -c`` process,
+   from the parent's spawn (so interpreter start-up and ``site`` count) to the first
+   result of a tiny loose_rub scenario (0.01 s simulated): imports (numpy, scipy.linalg,
+   numba, pydantic, sim_core), scenario validation, ``prepare`` (model, Craig-Bampton,
+   eigenvalues, static equilibrium), numba's one-off runtime initialisation, loading
+   ``advance`` from the on-disk cache plus type dispatch, and the run itself.  Process
+   teardown is not counted.  Cold: a fresh ``NUMBA_CACHE_DIR`` (compiles every kernel);
+   cached: further fresh processes on the same cache directory (the kernels' cache hits
+   and misses are checked; median of 3 runs, target < 2 s).
 2. wall seconds per simulated second of loose_rub at 200/240 rad/s after warm-up, and the
    step size.
 3. the same model through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12) on
@@ -26,6 +32,8 @@ Printed, in one run:
    MODEL_NOTES "Chaos"); target within 2 %.  The paper preset, which is regular, is
    shown as well for a single-run comparison free of chaos scatter.
 5. peak memory (``ru_maxrss`` of a fresh subprocess) of a 2 s loose_rub run; target < 300 MB.
+
+``--start-only`` runs part 1 alone.
 """
 
 from __future__ import annotations
@@ -54,16 +62,53 @@ LINE_TARGET = 0.02
 MEMORY_TARGET_MB = 300.0
 CHANNEL = "LP_turbine_disc.x"
 
-_COMPILE_CHILD = """
-import json, time
-t0 = time.perf_counter()
+START_TARGET_S = 2.0
+START_CACHED_RUNS = 3
+
+# Times are time.monotonic() (CLOCK_MONOTONIC, system-wide), so the parent can subtract
+# its own spawn instant from the child's marks.
+_START_CHILD = """
+import time
+marks = [("python start-up", time.monotonic())]
+def mark(name):
+    marks.append((name, time.monotonic()))
+import json
+import numpy
+mark("import numpy")
+import scipy.linalg
+mark("import scipy.linalg")
+import numba
+mark("import numba")
+import pydantic
+mark("import pydantic")
 from sim_core.presets import build_scenario
-from sim_core.simulate import simulate
-t1 = time.perf_counter()
-simulate(build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.01, "simulation.discard": 0.0}))
-t2 = time.perf_counter()
-print(json.dumps({"import_s": t1 - t0, "first_result_s": t2 - t0}))
+from sim_core.simulate import prepare, run
+from sim_core.integrator import advance
+mark("import sim_core")
+scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.01, "simulation.discard": 0.0})
+mark("scenario")
+prep = prepare(scenario)
+mark("prepare")
+try:   # numba's one-off runtime set-up, otherwise done inside the first call (internal API)
+    from numba.core.registry import cpu_target
+    cpu_target.target_context.refresh()
+    mark("numba runtime init")
+except Exception:
+    pass
+run(prep)
+mark("first run")
+import resource
+usage = resource.getrusage(resource.RUSAGE_SELF)
+cpu = usage.ru_utime + usage.ru_stime
+t = time.monotonic()
+run(prep)
+compute = time.monotonic() - t
+stats = advance.stats
+print(json.dumps({"marks": marks, "run_compute_s": compute, "cpu_s": cpu,
+                  "blas_threads": prep.info.get("blas_threads"),
+                  "cache_hits": sum(stats.cache_hits.values()), "cache_misses": sum(stats.cache_misses.values())}))
 """
+
 
 _MEMORY_CHILD = """
 import json, resource, time
@@ -80,6 +125,23 @@ def _child(code: str, env: dict) -> dict:
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT,
                           check=True)
     return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _start_child(env: dict) -> dict:
+    """One fresh process of ``_START_CHILD``: the time of each phase and the spawn-to-result total."""
+    t_spawn = time.monotonic()
+    out = _child(_START_CHILD, env)
+    phases, prev = [], t_spawn
+    for name, t in out["marks"]:
+        phases.append((name, t - prev))
+        prev = t
+    # the first run = cache load + dispatch of advance (or compilation, cold) + the run itself
+    _, first = phases[-1]
+    phases[-1:] = [("advance: load/compile + dispatch", max(first - out["run_compute_s"], 0.0)),
+                   ("run 0.01 s simulated", out["run_compute_s"])]
+    return {"phases": phases, "total_s": prev - t_spawn, "cpu_s": out["cpu_s"],
+            "blas_threads": out["blas_threads"],
+            "cache_hits": out["cache_hits"], "cache_misses": out["cache_misses"]}
 
 
 def _scenario(preset: str, **overrides):
@@ -99,13 +161,46 @@ def _verdict(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
 
-# ----------------------------------------------------------------------------- 1. compile time
-def bench_compile() -> dict:
+# ----------------------------------------------------------------------------- 1. start-up time
+def bench_start(n_cached: int = START_CACHED_RUNS) -> dict:
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        cold = _child(_COMPILE_CHILD, env)
-        cached = _child(_COMPILE_CHILD, env)
-    return {"cold": cold, "cached": cached}
+        cold = _start_child(env)
+        cached = [_start_child(env) for _ in range(n_cached)]
+    median = sorted(cached, key=lambda c: c["total_s"])[len(cached) // 2]
+    return {"cold": cold, "cached": cached, "median": median, "load_1min": load,
+            "bytecode_cache": not (sys.flags.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"))}
+
+
+def _phase_line(run: dict) -> str:
+    return ", ".join(f"{name} {dt:.3f}" for name, dt in run["phases"])
+
+
+def print_start(c: dict) -> str:
+    """Print the start-up breakdown; returns the verdict line."""
+    cold, med = c["cold"], c["median"]
+    print(f"[start] fresh process, spawn -> first result of a 0.01 s loose_rub run (teardown not counted); "
+          f"BLAS threads in prepare: {med['blas_threads']}; load average before: {c['load_1min']:.2f} on "
+          f"{os.cpu_count()} cores; Python bytecode cache: "
+          f"{'on' if c['bytecode_cache'] else 'off (PYTHONDONTWRITEBYTECODE: sim_core compiled at each start)'}",
+          flush=True)
+    for label, run in [("cold cache ", cold)] + [(f"cached #{k + 1}  ", r) for k, r in enumerate(c["cached"])]:
+        print(f"[start] {label}: {run['total_s']:.2f} s, cpu {run['cpu_s']:.2f} s ({_phase_line(run)}) | "
+              f"kernel cache {run['cache_hits']} hit / {run['cache_misses']} miss", flush=True)
+    imports = sum(dt for name, dt in med["phases"] if name.startswith("import"))
+    phase = dict(med["phases"])
+    numba_first = phase.get("numba runtime init", 0.0) + phase["advance: load/compile + dispatch"]
+    total = med["total_s"]
+    print(f"[start] cached median {total:.2f} s = start-up {phase['python start-up']:.2f} + imports {imports:.2f} "
+          f"+ scenario {phase['scenario']:.2f} + prepare {phase['prepare']:.2f} + numba init/cache load/dispatch "
+          f"{numba_first:.2f} + run {phase['run 0.01 s simulated']:.2f} s (cpu {med['cpu_s']:.2f} s; wall well "
+          f"above cpu = waiting for cores busy with other work, or for the disk); compile share of the cold start ~ "
+          f"{cold['total_s'] - total:.2f} s", flush=True)
+    hit = all(r["cache_misses"] == 0 and r["cache_hits"] > 0 for r in c["cached"])
+    return (f"{_verdict(total < START_TARGET_S and hit)} cached start (fresh process to first result, median of "
+            f"{len(c['cached'])}): {total:.2f} s = {total / START_TARGET_S:.2f} x the {START_TARGET_S:.0f} s target"
+            + ("" if hit else " (kernel cache MISSED: not a cached start)"))
 
 
 # ----------------------------------------------------------------------------- 2. RK4 speed
@@ -205,6 +300,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true",
                         help="shorter windows and 2-run ensembles (minutes less; verdicts less certain)")
+    parser.add_argument("--start-only", action="store_true", help="only the start-up time (part 1)")
     args = parser.parse_args(argv)
     q = args.quick
     cfg = {"rk4_duration": 0.4 if q else 1.0, "ivp_window": 0.005 if q else 0.02,
@@ -213,11 +309,11 @@ def main(argv=None) -> int:
     print(f"bench/simulate.py {'--quick ' if q else ''}config: {json.dumps(cfg)}", flush=True)
     verdicts = []
 
-    c = bench_compile()
-    print(f"[compile] cold cache: import {c['cold']['import_s']:.2f} s, import -> first result "
-          f"{c['cold']['first_result_s']:.2f} s | cached: import -> first result "
-          f"{c['cached']['first_result_s']:.2f} s | compile share ~ "
-          f"{c['cold']['first_result_s'] - c['cached']['first_result_s']:.2f} s", flush=True)
+    verdicts.append(print_start(bench_start()))
+    if args.start_only:
+        print()
+        print(verdicts[0])
+        return 0
 
     r = bench_rk4(cfg["rk4_duration"])
     print(f"[rk4] loose_rub 200/240 rad/s, {r['duration_s']} s simulated after warm-up: "

@@ -1,3 +1,3 @@
 """dualrotor: condition-monitoring simulator for two-spool rotor systems."""
 
-__version__ = "0.1.0"
+from sim_core import VERSION as __version__  # noqa: F401  (one release number)

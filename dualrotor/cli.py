@@ -81,27 +81,6 @@ def cmd_campbell(args: argparse.Namespace) -> int:
     return 0
 
 
-def summary(result) -> dict[str, Any]:
-    """Peak and RMS per channel, rub facts and run facts of a simulation result."""
-    from sim_core.result import channel_unit
-
-    channels = {}
-    for name, values in result.channels.items():
-        channels[name] = {"peak": float(np.max(np.abs(values))) if values.size else 0.0,
-                          "rms": float(np.sqrt(np.mean(values**2))) if values.size else 0.0,
-                          "unit": channel_unit(name)}
-    rub = {}
-    for rotor in ("rub_L", "rub_H"):
-        contacts = result.channels[f"{rotor}.contacts"]
-        rub[rotor] = {"peak_force_N": channels[f"{rotor}.force"]["peak"],
-                      "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0}
-    info = result.info
-    return {"scenario": result.scenario.get("name"), "channels": channels, "rub": rub,
-            "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
-            "method": info.get("method"), "transient": info.get("transient"),
-            "reduction": info.get("reduction")}
-
-
 def cmd_simulate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -118,11 +97,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.out:
         result.save_npz(args.out)
     if args.json:
-        out = summary(result)
+        out = result.summary()
         out["fingerprint"] = _fingerprint(result)
         _print_json(out)
     elif not args.out:
-        s = summary(result)
+        s = result.summary()
         for rotor, facts in s["rub"].items():
             print(f"{rotor}: peak force {facts['peak_force_N']:.3g} N, contact fraction "
                   f"{facts['contact_fraction']:.3f}")
@@ -146,6 +125,20 @@ def cmd_signature(args: argparse.Namespace) -> int:
         return 2
     _print_json(_fingerprint(result))
     return 0
+
+
+def cmd_serve(args: argparse.Namespace) -> int:
+    from .service import serve
+    from .settings import get_settings
+
+    return serve(get_settings(), args.host, args.port, not args.no_worker, args.concurrency)
+
+
+def cmd_worker(args: argparse.Namespace) -> int:
+    from .service import run_worker
+    from .settings import get_settings
+
+    return run_worker(get_settings(), args.concurrency, args.queues, args.loglevel)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -178,6 +171,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
 
+    p = sub.add_parser("serve", help="run the API, the dashboard and a worker (embedded default)")
+    p.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=int, default=8000, help="TCP port (default 8000)")
+    p.add_argument("--no-worker", action="store_true", help="API only; workers run elsewhere")
+    p.add_argument("--concurrency", type=int, default=None,
+                   help="worker processes (default DUALROTOR_CONCURRENCY, else the CPU count)")
+    p.set_defaults(func=cmd_serve)
+
+    p = sub.add_parser("worker", help="run Celery workers only (for more machines)")
+    p.add_argument("--concurrency", type=int, default=None,
+                   help="worker processes (default DUALROTOR_CONCURRENCY, else the CPU count)")
+    p.add_argument("--queues", default="interactive,batch", help="queues to consume, in priority order")
+    p.add_argument("--loglevel", default="INFO")
+    p.set_defaults(func=cmd_worker)
+
     p = sub.add_parser("signature", help="print the fingerprint of a saved result")
     p.add_argument("file", metavar="FILE.npz")
     p.set_defaults(func=cmd_signature)
@@ -187,15 +195,22 @@ def build_parser() -> argparse.ArgumentParser:
 def _check_positive(args: argparse.Namespace) -> None:
     from sim_core.scenario import ScenarioError
 
-    for name in ("n_modes", "n_speeds", "max_speed"):
+    for name in ("n_modes", "n_speeds", "max_speed", "concurrency"):
         value = getattr(args, name, None)
         if value is not None and value <= 0:
             raise ScenarioError([(f"--{name.replace('_', '-')}", "must be > 0")])
+    port = getattr(args, "port", None)
+    if port is not None and not 0 < port < 65536:
+        raise ScenarioError([("--port", "must be in 1..65535")])
 
 
 def main(argv: list[str] | None = None) -> int:
     from sim_core.scenario import ScenarioError
     from sim_core.simulate import SimulationDiverged
+
+    from .service import ServiceError
+    from .settings import SettingsError
+    from .store import StoreError
 
     args = build_parser().parse_args(argv)
     try:
@@ -208,6 +223,9 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationDiverged as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
+    except (SettingsError, ServiceError, StoreError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -47,6 +47,24 @@ class SimulationResult:
         return sorted({n.rsplit(".", 1)[0] for n in self.channels if n.endswith((".x", ".y"))
                        and not n.startswith("rub_")})
 
+    def summary(self) -> dict[str, Any]:
+        """Peak and RMS per channel (with unit), rub facts per rotor and the run facts."""
+        channels = {}
+        for name, values in self.channels.items():
+            channels[name] = {"peak": float(np.max(np.abs(values))) if values.size else 0.0,
+                              "rms": float(np.sqrt(np.mean(values**2))) if values.size else 0.0,
+                              "unit": channel_unit(name)}
+        rub = {}
+        for rotor in ("rub_L", "rub_H"):
+            contacts = self.channels[f"{rotor}.contacts"]
+            rub[rotor] = {"peak_force_N": channels[f"{rotor}.force"]["peak"],
+                          "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0}
+        info = self.info
+        return {"scenario": self.scenario.get("name"), "channels": channels, "rub": rub,
+                "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
+                "method": info.get("method"), "transient": info.get("transient"),
+                "reduction": info.get("reduction")}
+
     def to_npz_bytes(self) -> bytes:
         buf = io.BytesIO()
         np.savez_compressed(buf, t=self.t, **self.channels,

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
+from .blas import single_threaded
 from .integrator import STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, RUB_N, advance
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import DISC_STATIONS, SUPPORT_BEARINGS, RotorModel, build_model
@@ -89,6 +90,18 @@ def _rub_linear_stiffness(model: RotorModel, n: int) -> np.ndarray:
 
 
 def prepare(scenario: Scenario) -> PreparedRun:
+    """Model, reduction, linear part, step, force elements and initial state of a run.
+
+    The dense algebra runs with BLAS/LAPACK on one thread (:mod:`sim_core.blas`): the
+    matrices are small, and the default thread pools cost more than they give.
+    """
+    with single_threaded():
+        prep = _prepare(scenario)
+    prep.info["blas_threads"] = 1
+    return prep
+
+
+def _prepare(scenario: Scenario) -> PreparedRun:
     model = build_model(scenario)
     s = model.structure
     sim = scenario.simulation
@@ -275,3 +288,14 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
 
 def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:
     return run(prepare(scenario), progress)
+
+
+def warm_up() -> float:
+    """Compile (or load from the cache) every kernel a run uses, with a very short run of
+    the preset that switches every force element on; returns the seconds it took."""
+    from .presets import build_scenario
+
+    t0 = time.perf_counter()
+    simulate(build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.002,
+                                                           "simulation.discard": 0.0}))
+    return time.perf_counter() - t0

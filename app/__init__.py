@@ -1,0 +1,1 @@
+"""FastAPI application: validates requests, stores and serves results, serves the dashboard."""

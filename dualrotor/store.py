@@ -1,0 +1,399 @@
+"""The durable store: studies, sweeps, jobs and results (SQLAlchemy 2, SQLite or PostgreSQL).
+
+The store, not the broker, is the record of every job: its scenario, hash, status, progress,
+timings, worker and error.  Result arrays live here (compressed NPZ) and never travel through
+Celery; tasks pass job ids.  A job is unique per scenario hash (canonical scenario JSON plus
+code version), so the same scenario is computed once however often it is asked for.
+
+Job life: ``queued`` -> ``running`` -> ``succeeded`` | ``failed``.  A worker *claims* a job
+with one conditional UPDATE; a running job whose heartbeat is older than ``stale_after`` (its
+worker died) or whose message comes back with the same task id (Celery redelivered it) can
+be claimed again, so kill -9 of a worker re-runs its job and nothing runs twice at once.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from sqlalchemy import (JSON, Float, ForeignKey, Integer, LargeBinary, String, Text, create_engine, event,
+                        func, select, update)
+from sqlalchemy.engine import Engine
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+
+SCHEMA_VERSION = 1
+
+QUEUED, RUNNING, SUCCEEDED, FAILED = "queued", "running", "succeeded", "failed"
+FINAL = (SUCCEEDED, FAILED)
+STATUSES = (QUEUED, RUNNING, SUCCEEDED, FAILED)
+#: a job whose worker was lost this many times is failed instead of re-run (e.g. it kills
+#: its worker by running out of memory)
+MAX_ATTEMPTS = 4
+
+
+def now() -> dt.datetime:
+    return dt.datetime.now(dt.timezone.utc).replace(tzinfo=None)
+
+
+def new_id() -> str:
+    return uuid.uuid4().hex
+
+
+class Base(DeclarativeBase):
+    type_annotation_map = {dict[str, Any]: JSON, list[Any]: JSON}
+
+
+class Meta(Base):
+    __tablename__ = "dualrotor_meta"
+    key: Mapped[str] = mapped_column(String(64), primary_key=True)
+    value: Mapped[str] = mapped_column(String(200))
+
+
+class Study(Base):
+    __tablename__ = "studies"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    name: Mapped[str] = mapped_column(String(200))
+    spec: Mapped[dict[str, Any]]                       # the submitted items, as validated
+    n_items: Mapped[int] = mapped_column(Integer)
+    expanded: Mapped[bool] = mapped_column(default=False)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
+
+
+class Sweep(Base):
+    __tablename__ = "sweeps"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    name: Mapped[str] = mapped_column(String(200))
+    study_id: Mapped[str | None] = mapped_column(ForeignKey("studies.id"), index=True)
+    base: Mapped[dict[str, Any]]                       # validated base scenario (JSON form)
+    axes: Mapped[list[Any]]                            # [{"path": ..., "values": [...]}, ...]
+    n_points: Mapped[int] = mapped_column(Integer)
+    queue: Mapped[str] = mapped_column(String(32))
+    expanded: Mapped[bool] = mapped_column(default=False)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
+
+
+class Job(Base):
+    __tablename__ = "jobs"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    scenario_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    name: Mapped[str] = mapped_column(String(200))
+    scenario: Mapped[dict[str, Any]]
+    status: Mapped[str] = mapped_column(String(16), default=QUEUED, index=True)
+    progress: Mapped[float] = mapped_column(Float, default=0.0)
+    queue: Mapped[str] = mapped_column(String(32))
+    task_id: Mapped[str | None] = mapped_column(String(64))
+    worker: Mapped[str | None] = mapped_column(String(200))
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
+    queued_at: Mapped[dt.datetime] = mapped_column(default=now)
+    started_at: Mapped[dt.datetime | None]
+    heartbeat_at: Mapped[dt.datetime | None]
+    finished_at: Mapped[dt.datetime | None]
+    duration_s: Mapped[float | None] = mapped_column(Float)        # wall time of the simulation
+
+
+class Result(Base):
+    __tablename__ = "results"
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), primary_key=True)
+    npz: Mapped[bytes] = mapped_column(LargeBinary)
+    fingerprint: Mapped[dict[str, Any]]
+    summary: Mapped[dict[str, Any]]
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now)
+
+
+class SweepPoint(Base):
+    __tablename__ = "sweep_points"
+    sweep_id: Mapped[str] = mapped_column(ForeignKey("sweeps.id"), primary_key=True)
+    index: Mapped[int] = mapped_column(Integer, primary_key=True)
+    values: Mapped[list[Any]]                          # the axis values of this point
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), index=True)
+
+
+class StudyJob(Base):
+    __tablename__ = "study_jobs"
+    study_id: Mapped[str] = mapped_column(ForeignKey("studies.id"), primary_key=True)
+    index: Mapped[int] = mapped_column(Integer, primary_key=True)
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), index=True)
+
+
+class StoreError(RuntimeError):
+    """The store cannot be used (one line for the user)."""
+
+
+def _sqlite_pragmas(dbapi_connection, _record) -> None:
+    # WAL lets the API read while a worker writes; the busy timeout waits out short locks
+    cur = dbapi_connection.cursor()
+    cur.execute("PRAGMA journal_mode=WAL")
+    cur.execute("PRAGMA busy_timeout=30000")
+    cur.execute("PRAGMA foreign_keys=ON")
+    cur.close()
+
+
+class Store:
+    """Engine and sessions of one process (re-created after fork: see :func:`get_store`)."""
+
+    def __init__(self, url: str):
+        self.url = url
+        kwargs: dict[str, Any] = {"pool_pre_ping": True}
+        if url.startswith("sqlite"):
+            kwargs["connect_args"] = {"timeout": 30, "check_same_thread": False}
+        self.engine: Engine = create_engine(url, **kwargs)
+        if url.startswith("sqlite"):
+            event.listen(self.engine, "connect", _sqlite_pragmas)
+        self.sessions = sessionmaker(self.engine, expire_on_commit=False)
+
+    def create_schema(self) -> None:
+        """Create missing tables and record the schema version; refuse a newer schema."""
+        Base.metadata.create_all(self.engine)
+        with self.session() as s:
+            row = s.get(Meta, "schema_version")
+            if row is None:
+                s.add(Meta(key="schema_version", value=str(SCHEMA_VERSION)))
+            elif int(row.value) > SCHEMA_VERSION:
+                raise StoreError(f"the database holds schema version {row.value}, newer than this "
+                                 f"dualrotor ({SCHEMA_VERSION}); upgrade dualrotor")
+
+    @contextmanager
+    def session(self) -> Iterator[Session]:
+        with self.sessions() as s:
+            with s.begin():
+                yield s
+
+    # ---------------------------------------------------------------- jobs
+    def get_or_create_job(self, scenario: dict[str, Any], scenario_hash: str, queue: str) -> tuple[Job, bool]:
+        """The job of this scenario hash, created ``queued`` if new; (job, created)."""
+        with self.session() as s:
+            job = s.scalar(select(Job).where(Job.scenario_hash == scenario_hash))
+            if job is not None:
+                return job, False
+        try:
+            with self.session() as s:
+                job = Job(id=new_id(), scenario_hash=scenario_hash, name=str(scenario.get("name", "")),
+                          scenario=scenario, status=QUEUED, queue=queue, task_id=new_id())
+                s.add(job)
+            return job, True
+        except IntegrityError:          # another request created it in between
+            with self.session() as s:
+                return s.scalars(select(Job).where(Job.scenario_hash == scenario_hash)).one(), False
+
+    def get_job(self, job_id: str) -> Job | None:
+        with self.session() as s:
+            return s.get(Job, job_id)
+
+    def requeue(self, job_id: str, queue: str | None = None) -> str:
+        """Give a queued or stale job a fresh task id before it is sent again; returns the id."""
+        task_id = new_id()
+        values: dict[str, Any] = {"task_id": task_id, "status": QUEUED, "queued_at": now()}
+        if queue is not None:
+            values["queue"] = queue
+        with self.session() as s:
+            s.execute(update(Job).where(Job.id == job_id, Job.status.in_((QUEUED, RUNNING))).values(**values))
+        return task_id
+
+    def claim(self, job_id: str, task_id: str, worker: str, stale_after: float) -> Job | None:
+        """Mark the job running for this delivery, if nobody else is running it."""
+        t = now()
+        stale = t - dt.timedelta(seconds=stale_after)
+        with self.session() as s:
+            res = s.execute(
+                update(Job)
+                .where(Job.id == job_id,
+                       (Job.status == QUEUED)
+                       | ((Job.status == RUNNING) & ((Job.heartbeat_at < stale) | (Job.task_id == task_id))))
+                .values(status=RUNNING, task_id=task_id, worker=worker, attempts=Job.attempts + 1,
+                        started_at=t, heartbeat_at=t, progress=0.0, error=None))
+            if res.rowcount != 1:
+                return None
+            return s.get(Job, job_id)
+
+    def heartbeat(self, job_id: str, task_id: str, progress: float) -> bool:
+        """Record progress; False when the job is no longer this delivery's."""
+        with self.session() as s:
+            res = s.execute(update(Job).where(Job.id == job_id, Job.task_id == task_id, Job.status == RUNNING)
+                            .values(progress=progress, heartbeat_at=now()))
+            return res.rowcount == 1
+
+    def fail(self, job_id: str, task_id: str | None, error: str) -> None:
+        cond = [Job.id == job_id, Job.status.in_((QUEUED, RUNNING))]
+        if task_id is not None:
+            cond.append(Job.task_id == task_id)
+        with self.session() as s:
+            s.execute(update(Job).where(*cond).values(status=FAILED, error=error[:20000], finished_at=now()))
+
+    def finish(self, job_id: str, task_id: str, npz: bytes, fingerprint: dict[str, Any],
+               summary: dict[str, Any], duration_s: float) -> bool:
+        """Store the result once and mark the job succeeded; False if it was already stored."""
+        try:
+            with self.session() as s:
+                s.add(Result(job_id=job_id, npz=npz, fingerprint=fingerprint, summary=summary,
+                             size_bytes=len(npz)))
+                s.flush()
+                s.execute(update(Job).where(Job.id == job_id)
+                          .values(status=SUCCEEDED, progress=1.0, finished_at=now(), duration_s=duration_s,
+                                  error=None))
+            return True
+        except IntegrityError:
+            with self.session() as s:
+                s.execute(update(Job).where(Job.id == job_id, Job.status != SUCCEEDED)
+                          .values(status=SUCCEEDED, progress=1.0, finished_at=now()))
+            return False
+
+    def stale_jobs(self, stale_after: float, include_running: bool = False) -> list[Job]:
+        """Running jobs whose heartbeat stopped (or all running ones) and all queued jobs."""
+        stale = now() - dt.timedelta(seconds=stale_after)
+        running = (Job.status == RUNNING) if include_running else \
+            ((Job.status == RUNNING) & ((Job.heartbeat_at < stale) | Job.heartbeat_at.is_(None)))
+        with self.session() as s:
+            return list(s.scalars(select(Job).where((Job.status == QUEUED) | running)))
+
+    def stale_running(self, stale_after: float) -> list[Job]:
+        stale = now() - dt.timedelta(seconds=stale_after)
+        with self.session() as s:
+            return list(s.scalars(select(Job).where(Job.status == RUNNING, Job.heartbeat_at < stale)))
+
+    def list_jobs(self, status: str | None = None, limit: int = 50, offset: int = 0) -> tuple[list[Job], int]:
+        cond = [] if status is None else [Job.status == status]
+        with self.session() as s:
+            total = s.scalar(select(func.count()).select_from(Job).where(*cond)) or 0
+            rows = s.scalars(select(Job).where(*cond).order_by(Job.created_at.desc(), Job.id)
+                             .limit(limit).offset(offset))
+            return list(rows), int(total)
+
+    def get_result(self, job_id: str, with_arrays: bool = True) -> Result | None:
+        with self.session() as s:
+            if with_arrays:
+                return s.get(Result, job_id)
+            row = s.execute(select(Result.job_id, Result.fingerprint, Result.summary, Result.size_bytes,
+                                   Result.created_at).where(Result.job_id == job_id)).first()
+            if row is None:
+                return None
+            return Result(job_id=row.job_id, npz=b"", fingerprint=row.fingerprint, summary=row.summary,
+                          size_bytes=row.size_bytes, created_at=row.created_at)
+
+    def fingerprints(self, job_ids: list[str]) -> dict[str, dict[str, Any]]:
+        with self.session() as s:
+            rows = s.execute(select(Result.job_id, Result.fingerprint).where(Result.job_id.in_(job_ids)))
+            return {r.job_id: r.fingerprint for r in rows}
+
+    # ---------------------------------------------------------------- sweeps and studies
+    def add_sweep(self, name: str, base: dict[str, Any], axes: list[dict[str, Any]], queue: str,
+                  study_id: str | None = None) -> Sweep:
+        n = 1
+        for axis in axes:
+            n *= len(axis["values"])
+        with self.session() as s:
+            sweep = Sweep(id=new_id(), name=name, base=base, axes=axes, n_points=n, queue=queue,
+                          study_id=study_id)
+            s.add(sweep)
+        return sweep
+
+    def get_sweep(self, sweep_id: str) -> Sweep | None:
+        with self.session() as s:
+            return s.get(Sweep, sweep_id)
+
+    def add_sweep_points(self, sweep_id: str, points: list[tuple[int, list[Any], str]]) -> None:
+        """Record (index, axis values, job id) points not yet recorded, and mark the sweep expanded."""
+        with self.session() as s:
+            known = set(s.scalars(select(SweepPoint.index).where(SweepPoint.sweep_id == sweep_id)))
+            s.add_all(SweepPoint(sweep_id=sweep_id, index=i, values=v, job_id=j)
+                      for i, v, j in points if i not in known)
+            s.execute(update(Sweep).where(Sweep.id == sweep_id).values(expanded=True))
+
+    def sweep_points(self, sweep_id: str) -> list[tuple[SweepPoint, Job]]:
+        with self.session() as s:
+            rows = s.execute(select(SweepPoint, Job).join(Job, Job.id == SweepPoint.job_id)
+                             .where(SweepPoint.sweep_id == sweep_id).order_by(SweepPoint.index))
+            return [(p, j) for p, j in rows]
+
+    def set_error(self, model: type[Sweep] | type[Study], row_id: str, error: str) -> None:
+        with self.session() as s:
+            s.execute(update(model).where(model.id == row_id).values(error=error[:20000], expanded=True))
+
+    def unexpanded(self, model: type[Sweep] | type[Study]) -> list[Any]:
+        with self.session() as s:
+            return list(s.scalars(select(model).where(model.expanded.is_(False))))
+
+    def list_sweeps(self, limit: int = 50, offset: int = 0, study_id: str | None = None) -> tuple[list[Sweep], int]:
+        cond = [] if study_id is None else [Sweep.study_id == study_id]
+        with self.session() as s:
+            total = s.scalar(select(func.count()).select_from(Sweep).where(*cond)) or 0
+            rows = s.scalars(select(Sweep).where(*cond).order_by(Sweep.created_at.desc(), Sweep.id)
+                             .limit(limit).offset(offset))
+            return list(rows), int(total)
+
+    def add_study(self, name: str, spec: dict[str, Any], n_items: int) -> Study:
+        with self.session() as s:
+            study = Study(id=new_id(), name=name, spec=spec, n_items=n_items)
+            s.add(study)
+        return study
+
+    def get_study(self, study_id: str) -> Study | None:
+        with self.session() as s:
+            return s.get(Study, study_id)
+
+    def add_study_jobs(self, study_id: str, items: list[tuple[int, str]]) -> None:
+        with self.session() as s:
+            known = set(s.scalars(select(StudyJob.index).where(StudyJob.study_id == study_id)))
+            s.add_all(StudyJob(study_id=study_id, index=i, job_id=j) for i, j in items if i not in known)
+
+    def mark_study_expanded(self, study_id: str) -> None:
+        with self.session() as s:
+            s.execute(update(Study).where(Study.id == study_id).values(expanded=True))
+
+    def study_jobs(self, study_id: str) -> list[Job]:
+        """Every job of a study: its simulations and its sweeps' points (a job once)."""
+        with self.session() as s:
+            direct = select(StudyJob.job_id).where(StudyJob.study_id == study_id)
+            swept = (select(SweepPoint.job_id).join(Sweep, Sweep.id == SweepPoint.sweep_id)
+                     .where(Sweep.study_id == study_id))
+            return list(s.scalars(select(Job).where(Job.id.in_(direct.union(swept)))))
+
+    def list_studies(self, limit: int = 50, offset: int = 0) -> tuple[list[Study], int]:
+        with self.session() as s:
+            total = s.scalar(select(func.count()).select_from(Study)) or 0
+            rows = s.scalars(select(Study).order_by(Study.created_at.desc(), Study.id).limit(limit).offset(offset))
+            return list(rows), int(total)
+
+    def counts(self) -> dict[str, int]:
+        with self.session() as s:
+            rows = s.execute(select(Job.status, func.count()).group_by(Job.status))
+            return {status: int(n) for status, n in rows}
+
+
+def status_counts(jobs: list[Job]) -> dict[str, int]:
+    out = dict.fromkeys(STATUSES, 0)
+    for j in jobs:
+        out[j.status] += 1
+    return out
+
+
+_stores: dict[tuple[int, str], Store] = {}
+
+
+def get_store(url: str | None = None) -> Store:
+    """This process's store for ``url`` (default: the settings' store URL).
+
+    Keyed by process id: a forked worker child opens its own connections instead of
+    sharing the parent's sockets.
+    """
+    if url is None:
+        from .settings import get_settings
+
+        settings = get_settings()
+        url = settings.store_url
+        if url.startswith("sqlite:///"):
+            os.makedirs(settings.data_dir, exist_ok=True)
+    key = (os.getpid(), url)
+    store = _stores.get(key)
+    if store is None:
+        store = _stores[key] = Store(url)
+    return store

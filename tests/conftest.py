@@ -1,0 +1,33 @@
+"""Shared fixtures: each test deployment is real (embedded SQLite broker and store, or the
+machine's Redis and a fresh PostgreSQL database)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+import pytest
+
+# in-process code that reads the settings (the API under TestClient) gets a data directory
+# of its own, never the user's
+os.environ.setdefault("DUALROTOR_DATA_DIR", tempfile.mkdtemp(prefix="dualrotor-tests-"))
+
+from services import drop_postgres_database, embedded_env, redis_postgres_env  # noqa: E402
+
+
+@pytest.fixture(params=["embedded", "redis+postgres"])
+def service_env(request, tmp_path):
+    """Both deployments the service supports."""
+    if request.param == "embedded":
+        yield embedded_env(tmp_path)
+        return
+    senv, db_name = redis_postgres_env(tmp_path)
+    yield senv
+    drop_postgres_database(db_name)
+
+
+@pytest.fixture
+def redis_postgres(tmp_path):
+    senv, db_name = redis_postgres_env(tmp_path)
+    yield senv
+    drop_postgres_database(db_name)

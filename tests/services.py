@@ -1,0 +1,205 @@
+"""Real service processes for tests: Celery workers, the API server, fresh Redis databases
+and fresh PostgreSQL databases.  Nothing is mocked: tests talk to these over real sockets.
+
+Redis and PostgreSQL are the machine's (127.0.0.1:6379 and 127.0.0.1:5432, trust auth,
+database ``test``); ``.ci/run`` starts them when they are not answering.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+import uuid
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import httpx
+
+ROOT = Path(__file__).resolve().parent.parent
+REDIS_HOST, REDIS_PORT = "127.0.0.1", 6379
+POSTGRES_ADMIN_DSN = "host=127.0.0.1 port=5432 user=postgres dbname=test"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_until(predicate, timeout: float, interval: float = 0.2, what: str = "condition"):
+    """Poll until ``predicate()`` returns a truthy value; return it, or fail with ``what``."""
+    end = time.monotonic() + timeout
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > end:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(interval)
+
+
+# ------------------------------------------------------------------------- databases
+_redis_db_counter = [1]
+
+
+def fresh_redis_url() -> str:
+    """A Redis URL on a database number of its own, emptied first (dbs 1..15 rotate)."""
+    import redis
+
+    n = _redis_db_counter[0]
+    _redis_db_counter[0] = n % 15 + 1
+    client = redis.Redis(host=REDIS_HOST, port=REDIS_PORT, db=n)
+    client.flushdb()
+    client.close()
+    return f"redis://{REDIS_HOST}:{REDIS_PORT}/{n}"
+
+
+def create_postgres_database() -> tuple[str, str]:
+    """(SQLAlchemy URL, database name) of a new empty PostgreSQL database."""
+    import psycopg2
+
+    name = f"dualrotor_test_{uuid.uuid4().hex[:12]}"
+    conn = psycopg2.connect(POSTGRES_ADMIN_DSN)
+    conn.autocommit = True
+    with conn.cursor() as cur:
+        cur.execute(f'CREATE DATABASE "{name}"')
+    conn.close()
+    return f"postgresql+psycopg2://postgres@127.0.0.1:5432/{name}", name
+
+
+def drop_postgres_database(name: str) -> None:
+    import psycopg2
+
+    conn = psycopg2.connect(POSTGRES_ADMIN_DSN)
+    conn.autocommit = True
+    with conn.cursor() as cur:
+        cur.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+    conn.close()
+
+
+# ------------------------------------------------------------------------- environments
+@dataclass
+class ServiceEnv:
+    """The environment of one test deployment (embedded, or Redis + PostgreSQL)."""
+
+    kind: str
+    data_dir: Path
+    variables: dict[str, str] = field(default_factory=dict)
+
+    def env(self, **extra: str) -> dict[str, str]:
+        env = {k: v for k, v in os.environ.items()
+               if k not in ("REDIS_URL", "DATABASE_URL") and not k.startswith("DUALROTOR_")}
+        env.update(self.variables)
+        env["DUALROTOR_DATA_DIR"] = str(self.data_dir)
+        env["PYTHONPATH"] = str(ROOT)
+        env.update(extra)
+        return env
+
+
+def embedded_env(tmp: Path) -> ServiceEnv:
+    return ServiceEnv("embedded", tmp / "data")
+
+
+def redis_postgres_env(tmp: Path) -> tuple[ServiceEnv, str]:
+    """(environment, PostgreSQL database name to drop afterwards)."""
+    url, name = create_postgres_database()
+    return ServiceEnv("redis+postgres", tmp / "data",
+                      {"REDIS_URL": fresh_redis_url(), "DATABASE_URL": url}), name
+
+
+# ------------------------------------------------------------------------- processes
+class Process:
+    """A child process in its own process group, logging to a file."""
+
+    def __init__(self, cmd: list[str], env: dict[str, str], log_path: Path):
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        self.log_path = log_path
+        self._log = open(log_path, "ab")
+        self.proc = subprocess.Popen(cmd, env=env, cwd=ROOT, stdout=self._log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def log(self) -> str:
+        return self.log_path.read_text(errors="replace")
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def signal_group(self, sig: int) -> None:
+        try:
+            os.killpg(self.proc.pid, sig)
+        except ProcessLookupError:
+            pass
+
+    def kill9(self) -> None:
+        """SIGKILL the whole process group (main process and pool children), no cleanup."""
+        self.signal_group(signal.SIGKILL)
+        self.proc.wait(10)
+
+    def stop(self, timeout: float = 15.0) -> None:
+        if self.alive():
+            self.signal_group(signal.SIGTERM)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.kill9()
+        self._log.close()
+
+
+class Worker(Process):
+    def __init__(self, senv: ServiceEnv, name: str, concurrency: int = 1, queues: str = "interactive,batch",
+                 **extra_env: str):
+        cmd = [sys.executable, "-m", "celery", "-A", "worker.celery_app", "worker", "-Q", queues,
+               "-c", str(concurrency), "-n", f"{name}@%h", "--loglevel", "INFO",
+               "--without-gossip", "--without-mingle"]
+        super().__init__(cmd, senv.env(**extra_env), senv.data_dir.parent / f"worker-{name}.log")
+
+    def wait_ready(self, timeout: float = 120.0) -> "Worker":
+        wait_until(lambda: " ready." in self.log() or not self.alive(), timeout, what="worker ready")
+        assert self.alive(), f"worker exited:\n{self.log()[-3000:]}"
+        return self
+
+
+class ApiServer(Process):
+    """``dualrotor serve --no-worker`` on a free port; ``url`` is its base URL."""
+
+    def __init__(self, senv: ServiceEnv, port: int | None = None, with_worker: bool = False,
+                 **extra_env: str):
+        self.port = port or free_port()
+        self.url = f"http://127.0.0.1:{self.port}"
+        cmd = [sys.executable, "-m", "dualrotor.cli", "serve", "--port", str(self.port)]
+        if not with_worker:
+            cmd.append("--no-worker")
+        else:
+            cmd += ["--concurrency", "1"]
+        super().__init__(cmd, senv.env(**extra_env), senv.data_dir.parent / f"api-{self.port}.log")
+
+    def wait_ready(self, timeout: float = 60.0) -> "ApiServer":
+        def up():
+            if not self.alive():
+                return True
+            try:
+                return httpx.get(f"{self.url}/api/v1/health", timeout=2).status_code == 200
+            except httpx.HTTPError:
+                return False
+
+        wait_until(up, timeout, what="API health")
+        assert self.alive(), f"API exited:\n{self.log()[-3000:]}"
+        return self
+
+    def stop(self, timeout: float = 30.0) -> None:
+        # SIGINT is Ctrl-C: uvicorn shuts down, then serve stops its worker
+        if self.alive():
+            self.signal_group(signal.SIGINT)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.kill9()
+        self._log.close()

@@ -1,0 +1,1 @@
+"""Celery tasks that run simulations, sweeps and studies on ``sim_core``."""

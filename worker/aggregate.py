@@ -1,0 +1,139 @@
+"""A sweep's (or study's) state and aggregates, computed from the points finished so far.
+
+Nothing here waits: an aggregate of a running sweep holds the finished points and leaves the
+others ``None``, so a client can draw the impact-force curve while the sweep runs.  The
+physics of each aggregate is in :mod:`sim_core.signatures`; this module only gathers points.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+from dualrotor.store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
+from sim_core.result import SimulationResult
+from sim_core.signatures import ROTORS, STATIONS, impact_vs_axis, max_displacement, waterfall
+
+
+def _progress(jobs: list[Job], n_expected: int) -> float:
+    if n_expected == 0:
+        return 1.0
+    return float(sum(1.0 if j.status in FINAL else j.progress for j in jobs) / n_expected)
+
+
+def combined_status(counts: dict[str, int], n_expected: int, expanded: bool) -> str:
+    """queued until a point runs; running until every point is final; then succeeded, or
+    failed when any point failed (the finished points stay readable)."""
+    final = counts.get(SUCCEEDED, 0) + counts.get("failed", 0)
+    if expanded and final >= n_expected:
+        return "failed" if counts.get("failed", 0) else SUCCEEDED
+    if counts.get(RUNNING, 0) or final:
+        return RUNNING
+    return QUEUED
+
+
+def sweep_state(store: Store, sweep: Sweep) -> dict[str, Any]:
+    points = store.sweep_points(sweep.id)
+    jobs = [j for _, j in points]
+    counts = status_counts(jobs)
+    status = "failed" if sweep.error else combined_status(counts, sweep.n_points, sweep.expanded)
+    return {
+        "id": sweep.id, "name": sweep.name, "status": status, "error": sweep.error,
+        "created_at": sweep.created_at, "study_id": sweep.study_id, "queue": sweep.queue,
+        "axes": sweep.axes, "n_points": sweep.n_points, "counts": counts,
+        "progress": _progress(jobs, sweep.n_points),
+        "points": [{"index": p.index, "values": p.values, "job_id": j.id, "status": j.status,
+                    "progress": j.progress, "error": j.error} for p, j in points],
+    }
+
+
+def _finished(store: Store, sweep: Sweep) -> tuple[list[Any], list[str]]:
+    points = [(p, j) for p, j in store.sweep_points(sweep.id) if j.status == SUCCEEDED]
+    return [p for p, _ in points], [j.id for _, j in points]
+
+
+def _jsonable(array: np.ndarray) -> list[Any]:
+    return [None if isinstance(v, float) and not math.isfinite(v) else v for v in array.tolist()]
+
+
+def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
+    """Peak rub force, contact fraction and rub class per rotor at every finished point;
+    on a 2-axis sweep also as (axis1 x axis2) grids with ``None`` where a point is not done."""
+    points, job_ids = _finished(store, sweep)
+    fps = store.fingerprints(job_ids)
+    items = [fps[j] for j in job_ids]
+    curve = impact_vs_axis(items, np.arange(len(items), dtype=float))
+    out: dict[str, Any] = {
+        "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(items),
+        "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],
+        "peak_force_N": {r: _jsonable(curve.peak_force[r]) for r in ROTORS},
+        "contact_fraction": {r: _jsonable(curve.contact_fraction[r]) for r in ROTORS},
+        "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
+    }
+    if len(sweep.axes) == 2:
+        n2 = len(sweep.axes[1]["values"])
+        shape = (len(sweep.axes[0]["values"]), n2)
+        grids: dict[str, Any] = {}
+        for key, source in (("peak_force_N", curve.peak_force), ("contact_fraction", curve.contact_fraction),
+                            ("rub_class", curve.rub_class)):
+            grids[key] = {}
+            for r in ROTORS:
+                grid: list[list[Any]] = [[None] * shape[1] for _ in range(shape[0])]
+                for k, p in enumerate(points):
+                    v = source[r][k]
+                    grid[p.index // n2][p.index % n2] = v if isinstance(v, str) else float(v)
+                grids[key][r] = grid
+        out["grid"] = grids
+    return out
+
+
+def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[str, Any]:
+    """Max |x| (or |y|) of each station at every finished point [m]."""
+    points, job_ids = _finished(store, sweep)
+    fps = store.fingerprints(job_ids)
+    md = max_displacement([fps[j] for j in job_ids], np.arange(len(job_ids), dtype=float), STATIONS, direction)
+    return {"axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids), "direction": direction,
+            "unit": "m", "points": [{"index": p.index, "values": p.values, "job_id": j}
+                                    for p, j in zip(points, job_ids)],
+            "values": {s: _jsonable(v) for s, v in md.values.items()}}
+
+
+def load_channel(store: Store, job_id: str, channel: str) -> SimulationResult:
+    """The result of a job with only ``t`` and one channel decompressed (waterfall rows)."""
+    row = store.get_result(job_id)
+    with np.load(io.BytesIO(row.npz), allow_pickle=False) as data:
+        if channel not in data.files:
+            raise KeyError(channel)
+        return SimulationResult(t=data["t"], channels={channel: data[channel]},
+                                scenario=json.loads(str(data["scenario"])))
+
+
+def sweep_waterfall(store: Store, sweep: Sweep, channel: str, max_frequency_hz: float) -> dict[str, Any]:
+    """Amplitude spectra of ``channel`` at every finished point on one frequency grid."""
+    points, job_ids = _finished(store, sweep)
+    if not job_ids:
+        return {"channel": channel, "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": 0,
+                "points": [], "frequency_hz": [], "amplitude": [], "unit": "m"}
+    results = [load_channel(store, j, channel) for j in job_ids]
+    wf = waterfall(results, np.arange(len(results), dtype=float), channel, max_frequency_hz)
+    return {"channel": channel, "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids),
+            "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],
+            "frequency_hz": wf.frequency_hz.tolist(), "amplitude": wf.amplitude.tolist(), "unit": "m",
+            "window": wf.window}
+
+
+def study_state(store: Store, study) -> dict[str, Any]:
+    jobs = store.study_jobs(study.id)
+    counts = status_counts(jobs)
+    n_jobs = max(len(jobs), 1) if study.expanded else study.n_items
+    status = "failed" if study.error else combined_status(counts, len(jobs) if study.expanded else study.n_items,
+                                                          study.expanded)
+    sweeps, _ = store.list_sweeps(limit=10_000, study_id=study.id)
+    return {"id": study.id, "name": study.name, "status": status, "error": study.error,
+            "created_at": study.created_at, "n_items": study.n_items, "n_jobs": len(jobs), "counts": counts,
+            "progress": _progress(jobs, n_jobs), "sweeps": [s.id for s in sweeps],
+            "jobs": [j.id for j in jobs]}

@@ -1,0 +1,179 @@
+"""Submitting work: the one path from a validated scenario, sweep or study to store rows and
+queued tasks, shared by the API, the CLI and the tasks themselves.
+
+Every function here records the job in the store *before* its message is sent, so a lost
+message is recovered from the store (:func:`recover`), and sends a message only for a job
+that is not already computed or being computed (the scenario hash decides).
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from typing import Any
+
+from dualrotor.settings import Settings
+from dualrotor.store import QUEUED, RUNNING, Job, Store, Study, Sweep
+from sim_core import code_version
+from sim_core.scenario import Scenario, ScenarioError, apply_overrides, parse_scenario
+
+from . import celery_app
+from .celery_app import BATCH, INTERACTIVE
+
+log = logging.getLogger(__name__)
+
+
+def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario") -> list[tuple[str, str]]:
+    """Service limits on one scenario, each error naming the limit's setting."""
+    sim = scenario.simulation
+    errors = []
+    if sim.duration > settings.max_duration:
+        errors.append((f"{prefix}.simulation.duration",
+                       f"must be <= {settings.max_duration} s (limit DUALROTOR_MAX_DURATION)"))
+    samples = (sim.duration - sim.discard) * sim.sample_rate
+    if samples > settings.max_samples:
+        errors.append((f"{prefix}.simulation.sample_rate",
+                       f"keeps {samples:.0f} samples per channel; must be <= {settings.max_samples} "
+                       f"(limit DUALROTOR_MAX_SAMPLES; lower sample_rate or duration - discard)"))
+    return errors
+
+
+def check_limits(scenario: Scenario, settings: Settings, prefix: str = "scenario") -> None:
+    errors = limit_errors(scenario, settings, prefix)
+    if errors:
+        raise ScenarioError(errors)
+
+
+def _send(name: str, arg: str, queue: str, task_id: str | None = None) -> None:
+    """Queue a task by name (the API never imports the numerics)."""
+    celery_app.app.send_task(f"dualrotor.{name}", args=(arg,), queue=queue, task_id=task_id)
+
+
+def submit_simulation(store: Store, scenario: Scenario, queue: str = INTERACTIVE) -> tuple[Job, bool]:
+    """The job computing ``scenario``: an existing one (any status) or a new queued one.
+
+    A job still waiting on the batch queue is sent again on the interactive queue when
+    someone asks for it interactively (the first delivery to arrive runs it).
+    """
+    job, created = store.get_or_create_job(scenario.model_dump(mode="json"),
+                                           scenario.content_hash(code_version()), queue)
+    if created:
+        _send("simulate", job.id, queue, job.task_id)
+    elif job.status == QUEUED and queue == INTERACTIVE and job.queue == BATCH:
+        _send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
+    return job, created
+
+
+# ------------------------------------------------------------------------------ sweeps
+def sweep_size(axes: list[dict[str, Any]]) -> int:
+    n = 1
+    for axis in axes:
+        n *= len(axis["values"])
+    return n
+
+
+def sweep_scenarios(base: dict[str, Any], axes: list[dict[str, Any]],
+                    settings: Settings | None = None) -> list[tuple[list[Any], Scenario]]:
+    """(axis values, validated scenario) of every point, first axis slowest.
+
+    Errors name the axis value that made the scenario invalid (``axes.1.values.3``).
+    """
+    points = []
+    errors: list[tuple[str, str]] = []
+    ranges = [range(len(a["values"])) for a in axes]
+    for idx in itertools.product(*ranges):
+        values = [axes[k]["values"][i] for k, i in enumerate(idx)]
+        overrides = {axes[k]["path"]: v for k, v in enumerate(values)}
+        try:
+            scenario = parse_scenario(apply_overrides(base, overrides))
+            if settings is not None:
+                check_limits(scenario, settings, prefix="base")
+        except ScenarioError as exc:
+            where = ", ".join(f"axes.{k}.values.{i}" for k, i in enumerate(idx))
+            errors.extend((f"{where} ({path})", msg) for path, msg in exc.errors)
+            if len(errors) >= 20:
+                break
+            continue
+        points.append((values, scenario))
+    if errors:
+        raise ScenarioError(errors)
+    return points
+
+
+def submit_sweep(store: Store, name: str, base: Scenario, axes: list[dict[str, Any]],
+                 queue: str = INTERACTIVE, study_id: str | None = None, expand_now: bool = False) -> Sweep:
+    """Record a sweep and fan it out: a ``sweep`` task (or, inside a study task, this call)
+    creates one simulation job per point."""
+    sweep = store.add_sweep(name, base.model_dump(mode="json"), axes, queue, study_id)
+    if expand_now:
+        expand_sweep(store, sweep.id)
+    else:
+        _send("sweep", sweep.id, queue)
+    return sweep
+
+
+def expand_sweep(store: Store, sweep_id: str) -> int:
+    """Create (or find) the job of every point and queue the new ones; idempotent."""
+    sweep = store.get_sweep(sweep_id)
+    if sweep is None:
+        raise LookupError(f"no sweep {sweep_id}")
+    points = sweep_scenarios(sweep.base, sweep.axes)
+    rows = []
+    for index, (values, scenario) in enumerate(points):
+        job, _ = submit_simulation(store, scenario, sweep.queue)
+        rows.append((index, values, job.id))
+    store.add_sweep_points(sweep_id, rows)
+    return len(rows)
+
+
+# ------------------------------------------------------------------------------ studies
+def submit_study(store: Store, name: str, items: list[dict[str, Any]]) -> Study:
+    """Record a study (items already validated: ``{"kind": "simulation", "scenario": {...}}``
+    or ``{"kind": "sweep", "name": ..., "base": {...}, "axes": [...]}``) and queue its
+    expansion on the batch queue."""
+    n_items = sum(1 if it["kind"] == "simulation" else sweep_size(it["axes"]) for it in items)
+    study = store.add_study(name, {"items": items}, n_items)
+    _send("study", study.id, BATCH)
+    return study
+
+
+def expand_study(store: Store, study_id: str) -> None:
+    study = store.get_study(study_id)
+    if study is None:
+        raise LookupError(f"no study {study_id}")
+    if study.expanded:
+        return
+    direct = []
+    for index, item in enumerate(study.spec["items"]):
+        if item["kind"] == "simulation":
+            job, _ = submit_simulation(store, parse_scenario(item["scenario"]), BATCH)
+            direct.append((index, job.id))
+        else:
+            submit_sweep(store, item.get("name") or f"{study.name} #{index}", parse_scenario(item["base"]),
+                         item["axes"], BATCH, study_id=study_id, expand_now=True)
+    store.add_study_jobs(study_id, direct)
+    store.mark_study_expanded(study_id)
+
+
+# ------------------------------------------------------------------------------ recovery
+def recover(store: Store, settings: Settings, at_start: bool = False) -> int:
+    """Send again what the broker may have lost; returns the number of jobs re-sent.
+
+    At start: every queued job (a broker without persistence forgets its queue), every sweep
+    and study not yet expanded, and running jobs whose heartbeat is stale (with the embedded
+    broker, where this machine runs every worker, all running jobs).  Periodically: running
+    jobs with a stale heartbeat only.  Duplicate messages are harmless: a job is claimed once.
+    """
+    if at_start:
+        jobs = store.stale_jobs(settings.stale_after, include_running=settings.embedded)
+        for sweep in store.unexpanded(Sweep):
+            _send("sweep", sweep.id, sweep.queue)
+        for study in store.unexpanded(Study):
+            _send("study", study.id, BATCH)
+    else:
+        jobs = store.stale_running(settings.stale_after)
+    for job in jobs:
+        if job.status == RUNNING:
+            log.warning("job %s: worker %s stopped answering; re-queued", job.id, job.worker)
+        _send("simulate", job.id, job.queue, store.requeue(job.id))
+    return len(jobs)

@@ -1,0 +1,125 @@
+"""Celery tasks: ``simulate`` (one job), ``sweep`` (fan a sweep out into jobs), ``study``
+(fan a study out on the batch queue).  Tasks take ids; everything else is in the store.
+
+A simulation that fails validation, diverges or hits the soft time limit ends ``failed`` with
+its message and is not retried (it would fail again); a transient store or broker error is
+retried with exponential backoff.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+import traceback
+
+from celery.exceptions import SoftTimeLimitExceeded
+from kombu.exceptions import OperationalError as BrokerError
+from redis.exceptions import ConnectionError as RedisConnectionError
+from sqlalchemy.exc import DBAPIError, OperationalError
+
+from dualrotor.settings import get_settings
+from dualrotor.store import MAX_ATTEMPTS, Study, Sweep, get_store
+from sim_core.scenario import ScenarioError, parse_scenario
+from sim_core.signatures import fingerprint
+from sim_core.simulate import SimulationDiverged, simulate as run_simulation
+
+from .celery_app import app
+from .submit import check_limits, expand_study, expand_sweep
+
+log = logging.getLogger(__name__)
+
+TRANSIENT = (OperationalError, DBAPIError, BrokerError, RedisConnectionError, ConnectionError)
+RETRY = {"autoretry_for": TRANSIENT, "retry_backoff": 2, "retry_backoff_max": 120, "retry_jitter": True,
+         "max_retries": 10}
+
+
+class JobTakenOver(RuntimeError):
+    """The store gave this job to another delivery (this one was thought dead)."""
+
+
+def _worker_name(task) -> str:
+    return f"{task.request.hostname or 'local'}/pid {os.getpid()}"
+
+
+@app.task(bind=True, name="dualrotor.simulate", **RETRY)
+def simulate(self, job_id: str) -> str:
+    """Run one job; returns its final status (or why it was skipped)."""
+    settings = get_settings()
+    store = get_store()
+    job = store.get_job(job_id)
+    if job is None:
+        return "missing"
+    if job.status in ("succeeded", "failed"):
+        return f"already {job.status}"
+    if job.attempts >= MAX_ATTEMPTS:
+        store.fail(job_id, None, f"worker lost {job.attempts} times while running this job; not retried")
+        return "failed"
+    job = store.claim(job_id, self.request.id, _worker_name(self), settings.stale_after)
+    if job is None:
+        return "skipped: running elsewhere"
+    task_id = self.request.id
+    last = [time.monotonic()]
+
+    def progress(share: float) -> None:
+        t = time.monotonic()
+        if t - last[0] >= settings.progress_interval:
+            last[0] = t
+            if not store.heartbeat(job_id, task_id, share):
+                raise JobTakenOver(job_id)
+
+    try:
+        scenario = parse_scenario(job.scenario)
+        check_limits(scenario, settings)
+        t0 = time.perf_counter()
+        result = run_simulation(scenario, progress)
+        duration = time.perf_counter() - t0
+        fp = fingerprint(result)
+        npz = result.to_npz_bytes()
+        summary = result.summary()
+    except JobTakenOver:
+        return "skipped: taken over"
+    except ScenarioError as exc:
+        store.fail(job_id, task_id, f"invalid scenario: {exc}")
+        return "failed"
+    except SimulationDiverged as exc:
+        store.fail(job_id, task_id, str(exc))
+        return "failed"
+    except SoftTimeLimitExceeded:
+        store.fail(job_id, task_id, f"stopped at the soft time limit of {settings.task_soft_time_limit} s "
+                                    "(DUALROTOR_TASK_SOFT_TIME_LIMIT)")
+        return "failed"
+    except TRANSIENT:
+        raise
+    except Exception as exc:  # a defect: record it on the job instead of retrying forever
+        log.exception("job %s failed", job_id)
+        store.fail(job_id, task_id, f"internal error: {type(exc).__name__}: {exc}\n"
+                                    + "".join(traceback.format_exception(exc)[-3:]))
+        return "failed"
+    store.finish(job_id, task_id, npz, fp, summary, duration)
+    return "succeeded"
+
+
+@app.task(bind=True, name="dualrotor.sweep", **RETRY)
+def sweep(self, sweep_id: str) -> int:
+    """Create one job per point of a sweep (found or new) and queue the new ones."""
+    store = get_store()
+    try:
+        return expand_sweep(store, sweep_id)
+    except ScenarioError as exc:       # the API validated every point; this is a stale message
+        store.set_error(Sweep, sweep_id, str(exc))
+        return 0
+    except LookupError:
+        return 0
+
+
+@app.task(bind=True, name="dualrotor.study", **RETRY)
+def study(self, study_id: str) -> None:
+    """Expand a study's simulations and sweeps into jobs on the batch queue."""
+    store = get_store()
+    try:
+        expand_study(store, study_id)
+    except ScenarioError as exc:
+        store.set_error(Study, study_id, str(exc))
+    except LookupError:
+        pass
