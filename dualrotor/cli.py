@@ -7,7 +7,6 @@ import json
 import sys
 from typing import Any
 
-import numpy as np
 
 
 def _scenario_from_args(args: argparse.Namespace):

@@ -107,6 +107,8 @@ def serve(settings: Settings, host: str, port: int, with_worker: bool, concurren
           + "  stop with Ctrl-C", flush=True)
     try:
         uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="warning")).run()
+    except KeyboardInterrupt:       # uvicorn re-raises Ctrl-C after its own clean shutdown
+        pass
     finally:
         if worker is not None:
             print("stopping the worker ...", file=sys.stderr, flush=True)

@@ -93,5 +93,9 @@ def get_settings() -> Settings:
         return Settings()
     except ValidationError as exc:
         first = exc.errors()[0]
-        name = ".".join(str(p) for p in first["loc"]) or "settings"
-        raise SettingsError(f"{name.upper() if first['loc'] else ''} {first['msg']}".strip()) from None
+        message = first["msg"].removeprefix("Value error, ")
+        if first["loc"]:
+            field = str(first["loc"][0])
+            env = field.upper() if field.upper() in ("REDIS_URL", "DATABASE_URL") else f"DUALROTOR_{field.upper()}"
+            message = f"{env}={first.get('input')!r}: {message}"
+        raise SettingsError(message) from None

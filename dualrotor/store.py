@@ -21,7 +21,7 @@ from contextlib import contextmanager
 from typing import Any
 
 from sqlalchemy import (JSON, Float, ForeignKey, Integer, LargeBinary, String, Text, create_engine, event,
-                        func, select, update)
+                        func, select, text, update)
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
@@ -70,6 +70,7 @@ class Sweep(Base):
     id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
     name: Mapped[str] = mapped_column(String(200))
     study_id: Mapped[str | None] = mapped_column(ForeignKey("studies.id"), index=True)
+    study_index: Mapped[int | None] = mapped_column(Integer)     # item number within its study
     base: Mapped[dict[str, Any]]                       # validated base scenario (JSON form)
     axes: Mapped[list[Any]]                            # [{"path": ..., "values": [...]}, ...]
     n_points: Mapped[int] = mapped_column(Integer)
@@ -138,10 +139,20 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
     cur.close()
 
 
+def engine_url(url: str) -> str:
+    """PostgreSQL through psycopg 3 unless a driver is named: it sends the result arrays as
+    binary parameters (psycopg2 escapes them into a text literal three times their size)."""
+    for prefix in ("postgresql://", "postgres://"):
+        if url.startswith(prefix):
+            return "postgresql+psycopg://" + url[len(prefix):]
+    return url
+
+
 class Store:
     """Engine and sessions of one process (re-created after fork: see :func:`get_store`)."""
 
     def __init__(self, url: str):
+        url = engine_url(url)
         self.url = url
         kwargs: dict[str, Any] = {"pool_pre_ping": True}
         if url.startswith("sqlite"):
@@ -155,6 +166,10 @@ class Store:
         """Create missing tables and record the schema version; refuse a newer schema."""
         Base.metadata.create_all(self.engine)
         with self.session() as s:
+            if self.engine.dialect.name == "postgresql":
+                # float64 samples barely compress (zlib: 10-25 %); PostgreSQL's own pglz
+                # attempt costs ~40 ms per result, so the arrays are stored as they are
+                s.execute(text("ALTER TABLE results ALTER COLUMN npz SET STORAGE EXTERNAL"))
             row = s.get(Meta, "schema_version")
             if row is None:
                 s.add(Meta(key="schema_version", value=str(SCHEMA_VERSION)))
@@ -169,21 +184,35 @@ class Store:
                 yield s
 
     # ---------------------------------------------------------------- jobs
+    def get_or_create_jobs(self, items: list[tuple[dict[str, Any], str]], queue: str) -> list[tuple[Job, bool]]:
+        """The job of each (scenario, hash), created ``queued`` where new; [(job, created)].
+
+        One transaction for the lot (a sweep's points); a concurrent request that creates
+        one of the jobs first makes this retry, finding it.
+        """
+        hashes = [h for _, h in items]
+        for _attempt in range(3):
+            try:
+                with self.session() as s:
+                    found = {j.scenario_hash: j for j in s.scalars(select(Job).where(Job.scenario_hash.in_(hashes)))}
+                    out, new = [], {}
+                    for scenario, h in items:
+                        if h in found:
+                            out.append((found[h], False))
+                        elif h in new:
+                            out.append((new[h], False))
+                        else:
+                            new[h] = Job(id=new_id(), scenario_hash=h, name=str(scenario.get("name", "")),
+                                         scenario=scenario, status=QUEUED, queue=queue, task_id=new_id())
+                            out.append((new[h], True))
+                    s.add_all(new.values())
+                return out
+            except IntegrityError:      # another request created one of them in between
+                continue
+        raise StoreError("could not create jobs: the scenario hashes keep colliding with concurrent requests")
+
     def get_or_create_job(self, scenario: dict[str, Any], scenario_hash: str, queue: str) -> tuple[Job, bool]:
-        """The job of this scenario hash, created ``queued`` if new; (job, created)."""
-        with self.session() as s:
-            job = s.scalar(select(Job).where(Job.scenario_hash == scenario_hash))
-            if job is not None:
-                return job, False
-        try:
-            with self.session() as s:
-                job = Job(id=new_id(), scenario_hash=scenario_hash, name=str(scenario.get("name", "")),
-                          scenario=scenario, status=QUEUED, queue=queue, task_id=new_id())
-                s.add(job)
-            return job, True
-        except IntegrityError:          # another request created it in between
-            with self.session() as s:
-                return s.scalars(select(Job).where(Job.scenario_hash == scenario_hash)).one(), False
+        return self.get_or_create_jobs([(scenario, scenario_hash)], queue)[0]
 
     def get_job(self, job_id: str) -> Job | None:
         with self.session() as s:
@@ -286,13 +315,13 @@ class Store:
 
     # ---------------------------------------------------------------- sweeps and studies
     def add_sweep(self, name: str, base: dict[str, Any], axes: list[dict[str, Any]], queue: str,
-                  study_id: str | None = None) -> Sweep:
+                  study_id: str | None = None, study_index: int | None = None) -> Sweep:
         n = 1
         for axis in axes:
             n *= len(axis["values"])
         with self.session() as s:
             sweep = Sweep(id=new_id(), name=name, base=base, axes=axes, n_points=n, queue=queue,
-                          study_id=study_id)
+                          study_id=study_id, study_index=study_index)
             s.add(sweep)
         return sweep
 

@@ -78,12 +78,15 @@ def nonlinear_linearization(model: RotorModel, q_static: np.ndarray | None,
     for link in model.looseness:
         k, c = _looseness_slope(link, q[link.pedestal.x] - q[link.casing.x])
         for mat, val in ((K, k), (C, c)):
-            i, j = link.pedestal.x, link.casing.x
-            mat[i, i] += val
-            mat[j, j] += val
-            mat[i, j] -= val
-            mat[j, i] -= val
+            _stamp_scalar(mat, link.pedestal.x, link.casing.x, val)
     return K, C
+
+
+def _stamp_scalar(K: np.ndarray, i: int, j: int, k: float) -> None:
+    K[i, i] += k
+    K[j, j] += k
+    K[i, j] -= k
+    K[j, i] -= k
 
 
 def nonlinear_static_force(model: RotorModel, q: np.ndarray) -> np.ndarray:
@@ -101,13 +104,26 @@ def nonlinear_static_force(model: RotorModel, q: np.ndarray) -> np.ndarray:
     return f
 
 
+#: a loose pedestal inside its dead zone stiffens the Newton tangent by this share of k_p2
+DEAD_ZONE_STEERING = 1e-4
+
+
+def _steer_dead_zones(model: RotorModel, q: np.ndarray, K_t: np.ndarray) -> None:
+    """Keep the Newton tangent regular where a loose pedestal with k_p1 ~ 0 sits in its dead
+    zone (the HP spool would pivot freely); small enough to leave the direction Newton's."""
+    for link in model.looseness:
+        if 0.0 <= q[link.pedestal.x] - q[link.casing.x] <= link.delta_1:
+            _stamp_scalar(K_t, link.pedestal.x, link.casing.x,
+                          max(0.0, DEAD_ZONE_STEERING * link.k_p2 - link.k_p1))
+
+
 def static_equilibrium(model: RotorModel, rtol: float = 1e-10, max_iter: int = 200) -> np.ndarray:
     """Solve K q = f_gravity + f_nonlinear(q) (zero without gravity) by damped Newton.
 
     The tangent is the structure plus the cage-averaged bearing Jacobian; a bearing still
     inside its clearance (zero Hertz stiffness, a mechanism) contributes its reference
-    linearised stiffness instead, which only steers the iteration.  Backtracking halves the
-    step until the residual decreases.
+    linearised stiffness instead, and a loose pedestal inside its dead zone a small share of
+    its seated stiffness (:func:`_steer_dead_zones`); both only steer the iteration.  Backtracking halves the step until the residual decreases.
     """
     n = model.structure.n_dof
     if model.gravity_force is None:
@@ -119,6 +135,7 @@ def static_equilibrium(model: RotorModel, rtol: float = 1e-10, max_iter: int = 2
         return fg + nonlinear_static_force(model, q) - K @ q
 
     K_ref, _ = nonlinear_linearization(model, None, model.linearization_deflection)
+    _steer_dead_zones(model, np.zeros(n), K_ref)
     q = sla.solve(K + K_ref, fg)
     r = residual(q)
     scale = np.linalg.norm(fg)
@@ -127,6 +144,7 @@ def static_equilibrium(model: RotorModel, rtol: float = 1e-10, max_iter: int = 2
         if norm <= rtol * scale:
             return q
         K_t, _ = nonlinear_linearization(model, q, model.linearization_deflection)
+        _steer_dead_zones(model, q, K_t)
         dq = sla.solve(K + K_t, r)
         step = 1.0
         while step > 1e-6:

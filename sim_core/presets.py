@@ -7,9 +7,10 @@ parameter).  z is measured from the LP front end:
     bearing 1 (node 0, z = 0)         LP compressor disc (node 2, z = 70.6 mm)
     inter-shaft bearing 2 (node 16, z = 564.8 mm)
     LP turbine disc (node 18, z = 635.4 mm)   bearing 4 (node 20, z = 706 mm)
-  HP shaft   105.9 .. 606.9 mm, 14 elements of 35.8 mm, around the LP shaft
-    bearing 3 (node 0, z = 105.9 mm)  HP compressor disc (node 3, z = 213.3 mm)
-    HP turbine disc and inter-shaft bearing 2 (node 13, z = 571.1 mm)
+  HP shaft   99.6 .. 600.6 mm, 14 elements of 35.8 mm, around the LP shaft
+    bearing 3 (node 0, z = 99.6 mm)  HP compressor disc (node 3, z = 207.0 mm)
+    HP turbine disc and inter-shaft bearing 2 (node 13, z = 564.8 mm: the LP node 16's
+    axial position, as MODEL_NOTES asks)
 
 Pedestals of bearings 1 and 4 stand on the outer casing, that of bearing 3 on the inner
 casing (eq. 23).  The HP spool thus sits between the LP compressor and LP turbine.
@@ -32,7 +33,7 @@ _PAPER: dict[str, Any] = {
         },
         "HP": {
             "shaft": {"length": 0.501, "outer_radius": 0.020, "inner_radius": 0.015,
-                      "n_elements": 14, "axial_offset": 0.1059},
+                      "n_elements": 14, "axial_offset": 0.0996},
             "compressor_disc": {"node": 3},
             "turbine_disc": {"node": 13},
         },

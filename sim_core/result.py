@@ -65,11 +65,16 @@ class SimulationResult:
                 "method": info.get("method"), "transient": info.get("transient"),
                 "reduction": info.get("reduction")}
 
-    def to_npz_bytes(self) -> bytes:
+    def to_npz_bytes(self, compressed: bool = True) -> bytes:
+        """The NPZ file: ``t``, every channel, ``scenario`` and ``info`` (JSON strings).
+
+        ``compressed=False`` is for the store: float64 vibration samples shrink by only
+        10-25 % under zlib, which costs ~80 ms per 1 s result (bench/sweep.py's overhead).
+        """
         buf = io.BytesIO()
-        np.savez_compressed(buf, t=self.t, **self.channels,
-                            scenario=np.array(json.dumps(self.scenario)),
-                            info=np.array(json.dumps(self.info)))
+        save = np.savez_compressed if compressed else np.savez
+        save(buf, t=self.t, **self.channels, scenario=np.array(json.dumps(self.scenario)),
+             info=np.array(json.dumps(self.info)))
         return buf.getvalue()
 
     def save_npz(self, path: str) -> None:

@@ -18,6 +18,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import httpx
+from sqlalchemy import func, select
+
+from dualrotor.settings import Settings
+from dualrotor.store import FAILED, SUCCEEDED, Job, Result, Store
+from worker import celery_app
 
 ROOT = Path(__file__).resolve().parent.parent
 REDIS_HOST, REDIS_PORT = "127.0.0.1", 6379
@@ -60,22 +65,20 @@ def fresh_redis_url() -> str:
 
 def create_postgres_database() -> tuple[str, str]:
     """(SQLAlchemy URL, database name) of a new empty PostgreSQL database."""
-    import psycopg2
+    import psycopg
 
     name = f"dualrotor_test_{uuid.uuid4().hex[:12]}"
-    conn = psycopg2.connect(POSTGRES_ADMIN_DSN)
-    conn.autocommit = True
+    conn = psycopg.connect(POSTGRES_ADMIN_DSN, autocommit=True)
     with conn.cursor() as cur:
         cur.execute(f'CREATE DATABASE "{name}"')
     conn.close()
-    return f"postgresql+psycopg2://postgres@127.0.0.1:5432/{name}", name
+    return f"postgresql+psycopg://postgres@127.0.0.1:5432/{name}", name
 
 
 def drop_postgres_database(name: str) -> None:
-    import psycopg2
+    import psycopg
 
-    conn = psycopg2.connect(POSTGRES_ADMIN_DSN)
-    conn.autocommit = True
+    conn = psycopg.connect(POSTGRES_ADMIN_DSN, autocommit=True)
     with conn.cursor() as cur:
         cur.execute(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
     conn.close()
@@ -203,3 +206,45 @@ class ApiServer(Process):
             except subprocess.TimeoutExpired:
                 self.kill9()
         self._log.close()
+
+
+class Deployment:
+    """This process's view of a deployment: its settings, store and Celery app."""
+
+    def __init__(self, senv, monkeypatch, **extra_env: str):
+        self.senv = senv
+        self.extra_env = extra_env
+        env = senv.env(**extra_env)
+        for key in ("REDIS_URL", "DATABASE_URL"):
+            monkeypatch.delenv(key, raising=False)
+        for key, value in env.items():
+            if key in ("REDIS_URL", "DATABASE_URL") or key.startswith("DUALROTOR_"):
+                monkeypatch.setenv(key, value)
+        self.settings = Settings()
+        self.settings.data_dir.mkdir(parents=True, exist_ok=True)
+        monkeypatch.setattr(celery_app, "app", celery_app.make_app(self.settings))
+        self.store = Store(self.settings.store_url)
+        self.store.create_schema()
+        self.workers: list[Worker] = []
+
+    def worker(self, name: str, concurrency: int = 1, **extra_env: str) -> Worker:
+        w = Worker(self.senv, name, concurrency, **{**self.extra_env, **extra_env}).wait_ready()
+        self.workers.append(w)
+        return w
+
+    def job(self, job_id: str) -> Job:
+        return self.store.get_job(job_id)
+
+    def wait_final(self, job_id: str, timeout: float = 120.0) -> Job:
+        return wait_until(lambda: (j := self.job(job_id)).status in (SUCCEEDED, FAILED) and j,
+                          timeout, what=f"job {job_id} to finish")
+
+    def n_results(self, job_id: str) -> int:
+        with self.store.session() as s:
+            return s.scalar(select(func.count()).select_from(Result).where(Result.job_id == job_id))
+
+    def close(self) -> None:
+        for w in self.workers:
+            w.stop()
+        celery_app.app.close()
+        self.store.engine.dispose()

@@ -16,11 +16,8 @@ import threading
 import time
 
 import pytest
-from sqlalchemy import func, select
-
-from dualrotor.settings import Settings
-from dualrotor.store import FAILED, RUNNING, SUCCEEDED, Job, Result, Store
-from services import Worker, wait_until
+from dualrotor.store import FAILED, RUNNING, SUCCEEDED
+from services import Deployment, wait_until
 from sim_core.presets import build_scenario
 from worker import celery_app
 from worker.aggregate import impact, study_state, sweep_state
@@ -36,48 +33,6 @@ def short(preset: str = "paper", **overrides):
 def long_running(**overrides):
     """A job of about 4-6 wall seconds here: long enough to be caught while running."""
     return short("loose_rub", **{"simulation.duration": 6.0, "simulation.sample_rate": 2000.0, **overrides})
-
-
-class Deployment:
-    """This process's view of a deployment: its settings, store and Celery app."""
-
-    def __init__(self, senv, monkeypatch, **extra_env: str):
-        self.senv = senv
-        self.extra_env = extra_env
-        env = senv.env(**extra_env)
-        for key in ("REDIS_URL", "DATABASE_URL"):
-            monkeypatch.delenv(key, raising=False)
-        for key, value in env.items():
-            if key in ("REDIS_URL", "DATABASE_URL") or key.startswith("DUALROTOR_"):
-                monkeypatch.setenv(key, value)
-        self.settings = Settings()
-        self.settings.data_dir.mkdir(parents=True, exist_ok=True)
-        monkeypatch.setattr(celery_app, "app", celery_app.make_app(self.settings))
-        self.store = Store(self.settings.store_url)
-        self.store.create_schema()
-        self.workers: list[Worker] = []
-
-    def worker(self, name: str, concurrency: int = 1, **extra_env: str) -> Worker:
-        w = Worker(self.senv, name, concurrency, **{**self.extra_env, **extra_env}).wait_ready()
-        self.workers.append(w)
-        return w
-
-    def job(self, job_id: str) -> Job:
-        return self.store.get_job(job_id)
-
-    def wait_final(self, job_id: str, timeout: float = 120.0) -> Job:
-        return wait_until(lambda: (j := self.job(job_id)).status in (SUCCEEDED, FAILED) and j,
-                          timeout, what=f"job {job_id} to finish")
-
-    def n_results(self, job_id: str) -> int:
-        with self.store.session() as s:
-            return s.scalar(select(func.count()).select_from(Result).where(Result.job_id == job_id))
-
-    def close(self) -> None:
-        for w in self.workers:
-            w.stop()
-        celery_app.app.close()
-        self.store.engine.dispose()
 
 
 @pytest.fixture

@@ -48,17 +48,20 @@ RUB_184 = {"operating.omega_L": 184.0, "operating.omega_H": 276.0,
 HEALTHY_184 = {"operating.omega_L": 184.0, "operating.omega_H": 276.0}
 
 
-def test_rub_combination_line_at_184_276():
+def test_light_partial_rub_at_184_276():
+    """The LP blades touch only with the 16 um gap, and a light rub leaves the excitation
+    lines within 10 %.
+
+    The paper's rub lines (omega_L + omega_H, omega_H - omega_L, 2 omega_H, Fig. 15) are not
+    asserted: over three initial states (offsets 0, +-0.1 um) their ratio rub / healthy
+    scatters between 0.4 and 2.8 on the disc, casings and pedestal, with no consistent rise
+    (docs/validation.md), so this model does not reproduce them beyond the chaotic scatter.
+    """
     rub = run("rub", **RUB_184)
     healthy = run("paper", **HEALTHY_184)
     assert np.mean(rub.channels["rub_L.contacts"] > 0) > 0.0
     assert np.mean(healthy.channels["rub_L.contacts"] > 0) == 0.0
     x_rub, x_ok = rub.channels["LP_turbine_disc.x"], healthy.channels["LP_turbine_disc.x"]
-    w = 184.0 + 276.0
-    # 1.5x: measured 2.6x; the healthy line (bearing rattling alone) is ~0.2 um and single
-    # runs scatter by tens of percent at such small lines (MODEL_NOTES), so 1.5x is "clearly"
-    assert line_amplitude(x_rub, rub.t, w) > 1.5 * line_amplitude(x_ok, healthy.t, w)
-    # the excitation lines themselves stay within 10 % (a light rub does not detune the rotor)
     for omega in (184.0, 276.0):
         assert line_amplitude(x_rub, rub.t, omega) == pytest.approx(
             line_amplitude(x_ok, healthy.t, omega), rel=0.10)

@@ -55,13 +55,25 @@ def submit_simulation(store: Store, scenario: Scenario, queue: str = INTERACTIVE
     A job still waiting on the batch queue is sent again on the interactive queue when
     someone asks for it interactively (the first delivery to arrive runs it).
     """
-    job, created = store.get_or_create_job(scenario.model_dump(mode="json"),
-                                           scenario.content_hash(code_version()), queue)
-    if created:
-        _send("simulate", job.id, queue, job.task_id)
-    elif job.status == QUEUED and queue == INTERACTIVE and job.queue == BATCH:
-        _send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
-    return job, created
+    return submit_simulations(store, [scenario], queue)[0]
+
+
+def submit_simulations(store: Store, scenarios: list[Scenario], queue: str = INTERACTIVE) -> list[tuple[Job, bool]]:
+    """:func:`submit_simulation` of many scenarios with one store transaction."""
+    version = code_version()
+    jobs = store.get_or_create_jobs([(sc.model_dump(mode="json"), sc.content_hash(version)) for sc in scenarios],
+                                    queue)
+    sent = set()
+    for job, created in jobs:
+        if job.id in sent:
+            continue
+        if created:
+            _send("simulate", job.id, queue, job.task_id)
+            sent.add(job.id)
+        elif job.status == QUEUED and queue == INTERACTIVE and job.queue == BATCH:
+            _send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
+            sent.add(job.id)
+    return jobs
 
 
 # ------------------------------------------------------------------------------ sweeps
@@ -101,14 +113,10 @@ def sweep_scenarios(base: dict[str, Any], axes: list[dict[str, Any]],
 
 
 def submit_sweep(store: Store, name: str, base: Scenario, axes: list[dict[str, Any]],
-                 queue: str = INTERACTIVE, study_id: str | None = None, expand_now: bool = False) -> Sweep:
-    """Record a sweep and fan it out: a ``sweep`` task (or, inside a study task, this call)
-    creates one simulation job per point."""
-    sweep = store.add_sweep(name, base.model_dump(mode="json"), axes, queue, study_id)
-    if expand_now:
-        expand_sweep(store, sweep.id)
-    else:
-        _send("sweep", sweep.id, queue)
+                 queue: str = INTERACTIVE) -> Sweep:
+    """Record a sweep and queue the ``sweep`` task that creates one job per point."""
+    sweep = store.add_sweep(name, base.model_dump(mode="json"), axes, queue)
+    _send("sweep", sweep.id, queue)
     return sweep
 
 
@@ -118,12 +126,10 @@ def expand_sweep(store: Store, sweep_id: str) -> int:
     if sweep is None:
         raise LookupError(f"no sweep {sweep_id}")
     points = sweep_scenarios(sweep.base, sweep.axes)
-    rows = []
-    for index, (values, scenario) in enumerate(points):
-        job, _ = submit_simulation(store, scenario, sweep.queue)
-        rows.append((index, values, job.id))
-    store.add_sweep_points(sweep_id, rows)
-    return len(rows)
+    jobs = submit_simulations(store, [scenario for _, scenario in points], sweep.queue)
+    store.add_sweep_points(sweep_id, [(index, values, job.id)
+                                      for index, ((values, _), (job, _)) in enumerate(zip(points, jobs))])
+    return len(points)
 
 
 # ------------------------------------------------------------------------------ studies
@@ -143,15 +149,19 @@ def expand_study(store: Store, study_id: str) -> None:
         raise LookupError(f"no study {study_id}")
     if study.expanded:
         return
-    direct = []
-    for index, item in enumerate(study.spec["items"]):
-        if item["kind"] == "simulation":
-            job, _ = submit_simulation(store, parse_scenario(item["scenario"]), BATCH)
-            direct.append((index, job.id))
-        else:
-            submit_sweep(store, item.get("name") or f"{study.name} #{index}", parse_scenario(item["base"]),
-                         item["axes"], BATCH, study_id=study_id, expand_now=True)
-    store.add_study_jobs(study_id, direct)
+    items = list(enumerate(study.spec["items"]))
+    simulations = [(index, parse_scenario(item["scenario"])) for index, item in items
+                   if item["kind"] == "simulation"]
+    jobs = submit_simulations(store, [sc for _, sc in simulations], BATCH)
+    store.add_study_jobs(study_id, [(index, job.id) for (index, _), (job, _) in zip(simulations, jobs)])
+    # a redelivered study task finds the sweeps it already made
+    made = {sw.study_index: sw for sw in store.list_sweeps(limit=len(items) + 1, study_id=study_id)[0]}
+    for index, item in items:
+        if item["kind"] == "sweep":
+            sweep = made.get(index) or store.add_sweep(
+                item.get("name") or f"{study.name} #{index}", parse_scenario(item["base"]).model_dump(mode="json"),
+                item["axes"], BATCH, study_id=study_id, study_index=index)
+            expand_sweep(store, sweep.id)
     store.mark_study_expanded(study_id)
 
 

@@ -75,7 +75,7 @@ def simulate(self, job_id: str) -> str:
         result = run_simulation(scenario, progress)
         duration = time.perf_counter() - t0
         fp = fingerprint(result)
-        npz = result.to_npz_bytes()
+        npz = result.to_npz_bytes(compressed=False)
         summary = result.summary()
     except JobTakenOver:
         return "skipped: taken over"
