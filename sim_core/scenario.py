@@ -187,8 +187,12 @@ class Rub(_Strict):
     mu_L: float = _f(0.1, "-", "Coulomb friction coefficient LP blades - outer casing", ge=0.0, le=2.0)
     mu_H: float = _f(0.1, "-", "Coulomb friction coefficient HP blades - inner casing (assumed)", ge=0.0, le=2.0)
     restitution: float = _f(0.9, "-", "coefficient of restitution c_e (assumed)", gt=0.0, le=1.0)
+    # 1e-3 m/s (assumed): below it the LN hysteresis of a grazing contact, a damper
+    # k delta^1.5 0.75 (1 - c_e^2) / v0, is stiffer than the explicit step resolves (at 1e-4 the
+    # mean HP rub force moved 8.3 -> 12.4 N under step halving); typical radial approach
+    # velocities are omega x orbit ~ 200 rad/s x 20 um = 4 mm/s, so only true grazes are floored
     grazing_velocity: float = _f(
-        1e-4, "m/s", "floor on the recorded approach velocity, guarding grazing contacts (eqs. 27-28)",
+        1e-3, "m/s", "floor on the recorded approach velocity, guarding grazing contacts (eqs. 27-28)",
         gt=0.0, le=10.0)
 
 

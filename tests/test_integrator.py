@@ -78,7 +78,8 @@ def paper_with_progress():
 # ----------------------------------------------------------------------------- (a) convergence
 @pytest.mark.xfail(strict=True, reason=(
     "infeasible as specified: measured max|x_h - x_h/2| / peak = 0.57 (LP) and 0.48 (HP) over "
-    "0.1 s. Two causes: (1) the default step sits at 0.8 of the RK4 stability limit and is only "
+    "0.1 s. Two causes: (1) the default step (0.605 of the RK4 stability limit after rounding to "
+    "whole steps per sample) is only "
     "~1e-2 accurate pointwise even before chaos acts (2e-2 after 10 ms, also 1e-2 on the healthy "
     "paper preset); (2) chaos amplifies ~1e4 per 0.1 s (a 1e-12 m offset becomes 4e-4 of the "
     "peak at 0.1 s). See test_pointwise_convergence_order for what does hold."))
@@ -95,9 +96,9 @@ def test_step_halving_pointwise_over_first_tenth(loose_rub_short, loose_rub_shor
 @pytest.mark.parametrize("preset,window,min_ratio,finest_tol", [
     # smooth between sparse contact events: asymptotic RK4 (measured ratios 27-35, finest 8e-6)
     ("paper", 0.02, 8.0, 1e-4),
-    # rub onsets, the looseness kink and Hertz w^1.5 are nonsmooth at every contact event, so
-    # RK4 drops to low order there (measured ratios 2.9-5.4, finest 2.6e-4 .. 4.8e-4)
-    ("loose_rub", 0.01, 2.0, 1e-3),
+    # the looseness kink and Hertz w^1.5 are nonsmooth at every contact event, so RK4 drops to
+    # low order there (measured ratios 2.8-3.7, finest 1.4e-5 .. 4e-5)
+    ("loose", 0.01, 2.0, 1e-4),
 ])
 def test_pointwise_convergence_order(preset, window, min_ratio, finest_tol):
     """Steps h/4, h/8, h/16 over a window too short for chaos to amplify: the differences of
@@ -112,15 +113,26 @@ def test_pointwise_convergence_order(preset, window, min_ratio, finest_tol):
         assert coarse / finest >= min_ratio, ch
 
 
-@pytest.mark.parametrize("grazing_velocity", [
-    1e-3,
-    pytest.param(1e-4, marks=pytest.mark.xfail(strict=True, reason=(
-        "default grazing floor 1e-4 m/s: the Lankarani-Nikravesh hysteresis of grazing HP contacts "
-        "acts as a damper c = k d^1.5 0.75(1-c_e^2)/v0 far stiffer than the explicit step resolves; "
-        "measured mean HP rub force 8.3 N at h vs 12.4 N at h/2. Open: see the issue note."))),
-])
+def test_pointwise_agreement_with_blade_rub():
+    """With rub the successive halvings agree to a few 1e-4 of the peak over 10 ms but stop
+    shrinking regularly: a blade that just grazes the casing at one step may miss it at the
+    next, a discrete event (measured h/8 vs h/16: 1.2e-4 .. 3.5e-4; h/16 vs h/32 the same)."""
+    h = _default_step("loose_rub")
+    runs = [_sim("loose_rub", **{"simulation.duration": 0.01, "simulation.discard": 0.0,
+                                 "simulation.step": h / 2**k}) for k in (3, 4)]
+    assert max(runs[1].channels["rub_L.contacts"].max(), runs[1].channels["rub_H.contacts"].max()) > 0
+    for ch in TURBINE_CHANNELS:
+        assert _peak_relative_difference(runs[0], runs[1], ch, 0.01) <= 1e-3, ch
+
+
+@pytest.mark.parametrize("grazing_velocity", [1e-3, 1e-2])
 def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
-    """MODEL_NOTES "Integration": halving the step must leave the statistics unchanged."""
+    """MODEL_NOTES "Integration": halving the step must leave the statistics unchanged.
+
+    From the default grazing floor (1e-3 m/s) up.  Below it the statistics are not
+    step-converged: at 1e-4 m/s the mean HP rub force was 8.3 N at h and 12.4 N at h/2 (the
+    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).
+    """
     h = _default_step("loose_rub")
     means = []
     for step in (h, h / 2):
