@@ -8,16 +8,17 @@
 
 FROM python:3.11-slim
 
+# One BLAS/OpenMP thread per process: workers run N processes on N cores, and the small dense
+# algebra of a run is faster (and rounds the same on every machine) on one thread.
+# DUALROTOR_DATA_DIR holds the service data (the embedded SQLite store and broker when
+# REDIS_URL / DATABASE_URL are unset, the worker log); NUMBA_CACHE_DIR the compiled kernels.
+# Both live in the /data volume.
 ENV PYTHONUNBUFFERED=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
-    # one BLAS/OpenMP thread per process: workers run N processes on N cores, and the small
-    # dense algebra of a run is faster (and rounds the same everywhere) on one thread
     OMP_NUM_THREADS=1 \
     OPENBLAS_NUM_THREADS=1 \
     MKL_NUM_THREADS=1 \
-    # service data (embedded SQLite store and broker when REDIS_URL / DATABASE_URL are unset,
-    # worker log) and the compiled numba kernels live in the /data volume
     DUALROTOR_DATA_DIR=/data \
     NUMBA_CACHE_DIR=/data/numba
 
@@ -29,7 +30,7 @@ WORKDIR /src
 
 # dependencies first, from pyproject.toml alone, so that a code change does not reinstall them
 COPY pyproject.toml README.md ./
-RUN python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; print('\n'.join(p['dependencies'] + p['optional-dependencies']['postgres']))" > /tmp/requirements.txt \
+RUN python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; print(*p['dependencies'], *p['optional-dependencies']['postgres'], sep=chr(10))" > /tmp/requirements.txt \
  && pip install -r /tmp/requirements.txt \
  && rm /tmp/requirements.txt
 

@@ -5,6 +5,7 @@ time (``hmac.compare_digest``), all of them, so the answer's timing tells nothin
 from __future__ import annotations
 
 import hmac
+from typing import Annotated
 
 from fastapi import Depends, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
@@ -26,7 +27,7 @@ def token_valid(presented: str, tokens: list[str]) -> bool:
 
 
 def require_token(request: Request,
-                  credentials: HTTPAuthorizationCredentials | None = Depends(bearer)) -> None:
+                  credentials: Annotated[HTTPAuthorizationCredentials | None, Depends(bearer)]) -> None:
     tokens = request.app.state.settings.tokens
     if not tokens:
         return

@@ -22,6 +22,8 @@ from typing import Any
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.routing import compile_path
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from sim_core.scenario import ScenarioError
@@ -32,11 +34,11 @@ Loc = tuple[str | int, ...]
 
 
 class ApiError(Exception):
-    """An answer other than 2xx: ``{"detail": detail, **extra}`` with ``status``."""
+    """An answer other than 2xx: ``{"detail": detail, **extra}`` with HTTP status ``code``."""
 
-    def __init__(self, status: int, detail: str, headers: dict[str, str] | None = None, **extra: Any):
+    def __init__(self, code: int, detail: str, headers: dict[str, str] | None = None, **extra: Any):
         super().__init__(detail)
-        self.status, self.detail, self.headers, self.extra = status, detail, headers, extra
+        self.code, self.detail, self.headers, self.extra = code, detail, headers, extra
 
 
 def not_found(kind: str, key: str) -> ApiError:
@@ -104,15 +106,32 @@ def _validation_errors(exc: RequestValidationError) -> list[dict[str, Any]]:
 
 
 # ------------------------------------------------------------------ handlers
+def _allowed_methods(app: FastAPI, path: str) -> list[str]:
+    """Methods the OpenAPI document lists for the path (all routes of it, not the first)."""
+    table = getattr(app.state, "allowed_methods", None)
+    if table is None:
+        table = app.state.allowed_methods = [
+            (compile_path(template)[0], [m.upper() for m in operations])
+            for template, operations in app.openapi()["paths"].items()]
+    return sorted({m for regex, methods in table if regex.match(path) for m in methods})
+
+
 def install_handlers(app: FastAPI) -> None:
     from kombu.exceptions import OperationalError as BrokerError
     from redis.exceptions import ConnectionError as RedisConnectionError
     from redis.exceptions import TimeoutError as RedisTimeoutError
-    from sqlalchemy.exc import DBAPIError, OperationalError
+    from sqlalchemy.exc import InterfaceError, OperationalError
 
     @app.exception_handler(ApiError)
     async def _api_error(_request: Request, exc: ApiError) -> JSONResponse:
-        return JSONResponse({"detail": exc.detail, **exc.extra}, status_code=exc.status, headers=exc.headers)
+        return JSONResponse({"detail": exc.detail, **exc.extra}, status_code=exc.code, headers=exc.headers)
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        headers = dict(exc.headers or {})
+        if exc.status_code == 405:      # a path with GET and POST routes: Allow names both
+            headers["Allow"] = ", ".join(_allowed_methods(request.app, request.url.path)) or headers.get("Allow", "")
+        return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=headers)
 
     @app.exception_handler(RequestValidationError)
     async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
@@ -120,11 +139,12 @@ def install_handlers(app: FastAPI) -> None:
 
     async def _unavailable(_request: Request, exc: Exception) -> JSONResponse:
         log.error("service dependency unavailable: %s: %s", type(exc).__name__, exc)
-        part = "database" if isinstance(exc, DBAPIError) else "broker"
+        part = "database" if isinstance(exc, (OperationalError, InterfaceError)) else "broker"
         return JSONResponse({"detail": f"the {part} is not reachable; try again later", "part": part},
                             status_code=503, headers={"Retry-After": "10"})
 
-    for cls in (OperationalError, DBAPIError, BrokerError, RedisConnectionError, RedisTimeoutError):
+    # connection failures only: other database errors are defects (500)
+    for cls in (OperationalError, InterfaceError, BrokerError, RedisConnectionError, RedisTimeoutError):
         app.add_exception_handler(cls, _unavailable)
 
     @app.exception_handler(Exception)

@@ -4,13 +4,37 @@
 from __future__ import annotations
 
 import logging
+import pathlib
 import threading
 from contextlib import asynccontextmanager
 
 from fastapi import FastAPI
+from fastapi.middleware.cors import CORSMiddleware
+from fastapi.responses import FileResponse, RedirectResponse
+from fastapi.staticfiles import StaticFiles
+from starlette.routing import Match, Mount
+from starlette.types import Scope
 
 from dualrotor.settings import Settings, get_settings
 from dualrotor.store import get_store
+
+from .errors import BodyLimitMiddleware, install_handlers
+from .routes import api_router
+
+#: the dashboard, served at ``/`` when it has an index.html
+FRONTEND_DIR = pathlib.Path(__file__).resolve().parent.parent / "frontend"
+
+DESCRIPTION = """Simulate a dual-rotor aero-engine (LP and HP rotors, ball bearings, pedestal
+looseness, blade-casing rub) and read the signatures a vibration analyst reads.
+
+* Scenarios are JSON in SI units, given in full (`scenario`) or as a `preset` plus dotted-path
+  `overrides` (`{"operating.omega_L": 250}`); every field's bounds and unit are in the schema.
+* `POST /api/v1/simulations` queues a job (202 + `Location`); poll it, then read its result.
+  The same scenario is computed once.  Sweeps and studies fan out into jobs.
+* Errors: 422 with the field path (`loc`) and the bound, or the service limit
+  (`DUALROTOR_MAX_*`) that was exceeded; 409 while a result is not ready; 404 for unknown ids.
+* When the server sets `DUALROTOR_API_TOKENS`, send `Authorization: Bearer <token>`.
+"""
 
 log = logging.getLogger(__name__)
 
@@ -25,7 +49,7 @@ def _recovery_loop(settings: Settings, stop: threading.Event) -> None:
             log.exception("job recovery failed; trying again in %s s", settings.recovery_interval)
 
 
-def create_app(settings: Settings | None = None) -> FastAPI:
+def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FRONTEND_DIR) -> FastAPI:
     settings = settings or get_settings()
 
     @asynccontextmanager
@@ -47,10 +71,72 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         yield
         stop.set()
 
-    app = FastAPI(title="dualrotor", version=__import__("sim_core").VERSION, lifespan=lifespan)
-
-    @app.get("/api/v1/health")
-    def health() -> dict:
-        return {"status": "ok"}
-
+    app = FastAPI(title="dualrotor", version=__import__("sim_core").VERSION, lifespan=lifespan,
+                  description=DESCRIPTION)
+    app.state.settings = settings
+    install_handlers(app)
+    app.include_router(api_router())
+    app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
+    if origins:       # off by default; the outermost layer, so that errors carry the headers too
+        app.add_middleware(CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST"],
+                           allow_headers=["Authorization", "Content-Type"], expose_headers=["Location"])
+    mount_frontend(app, frontend_dir)
+    document_limits(app, settings)
     return app
+
+
+def document_limits(app: FastAPI, settings: Settings) -> None:
+    """Put the deployment's answer-size limits into the OpenAPI document as bounds, so that
+    the document tells exactly which ``max_points`` and ``n_speeds`` this server takes."""
+    generate = app.openapi
+
+    def integer_bound(schema: dict, maximum: int) -> None:
+        for option in schema.get("anyOf", [schema]):
+            if option.get("type") == "integer":
+                option["maximum"] = min(option.get("maximum", maximum), maximum)
+
+    def openapi() -> dict:
+        if app.openapi_schema is None:
+            document = generate()
+            for operations in document["paths"].values():
+                for operation in operations.values():
+                    for parameter in operation.get("parameters", []):
+                        if parameter["name"] == "max_points":
+                            integer_bound(parameter["schema"], settings.max_channel_points)
+            for name, model in document["components"]["schemas"].items():
+                if name.startswith("CampbellRequest"):
+                    integer_bound(model["properties"]["n_speeds"], settings.max_campbell_speeds)
+        return app.openapi_schema
+
+    app.openapi = openapi
+
+
+class FrontendMount(Mount):
+    """The dashboard at ``/``, never for ``/api/...``: there a known path asked with another
+    method stays a 405 and an unknown one a JSON 404 (a catch-all mount would answer both
+    with the static files' 404)."""
+
+    def matches(self, scope: Scope) -> tuple[Match, Scope]:
+        if scope.get("path", "").startswith("/api/"):
+            return Match.NONE, {}
+        return super().matches(scope)
+
+
+def mount_frontend(app: FastAPI, frontend: pathlib.Path) -> None:
+    """plotly.js at ``/static/plotly.min.js`` (from the installed plotly package) and the
+    dashboard at ``/`` when ``frontend`` holds an index.html (else ``/`` shows the API docs)."""
+    import plotly
+
+    plotly_js = pathlib.Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+
+    @app.get("/static/plotly.min.js", include_in_schema=False)
+    def plotly_min_js() -> FileResponse:
+        return FileResponse(plotly_js, media_type="text/javascript")
+
+    if (frontend / "index.html").is_file():
+        app.router.routes.append(FrontendMount("/", app=StaticFiles(directory=frontend, html=True), name="frontend"))
+    else:
+        @app.get("/", include_in_schema=False)
+        def root() -> RedirectResponse:
+            return RedirectResponse("/docs")

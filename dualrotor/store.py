@@ -21,9 +21,9 @@ from contextlib import contextmanager
 from typing import Any
 
 from sqlalchemy import (JSON, Float, ForeignKey, Integer, LargeBinary, String, Text, create_engine, event,
-                        func, select, text, update)
+                        func, select, text, union, update)
 from sqlalchemy.engine import Engine
-from sqlalchemy.exc import IntegrityError
+from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
 SCHEMA_VERSION = 1
@@ -95,6 +95,7 @@ class Job(Base):
     error: Mapped[str | None] = mapped_column(Text)
     created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
     queued_at: Mapped[dt.datetime] = mapped_column(default=now)
+    sent_at: Mapped[dt.datetime | None]            # its task message reached the broker
     started_at: Mapped[dt.datetime | None]
     heartbeat_at: Mapped[dt.datetime | None]
     finished_at: Mapped[dt.datetime | None]
@@ -124,6 +125,40 @@ class StudyJob(Base):
     study_id: Mapped[str] = mapped_column(ForeignKey("studies.id"), primary_key=True)
     index: Mapped[int] = mapped_column(Integer, primary_key=True)
     job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), index=True)
+
+
+class Measurement(Base):
+    """An uploaded, validated measurement: its channels (NPZ, SI units), fingerprint and facts."""
+
+    __tablename__ = "measurements"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    name: Mapped[str] = mapped_column(String(200))
+    npz: Mapped[bytes] = mapped_column(LargeBinary)
+    fingerprint: Mapped[dict[str, Any]]
+    omega_L: Mapped[float] = mapped_column(Float)
+    omega_H: Mapped[float] = mapped_column(Float)
+    sample_rate: Mapped[float] = mapped_column(Float)
+    n_samples: Mapped[int] = mapped_column(Integer)
+    channels: Mapped[list[Any]]
+    source: Mapped[dict[str, Any]]                     # format, file name, units, segment, warnings
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
+
+
+class Diagnosis(Base):
+    """A diagnosis of a measurement: its library spec, the imbalance calibration so far
+    (``state``) and, once calibrated, the study of library simulations."""
+
+    __tablename__ = "diagnoses"
+    id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
+    measurement_id: Mapped[str] = mapped_column(ForeignKey("measurements.id"), index=True)
+    study_id: Mapped[str | None] = mapped_column(ForeignKey("studies.id"))
+    spec: Mapped[dict[str, Any]]                       # grid and simulation settings, as validated
+    state: Mapped[dict[str, Any]]                      # stage, calibration runs, fitted imbalance
+    version: Mapped[int] = mapped_column(Integer, default=0)
+    error: Mapped[str | None] = mapped_column(Text)
+    created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
+    updated_at: Mapped[dt.datetime] = mapped_column(default=now)
 
 
 class StoreError(RuntimeError):
@@ -164,7 +199,12 @@ class Store:
 
     def create_schema(self) -> None:
         """Create missing tables and record the schema version; refuse a newer schema."""
-        Base.metadata.create_all(self.engine)
+        try:
+            Base.metadata.create_all(self.engine)
+        except (IntegrityError, ProgrammingError, OperationalError):
+            # several processes starting at once (API and workers) race to create the tables;
+            # the loser finds them made
+            Base.metadata.create_all(self.engine)
         with self.session() as s:
             if self.engine.dialect.name == "postgresql":
                 # float64 samples barely compress (zlib: 10-25 %); PostgreSQL's own pglz
@@ -202,7 +242,7 @@ class Store:
                         elif h in new:
                             out.append((new[h], False))
                         else:
-                            new[h] = Job(id=new_id(), scenario_hash=h, name=str(scenario.get("name", "")),
+                            new[h] = Job(id=new_id(), scenario_hash=h, name=str(scenario.get("name", ""))[:200],
                                          scenario=scenario, status=QUEUED, queue=queue, task_id=new_id())
                             out.append((new[h], True))
                     s.add_all(new.values())
@@ -221,12 +261,23 @@ class Store:
     def requeue(self, job_id: str, queue: str | None = None) -> str:
         """Give a queued or stale job a fresh task id before it is sent again; returns the id."""
         task_id = new_id()
-        values: dict[str, Any] = {"task_id": task_id, "status": QUEUED, "queued_at": now()}
+        values: dict[str, Any] = {"task_id": task_id, "status": QUEUED, "queued_at": now(), "sent_at": None}
         if queue is not None:
             values["queue"] = queue
         with self.session() as s:
             s.execute(update(Job).where(Job.id == job_id, Job.status.in_((QUEUED, RUNNING))).values(**values))
         return task_id
+
+    def mark_sent(self, job_ids: list[str]) -> None:
+        with self.session() as s:
+            s.execute(update(Job).where(Job.id.in_(job_ids), Job.sent_at.is_(None)).values(sent_at=now()))
+
+    def unsent_jobs(self, older_than: float) -> list[Job]:
+        """Queued jobs whose message never reached the broker (it was down when they were made)."""
+        before = now() - dt.timedelta(seconds=older_than)
+        with self.session() as s:
+            return list(s.scalars(select(Job).where(Job.status == QUEUED, Job.sent_at.is_(None),
+                                                    Job.queued_at < before)))
 
     def claim(self, job_id: str, task_id: str, worker: str, stale_after: float) -> Job | None:
         """Mark the job running for this delivery, if nobody else is running it."""
@@ -320,7 +371,7 @@ class Store:
         for axis in axes:
             n *= len(axis["values"])
         with self.session() as s:
-            sweep = Sweep(id=new_id(), name=name, base=base, axes=axes, n_points=n, queue=queue,
+            sweep = Sweep(id=new_id(), name=name[:200], base=base, axes=axes, n_points=n, queue=queue,
                           study_id=study_id, study_index=study_index)
             s.add(sweep)
         return sweep
@@ -361,7 +412,7 @@ class Store:
 
     def add_study(self, name: str, spec: dict[str, Any], n_items: int) -> Study:
         with self.session() as s:
-            study = Study(id=new_id(), name=name, spec=spec, n_items=n_items)
+            study = Study(id=new_id(), name=name[:200], spec=spec, n_items=n_items)
             s.add(study)
         return study
 
@@ -392,10 +443,100 @@ class Store:
             rows = s.scalars(select(Study).order_by(Study.created_at.desc(), Study.id).limit(limit).offset(offset))
             return list(rows), int(total)
 
+    def sweep_status_counts(self) -> dict[str, dict[str, int]]:
+        """Job counts by status of every expanded sweep's points, in one query."""
+        query = (select(SweepPoint.sweep_id, Job.status, func.count()).join(Job, Job.id == SweepPoint.job_id)
+                 .group_by(SweepPoint.sweep_id, Job.status))
+        with self.session() as s:
+            return _nest(s.execute(query))
+
+    def study_status_counts(self) -> dict[str, dict[str, int]]:
+        """Job counts by status of every study (its simulations and sweep points, a job once),
+        in one query."""
+        direct = select(StudyJob.study_id.label("study_id"), StudyJob.job_id.label("job_id"))
+        swept = (select(Sweep.study_id.label("study_id"), SweepPoint.job_id.label("job_id"))
+                 .join(Sweep, Sweep.id == SweepPoint.sweep_id).where(Sweep.study_id.is_not(None)))
+        members = union(direct, swept).subquery()
+        query = (select(members.c.study_id, Job.status, func.count()).join(Job, Job.id == members.c.job_id)
+                 .group_by(members.c.study_id, Job.status))
+        with self.session() as s:
+            return _nest(s.execute(query))
+
+    # ---------------------------------------------------------------- measurements and diagnoses
+    def add_measurement(self, name: str, npz: bytes, fingerprint: dict[str, Any], omega_L: float, omega_H: float,
+                        sample_rate: float, n_samples: int, channels: list[str],
+                        source: dict[str, Any]) -> Measurement:
+        with self.session() as s:
+            row = Measurement(id=new_id(), name=name, npz=npz, fingerprint=fingerprint, omega_L=omega_L,
+                              omega_H=omega_H, sample_rate=sample_rate, n_samples=n_samples, channels=channels,
+                              source=source, size_bytes=len(npz), created_at=now())
+            s.add(row)
+        return row
+
+    def get_measurement(self, measurement_id: str, with_arrays: bool = True) -> Measurement | None:
+        with self.session() as s:
+            if with_arrays:
+                return s.get(Measurement, measurement_id)
+            columns = [c for c in Measurement.__table__.columns if c.name != "npz"]
+            row = s.execute(select(*columns).where(Measurement.id == measurement_id)).first()
+            return None if row is None else Measurement(npz=b"", **row._asdict())
+
+    def list_measurements(self, limit: int = 50, offset: int = 0) -> tuple[list[Measurement], int]:
+        """Measurements, newest first, without their arrays."""
+        columns = [c for c in Measurement.__table__.columns if c.name != "npz"]
+        with self.session() as s:
+            total = s.scalar(select(func.count()).select_from(Measurement)) or 0
+            rows = s.execute(select(*columns).order_by(Measurement.created_at.desc(), Measurement.id)
+                             .limit(limit).offset(offset))
+            return [Measurement(npz=b"", **r._asdict()) for r in rows], int(total)
+
+    def add_diagnosis(self, measurement_id: str, spec: dict[str, Any], state: dict[str, Any]) -> Diagnosis:
+        with self.session() as s:
+            row = Diagnosis(id=new_id(), measurement_id=measurement_id, spec=spec, state=state, version=0,
+                            created_at=now(), updated_at=now())
+            s.add(row)
+        return row
+
+    def get_diagnosis(self, diagnosis_id: str) -> Diagnosis | None:
+        with self.session() as s:
+            return s.get(Diagnosis, diagnosis_id)
+
+    def update_diagnosis(self, diagnosis_id: str, version: int, **values: Any) -> bool:
+        """Set ``values`` if the row is still at ``version`` (then one version later); False if
+        another delivery changed it first."""
+        with self.session() as s:
+            res = s.execute(update(Diagnosis).where(Diagnosis.id == diagnosis_id, Diagnosis.version == version)
+                            .values(version=version + 1, updated_at=now(), **values))
+            return res.rowcount == 1
+
+    def list_diagnoses(self, limit: int = 50, offset: int = 0,
+                       measurement_id: str | None = None) -> tuple[list[Diagnosis], int]:
+        cond = [] if measurement_id is None else [Diagnosis.measurement_id == measurement_id]
+        with self.session() as s:
+            total = s.scalar(select(func.count()).select_from(Diagnosis).where(*cond)) or 0
+            rows = s.scalars(select(Diagnosis).where(*cond).order_by(Diagnosis.created_at.desc(), Diagnosis.id)
+                             .limit(limit).offset(offset))
+            return list(rows), int(total)
+
+    def study_job_map(self, study_id: str) -> dict[int, Job]:
+        """Item index -> job of a study's simulation items (as expanded so far)."""
+        with self.session() as s:
+            rows = s.execute(select(StudyJob.index, Job).join(Job, Job.id == StudyJob.job_id)
+                             .where(StudyJob.study_id == study_id))
+            return {int(i): j for i, j in rows}
+
     def counts(self) -> dict[str, int]:
         with self.session() as s:
             rows = s.execute(select(Job.status, func.count()).group_by(Job.status))
             return {status: int(n) for status, n in rows}
+
+
+def _nest(rows) -> dict[str, dict[str, int]]:
+    """(owner id, status, count) rows as owner id -> counts of every status."""
+    out: dict[str, dict[str, int]] = {}
+    for owner, status, n in rows:
+        out.setdefault(owner, dict.fromkeys(STATUSES, 0))[status] = int(n)
+    return out
 
 
 def status_counts(jobs: list[Job]) -> dict[str, int]:

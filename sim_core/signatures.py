@@ -824,12 +824,19 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
 
     ``steady_window = (t_start, t_end)`` [s] restricts the analysis to that part of ``result.t``.
     Values are floats, strings or None (undefined, see the module conventions).
+
+    A result may hold only some channels (a measurement: a few probes, no rub force): every
+    key that needs a missing channel is None - the station keys of an absent channel, the
+    orbit and full-spectrum keys of a disc without both x and y, the rub keys of a rotor
+    without ``rub_{rotor}.force`` and ``.contacts``.  The key set never changes.
     """
     window = _steady_slice(result.t, steady_window)
     fs, omega_L, omega_H = result.sample_rate, result.omega_L, result.omega_H
-    signals = {name: np.asarray(result.channels[name][window], dtype=float) for name in DISPLACEMENT_CHANNELS}
-    n = signals[DISPLACEMENT_CHANNELS[0]].size
-    out: dict[str, Any] = {"omega_L": omega_L, "omega_H": omega_H, "window_duration": n / fs}
+    signals = {name: np.asarray(result.channels[name][window], dtype=float) for name in DISPLACEMENT_CHANNELS
+               if name in result.channels}
+    n = np.asarray(result.t[window]).size
+    out: dict[str, Any] = dict.fromkeys(FINGERPRINT_KEYS)
+    out.update(omega_L=omega_L, omega_H=omega_H, window_duration=n / fs)
     means = {}
     for name, s in signals.items():
         means[name] = float(s.mean())
@@ -837,7 +844,7 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{name}.max_abs"] = float(np.abs(s).max())
         out[f"{name}.rms"] = float(np.sqrt(np.mean((s - means[name]) ** 2)))
 
-    spectra = {name: amplitude_spectrum(signals[name], fs) for name in SPECTRAL_CHANNELS}
+    spectra = {name: amplitude_spectrum(signals[name], fs) for name in SPECTRAL_CHANNELS if name in signals}
     combinations = _combinations(omega_L, omega_H, 8)
     extra = bearing_lines(result.info)
     dominant_omega = {}
@@ -852,21 +859,26 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{name}.dominant_amp"] = amplitude
         out[f"{name}.dominant_label"] = _label(omega, tolerance, combinations, extra)[0] if amplitude > 0 else "none"
 
-    statistics = _crest_and_kurtosis(np.vstack([signals[name] - means[name] for name in LOOSENESS_CHANNELS]))
-    for name, (_, crest, kurt) in zip(LOOSENESS_CHANNELS, statistics):
-        out[f"{name}.crest_factor"] = crest
-        out[f"{name}.kurtosis"] = kurt
+    present = [name for name in LOOSENESS_CHANNELS if name in signals]
+    if present:
+        statistics = _crest_and_kurtosis(np.vstack([signals[name] - means[name] for name in present]))
+        for name, (_, crest, kurt) in zip(present, statistics):
+            out[f"{name}.crest_factor"] = crest
+            out[f"{name}.kurtosis"] = kurt
     for name in RATIO_CHANNELS:
+        if name not in spectra:
+            continue
         omega_ref = reference_omega(name.rsplit(".", 1)[0], omega_L, omega_H)
         out[f"{name}.ref_omega"] = omega_ref
         for order, ratio in _harmonic_ratios(spectra[name], omega_ref)[1].items():
             out[f"{name}.ratio_{order}"] = ratio
 
     for rotor in ROTORS:
-        rub = rub_indicators(result.channels[f"rub_{rotor}.force"][window],
-                             result.channels[f"rub_{rotor}.contacts"][window], fs,
-                             _rotor_speed(result, rotor), _blade_count(result.scenario, rotor))
         r = f"rub_{rotor}"
+        if f"{r}.force" not in result.channels or f"{r}.contacts" not in result.channels:
+            continue
+        rub = rub_indicators(result.channels[f"{r}.force"][window], result.channels[f"{r}.contacts"][window], fs,
+                             _rotor_speed(result, rotor), _blade_count(result.scenario, rotor))
         out[f"{r}.peak_force"] = rub.peak_force
         out[f"{r}.rms_force"] = rub.rms_force
         out[f"{r}.contact_fraction"] = rub.contact_fraction
@@ -874,12 +886,15 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{r}.blade_impacts_per_rev"] = rub.blade_impacts_per_rev
         out[f"{r}.class"] = rub.rub_class
 
-    beat_cutoff = BEAT_CUTOFF_RATIO * dominant_omega[BEAT_CHANNEL] / (2.0 * math.pi)
-    beat_result = beat(signals[BEAT_CHANNEL], fs, cutoff_hz=beat_cutoff)
-    out[f"{BEAT_CHANNEL}.beat_period"] = beat_result.period
-    out[f"{BEAT_CHANNEL}.beat_depth"] = beat_result.depth
+    if BEAT_CHANNEL in spectra:
+        beat_cutoff = BEAT_CUTOFF_RATIO * dominant_omega[BEAT_CHANNEL] / (2.0 * math.pi)
+        beat_result = beat(signals[BEAT_CHANNEL], fs, cutoff_hz=beat_cutoff)
+        out[f"{BEAT_CHANNEL}.beat_period"] = beat_result.period
+        out[f"{BEAT_CHANNEL}.beat_depth"] = beat_result.depth
 
     for disc, filt in ORBIT_DISCS:
+        if f"{disc}.x" not in signals or f"{disc}.y" not in signals:
+            continue
         x, y = signals[f"{disc}.x"], signals[f"{disc}.y"]
         raw = orbit(x, y, fs)
         out[f"{disc}.orbit.major"] = raw.major

@@ -278,3 +278,23 @@ def test_transient_database_outage_is_retried_with_backoff(redis_deployment):
         assert proxy.refused >= 1
     finally:
         proxy.close()
+
+
+def test_job_whose_message_never_reached_the_broker_is_sent_by_recovery(redis_deployment, monkeypatch):
+    d = redis_deployment
+    d.worker("a")
+    live_app = celery_app.app
+    dead = celery_app.make_app(d.settings.model_copy(update={"redis_url": "redis://127.0.0.1:1/0"}))
+    dead.conf.broker_connection_max_retries = 0
+    dead.conf.task_publish_retry = False
+    monkeypatch.setattr(celery_app, "app", dead)
+    with pytest.raises(Exception):
+        submit_simulation(d.store, short(**{"operating.omega_L": 177.0}))
+    job = d.store.get_job(d.store.unsent_jobs(0.0)[0].id)
+    assert job.status == "queued" and job.sent_at is None
+    monkeypatch.setattr(celery_app, "app", live_app)
+    wait_until(lambda: job.id in {j.id for j in d.store.unsent_jobs(5.0)}, 10, what="the grace period")
+    assert recover(d.store, d.settings) == 1
+    done = d.wait_final(job.id)
+    assert done.status == SUCCEEDED and d.n_results(job.id) == 1
+    assert d.job(job.id).sent_at is not None

@@ -34,7 +34,7 @@ def make_app(settings: Settings | None = None) -> Celery:
     settings = settings or get_settings()
     if settings.embedded:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-    app = Celery("dualrotor", broker=settings.broker_url, include=["worker.tasks"])
+    app = Celery("dualrotor", broker=settings.broker_url, include=["worker.tasks", "worker.diagnose"])
     if settings.embedded:
         app.conf.broker_transport = "worker.embedded_broker:Transport"
         transport = {}

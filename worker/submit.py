@@ -22,6 +22,9 @@ from .celery_app import BATCH, INTERACTIVE
 
 log = logging.getLogger(__name__)
 
+#: a queued job whose message did not reach the broker this long ago is sent again [s]
+UNSENT_GRACE_S = 5.0
+
 
 def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario") -> list[tuple[str, str]]:
     """Service limits on one scenario, each error naming the limit's setting."""
@@ -63,16 +66,21 @@ def submit_simulations(store: Store, scenarios: list[Scenario], queue: str = INT
     version = code_version()
     jobs = store.get_or_create_jobs([(sc.model_dump(mode="json"), sc.content_hash(version)) for sc in scenarios],
                                     queue)
-    sent = set()
-    for job, created in jobs:
-        if job.id in sent:
-            continue
-        if created:
-            _send("simulate", job.id, queue, job.task_id)
-            sent.add(job.id)
-        elif job.status == QUEUED and queue == INTERACTIVE and job.queue == BATCH:
-            _send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
-            sent.add(job.id)
+    sent: list[str] = []
+    try:
+        for job, created in jobs:
+            if job.id in sent:
+                continue
+            if created:
+                _send("simulate", job.id, queue, job.task_id)
+                sent.append(job.id)
+            elif job.status == QUEUED and queue == INTERACTIVE and job.queue == BATCH:
+                _send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
+                sent.append(job.id)
+    finally:
+        # a job whose message did not go out (broker down) stays unsent; recover() sends it
+        if sent:
+            store.mark_sent(sent)
     return jobs
 
 
@@ -172,7 +180,7 @@ def recover(store: Store, settings: Settings, at_start: bool = False) -> int:
     At start: every queued job (a broker without persistence forgets its queue), every sweep
     and study not yet expanded, and running jobs whose heartbeat is stale (with the embedded
     broker, where this machine runs every worker, all running jobs).  Periodically: running
-    jobs with a stale heartbeat only.  Duplicate messages are harmless: a job is claimed once.
+    jobs with a stale heartbeat, and queued jobs whose message never reached the broker.  Duplicate messages are harmless: a job is claimed once.
     """
     if at_start:
         jobs = store.stale_jobs(settings.stale_after, include_running=settings.embedded)
@@ -181,9 +189,10 @@ def recover(store: Store, settings: Settings, at_start: bool = False) -> int:
         for study in store.unexpanded(Study):
             _send("study", study.id, BATCH)
     else:
-        jobs = store.stale_running(settings.stale_after)
+        jobs = store.stale_running(settings.stale_after) + store.unsent_jobs(UNSENT_GRACE_S)
     for job in jobs:
         if job.status == RUNNING:
             log.warning("job %s: worker %s stopped answering; re-queued", job.id, job.worker)
         _send("simulate", job.id, job.queue, store.requeue(job.id))
+        store.mark_sent([job.id])
     return len(jobs)

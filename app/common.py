@@ -1,0 +1,209 @@
+"""What the routes share: the store and settings, scenario building from a request, lookups
+that answer 404/409, and the conversion of store rows to response dicts."""
+
+from __future__ import annotations
+
+import datetime as dt
+import io
+import json
+import math
+from typing import Annotated, Any, Callable
+
+import numpy as np
+from fastapi import Depends, Query, Request
+from pydantic import ValidationError
+
+from dualrotor.settings import Settings
+from dualrotor.store import SUCCEEDED, Job, Result, Store, get_store
+from sim_core.presets import preset_dict
+from sim_core.result import SimulationResult
+from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
+from worker.submit import limit_errors, sweep_scenarios, sweep_size
+
+from .errors import ApiError, Loc, not_found, scenario_error, validation_error
+from .schemas import Axis, ScenarioSource, Status
+
+API = "/api/v1"
+
+
+def settings_of(request: Request) -> Settings:
+    return request.app.state.settings
+
+
+def store() -> Store:
+    return get_store()
+
+
+#: route parameters: the store, and the paging and status filter of the listings
+StoreDep = Annotated[Store, Depends(store)]
+StatusFilter = Annotated[Status | None, Query(description="only items with this status", examples=["succeeded"])]
+Limit = Annotated[int, Query(ge=1, le=200, description="page size")]
+Offset = Annotated[int, Query(ge=0, le=10**9, description="items skipped (newest first)")]
+
+
+# ------------------------------------------------------------------ scenarios
+def strict_scenario(data: dict[str, Any]) -> Scenario:
+    """Validate with JSON's types as the schema states them (``parse_scenario`` is lax:
+    it would take 0 for false and "250" for 250)."""
+    try:
+        return Scenario.model_validate(data, strict=True)
+    except ValidationError as exc:
+        raise ScenarioError(error_list(exc)) from None
+
+
+def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body",)) -> Scenario:
+    """The validated scenario of a request (preset or scenario, then overrides), within the
+    service limits; errors are 422 at the request's paths (under ``base``)."""
+    overrides = dict(source.overrides)
+    try:
+        if source.preset is None and not overrides:
+            scenario = source.scenario
+        else:
+            data = preset_dict(source.preset) if source.preset is not None else source.scenario.model_dump(mode="json")
+            scenario = strict_scenario(apply_overrides(data, overrides))
+    except ScenarioError as exc:
+        raise scenario_error(exc, base, source.source, list(overrides)) from None
+
+    limits = [(path.removeprefix("scenario."), msg) for path, msg in limit_errors(scenario, settings)]
+    if limits:
+        raise scenario_error(ScenarioError(limits), base, source.source, list(overrides), typ="limit_exceeded")
+    return scenario
+
+
+def checked_sweep(base: Scenario, axes: list[Axis], settings: Settings, loc: Loc) -> tuple[list[dict[str, Any]], int]:
+    """(axes as the worker takes them, number of points) of a sweep whose every point is a
+    valid scenario within the limits; else 422 at the axis path, at ``axes`` (too many
+    points) or at the axis value that made a point invalid."""
+    data = base.model_dump(mode="json")
+    errors = []
+    for k, axis in enumerate(axes):
+        try:
+            apply_overrides(data, {axis.path: axis.values[0]})
+        except ScenarioError as exc:
+            errors.extend((loc + ("axes", k, "path"), msg, "value_error") for _, msg in exc.errors)
+    if errors:
+        raise validation_error(errors)
+    plain = [{"path": a.path, "values": list(a.values)} for a in axes]
+    n = sweep_size(plain)
+    if n > settings.max_sweep_points:
+        raise validation_error([(loc + ("axes",), f"{n} points; must be <= {settings.max_sweep_points} "
+                                                  "(limit DUALROTOR_MAX_SWEEP_POINTS)", "limit_exceeded")])
+    try:
+        sweep_scenarios(data, plain, settings)
+    except ScenarioError as exc:        # its paths name the axis value: axes.0.values.3 (...)
+        raise scenario_error(exc, loc, "scenario") from None
+    return plain, n
+
+
+def preset_or_404(name: str) -> dict[str, Any]:
+    try:
+        return preset_dict(name)
+    except ScenarioError:
+        raise not_found("preset", name) from None
+
+
+# ------------------------------------------------------------------ lookups
+def job_or_404(st: Store, job_id: str) -> Job:
+    job = st.get_job(job_id)
+    if job is None:
+        raise not_found("simulation", job_id)
+    return job
+
+
+def result_or_409(st: Store, job_id: str, with_arrays: bool = True) -> tuple[Job, Result]:
+    """The result of a finished job: 404 for an unknown id, 409 (with the status) while the job
+    is not done or when it failed."""
+    job = job_or_404(st, job_id)
+    if job.status != SUCCEEDED:
+        raise ApiError(409, f"simulation {job_id} is {job.status}; its result is not available",
+                       status=job.status, progress=job.progress, error=job.error)
+    row = st.get_result(job_id, with_arrays=with_arrays)
+    if row is None:             # succeeded but the result row is missing: not the client's fault
+        raise ApiError(409, f"simulation {job_id} has no stored result", status=job.status,
+                       progress=job.progress, error=job.error)
+    return job, row
+
+
+def load_result(row: Result, channels: list[str] | None = None) -> SimulationResult:
+    """The stored result with only the listed channels read (all when None)."""
+    with np.load(io.BytesIO(row.npz), allow_pickle=False) as data:
+        names = [k for k in data.files if k not in ("t", "scenario", "info")] if channels is None else channels
+        return SimulationResult(t=data["t"], channels={n: data[n] for n in names},
+                                scenario=json.loads(str(data["scenario"])),
+                                info=json.loads(str(data["info"])) if "info" in data.files else {})
+
+
+# ------------------------------------------------------------------ conversions
+def utc(value: dt.datetime | None) -> dt.datetime | None:
+    """Store times are naive UTC; answers carry the zone."""
+    return None if value is None else value.replace(tzinfo=dt.timezone.utc)
+
+
+def finite(value: Any) -> Any:
+    """JSON-safe copy: numpy scalars and arrays to Python, NaN and Infinity to None."""
+    if isinstance(value, np.ndarray):
+        return finite(value.tolist())
+    if isinstance(value, dict):
+        return {str(k): finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [finite(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    return value
+
+
+def job_links(job_id: str) -> dict[str, str]:
+    base = f"{API}/simulations/{job_id}"
+    return {"self": base, "result": f"{base}/result", "channels": f"{base}/channels",
+            "spectrum": f"{base}/spectrum", "full_spectrum": f"{base}/full-spectrum", "orbit": f"{base}/orbit",
+            "download_npz": f"{base}/download?format=npz", "download_csv": f"{base}/download?format=csv"}
+
+
+def job_out(job: Job, detail: bool = False) -> dict[str, Any]:
+    out = {"id": job.id, "name": job.name, "status": job.status, "progress": float(job.progress or 0.0),
+           "queue": job.queue, "attempts": job.attempts or 0, "worker": job.worker, "error": job.error,
+           "scenario_hash": job.scenario_hash, "created_at": utc(job.created_at), "queued_at": utc(job.queued_at),
+           "started_at": utc(job.started_at), "heartbeat_at": utc(job.heartbeat_at),
+           "finished_at": utc(job.finished_at), "duration_s": job.duration_s, "links": job_links(job.id)}
+    if detail:
+        out["scenario"] = job.scenario
+    return out
+
+
+def sweep_links(sweep_id: str) -> dict[str, str]:
+    base = f"{API}/sweeps/{sweep_id}"
+    return {"self": base, "impact_map": f"{base}/impact-map", "waterfall": f"{base}/waterfall",
+            "max_displacement": f"{base}/max-displacement"}
+
+
+def sweep_out(state: dict[str, Any], with_points: bool) -> dict[str, Any]:
+    out = {k: v for k, v in state.items() if with_points or k != "points"}
+    out["created_at"] = utc(out["created_at"])
+    out["links"] = sweep_links(state["id"])
+    return finite(out)
+
+
+def page_by_status(rows_page: Callable[[int, int], tuple[list[Any], int]], state: Callable[[Any], dict[str, Any]],
+                   status_of: Callable[[Any], str], status: str | None, limit: int, offset: int
+                   ) -> tuple[list[dict[str, Any]], int]:
+    """A page of sweeps or studies, newest first; with a status filter the status of every
+    row is computed (from one counts query, see ``status_of``) before paging."""
+    if status is None:
+        rows, total = rows_page(limit, offset)
+    else:
+        everything, _ = rows_page(10**9, 0)
+        matching = [row for row in everything if status_of(row) == status]
+        rows, total = matching[offset:offset + limit], len(matching)
+    return [state(row) for row in rows], total
+
+
+def study_out(state: dict[str, Any], with_jobs: bool) -> dict[str, Any]:
+    out = {k: v for k, v in state.items() if with_jobs or k not in ("jobs", "sweeps")}
+    out["created_at"] = utc(out["created_at"])
+    out["links"] = {"self": f"{API}/studies/{state['id']}"}
+    return out

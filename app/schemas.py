@@ -1,0 +1,474 @@
+"""Request and response models of the API.
+
+Requests embed the scenario format itself (:class:`sim_core.scenario.Scenario`, bounds and
+units in every field's description), refuse unknown fields and NaN/Infinity.  A scenario is
+given in full (``scenario``) or as a preset plus dotted-path ``overrides`` (the paths of the
+CLI's ``--set``).  Units are SI; every numeric response field names its unit.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import re
+from typing import Annotated, Any, Literal
+
+from fastapi import Path as FastApiPath
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator, model_validator
+
+from sim_core.presets import preset_names
+from sim_core.scenario import Scenario
+from sim_core.signatures import STATIONS
+
+Status = Literal["queued", "running", "succeeded", "failed"]
+Queue = Literal["interactive", "batch"]
+PresetName = Literal[tuple(preset_names())]  # type: ignore[valid-type]
+Station = Literal[STATIONS]  # type: ignore[valid-type]
+#: every channel of a result: ``{station}.{x|y}`` [m], ``rub_{L|H}.force`` [N] and ``.contacts`` [-]
+CHANNELS = tuple(f"{s}.{d}" for s in STATIONS for d in ("x", "y")) + tuple(
+    f"rub_{r}.{q}" for r in ("L", "H") for q in ("force", "contacts"))
+Channel = Literal[CHANNELS]  # type: ignore[valid-type]
+_ONE_CHANNEL = "(?:" + "|".join(re.escape(c) for c in CHANNELS) + ")"
+#: a comma-separated list of channel names
+CHANNEL_LIST_PATTERN = f"^{_ONE_CHANNEL}(?:,{_ONE_CHANNEL})*$"
+Number = float | None
+JobId = Annotated[str, FastApiPath(description="simulation (job) id", examples=["3f2a9c0d5b6e4f718293a4b5c6d7e8f9"])]
+SweepId = Annotated[str, FastApiPath(description="sweep id", examples=["8d1e2f3a4b5c6d7e8f9a0b1c2d3e4f50"])]
+StudyId = Annotated[str, FastApiPath(description="study id", examples=["c0ffee00c0ffee00c0ffee00c0ffee00"])]
+DottedPath = Annotated[str, StringConstraints(min_length=1, max_length=200,
+                                              pattern=r"^[A-Za-z0-9_]+(\.[A-Za-z0-9_]+)*$")]
+AxisValue = bool | int | float | str | None
+
+
+# ====================================================================== requests
+class _Request(BaseModel):
+    """Unknown fields, NaN/Infinity and JSON types other than the schema's are refused."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+
+class ScenarioSource(_Request):
+    """Exactly one of ``scenario`` or ``preset``, plus optional ``overrides``."""
+
+    scenario: Scenario | None = Field(None, description="a full scenario (GET /api/v1/presets/{name} gives one)")
+    preset: PresetName | None = Field(None, description="start from this preset (GET /api/v1/presets)")
+    overrides: dict[DottedPath, Any] = Field(
+        default_factory=dict, max_length=500,
+        description="dotted scenario paths and their values, e.g. {\"operating.omega_L\": 250}; "
+                    "applied to the preset or scenario, then the whole scenario is validated")
+
+    @field_validator("scenario", mode="wrap")
+    @classmethod
+    def _strict_types(cls, value: Any, handler: Any) -> Any:
+        """JSON types as the schema states them: no 0 for false, no "1.5" for 1.5."""
+        return Scenario.model_validate(value, strict=True) if isinstance(value, dict) else handler(value)
+
+    @model_validator(mode="after")
+    def _one_source(self) -> "ScenarioSource":
+        if (self.scenario is None) == (self.preset is None):
+            raise ValueError("give exactly one of 'scenario' or 'preset'")
+        return self
+
+    @property
+    def source(self) -> Literal["preset", "scenario"]:
+        return "preset" if self.preset is not None else "scenario"
+
+
+class SimulationRequest(ScenarioSource):
+    queue: Queue = Field("interactive", description="'interactive' (people waiting) or 'batch' (overnight)")
+
+
+class Axis(_Request):
+    path: DottedPath = Field(..., description="dotted scenario path swept, e.g. operating.omega_L")
+    values: list[AxisValue] = Field(..., min_length=1, description="values of the path, in the path's unit")
+
+
+class _SweepFields(_Request):
+    axes: list[Axis] = Field(..., min_length=1, max_length=2,
+                             description="one or two axes; points are every combination, the first axis slowest")
+
+    @model_validator(mode="after")
+    def _distinct_paths(self) -> "_SweepFields":
+        if len({a.path for a in self.axes}) != len(self.axes):
+            raise ValueError("the axes must sweep different paths")
+        return self
+
+
+class SweepRequest(ScenarioSource, _SweepFields):
+    name: Annotated[str, StringConstraints(max_length=200)] = Field("sweep", description="free label")
+    queue: Queue = Field("interactive", description="queue of the sweep's simulations")
+
+
+class StudySimulation(ScenarioSource):
+    kind: Literal["simulation"]
+
+
+class StudySweep(ScenarioSource, _SweepFields):
+    kind: Literal["sweep"]
+    name: Annotated[str, StringConstraints(max_length=200)] | None = Field(None, description="free label")
+
+
+StudyItem = Annotated[StudySimulation | StudySweep, Field(discriminator="kind")]
+
+
+class StudyRequest(_Request):
+    name: Annotated[str, StringConstraints(min_length=1, max_length=200)] = Field(..., description="free label")
+    items: list[StudyItem] = Field(..., min_length=1,
+                                   description="simulations and sweeps; all run on the batch queue")
+
+
+class ModesRequest(ScenarioSource):
+    n_modes: int = Field(12, ge=1, le=50, description="modes reported, lowest first [-]")
+
+
+class CampbellRequest(ScenarioSource):
+    eta: float = Field(1.2, ge=-10.0, le=10.0, description="speed ratio omega_H/omega_L along the diagram [-]")
+    max_speed: float = Field(600.0, gt=0.0, le=5000.0, description="highest LP speed omega_L [rad/s]")
+    n_speeds: int = Field(60, ge=2, le=1000, description="speed points from 0 to max_speed "
+                                                         "(at most DUALROTOR_MAX_CAMPBELL_SPEEDS) [-]")
+    n_modes: int = Field(10, ge=1, le=30, description="modes tracked [-]")
+
+
+# ====================================================================== responses
+class Page(BaseModel):
+    total: int = Field(..., description="items matching the filter")
+    limit: int
+    offset: int
+
+
+class HealthPart(BaseModel):
+    status: Literal["ok", "error", "timeout", "unknown"]
+    detail: str | None = None
+    latency_ms: float | None = Field(None, description="time the check took [ms]")
+
+
+class WorkersPart(HealthPart):
+    count: int | None = Field(None, description="workers found (None when unknown)")
+    names: list[str] = []
+    method: str = Field(..., description="how workers were counted")
+
+
+class HealthOut(BaseModel):
+    status: Literal["ok", "degraded"]
+    version: str
+    deployment: Literal["embedded", "redis"]
+    auth: bool = Field(..., description="whether bearer tokens are required")
+    api: HealthPart
+    database: HealthPart
+    broker: HealthPart
+    workers: WorkersPart
+
+
+class PresetSummary(BaseModel):
+    name: str
+    description: str
+    overrides: dict[str, Any] = Field(..., description="the preset as dotted-path changes of 'paper'")
+
+
+class PresetList(BaseModel):
+    items: list[PresetSummary]
+
+
+class PresetOut(PresetSummary):
+    scenario: Scenario
+
+
+class JobOut(BaseModel):
+    id: str
+    name: str
+    status: Status
+    progress: float = Field(..., ge=0.0, le=1.0, description="share of the simulation done [-]")
+    queue: str
+    attempts: int
+    worker: str | None
+    error: str | None
+    scenario_hash: str
+    created_at: dt.datetime
+    queued_at: dt.datetime | None
+    started_at: dt.datetime | None
+    heartbeat_at: dt.datetime | None
+    finished_at: dt.datetime | None
+    duration_s: float | None = Field(..., description="wall time of the simulation [s]")
+    links: dict[str, str] = Field(..., description="URLs of this job's endpoints")
+
+
+class JobDetail(JobOut):
+    scenario: dict[str, Any] = Field(..., description="the validated scenario the job computes")
+
+
+class SubmittedJob(JobDetail):
+    cached: bool = Field(..., description="true: this scenario had been submitted before; its job is returned")
+
+
+class JobList(Page):
+    items: list[JobOut]
+
+
+class FingerprintValue(BaseModel):
+    value: float | str | None
+    unit: str
+    description: str
+
+
+class ChannelSummary(BaseModel):
+    peak: float
+    rms: float
+    unit: str
+
+
+class RubSummary(BaseModel):
+    peak_force_N: float
+    contact_fraction: float
+
+
+class ResultSummary(BaseModel):
+    scenario: str | None
+    channels: dict[str, ChannelSummary]
+    rub: dict[str, RubSummary]
+    wall_time_s: float | None
+    steps: int | None
+    step_s: float | None
+    method: str | None
+    transient: dict[str, Any] | None
+    reduction: dict[str, Any] | None
+
+
+class ResultOut(BaseModel):
+    id: str
+    status: Status
+    size_bytes: int = Field(..., description="size of the stored NPZ [bytes]")
+    summary: ResultSummary
+    fingerprint: dict[str, FingerprintValue]
+
+
+class ChannelData(BaseModel):
+    unit: str
+    values: list[Number]
+
+
+class ChannelsOut(BaseModel):
+    id: str
+    sample_rate: float = Field(..., description="[Hz]")
+    n_samples: int = Field(..., description="samples per channel in the result")
+    downsampled: bool
+    bucket_size: int = Field(..., description="samples per bucket; each bucket gives its min and max, in the "
+                                               "order they occur, at its first and last time (1 = raw)")
+    t: list[float] = Field(..., description="[s]")
+    channels: dict[str, ChannelData]
+
+
+class PeakOut(BaseModel):
+    frequency_hz: float
+    omega: float = Field(..., description="[rad/s]")
+    amplitude: float
+    label: str
+    m: int | None
+    n: int | None
+    line_omega: float | None
+    deviation: float | None
+    tolerance: float
+
+
+class SpectrumOut(BaseModel):
+    id: str
+    channel: str
+    unit: str
+    window: str
+    sample_rate: float
+    n_samples: int
+    mean: float
+    omega_L: float
+    omega_H: float
+    downsampled: bool = Field(..., description="bins merged by peak hold (max per bucket)")
+    frequency_hz: list[float]
+    amplitude: list[float]
+    peaks: list[PeakOut]
+    noise_floor: float
+    amplitude_threshold: float
+
+
+class FullSpectrumOut(BaseModel):
+    id: str
+    station: str
+    unit: str
+    window: str
+    sample_rate: float
+    n_samples: int
+    downsampled: bool
+    frequency_hz: list[float] = Field(..., description="two-sided [Hz]: > 0 forward whirl, < 0 backward")
+    amplitude: list[float]
+    mean_x: float
+    mean_y: float
+    forward_share: float | None
+    backward_share: float | None
+
+
+class OrbitOut(BaseModel):
+    id: str
+    station: str
+    filter: Literal["raw", "1X_L", "1X_H"]
+    unit: str
+    n_samples: int = Field(..., description="points returned (the latest samples of the record)")
+    t_start: float = Field(..., description="time of the first point returned [s]")
+    x: list[float]
+    y: list[float]
+    major: float
+    minor: float
+    inclination: float = Field(..., description="[rad]")
+    whirl: str
+    whirl_vs_rotor: str | None
+    forward_radius: float | None
+    backward_radius: float | None
+    omega: float | None = Field(..., description="signed speed of the filter rotor [rad/s]")
+
+
+class AxisOut(BaseModel):
+    path: str
+    values: list[AxisValue]
+
+
+class SweepPointOut(BaseModel):
+    index: int
+    values: list[AxisValue]
+    job_id: str
+    status: Status
+    progress: float
+    error: str | None
+
+
+class SweepSummary(BaseModel):
+    id: str
+    name: str
+    status: Status
+    error: str | None
+    created_at: dt.datetime
+    study_id: str | None
+    queue: str
+    axes: list[AxisOut]
+    n_points: int
+    counts: dict[str, int]
+    progress: float
+    links: dict[str, str]
+
+
+class SweepOut(SweepSummary):
+    points: list[SweepPointOut]
+
+
+class SweepList(Page):
+    items: list[SweepSummary]
+
+
+class PointRef(BaseModel):
+    index: int
+    values: list[AxisValue]
+    job_id: str
+
+
+class _SweepAggregate(BaseModel):
+    id: str
+    axes: list[AxisOut]
+    n_points: int
+    n_finished: int
+    points: list[PointRef] = Field(..., description="the finished points, in sweep order")
+
+
+class ImpactMapOut(_SweepAggregate):
+    units: dict[str, str]
+    peak_force_N: dict[str, list[Number]] = Field(..., description="rotor L/H -> per finished point [N]")
+    contact_fraction: dict[str, list[Number]]
+    rub_class: dict[str, list[str]]
+    grid: dict[str, dict[str, list[list[float | str | None]]]] | None = Field(
+        None, description="2-axis sweeps: quantity -> rotor -> [axis-1 index][axis-2 index], None if not done")
+
+
+class WaterfallOut(_SweepAggregate):
+    channel: str
+    unit: str
+    window: str | None
+    frequency_hz: list[float]
+    amplitude: list[list[float]] = Field(..., description="[point][frequency]")
+
+
+class MaxDisplacementOut(_SweepAggregate):
+    direction: Literal["x", "y"]
+    unit: str
+    values: dict[str, list[Number]] = Field(..., description="station -> max |displacement| per point [m]")
+
+
+class StudySummary(BaseModel):
+    id: str
+    name: str
+    status: Status
+    error: str | None
+    created_at: dt.datetime
+    n_items: int = Field(..., description="simulations plus sweep points submitted")
+    n_jobs: int = Field(..., description="jobs created so far (equal scenarios share a job)")
+    counts: dict[str, int]
+    progress: float
+    links: dict[str, str]
+
+
+class StudyOut(StudySummary):
+    sweeps: list[str]
+    jobs: list[str]
+
+
+class StudyList(Page):
+    items: list[StudySummary]
+
+
+class ModeOut(BaseModel):
+    frequency_hz: float
+    frequency_rad_s: float
+    damping_ratio: float
+    log_decrement: float
+    whirl: str
+    forward_share: float
+    energy_share: dict[str, float]
+    dominant: str
+
+
+class ModesOut(BaseModel):
+    speeds: dict[str, float] = Field(..., description="LP and HP speeds [rad/s]")
+    modes: list[ModeOut]
+    highest_frequency_hz: float
+
+
+class CriticalSpeedOut(BaseModel):
+    omega_L: float
+    omega_H: float
+    frequency_hz: float
+    excitation: str
+    mode_index: int
+    whirl: str
+
+
+class CampbellOut(BaseModel):
+    eta: float
+    omega_L: list[float] = Field(..., description="[rad/s]")
+    frequencies_hz: list[list[Number]] = Field(..., description="[speed][mode]; None where a mode is missing")
+    whirl: list[list[str]]
+    excitation_hz: dict[str, list[float]]
+    critical_speeds: list[CriticalSpeedOut]
+    reduction_cutoff_hz: float
+
+
+class CompareKey(BaseModel):
+    key: str
+    unit: str
+    description: str
+    values: list[float | str | None] = Field(..., description="one per id, in the order asked")
+    differs: bool
+
+
+class CompareOut(BaseModel):
+    ids: list[str]
+    names: list[str]
+    rtol: float
+    atol: float
+    keys: list[CompareKey]
+    differing: list[str]
+
+
+class ErrorOut(BaseModel):
+    detail: Any

@@ -1,0 +1,143 @@
+"""Request and response models of ``/measurements`` and ``/diagnoses`` (the patterns of
+:mod:`app.schemas`: requests refuse unknown fields and NaN/Infinity, SI units, every numeric
+response field names its unit)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Annotated, Any, Literal
+
+from fastapi import Path as FastApiPath
+from pydantic import BaseModel, ConfigDict, Field
+
+from .schemas import FingerprintValue, Page
+
+MeasurementId = Annotated[str, FastApiPath(description="measurement id", examples=["5e1d" * 8])]
+DiagnosisId = Annotated[str, FastApiPath(description="diagnosis id", examples=["d1a9" * 8])]
+GapMode = Literal["refuse", "drop"]
+OffsetMode = Literal["absolute", "ac"]
+Family = Literal["healthy", "loose", "rub", "loose_rub"]
+
+
+class _Request(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+
+class MeasurementOptions(_Request):
+    """How to read an upload (the same fields as the multipart form or the query)."""
+
+    name: str = Field("measurement", min_length=1, max_length=200, description="free label")
+    omega_L: float | None = Field(None, description="constant LP speed [rad/s] (or an omega_L column)")
+    omega_H: float | None = Field(None, description="constant HP speed [rad/s] (or an omega_H column)")
+    units: dict[str, str] = Field(default_factory=dict, max_length=64,
+                                  description="column -> unit (m, mm, um; rad/s, rpm, Hz; s, ms) where the "
+                                              "header gives none")
+    channel_map: dict[str, str | None] = Field(default_factory=dict, max_length=64,
+                                               description="user column -> model channel ('{station}.x'), "
+                                                           "or null to ignore the column")
+    gaps: GapMode = Field("refuse", description="empty/NaN cells: refuse the upload, or drop those channels")
+    offsets: OffsetMode = Field("absolute", description="'ac': the probes' means are not offsets")
+
+
+class MeasurementJson(MeasurementOptions):
+    """A measurement as JSON: arrays (SI units unless ``units``), or the text of a CSV file."""
+
+    t: list[float] | None = Field(None, description="sample times [s] (with channels)")
+    channels: dict[str, list[float | None]] | None = Field(
+        None, max_length=40, description="channel -> samples (null = a gap), as long as t")
+    csv: str | None = Field(None, description="the text of a CSV file instead of t/channels")
+
+
+class MeasurementSummary(BaseModel):
+    id: str
+    name: str
+    created_at: dt.datetime
+    omega_L: float = Field(..., description="LP speed of the analysed segment [rad/s]")
+    omega_H: float = Field(..., description="HP speed [rad/s]")
+    sample_rate: float = Field(..., description="[Hz]")
+    n_samples: int = Field(..., description="samples per channel kept (the constant-speed segment)")
+    duration_s: float = Field(..., description="[s]")
+    channels: list[str]
+    size_bytes: int
+    source: dict[str, Any] = Field(..., description="format, file name, units, speed source, segment, warnings")
+    links: dict[str, str]
+
+
+class MeasurementOut(MeasurementSummary):
+    warnings: list[str]
+    fingerprint: dict[str, FingerprintValue] = Field(
+        ..., description="the fingerprint of a simulation result; None where a channel was not measured")
+
+
+class MeasurementList(Page):
+    items: list[MeasurementSummary]
+
+
+class DiagnosisRequest(_Request):
+    measurement_id: str = Field(..., min_length=1, max_length=64)
+    grid: dict[str, Any] | None = Field(
+        None, description="library grid (sim_core.diagnosis.DEFAULT_GRID replaced entry by entry): families, "
+                          "pedestal, loose {k_p1_ratio, delta_1 [m]}, rub {gap [m]}, loose_rub {...}",
+        examples=[{"rub": {"gap": [1.2e-5, 2e-5, 3e-5]}}])
+    simulation: dict[str, float] | None = Field(
+        None, description="library simulation settings: duration, discard [s], sample_rate [Hz] "
+                          "(default 1.0, 0.3, 10000)", examples=[{"duration": 1.0}])
+
+
+class RankedHypothesis(BaseModel):
+    rank: int
+    family: Family = Field(..., description="the family asked for")
+    effective_family: Family = Field(..., description="what the simulation shows (a rub that never touches "
+                                                      "counts as healthy/loose)")
+    label: str
+    params: dict[str, float] = Field(..., description="severity: k_p1_ratio [-], delta_1 [m], gap [m]")
+    distance: float = Field(..., description="D, 0 = identical fingerprints (sim_core.diagnosis)")
+    group_loss: dict[str, float]
+    rub_rotor: str | None
+    job_id: str | None
+    status: str
+    links: dict[str, str] = Field(default_factory=dict)
+
+
+class Ranking(BaseModel):
+    n_hypotheses: int
+    n_finished: int
+    family: Family | None = None
+    confidence: float | None = Field(None, description="probability of the first family [-]")
+    distinguishable: bool | None = Field(None, description="false: another family is within the margin")
+    indistinguishable_from: list[str]
+    margin: float
+    temperature: float
+    imbalance: dict[str, float] | None = Field(None, description="fitted e_L, e_H and the rub hypotheses' [m]")
+    families: dict[str, dict[str, Any]]
+    best: RankedHypothesis | None
+    runner_up: RankedHypothesis | None = None
+    ranking: list[RankedHypothesis]
+    deciding_features: list[dict[str, Any]] = Field(..., description="features separating the best from the "
+                                                                     "runner-up of another family, largest first")
+    severity: dict[str, Any] | None
+
+
+class DiagnosisOut(BaseModel):
+    id: str
+    measurement_id: str
+    study_id: str | None
+    status: Literal["queued", "running", "succeeded", "failed"]
+    stage: Literal["calibrating", "library", "failed"]
+    progress: float
+    error: str | None
+    created_at: dt.datetime
+    updated_at: dt.datetime
+    spec: dict[str, Any]
+    calibration: list[dict[str, Any]] = Field(..., description="healthy runs fitting the imbalance: e_L, e_H [m], "
+                                                               "job_id, status")
+    n_hypotheses: int
+    ranking: Ranking | None
+    failed_hypotheses: list[dict[str, Any]] = Field(default_factory=list)
+    overlay: dict[str, Any] | None = Field(None, description="URLs of the measured and the best-matching "
+                                                             "simulated orbit and spectrum")
+    links: dict[str, str]
+
+
+class DiagnosisList(Page):
+    items: list[DiagnosisOut]

@@ -1,0 +1,66 @@
+// Pieces shared by the result, compare and sweep views.
+
+import {download, token} from '../api.js';
+import {h} from '../dom.js';
+
+export const ORBIT_STATIONS = ['LP_compressor_disc', 'LP_turbine_disc', 'HP_compressor_disc', 'HP_turbine_disc',
+  'inner_casing', 'outer_casing'];
+
+export const pretty = (station) => station.replace(/_/g, ' ');
+
+/** A link to an API file; with a token it is fetched (a plain link cannot send the header). */
+export function downloadLink(path, filename, text, attrs = {}) {
+  const a = h('a', {href: `/api/v1${path}`, download: filename, class: 'btn', ...attrs}, text);
+  a.addEventListener('click', (event) => {
+    if (!token()) return;
+    event.preventDefault();
+    download(path, filename).catch((e) => alert(`Download failed: ${e.message}`));
+  });
+  return a;
+}
+
+/** Reference frequencies [Hz] of the two speeds and their usual combinations. */
+export function referenceLines(omegaL, omegaH) {
+  const fL = Math.abs(omegaL) / (2 * Math.PI);
+  const fH = Math.abs(omegaH) / (2 * Math.PI);
+  const lines = [['ω_L', fL], ['ω_H', fH], ['ω_H−ω_L', Math.abs(fH - fL)], ['ω_H+ω_L', fL + fH],
+    ['2ω_L', 2 * fL], ['2ω_H', 2 * fH]];
+  const out = [];
+  for (const [label, f] of lines) {
+    if (f > 0 && !out.some(([, g]) => Math.abs(g - f) < 1e-6 * Math.max(f, 1))) out.push([label, f]);
+  }
+  return out;
+}
+
+/**
+ * Plotly shapes + annotations marking reference frequencies (dotted lines labelled at the
+ * top; labels closer than 4 % of the range are stacked so that they stay readable).
+ */
+export function referenceMarks(lines, {mirror = false, maxF = Infinity} = {}) {
+  const marks = [];
+  for (const [label, f] of lines) {
+    for (const x of mirror ? [f, -f] : [f]) if (Math.abs(x) <= maxF) marks.push([x < 0 ? `−${label}` : label, x]);
+  }
+  marks.sort((a, b) => a[1] - b[1]);
+  const span = Number.isFinite(maxF) ? (mirror ? 2 * maxF : maxF) : Math.max(1, ...marks.map(([, x]) => Math.abs(x)));
+  const lastAtLevel = [];
+  const shapes = [];
+  const annotations = [];
+  for (const [text, x] of marks) {
+    let level = 0;
+    // a label is about 1.4 % of the range wide per character on a typical plot
+    const clear = (prev) => x - prev.x >= 0.014 * span * (prev.text.length + text.length) / 2 + 0.005 * span;
+    while (lastAtLevel[level] !== undefined && !clear(lastAtLevel[level])) level++;
+    lastAtLevel[level] = {x, text};
+    shapes.push({type: 'line', xref: 'x', yref: 'paper', x0: x, x1: x, y0: 0, y1: 1,
+      line: {color: '#adb5bd', width: 1, dash: 'dot'}});
+    annotations.push({x, y: 1, xref: 'x', yref: 'paper', yanchor: 'bottom', yshift: 13 * level, text,
+      showarrow: false, font: {size: 10, color: '#6c757d'}});
+  }
+  return {shapes, annotations, levels: lastAtLevel.length};
+}
+
+export function defaultMaxFrequency(omegaL, omegaH) {
+  const f = Math.max(Math.abs(omegaL), Math.abs(omegaH)) / (2 * Math.PI);
+  return Math.max(100, Math.ceil((6 * f) / 50) * 50);
+}

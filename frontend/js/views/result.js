@@ -1,0 +1,290 @@
+// Result view: the job's status and progress (polled), then time histories, orbits of the
+// four discs and both casings, the spectrum with labelled peaks, the full spectrum and the
+// fingerprint with units; downloads of the whole result.
+
+import {api} from '../api.js';
+import {card, empty, errorBox, fmt, fmtDuration, fmtTime, h, loading, progressBar, select, setProgress, shortId,
+  show, statusBadge} from '../dom.js';
+import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
+import {queryEnum, queryMaximum} from '../schema.js';
+import {defaultMaxFrequency, downloadLink, ORBIT_STATIONS, pretty, referenceLines, referenceMarks} from './common.js';
+
+function jobHeader(job) {
+  const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
+  const status = h('span', {id: 'job-status'});
+  const facts = h('dl', {class: 'facts'});
+  const error = h('div', {class: 'job-error'});
+  const el = h('section', {class: 'card', id: 'job-header'},
+    h('div', {class: 'job-title'}, h('h1', {}, job.name), h('span', {class: 'mono hint'}, job.id), status),
+    bar, facts, error);
+  const update = (j) => {
+    show(status, statusBadge(j.status));
+    setProgress(bar, j.status === 'succeeded' ? 1 : j.progress, j.status);
+    show(facts, [['created', fmtTime(j.created_at)], ['started', fmtTime(j.started_at)],
+      ['finished', fmtTime(j.finished_at)], ['run time', fmtDuration(j.duration_s)], ['queue', j.queue],
+      ['attempts', j.attempts], ['worker', j.worker || '—']].map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)]));
+    if (j.status === 'failed') {
+      show(error, errorBox({title: 'The simulation failed', message: j.error || 'no error message was recorded'}));
+    } else show(error);
+  };
+  update(job);
+  return {el, update};
+}
+
+export async function resultView(root, {args: [id]}, ctx) {
+  show(root, loading('Loading the simulation…'));
+  const job = await api(`/simulations/${id}`, {signal: ctx.signal});
+  const header = jobHeader(job);
+  const body = h('div', {id: 'result-body'});
+  show(root, header.el, body);
+  if (job.status !== 'succeeded') {
+    show(body, job.status === 'failed' ? null : loading(`The simulation is ${job.status}; its plots appear when it is done.`));
+    await new Promise((resolve) => {
+      ctx.poll(async () => {
+        const j = await api(`/simulations/${id}`, {signal: ctx.signal});
+        header.update(j);
+        if (j.status === 'succeeded') { resolve(); return false; }
+        if (j.status === 'failed') { show(body); return false; }
+        return true;
+      }, 700);
+    });
+  }
+  if (ctx.signal.aborted) return;
+  await showResult(body, id, job, ctx);
+}
+
+async function showResult(body, id, job, ctx) {
+  const {signal} = ctx;
+  show(body, loading('Loading the result…'));
+  const [result, channels, stations, maxPoints] = await Promise.all([
+    api(`/simulations/${id}/result`, {signal}),
+    queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station'), queryMaximum('/channels', 'max_points')]);
+  const scenario = job.scenario || {};
+  const omegaL = result.fingerprint.omega_L?.value ?? scenario.operating?.omega_L ?? 0;
+  const omegaH = result.fingerprint.omega_H?.value ?? scenario.operating?.omega_H ?? 0;
+  const rubOn = !!scenario.faults?.rub?.enabled;
+
+  show(body,
+    summaryCard(id, result),
+    timeSection(id, channels, rubOn, maxPoints, signal),
+    orbitSection(id, stations, signal),
+    spectrumSection(id, channels, omegaL, omegaH, signal),
+    fullSpectrumSection(id, stations, omegaL, omegaH, signal),
+    fingerprintCard(result.fingerprint));
+}
+
+function summaryCard(id, result) {
+  const s = result.summary || {};
+  const rub = Object.entries(s.rub || {}).map(([rotor, r]) =>
+    h('tr', {}, h('td', {}, rotor), h('td', {}, fmt(r.peak_force_N)), h('td', {}, fmt(r.contact_fraction))));
+  return card('Summary',
+    h('dl', {class: 'facts'},
+      [['scenario', s.scenario ?? '—'], ['wall time', fmtDuration(s.wall_time_s)], ['steps', s.steps ?? '—'],
+        ['time step', s.step_s ? `${fmt(s.step_s)} s` : '—'], ['stored', `${fmt(result.size_bytes / 1e6, 3)} MB`]]
+        .map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)])),
+    s.method ? h('p', {class: 'hint'}, `method: ${s.method}`) : null,
+    rub.length ? h('table', {class: 'table compact'}, h('thead', {}, h('tr', {}, h('th', {}, 'rub'),
+      h('th', {}, 'peak force [N]'), h('th', {}, 'contact fraction [-]'))), h('tbody', {}, rub)) : null,
+    h('div', {class: 'actions'},
+      downloadLink(`/simulations/${id}/download?format=npz`, `dualrotor-${id}.npz`, 'Download NPZ', {id: 'download-npz'}),
+      downloadLink(`/simulations/${id}/download?format=csv`, `dualrotor-${id}.csv`, 'Download CSV', {id: 'download-csv'}),
+      h('a', {class: 'btn', href: `#/compare?ids=${id}`}, 'Compare with…')));
+}
+
+// ------------------------------------------------------------------ time histories
+function channelPicker(channels, chosen, onChange) {
+  const boxes = channels.map((c) => h('label', {class: 'check'},
+    h('input', {type: 'checkbox', value: c, checked: chosen.includes(c)}), ` ${c}`));
+  const summary = h('summary', {}, 'channels');
+  const details = h('details', {class: 'picker'}, summary, h('div', {class: 'picker-list'}, boxes));
+  const sync = () => {
+    const picked = boxes.map((b) => b.querySelector('input')).filter((i) => i.checked).map((i) => i.value);
+    summary.textContent = `channels (${picked.length})`;
+    return picked;
+  };
+  details.addEventListener('change', () => onChange(sync()));
+  sync();
+  return details;
+}
+
+function timeSection(id, channels, rubOn, maxPoints, signal) {
+  const displacement = plotCard('plot-time', 'Time histories: displacements', {csvName: `time-${shortId(id)}`});
+  const force = plotCard('plot-force', 'Time histories: blade-casing rub', {csvName: `rub-${shortId(id)}`});
+  let chosen = ['LP_turbine_disc.x', 'HP_turbine_disc.x'];
+  let points = Math.min(4000, maxPoints || 4000);
+  const pointsSelect = select([1000, 2000, 4000, 10000, 20000].filter((n) => !maxPoints || n <= maxPoints)
+    .map((n) => [n, `${n} points`]), points, {'aria-label': 'points per channel'});
+  pointsSelect.addEventListener('change', () => { points = Number(pointsSelect.value); load(); });
+  displacement.controls.append(channelPicker(channels.filter((c) => !c.startsWith('rub_')), chosen,
+    (picked) => { chosen = picked; load(); }), pointsSelect);
+
+  let seq = 0;
+  async function load() {
+    const mine = ++seq;
+    const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts'];
+    const names = [...chosen, ...rubChannels];
+    setStatus(displacement, 'loading…');
+    try {
+      const data = await api(`/simulations/${id}/channels?names=${names.join(',')}&max_points=${points}`, {signal});
+      if (mine !== seq) return;
+      setStatus(displacement, data.downsampled
+        ? `${data.n_samples} samples shown as min/max of ${data.bucket_size}-sample buckets (every peak kept); zoom to inspect`
+        : `${data.n_samples} samples at ${fmt(data.sample_rate)} Hz`);
+      const traces = chosen.map((c, i) => ({type: 'scatter', mode: 'lines', name: c, x: data.t,
+        y: data.channels[c].values, line: {width: 1, color: COLORS[i % COLORS.length]}}));
+      await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis('displacement [m]'),
+        margin: {l: 70, r: 20, t: 20, b: 50}});
+      const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
+        name: `${c} [N]`, x: data.t, y: data.channels[c].values, line: {width: 1, color: COLORS[i + 1]}}));
+      forceTraces.push({type: 'scatter', mode: 'lines', name: 'rub_L.contacts [-]', x: data.t, yaxis: 'y2',
+        y: data.channels['rub_L.contacts'].values, line: {width: 1, color: '#adb5bd'}});
+      if (!rubOn) return;
+      await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]'),
+        yaxis2: axis('LP blades in contact [-]', {overlaying: 'y', side: 'right', showgrid: false, rangemode: 'tozero'}),
+        margin: {l: 70, r: 60, t: 20, b: 50}});
+    } catch (e) {
+      if (e?.name !== 'AbortError') setStatus(displacement, `could not load the channels: ${e.message}`, 'error');
+    }
+  }
+  load();
+  return h('div', {class: 'section'}, displacement.card, rubOn ? force.card
+    : h('p', {class: 'hint'}, 'Blade-casing rub is off in this scenario: its force channels are zero (not plotted).'));
+}
+
+// ------------------------------------------------------------------ orbits
+function orbitSection(id, stations, signal) {
+  const filter = select([['raw', 'raw'], ['1X_L', '1X of the LP rotor'], ['1X_H', '1X of the HP rotor']], 'raw',
+    {id: 'orbit-filter', 'aria-label': 'orbit filter'});
+  const cards = ORBIT_STATIONS.filter((s) => !stations.length || stations.includes(s))
+    .map((s) => [s, plotCard(`orbit-${s}`, pretty(s), {csvName: `orbit-${s}-${shortId(id)}`, small: true})]);
+  let seq = 0;
+  async function load() {
+    const mine = ++seq;
+    await Promise.all(cards.map(async ([station, c]) => {
+      setStatus(c, 'loading…');
+      try {
+        const o = await api(`/simulations/${id}/orbit?station=${station}&filter=${filter.value}`, {signal});
+        if (mine !== seq) return;
+        setStatus(c, `${o.whirl} whirl · major ${fmt(o.major)} m · minor ${fmt(o.minor)} m`);
+        const n = o.x.length;
+        await draw(c.plot, [
+          {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x: o.x, y: o.y, line: {width: 1, color: COLORS[0]}},
+          {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [o.x[n - 1]] : [], y: n ? [o.y[n - 1]] : [],
+            marker: {color: COLORS[1], size: 7}, meta: {csv: false}},
+        ], {xaxis: axis('x [m]', {automargin: false}), showlegend: false,
+          // equal scales; fixed margins (auto margins and a locked aspect ratio can chase each other)
+          yaxis: axis('y [m]', {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+          margin: {l: 60, r: 10, t: 10, b: 45}});
+      } catch (e) {
+        if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
+      }
+    }));
+  }
+  filter.addEventListener('change', load);
+  load();
+  return h('section', {class: 'section'},
+    h('header', {class: 'section-head'}, h('h2', {}, 'Orbits'), h('label', {}, 'filter ', filter)),
+    h('div', {class: 'grid-3'}, cards.map(([, c]) => c.card)));
+}
+
+// ------------------------------------------------------------------ spectra
+function spectrumSection(id, channels, omegaL, omegaH, signal) {
+  const c = plotCard('plot-spectrum', 'Spectrum with labelled peaks', {csvName: `spectrum-${shortId(id)}`, tall: true});
+  const channel = select(channels, 'LP_turbine_disc.x', {id: 'spectrum-channel', 'aria-label': 'channel'});
+  const maxF = h('input', {type: 'text', inputmode: 'decimal', size: 6, value: defaultMaxFrequency(omegaL, omegaH),
+    id: 'spectrum-max-f', 'aria-label': 'highest frequency [Hz]'});
+  const scale = select([['log', 'log'], ['linear', 'linear']], 'log', {'aria-label': 'amplitude scale'});
+  c.controls.append(channel, h('label', {}, 'up to ', maxF, ' Hz'), scale);
+  const peaksTable = h('div', {class: 'table-wrap', id: 'peaks-table'});
+  let seq = 0;
+  async function load() {
+    const mine = ++seq;
+    setStatus(c, 'loading…');
+    try {
+      const limit = Number(maxF.value) > 0 ? `&max_frequency_hz=${Number(maxF.value)}` : '';
+      const s = await api(`/simulations/${id}/spectrum?channel=${channel.value}${limit}`, {signal});
+      if (mine !== seq) return;
+      const unit = s.unit;
+      const top = [...s.peaks].sort((a, b) => b.amplitude - a.amplitude).slice(0, 8);
+      const labelled = top.filter((p) => p.label !== 'unlabelled');
+      const marks = referenceMarks(referenceLines(s.omega_L, s.omega_H), {maxF: s.frequency_hz.at(-1)});
+      setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmt(s.noise_floor)} ${unit}` +
+        (s.downsampled ? ' · bins merged by peak hold' : ''));
+      await draw(c.plot, [
+        {type: 'scatter', mode: 'lines', name: `${s.channel} [${unit}]`, x: s.frequency_hz, y: s.amplitude,
+          line: {width: 1, color: COLORS[0]}},
+        {type: 'scatter', mode: 'markers', name: 'peaks', x: s.peaks.map((p) => p.frequency_hz),
+          y: s.peaks.map((p) => p.amplitude), text: s.peaks.map((p) => p.label),
+          marker: {color: '#c92a2a', size: 6}, hovertemplate: '%{text}<br>%{x:.2f} Hz<br>%{y:.3e}<extra></extra>'},
+        {type: 'scatter', mode: 'text', name: 'peak labels', x: labelled.map((p) => p.frequency_hz),
+          y: labelled.map((p) => p.amplitude), text: labelled.map((p) => p.label), textposition: 'top center',
+          textfont: {size: 11, color: '#c92a2a'}, hoverinfo: 'skip', showlegend: false, meta: {csv: false}},
+      ], {xaxis: axis('frequency [Hz]'), yaxis: axis(`amplitude [${unit}]`, {type: scale.value}),
+        shapes: marks.shapes, annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
+      show(peaksTable, s.peaks.length ? h('table', {class: 'table compact'},
+        h('thead', {}, h('tr', {}, ['label', 'frequency [Hz]', 'ω [rad/s]', `amplitude [${unit}]`, 'line ω [rad/s]',
+          'deviation [rad/s]'].map((t) => h('th', {}, t)))),
+        h('tbody', {}, s.peaks.map((p) => h('tr', {}, h('td', {}, p.label), h('td', {}, fmt(p.frequency_hz)),
+          h('td', {}, fmt(p.omega)), h('td', {}, fmt(p.amplitude)), h('td', {}, fmt(p.line_omega)),
+          h('td', {}, fmt(p.deviation)))))) : empty('No peak above the threshold.'));
+    } catch (e) {
+      if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
+    }
+  }
+  channel.addEventListener('change', load);
+  scale.addEventListener('change', load);
+  maxF.addEventListener('change', load);
+  load();
+  c.card.append(h('details', {class: 'peaks'}, h('summary', {}, 'peaks table'), peaksTable));
+  return c.card;
+}
+
+function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
+  const c = plotCard('plot-full-spectrum', 'Full spectrum (forward > 0, backward < 0)',
+    {csvName: `full-spectrum-${shortId(id)}`});
+  const station = select(stations.length ? stations : ORBIT_STATIONS, 'LP_turbine_disc', {id: 'full-spectrum-station',
+    'aria-label': 'station'});
+  const scale = select([['log', 'log'], ['linear', 'linear']], 'log', {'aria-label': 'amplitude scale'});
+  c.controls.append(station, scale);
+  const maxF = defaultMaxFrequency(omegaL, omegaH);
+  let seq = 0;
+  async function load() {
+    const mine = ++seq;
+    setStatus(c, 'loading…');
+    try {
+      const s = await api(`/simulations/${id}/full-spectrum?station=${station.value}&max_frequency_hz=${maxF}`, {signal});
+      if (mine !== seq) return;
+      const marks = referenceMarks(referenceLines(omegaL, omegaH).slice(0, 3), {mirror: true, maxF});
+      setStatus(c, `${s.station} · forward share ${fmt(s.forward_share)} · backward share ${fmt(s.backward_share)}`);
+      await draw(c.plot, [{type: 'scatter', mode: 'lines', name: `${s.station} x + i y [${s.unit}]`, x: s.frequency_hz,
+        y: s.amplitude, line: {width: 1, color: COLORS[2]}}],
+      {xaxis: axis('frequency [Hz] (negative = backward whirl)'), yaxis: axis(`amplitude [${s.unit}]`, {type: scale.value}),
+        shapes: marks.shapes, annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
+    } catch (e) {
+      if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
+    }
+  }
+  station.addEventListener('change', load);
+  scale.addEventListener('change', load);
+  load();
+  return c.card;
+}
+
+// ------------------------------------------------------------------ fingerprint
+function fingerprintCard(fingerprint) {
+  const filter = h('input', {type: 'search', placeholder: 'filter keys, e.g. rub_ or orbit', id: 'fingerprint-filter',
+    'aria-label': 'filter fingerprint keys'});
+  const rows = Object.entries(fingerprint).map(([key, f]) => h('tr', {'data-key': key},
+    h('td', {class: 'mono'}, key),
+    h('td', {class: 'num', title: f.value === null ? 'undefined' : String(f.value)}, fmt(f.value)),
+    h('td', {}, f.unit), h('td', {class: 'hint'}, f.description)));
+  const tbody = h('tbody', {}, rows);
+  filter.addEventListener('input', () => {
+    const q = filter.value.trim().toLowerCase();
+    for (const r of rows) r.hidden = q && !r.dataset.key.toLowerCase().includes(q);
+  });
+  return h('section', {class: 'card', id: 'fingerprint'},
+    h('header', {class: 'card-head'}, h('h2', {}, 'Fingerprint'), filter),
+    h('div', {class: 'table-wrap tall'}, h('table', {class: 'table compact', id: 'fingerprint-table'},
+      h('thead', {}, h('tr', {}, ['key', 'value', 'unit', 'meaning'].map((t) => h('th', {}, t)))), tbody)));
+}

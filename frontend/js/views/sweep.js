@@ -1,0 +1,216 @@
+// Sweep view: progress per point, then (while it runs, from the points finished so far)
+// impact force versus the axis per rotor coloured by rub class, the 2-D map for two axes,
+// the waterfall and the max displacement.  Polls without overlapping requests and updates
+// with Plotly.react; the heavy waterfall is refreshed at most every few seconds.
+
+import {api} from '../api.js';
+import {empty, fmt, fmtTime, h, loading, progressBar, select, setProgress, shortId, show, statusBadge} from '../dom.js';
+import {axis, COLORS, draw, plotCard, RUB_COLORS, setStatus} from '../plots.js';
+import {queryEnum, scenarioField} from '../schema.js';
+
+const ROTORS = {L: {name: 'LP rotor (L)', symbol: 'circle', color: '#1f6feb'},
+  H: {name: 'HP rotor (H)', symbol: 'diamond', color: '#ae3ec9'}};
+
+const label = (path, unit) => `${path}${unit ? ` [${unit}]` : ''}`;
+
+export async function sweepView(root, {args: [id]}, ctx) {
+  const {signal} = ctx;
+  show(root, loading('Loading the sweep…'));
+  let sweep = await api(`/sweeps/${id}`, {signal});
+  const units = await Promise.all(sweep.axes.map((a) => scenarioField(a.path).then((f) => f?.unit || '').catch(() => '')));
+  const channels = await queryEnum('/waterfall', 'channel');
+  const twoAxes = sweep.axes.length === 2;
+  const xTitle = label(sweep.axes[0].path, units[0]);
+
+  // ---------------------------------------------------------------- header
+  const bar = progressBar(sweep.progress, {id: 'sweep-progress'});
+  const status = h('span');
+  const counts = h('span', {class: 'hint'});
+  const cells = h('div', {class: 'point-grid', id: 'sweep-points'});
+  const error = h('div');
+  const compareLink = h('a', {class: 'btn btn-small', hidden: true, id: 'sweep-compare'}, 'compare these points');
+  const header = h('section', {class: 'card', id: 'sweep-header'},
+    h('div', {class: 'job-title'}, h('h1', {}, sweep.name), h('span', {class: 'mono hint'}, sweep.id), status),
+    h('p', {}, sweep.axes.map((a, k) => h('span', {class: 'chip'}, `${label(a.path, units[k])}: ${a.values.map((v) => fmt(v)).join(', ')}`)),
+      ' ', h('span', {class: 'hint'}, `created ${fmtTime(sweep.created_at)}`)),
+    bar, h('div', {class: 'toolbar'}, counts, compareLink), cells, error);
+
+  // ---------------------------------------------------------------- plots
+  const impactCard = plotCard('sweep-impact', 'Peak impact force per rotor (colour: rub class)', {csvName: `impact-${shortId(id)}`});
+  impactCard.controls.append(h('span', {class: 'legend-list'}, Object.entries(RUB_COLORS).map(([k, c]) =>
+    h('span', {class: 'chip', style: {borderColor: c}}, k))));
+  const mapCards = twoAxes ? ['L', 'H'].map((r) => plotCard(`sweep-map-${r}`, `2-D map: peak force, ${ROTORS[r].name}`,
+    {csvName: `impact-map-${r}-${shortId(id)}`})) : [];
+  const waterfallCard = plotCard('sweep-waterfall', 'Waterfall', {csvName: `waterfall-${shortId(id)}`, tall: true});
+  const wfChannel = select(channels, 'LP_turbine_disc.x', {id: 'waterfall-channel', 'aria-label': 'channel'});
+  const wfKind = select([['surface', '3-D surface'], ['heatmap', '2-D (no WebGL)']], 'surface', {'aria-label': 'waterfall view'});
+  const wfMaxF = h('input', {type: 'text', inputmode: 'decimal', size: 5, value: 300, 'aria-label': 'highest frequency [Hz]'});
+  waterfallCard.controls.append(wfChannel, h('label', {}, 'up to ', wfMaxF, ' Hz'), wfKind);
+  const maxCard = plotCard('sweep-maxdisp', 'Max displacement per station', {csvName: `max-displacement-${shortId(id)}`});
+  const direction = select([['x', 'x (vertical)'], ['y', 'y']], 'x', {'aria-label': 'direction'});
+  maxCard.controls.append(direction);
+
+  show(root, header, impactCard.card, ...mapCards.map((c) => c.card), maxCard.card, waterfallCard.card);
+
+  // the 3-D waterfall is the costly plot (WebGL; seconds on a software renderer): it is drawn
+  // only while its card is on screen, and brought up to date when it scrolls into view
+  let waterfallVisible = false;
+  const observer = new IntersectionObserver((entries) => {
+    waterfallVisible = entries.some((e) => e.isIntersecting);
+    if (waterfallVisible && waterfallStale) wf(true).then((r) => { if (r !== false) waterfallStale = false; });
+  });
+  observer.observe(waterfallCard.card);
+  signal.addEventListener('abort', () => observer.disconnect(), {once: true});
+  setStatus(waterfallCard, 'drawn when this plot is on screen');
+
+  // ---------------------------------------------------------------- updates
+  let waterfallStale = false;
+  const pointCells = new Map();
+  function updateHeader(s) {
+    show(status, statusBadge(s.status));
+    setProgress(bar, s.progress, s.status);
+    const c = s.counts || {};
+    counts.textContent = `${c.succeeded || 0} of ${s.n_points} points done` +
+      `${c.running ? `, ${c.running} running` : ''}${c.queued ? `, ${c.queued} queued` : ''}${c.failed ? `, ${c.failed} failed` : ''}`;
+    for (const p of s.points) {
+      let cell = pointCells.get(p.index);
+      if (!cell) {
+        cell = h('a', {class: 'point', href: `#/result/${p.job_id}`});
+        pointCells.set(p.index, cell);
+        cells.append(cell);
+      }
+      cell.className = `point status-${p.status}`;
+      cell.title = `${p.values.map((v) => fmt(v)).join(', ')}: ${p.status}${p.status === 'running' ? ` ${Math.round(p.progress * 100)} %` : ''}` +
+        `${p.error ? `\n${p.error}` : ''}`;
+      cell.style.setProperty('--p', `${Math.round((p.status === 'succeeded' ? 1 : p.progress) * 100)}%`);
+    }
+    const done = s.points.filter((p) => p.status === 'succeeded').map((p) => p.job_id);
+    compareLink.hidden = done.length < 2;
+    compareLink.href = `#/compare?ids=${done.slice(0, 10).join(',')}`;
+    compareLink.textContent = done.length > 10 ? 'compare the first 10 points' : 'compare these points';
+    if (s.error) show(error, h('div', {class: 'state state-error'}, h('strong', {}, 'The sweep failed: '), s.error));
+    else if (c.failed) {
+      const firstFailed = s.points.find((p) => p.status === 'failed');
+      show(error, h('div', {class: 'state state-error'}, `${c.failed} point(s) failed, e.g. `,
+        h('a', {href: `#/result/${firstFailed.job_id}`}, firstFailed.values.map((v) => fmt(v)).join(', ')), `: ${firstFailed.error || ''}`));
+    } else show(error);
+  }
+
+  const xOf = (p) => p.values[0];
+  async function drawImpact() {
+    const m = await api(`/sweeps/${id}/impact-map`, {signal});
+    if (!m.n_finished) {
+      setStatus(impactCard, 'no point finished yet');
+    } else setStatus(impactCard, `${m.n_finished} of ${m.n_points} points`);
+    const hover = `%{fullData.name}<br>${sweep.axes[0].path} = %{x}${twoAxes ? '<br>%{hovertext}' : ''}` +
+      '<br>peak force %{y:.4g} N<br>rub class %{text}<br>(click: open the result)<extra></extra>';
+    const traces = Object.entries(ROTORS).map(([r, style]) => ({
+      type: 'scatter', mode: twoAxes ? 'markers' : 'lines+markers', name: style.name,
+      x: m.points.map(xOf), y: m.peak_force_N[r], text: m.rub_class[r], customdata: m.points.map((p) => p.job_id),
+      hovertext: twoAxes ? m.points.map((p) => `${sweep.axes[1].path} = ${p.values[1]}`) : undefined,
+      line: {color: '#ced4da', width: 1},
+      marker: {size: 11, symbol: style.symbol, color: m.rub_class[r].map((c) => RUB_COLORS[c] || '#000000'),
+        line: {color: style.color, width: 2}},
+      hovertemplate: hover,
+    }));
+    await draw(impactCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis('peak normal force [N]', {rangemode: 'tozero'})});
+    if (twoAxes && m.grid) {
+      for (const [k, r] of ['L', 'H'].entries()) {
+        await draw(mapCards[k].plot, [{type: 'heatmap', name: ROTORS[r].name, x: sweep.axes[1].values.map((v) => fmt(v)),
+          y: sweep.axes[0].values.map((v) => fmt(v)), z: m.grid.peak_force_N[r], text: m.grid.rub_class[r],
+          colorscale: 'YlOrRd', reversescale: true, zmin: 0,
+          colorbar: {title: {text: 'peak force [N]'}},
+          hovertemplate: `${sweep.axes[0].path} %{y}<br>${sweep.axes[1].path} %{x}<br>%{z:.4g} N<br>%{text}<extra></extra>`}],
+        {xaxis: axis(label(sweep.axes[1].path, units[1]), {type: 'category'}),
+          yaxis: axis(label(sweep.axes[0].path, units[0]), {type: 'category'})});
+      }
+    }
+    return m;
+  }
+
+  async function drawMax() {
+    const d = await api(`/sweeps/${id}/max-displacement?direction=${direction.value}`, {signal});
+    const traces = Object.entries(d.values).map(([station, values], i) => ({type: 'scatter',
+      mode: twoAxes ? 'markers' : 'lines+markers', name: station, x: d.points.map(xOf), y: values,
+      line: {width: 1, color: COLORS[i % COLORS.length]}, marker: {size: 6}}));
+    setStatus(maxCard, d.n_finished ? '' : 'no point finished yet');
+    await draw(maxCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis(`max |${d.direction}| [${d.unit}]`),
+      legend: {orientation: 'v', x: 1.02, y: 1}, margin: {l: 70, r: 170, t: 20, b: 50}});
+  }
+
+  let lastWaterfall = 0;
+  let waterfallCost = 0;     // ms the last draw took: slow renderers (software WebGL) redraw less often
+  async function drawWaterfall(force = false) {
+    if (!waterfallVisible) return false;
+    const now = Date.now();
+    if (!force && now - lastWaterfall < Math.max(5000, 10 * waterfallCost)) return false;
+    lastWaterfall = now;
+    const maxF = Number(wfMaxF.value) > 0 ? Number(wfMaxF.value) : 300;
+    const w = await api(`/sweeps/${id}/waterfall?channel=${wfChannel.value}&max_frequency_hz=${maxF}`, {signal});
+    if (!w.n_finished) { setStatus(waterfallCard, 'no point finished yet'); return true; }
+    const ys = twoAxes ? w.points.map((p) => p.index) : w.points.map(xOf);
+    const yTitle = twoAxes ? 'point index [-]' : xTitle;
+    const zTitle = `amplitude [${w.unit}]`;
+    setStatus(waterfallCard, `${w.channel} · ${w.n_finished} of ${w.n_points} points${w.window ? ` · ${w.window} window` : ''}`);
+    const started = performance.now();
+    if (wfKind.value === 'heatmap' || w.amplitude.length < 2) {
+      await draw(waterfallCard.plot, [{type: 'heatmap', name: w.channel, x: w.frequency_hz, y: ys, z: w.amplitude,
+        colorscale: 'Viridis', colorbar: {title: {text: zTitle}}}],
+      {xaxis: axis('frequency [Hz]'), yaxis: axis(yTitle, {type: twoAxes ? 'linear' : '-'})});
+    } else {
+      await draw(waterfallCard.plot, [{type: 'surface', name: w.channel, x: w.frequency_hz, y: ys, z: w.amplitude,
+        colorscale: 'Viridis', colorbar: {title: {text: zTitle}}, showscale: true}],
+      {scene: {xaxis: {title: {text: 'frequency [Hz]'}}, yaxis: {title: {text: yTitle}},
+        zaxis: {title: {text: zTitle}, exponentformat: 'SI'}, camera: {eye: {x: 1.5, y: -1.5, z: 0.8}},
+        aspectmode: 'manual', aspectratio: {x: 1.6, y: 1.3, z: 0.7}},
+      margin: {l: 0, r: 0, t: 10, b: 0}});
+    }
+    waterfallCost = performance.now() - started;
+    return true;
+  }
+
+  const safe = (fn, c) => async (...args) => {
+    try { return await fn(...args); } catch (e) {
+      if (e?.name === 'AbortError') throw e;
+      setStatus(c, e.message, 'error');
+      return null;
+    }
+  };
+  const impact = safe(drawImpact, impactCard);
+  const maxDisp = safe(drawMax, maxCard);
+  const wf = safe(drawWaterfall, waterfallCard);
+  wfChannel.addEventListener('change', () => wf(true));
+  wfKind.addEventListener('change', () => { if (window.Plotly) window.Plotly.purge(waterfallCard.plot); wf(true); });
+  wfMaxF.addEventListener('change', () => wf(true));
+  direction.addEventListener('change', () => maxDisp());
+
+  function bindClick() {
+    const gd = impactCard.plot;
+    if (gd.dataset.clickBound || typeof gd.on !== 'function') return;
+    gd.dataset.clickBound = '1';
+    gd.on('plotly_click', (ev) => {
+      const job = ev?.points?.[0]?.customdata;
+      if (job) location.hash = `#/result/${job}`;
+    });
+  }
+
+  let finishedSeen = -1;
+  if (!sweep.points.length) show(cells, empty('The sweep is being expanded into its points…'));
+  ctx.poll(async () => {
+    sweep = await api(`/sweeps/${id}`, {signal});
+    if (sweep.points.length && cells.querySelector('.state')) show(cells);
+    updateHeader(sweep);
+    const done = (sweep.status === 'succeeded' || sweep.status === 'failed') && (sweep.points.length > 0 || !!sweep.error);
+    const finished = (sweep.counts?.succeeded || 0) + (sweep.counts?.failed || 0);
+    if (finished !== finishedSeen) {
+      finishedSeen = finished;
+      await impact();
+      await maxDisp();
+      bindClick();
+      waterfallStale = true;
+    }
+    // the waterfall reads every finished point's record: at most every 5 s, and once at the end
+    if (waterfallStale && waterfallVisible) waterfallStale = (await wf(done)) === false;
+    return !done;
+  }, 1500);
+}

@@ -1,0 +1,210 @@
+"""The API's full round trip on live processes: ``dualrotor serve --no-worker`` (uvicorn in a
+subprocess), a real Celery worker, and the deployment's real broker and store (embedded
+SQLite, and Redis + PostgreSQL).  Submit, poll, read every result endpoint, download both
+formats and read them back; a sweep with its aggregates, a study, compare, and the
+script users' example."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import subprocess
+import sys
+
+import httpx
+import numpy as np
+import pytest
+from services import ROOT, ApiServer, Worker, wait_until
+
+from sim_core.result import SimulationResult
+from sim_core.signatures import FINGERPRINT_KEYS, STATIONS
+
+SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
+
+
+@pytest.fixture
+def live(service_env):
+    worker = Worker(service_env, "api-rt", concurrency=1).wait_ready()
+    api = ApiServer(service_env).wait_ready()
+    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=30)
+    try:
+        yield client, service_env
+    finally:
+        client.close()
+        api.stop()
+        worker.stop()
+
+
+def finished(client: httpx.Client, url: str, timeout: float = 120.0, status: str = "succeeded") -> dict:
+    def done():
+        body = client.get(url).json()
+        return body if body["status"] in ("succeeded", "failed") else None
+    body = wait_until(done, timeout, interval=0.3, what=url)
+    assert body["status"] == status, body
+    return body
+
+
+def test_round_trip(live, tmp_path):
+    client, senv = live
+
+    # health: every part answers, and the worker is counted
+    health = wait_until(lambda: (h := client.get("/health").json())["workers"]["count"] and h, 30,
+                        what="a worker in /health")
+    assert health["status"] == "ok", health
+    assert health["deployment"] == ("embedded" if senv.kind == "embedded" else "redis")
+    assert all(health[p]["status"] == "ok" for p in ("api", "database", "broker", "workers"))
+
+    # submit, the same scenario again (cached), poll
+    request = {"preset": "paper", "overrides": SHORT}
+    r = client.post("/simulations", json=request)
+    assert r.status_code == 202, r.text
+    job = r.json()
+    assert r.headers["location"] == f"/api/v1/simulations/{job['id']}"
+    assert job["cached"] is False and job["status"] in ("queued", "running", "succeeded")
+    again = client.post("/simulations", json=request)
+    assert again.json()["id"] == job["id"] and again.json()["cached"] is True
+    done = finished(client, f"/simulations/{job['id']}")
+    assert done["progress"] == 1.0 and done["duration_s"] > 0 and done["finished_at"]
+    assert done["scenario"]["simulation"]["duration"] == 0.3
+    cached = client.post("/simulations", json=request)
+    assert cached.status_code == 200 and cached.json()["cached"] is True
+    listed = client.get("/simulations", params={"status": "succeeded"}).json()
+    assert job["id"] in [j["id"] for j in listed["items"]] and listed["total"] >= 1
+
+    # result: summary and the fingerprint with units
+    result = client.get(f"/simulations/{job['id']}/result").json()
+    assert set(result["fingerprint"]) == set(FINGERPRINT_KEYS)
+    assert all(v["unit"] == FINGERPRINT_KEYS[k][0] for k, v in result["fingerprint"].items())
+    assert result["fingerprint"]["omega_L"]["value"] == 200.0
+    assert result["summary"]["channels"]["LP_turbine_disc.x"]["unit"] == "m"
+
+    # download both formats and read them back
+    npz = client.get(f"/simulations/{job['id']}/download", params={"format": "npz"})
+    assert npz.status_code == 200 and "attachment" in npz.headers["content-disposition"]
+    stored = SimulationResult.from_npz(npz.content)
+    assert stored.t.size == 1000 and stored.scenario["simulation"]["sample_rate"] == 5000
+    text = client.get(f"/simulations/{job['id']}/download", params={"format": "csv"})
+    assert text.headers["content-type"].startswith("text/csv")
+    rows = list(csv.reader(io.StringIO(text.text)))
+    assert rows[0] == ["t", *stored.channels]
+    table = np.array(rows[1:], dtype=float)
+    assert table.shape == (stored.t.size, 1 + len(stored.channels))
+    np.testing.assert_array_equal(table[:, 0], stored.t)
+    for k, name in enumerate(stored.channels, start=1):
+        np.testing.assert_array_equal(table[:, k], stored.channels[name])
+
+    # channels: raw when short enough, min/max buckets otherwise (every peak survives)
+    names = "LP_turbine_disc.x,rub_L.force"
+    raw = client.get(f"/simulations/{job['id']}/channels", params={"names": names, "max_points": 5000}).json()
+    assert raw["downsampled"] is False and raw["t"] == stored.t.tolist()
+    assert raw["channels"]["LP_turbine_disc.x"]["values"] == stored.channels["LP_turbine_disc.x"].tolist()
+    assert raw["channels"]["rub_L.force"]["unit"] == "N"
+    small = client.get(f"/simulations/{job['id']}/channels", params={"names": names, "max_points": 100}).json()
+    x = stored.channels["LP_turbine_disc.x"]
+    values = small["channels"]["LP_turbine_disc.x"]["values"]
+    assert small["downsampled"] and len(small["t"]) == len(values) <= 100
+    assert max(values) == x.max() and min(values) == x.min()
+    assert small["t"][0] == stored.t[0] and small["t"][-1] == stored.t[-1]
+    everything = client.get(f"/simulations/{job['id']}/channels", params={"max_points": 50}).json()
+    assert set(everything["channels"]) == set(stored.channels)
+
+    # spectrum with labelled peaks, full spectrum, orbits
+    spectrum = client.get(f"/simulations/{job['id']}/spectrum",
+                          params={"channel": "LP_turbine_disc.x", "window": "hann"}).json()
+    largest = spectrum["peaks"][0]          # the HP imbalance dominates this channel
+    assert largest["label"] == "1X_H" and math.isclose(largest["omega"], 240.0, rel_tol=0.01)
+    assert all(abs(p["deviation"]) <= p["tolerance"] for p in spectrum["peaks"] if p["label"] != "unlabelled")
+    assert len(spectrum["frequency_hz"]) == len(spectrum["amplitude"]) == 501
+    capped = client.get(f"/simulations/{job['id']}/spectrum",
+                        params={"channel": "LP_turbine_disc.x", "max_frequency_hz": 100, "max_points": 20}).json()
+    assert capped["downsampled"] and len(capped["amplitude"]) <= 20 and max(capped["frequency_hz"]) <= 100
+    assert max(capped["amplitude"]) == pytest.approx(max(spectrum["amplitude"]))
+    full = client.get(f"/simulations/{job['id']}/full-spectrum", params={"station": "HP_turbine_disc"}).json()
+    assert min(full["frequency_hz"]) < 0 < max(full["frequency_hz"])
+    assert full["forward_share"] + full["backward_share"] == pytest.approx(1.0)
+    for filt in ("raw", "1X_L", "1X_H"):
+        shape = client.get(f"/simulations/{job['id']}/orbit",
+                           params={"station": "LP_turbine_disc", "filter": filt, "max_points": 300}).json()
+        assert shape["filter"] == filt and len(shape["x"]) == len(shape["y"]) == shape["n_samples"] == 300
+        assert shape["major"] >= shape["minor"] >= 0 and shape["whirl"] in ("forward", "backward", "none")
+    raw_orbit = client.get(f"/simulations/{job['id']}/orbit", params={"filter": "raw", "max_points": 300}).json()
+    assert raw_orbit["x"] == stored.channels["LP_turbine_disc.x"][-300:].tolist()
+
+    # a 3-point sweep and a 2 x 2 map, with their aggregates
+    speeds = [150, 200, 250]
+    r = client.post("/sweeps", json={"name": "rt speed", "preset": "rub", "overrides": SHORT,
+                                     "axes": [{"path": "operating.omega_L", "values": speeds}]})
+    assert r.status_code == 202, r.text
+    sweep_id = r.json()["id"]
+    r2 = client.post("/sweeps", json={"name": "rt map", "preset": "rub", "overrides": SHORT,
+                                      "axes": [{"path": "operating.omega_L", "values": [150, 200]},
+                                               {"path": "faults.rub.gap_L", "values": [1e-5, 2e-5]}]})
+    assert r2.status_code == 202, r2.text
+    sweep = finished(client, f"/sweeps/{sweep_id}")
+    assert [p["values"] for p in sweep["points"]] == [[s] for s in speeds]
+    assert sweep["counts"]["succeeded"] == 3 and sweep["progress"] == 1.0
+    impact = client.get(f"/sweeps/{sweep_id}/impact-map").json()
+    assert impact["n_finished"] == 3 and impact["grid"] is None
+    assert len(impact["peak_force_N"]["L"]) == len(impact["rub_class"]["H"]) == 3
+    point_fp = client.get(f"/simulations/{sweep['points'][2]['job_id']}/result").json()["fingerprint"]
+    assert impact["peak_force_N"]["L"][2] == point_fp["rub_L.peak_force"]["value"]
+    assert impact["rub_class"]["L"][2] == point_fp["rub_L.class"]["value"]
+    wf = client.get(f"/sweeps/{sweep_id}/waterfall", params={"channel": "LP_turbine_disc.x",
+                                                            "max_frequency_hz": 200}).json()
+    assert len(wf["amplitude"]) == 3 and len(wf["amplitude"][0]) == len(wf["frequency_hz"])
+    assert max(wf["frequency_hz"]) <= 200
+    md = client.get(f"/sweeps/{sweep_id}/max-displacement", params={"direction": "y"}).json()
+    assert set(md["values"]) == set(STATIONS) and md["unit"] == "m"
+    assert md["values"]["LP_turbine_disc"][2] == point_fp["LP_turbine_disc.y.max_abs"]["value"]
+    map_id = finished(client, f"/sweeps/{r2.json()['id']}")["id"]
+    grid = client.get(f"/sweeps/{map_id}/impact-map").json()
+    assert len(grid["grid"]["peak_force_N"]["H"]) == 2 and len(grid["grid"]["peak_force_N"]["H"][0]) == 2
+    assert sweep_id in [s["id"] for s in client.get("/sweeps", params={"status": "succeeded"}).json()["items"]]
+
+    # a study: one simulation and a sweep that shares a point with the sweep above
+    r = client.post("/studies", json={"name": "rt study", "items": [
+        {"kind": "simulation", "preset": "loose", "overrides": SHORT},
+        {"kind": "sweep", "name": "rt study sweep", "preset": "rub", "overrides": SHORT,
+         "axes": [{"path": "operating.omega_L", "values": [250, 275]}]}]})
+    assert r.status_code == 202, r.text
+    assert r.headers["location"] == f"/api/v1/studies/{r.json()['id']}"
+    study = finished(client, f"/studies/{r.json()['id']}")
+    assert study["n_items"] == 3 and study["n_jobs"] == 3 and len(study["sweeps"]) == 1
+    assert sweep["points"][2]["job_id"] in study["jobs"]            # the shared point is one job
+    assert study["id"] in [s["id"] for s in client.get("/studies").json()["items"]]
+    assert study["id"] in [s["id"] for s in client.get("/studies", params={"status": "succeeded"}).json()["items"]]
+    assert client.get("/studies", params={"status": "running"}).json()["total"] == 0
+
+    # compare: the healthy result against a rubbing one
+    rub_job = sweep["points"][1]["job_id"]
+    cmp = client.get("/compare", params={"ids": f"{job['id']},{rub_job}"}).json()
+    assert cmp["ids"] == [job["id"], rub_job] and len(cmp["keys"]) == len(FINGERPRINT_KEYS)
+    by_key = {k["key"]: k for k in cmp["keys"]}
+    assert by_key["omega_L"]["differs"] is False and by_key["omega_L"]["unit"] == "rad/s"
+    assert by_key["HP_turbine_disc.x.rms"]["values"][0] == result["fingerprint"]["HP_turbine_disc.x.rms"]["value"]
+    assert set(cmp["differing"]) == {k for k, v in by_key.items() if v["differs"]} and cmp["differing"]
+
+    # a job that fails (a fixed step far beyond the RK4 stability limit): its result is a 409
+    r = client.post("/simulations", json={"preset": "paper", "overrides": {**SHORT, "simulation.step": 1e-3}})
+    failed = finished(client, r.headers["location"].removeprefix("/api/v1"), status="failed")
+    assert "diverged" in failed["error"]
+    for path in ("result", "channels", "download"):
+        refused = client.get(f"/simulations/{failed['id']}/{path}")
+        assert refused.status_code == 409 and refused.json()["status"] == "failed"
+        assert "diverged" in refused.json()["error"]
+    assert client.get("/compare", params={"ids": f"{job['id']},{failed['id']}"}).status_code == 409
+
+    # the script users' example, against this server
+    table = tmp_path / "impact.csv"
+    out = subprocess.run([sys.executable, str(ROOT / "examples" / "speed_sweep.py"),
+                          "--url", str(client.base_url).removesuffix("/api/v1/"), "--csv", str(table)],
+                         capture_output=True, text=True, timeout=180, env=senv.env())
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.strip().splitlines()      # progress lines (rewritten with \r), then the table
+    end = next(i for i, line in enumerate(lines) if line.startswith("sweep "))
+    assert end >= 1 and "%" in lines[0] and "succeeded" in lines[end]
+    assert "LP peak force [N]" in lines[end + 1] and len(lines) == end + 2 + 6
+    assert all(row.split()[-1] in ("none", "partial", "full_annular") for row in lines[end + 2:])
+    saved = list(csv.reader(table.open()))
+    assert saved[0][0] == "omega_L [rad/s]" and [float(r[0]) for r in saved[1:]] == [150, 175, 200, 225, 250, 275]

@@ -1,0 +1,396 @@
+"""The browser dashboard in a real browser: Playwright driving Debian's Chromium, headless,
+against a live ``dualrotor serve`` (API + a real Celery worker, embedded SQLite broker and
+store).  Nothing is mocked: the page talks to the API over a socket, the worker computes.
+
+The tests read what Plotly drew from the page (``document.getElementById(id).data``: trace
+types, x/y lengths, axis titles), not only that a plot div exists.  Each view is saved as a
+screenshot under ``tests/artifacts/`` (git-ignored) for a person to look at; the README's
+``docs/images/compare.png`` is a copy of the compare view, made by hand.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import time
+from pathlib import Path
+
+import httpx
+import pytest
+
+from services import ROOT, ApiServer, embedded_env, wait_until
+
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--no-first-run", "--disable-sync"]
+ARTIFACTS = ROOT / "tests" / "artifacts"
+SHORT = {"simulation.duration": 0.4, "simulation.discard": 0.1}
+TOKEN = "dash-token-0123456789"
+ORBITS = ["LP_compressor_disc", "LP_turbine_disc", "HP_compressor_disc", "HP_turbine_disc", "inner_casing",
+          "outer_casing"]
+
+pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
+                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
+
+
+# ------------------------------------------------------------------ fixtures
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    api = ApiServer(embedded_env(tmp_path_factory.mktemp("dashboard")), with_worker=True).wait_ready()
+    yield api
+    log = api.log()
+    api.stop()
+    assert "internal error" not in log, log[-5000:]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        yield b
+        b.close()
+
+
+class Page:
+    """A browser tab with helpers; collects JavaScript errors (a test fails on any)."""
+
+    def __init__(self, browser, base: str):
+        self.context = browser.new_context(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
+        self.page = self.context.new_page()
+        self.page.set_default_timeout(30_000)
+        self.base = base
+        self.errors: list[str] = []
+        # everything the page loads comes from the server itself (plotly.js too: no CDN)
+        self.page.on("request", lambda r: r.url.startswith((base, "data:", "blob:"))
+                     or self.errors.append(f"outside request: {r.url}"))
+        self.page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))
+        # the browser logs every non-2xx answer as a console error; the API's 401/404/422 are expected
+        self.page.on("console", lambda m: m.type == "error" and "Failed to load resource" not in m.text
+                     and self.errors.append(f"console: {m.text}"))
+
+    def goto(self, hash_path: str) -> None:
+        if self.page.url.startswith(self.base):
+            self.page.evaluate("h => { location.hash = h; }", hash_path)
+        else:
+            self.page.goto(f"{self.base}/{hash_path}")
+
+    def plot(self, plot_id: str) -> dict:
+        """What Plotly holds for a plot: traces (type, name, len x/y/z) and axis titles."""
+        return self.page.evaluate("""id => {
+            const gd = document.getElementById(id);
+            if (!gd || !gd.data) return null;
+            const title = (ax) => ax && ax.title ? ax.title.text : null;
+            const L = gd.layout || {};
+            return {traces: gd.data.map(t => ({type: t.type || 'scatter', name: t.name || '',
+                        nx: t.x ? t.x.length : 0, ny: t.y ? t.y.length : 0, nz: t.z ? t.z.length : 0,
+                        finite: (t.y || []).filter(v => typeof v === 'number' && isFinite(v)).length,
+                        text: Array.isArray(t.text) ? t.text : null})),
+                    x: title(L.xaxis), y: title(L.yaxis),
+                    scene: L.scene ? [title(L.scene.xaxis), title(L.scene.yaxis), title(L.scene.zaxis)] : null,
+                    drawn: !!gd._fullLayout};
+        }""", plot_id)
+
+    def wait_plot(self, plot_id: str, condition: str, timeout: float = 60_000) -> dict:
+        """Wait until the JS ``condition`` (on ``gd``, the plot div) holds; return plot()."""
+        self.page.wait_for_function(f"""() => {{
+            const gd = document.getElementById({plot_id!r});
+            try {{ return !!(gd && gd.data && gd._fullLayout && ({condition})); }} catch (e) {{ return false; }}
+        }}""", timeout=timeout)
+        return self.plot(plot_id)
+
+    def shot(self, name: str) -> Path:
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        path = ARTIFACTS / f"dashboard-{name}.png"
+        self.page.evaluate("() => window.scrollTo(0, 0)")   # else the sticky header lands mid-page
+        self.page.wait_for_timeout(400)       # let Plotly finish its transitions
+        self.page.screenshot(path=str(path), full_page=True)
+        return path
+
+    def close(self) -> None:
+        self.context.close()
+
+
+@pytest.fixture
+def tab(browser, server):
+    t = Page(browser, server.url)
+    yield t
+    t.close()
+    assert not t.errors, t.errors
+
+
+def submit(server, preset: str, overrides: dict | None = None) -> str:
+    """Submit a short simulation through the API (a scenario computed before returns its job)."""
+    r = httpx.post(f"{server.url}/api/v1/simulations", json={"preset": preset, "overrides": {**SHORT, **(overrides or {})}},
+                   timeout=30)
+    assert r.status_code in (200, 202), r.text
+    return r.json()["id"]
+
+
+def wait_succeeded(server, job_id: str, timeout: float = 180) -> None:
+    def done():
+        job = httpx.get(f"{server.url}/api/v1/simulations/{job_id}", timeout=10).json()
+        assert job["status"] != "failed", job["error"]
+        return job["status"] == "succeeded"
+
+    wait_until(done, timeout, 0.3, what=f"simulation {job_id}")
+
+
+def fill_short_run(page, preset: str) -> None:
+    page.select_option("#preset", preset)
+    page.wait_for_function("p => document.querySelector('#f-name').value === p", arg=preset)
+    page.fill("#f-simulation-duration", str(SHORT["simulation.duration"]))
+    page.fill("#f-simulation-discard", str(SHORT["simulation.discard"]))
+
+
+def read_download(download) -> str:
+    path = download.path()
+    return Path(path).read_text()
+
+
+# ------------------------------------------------------------------ tests
+def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(tab, server):
+    page = tab.page
+    tab.goto("#/scenario")
+    page.wait_for_selector("#run-simulation")
+    # units and bounds come from the OpenAPI schema and sit next to their field
+    duration = page.locator('[data-field="simulation.duration"]')
+    assert duration.locator(".unit").inner_text() == "s"
+    assert "600" in duration.locator(".hint").inner_text()
+    assert page.locator('[data-field="operating.omega_L"] .unit').inner_text() == "rad/s"
+    assert page.locator('[data-field="faults.rub.gap_L"] .unit').inner_text() == "m"
+    fill_short_run(page, "paper")
+    tab.shot("scenario")
+
+    # progress as the page shows it, sampled until it reaches 100 %
+    page.click("#run-simulation")
+    page.wait_for_url("**/#/result/*")
+    job_id = page.url.rsplit("/", 1)[-1]
+    seen = []
+    end = time.monotonic() + 180
+    while time.monotonic() < end:
+        now = page.get_attribute("#job-progress", "aria-valuenow")
+        if not seen or seen[-1] != now:
+            seen.append(now)
+        if now == "100":
+            break
+        page.wait_for_timeout(100)
+    assert seen[-1] == "100", seen
+    assert [int(v) for v in seen] == sorted(int(v) for v in seen), f"progress went backwards: {seen}"
+    assert page.locator("#job-progress .progress-label").inner_text() == "100 %"
+    assert page.locator("#job-status").inner_text() == "succeeded"
+
+    # orbits of the four discs and both casings, with data
+    for station in ORBITS:
+        orbit = tab.wait_plot(f"orbit-{station}", "gd.data[0].x.length > 100")
+        assert orbit["traces"][0]["nx"] == orbit["traces"][0]["ny"] > 100
+        assert orbit["x"] == "x [m]" and orbit["y"] == "y [m]"
+    # the 1X filter redraws the orbits with the filtered data
+    page.select_option("#orbit-filter", "1X_L")
+    tab.wait_plot("orbit-LP_turbine_disc", "gd.data[0].name.includes('1X_L') && gd.data[0].x.length > 100")
+
+    spectrum = tab.wait_plot("plot-spectrum", "gd.data[0].x.length > 20 && gd.data[1].x.length > 0")
+    line, peaks, labels = spectrum["traces"][:3]
+    assert line["nx"] == line["ny"] > 20 and line["finite"] == line["ny"]
+    assert peaks["nx"] > 0 and "1X_H" in peaks["text"], peaks["text"]
+    assert spectrum["x"] == "frequency [Hz]" and spectrum["y"] == "amplitude [m]"
+    reference = page.evaluate("() => document.getElementById('plot-spectrum').layout.annotations.map(a => a.text)")
+    assert {"ω_L", "ω_H", "ω_H−ω_L"} <= set(reference), reference
+
+    full = tab.wait_plot("plot-full-spectrum", "gd.data[0].x.length > 20")
+    assert full["traces"][0]["nx"] > 20
+    assert min(page.evaluate("() => document.getElementById('plot-full-spectrum').data[0].x")) < 0   # backward side
+
+    time_plot = tab.wait_plot("plot-time", "gd.data.length >= 2 && gd.data[0].x.length > 100")
+    assert time_plot["x"] == "t [s]" and time_plot["y"] == "displacement [m]"
+    assert {t["name"] for t in time_plot["traces"]} == {"LP_turbine_disc.x", "HP_turbine_disc.x"}
+
+    rows = page.locator("#fingerprint-table tbody tr")
+    assert rows.count() > 100
+    omega = page.locator('#fingerprint-table tr[data-key="omega_L"] td')
+    assert [omega.nth(i).inner_text() for i in range(3)] == ["omega_L", "200", "rad/s"]
+    tab.shot("result")
+
+    # the plot's CSV button and the result's CSV download
+    with page.expect_download() as info:
+        page.click('[data-csv-for="plot-spectrum"]')
+    table = list(csv.reader(io.StringIO(read_download(info.value))))
+    assert table[0] == ["trace", "frequency [Hz]", "amplitude [m]", "label"], table[0]
+    assert len(table) > line["nx"] and float(table[1][1]) == 0.0
+    with page.expect_download() as info:
+        page.click("#download-csv")
+    assert info.value.suggested_filename == f"dualrotor-{job_id}.csv"
+    header = read_download(info.value).splitlines()[0].split(",")
+    assert header[0] == "t" and "LP_turbine_disc.x" in header and "rub_H.force" in header
+
+
+def test_validation_errors_are_shown_next_to_their_field(tab, server):
+    page = tab.page
+    tab.goto("#/scenario")
+    page.wait_for_selector("#run-simulation")
+    fill_short_run(page, "paper")
+    page.fill("#f-simulation-duration", "-0.4")
+    page.click("#run-simulation")
+    error = page.locator('[data-field="simulation.duration"] .field-error')
+    error.wait_for(state="visible")
+    assert "greater than 0" in error.inner_text()
+    assert "invalid" in page.locator('[data-field="simulation.duration"]').get_attribute("class")
+    assert "#/scenario" in page.url                    # nothing was submitted
+    # a field the API names through a cross-field rule: discard must stay below duration
+    page.fill("#f-simulation-duration", "0.2")
+    page.fill("#f-simulation-discard", "0.3")
+    page.click("#run-simulation")
+    error = page.locator('[data-field="simulation.discard"] .field-error')
+    error.wait_for(state="visible")
+    assert "must be < simulation.duration" in error.inner_text()
+    assert page.locator('[data-field="simulation.duration"] .field-error').inner_text() == ""
+    tab.shot("validation")
+    # a sweep value out of bounds: the error sits at that axis' values
+    page.fill("#f-simulation-duration", "0.4")
+    page.fill("#f-simulation-discard", "0.1")
+    page.fill("#axis-0-values", "150, 9000")
+    page.click("#run-sweep")
+    sweep_error = page.locator('[data-error-for="axes.0.values"]')
+    sweep_error.wait_for(state="visible")
+    assert "less than or equal to 5000" in sweep_error.inner_text(), sweep_error.inner_text()
+
+
+def test_jobs_list_then_compare_three_results(tab, server):
+    ids = {preset: submit(server, preset) for preset in ("paper", "loose", "rub")}
+    for job_id in ids.values():
+        wait_succeeded(server, job_id)
+    page = tab.page
+    tab.goto("#/jobs")
+    for job_id in ids.values():
+        bar = page.locator(f'#jobs-simulations [data-job="{job_id}"]')
+        bar.wait_for()
+        page.wait_for_function("id => document.querySelector(`[data-job='${id}']`).getAttribute('aria-valuenow') === '100'",
+                               arg=job_id)
+    tab.shot("jobs")
+    for job_id in ids.values():
+        page.check(f'#jobs-simulations input[data-id="{job_id}"]')
+    page.click("#compare-selected")
+    page.wait_for_url("**/#/compare?ids=*")
+    orbit = tab.wait_plot("compare-orbit", "gd.data.length === 3 && gd.data.every(t => t.x.length > 100)")
+    assert sorted(t["name"].split(" ")[0] for t in orbit["traces"]) == ["loose", "paper", "rub"]
+    spectrum = tab.wait_plot("compare-spectrum", "gd.data.length === 3 && gd.data.every(t => t.x.length > 20)")
+    assert spectrum["y"] == "amplitude [m]"
+    table = page.locator("#compare-table")
+    assert table.locator("thead th").count() == 2 + 3            # key, unit, one column per result
+    differing = table.locator("tbody tr.differs")
+    assert differing.count() > 10
+    assert table.locator('tbody tr[data-key="omega_L"]').get_attribute("class") == ""   # same speed: not flagged
+    assert table.locator('tr[data-key="rub_H.peak_force"]').get_attribute("class") == "differs"
+    tab.shot("compare")      # docs/images/compare.png (README) is a copy of this artifact
+    # "only differing" hides the equal keys
+    page.check("#only-differing")
+    assert table.locator('tbody tr[data-key="omega_L"]').is_hidden()
+
+
+def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab, server):
+    page = tab.page
+    tab.goto("#/scenario")
+    page.wait_for_selector("#run-sweep")
+    fill_short_run(page, "rub")
+    page.fill("#axis-0-path", "operating.omega_L")
+    page.fill("#axis-0-values", "150:250:3")
+    assert page.locator('[data-preview="0"]').inner_text() == "3 values"
+    # the longest gap between 50 ms timer ticks while the sweep runs and its plots update
+    page.evaluate("""() => { window.__gap = 0; let last = performance.now();
+        window.__ticker = setInterval(() => { const now = performance.now();
+            window.__gap = Math.max(window.__gap, now - last); last = now; }, 50); }""")
+    page.click("#run-sweep")
+    page.wait_for_url("**/#/sweep/*")
+    impact = tab.wait_plot("sweep-impact", "gd.data.length >= 2 && gd.data[0].x.length === 3 && gd.data[1].x.length === 3",
+                           timeout=180_000)
+    assert impact["x"] == "operating.omega_L [rad/s]" and impact["y"] == "peak normal force [N]"
+    for trace in impact["traces"][:2]:
+        assert trace["nx"] == trace["ny"] == 3
+        assert set(trace["text"]) <= {"none", "partial", "full_annular"}
+    colours = page.evaluate("() => document.getElementById('sweep-impact').data.map(t => t.marker.color)")
+    assert all(len(c) == 3 for c in colours[:2])
+    page.wait_for_function("document.querySelector('#sweep-progress').getAttribute('aria-valuenow') === '100'")
+    assert page.locator("#sweep-points .point.status-succeeded").count() == 3
+    maxdisp = tab.wait_plot("sweep-maxdisp", "gd.data.length > 4 && gd.data[0].x.length === 3")
+    assert maxdisp["y"] == "max |x| [m]"
+    gap = page.evaluate("() => { clearInterval(window.__ticker); return window.__gap; }")
+    assert gap < 1000, f"the page froze for {gap:.0f} ms while the sweep ran"
+    # the 3-D waterfall (WebGL) is drawn once it is on screen
+    page.locator("#sweep-waterfall").scroll_into_view_if_needed()
+    waterfall = tab.wait_plot("sweep-waterfall", "gd.data[0].z && gd.data[0].z.length === 3")
+    assert waterfall["traces"][0]["type"] == "surface"
+    assert waterfall["scene"] == ["frequency [Hz]", "operating.omega_L [rad/s]", "amplitude [m]"]
+    tab.shot("sweep")
+    with page.expect_download() as info:
+        page.click('[data-csv-for="sweep-impact"]')
+    rows = list(csv.reader(io.StringIO(read_download(info.value))))
+    assert rows[0] == ["trace", "operating.omega_L [rad/s]", "peak normal force [N]", "label"]
+    assert [float(r[1]) for r in rows[1:4]] == [150.0, 200.0, 250.0]
+
+
+def test_campbell_diagram_with_excitation_lines_and_critical_speeds(tab, server):
+    page = tab.page
+    tab.goto("#/campbell?preset=paper&n_speeds=30")
+    plot = tab.wait_plot("campbell-plot", "gd.data.some(t => t.name === 'critical speeds')")
+    names = [t["name"] for t in plot["traces"]]
+    assert {"1X_L excitation", "1X_H excitation", "critical speeds"} <= set(names)
+    modes = [t for t in plot["traces"] if t["name"].startswith("mode ")]
+    assert len(modes) >= 4 and all(t["nx"] == 30 for t in modes)
+    critical = next(t for t in plot["traces"] if t["name"] == "critical speeds")
+    assert critical["nx"] > 0
+    assert page.locator("#critical-speeds tbody tr").count() == critical["nx"]
+    assert plot["x"] == "LP speed ω_L [rad/s]" and plot["y"] == "natural frequency [Hz]"
+    tab.shot("campbell")
+    # a bad value: the API's error next to the field
+    page.fill("#f-n_speeds", "1")
+    page.click("#run-campbell")
+    error = page.locator('[data-error-for="n_speeds"]')
+    error.wait_for(state="visible")
+    assert "greater than or equal to 2" in error.inner_text()
+
+
+def test_not_found_and_token_prompt_and_api_down(browser, server, tmp_path):
+    # 404: an unknown result
+    tab = Page(browser, server.url)
+    try:
+        tab.goto("#/result/0123456789abcdef")
+        box = tab.page.locator(".state-error")
+        box.wait_for()
+        assert "Not found" in box.inner_text() and "no simulation" in box.inner_text()
+    finally:
+        tab.close()
+    assert not tab.errors, tab.errors
+
+    secured = ApiServer(embedded_env(tmp_path), DUALROTOR_API_TOKENS=TOKEN).wait_ready()
+    tab = Page(browser, secured.url)
+    try:
+        page = tab.page
+        tab.goto("#/jobs")
+        dialog = page.locator("#token-dialog")
+        dialog.wait_for()
+        page.fill("#token-input", "wrong-token")
+        page.click("#token-ok")
+        dialog.wait_for()                                       # refused: asked again
+        assert "refused" in dialog.inner_text()
+        tab.shot("token")
+        page.fill("#token-input", TOKEN)
+        page.click("#token-ok")
+        page.locator("#jobs-simulations .state-empty").wait_for()
+        assert page.evaluate("() => sessionStorage.getItem('dualrotor.token')") == TOKEN
+        page.reload()                                           # kept for the tab: no second prompt
+        page.locator("#jobs-simulations .state-empty").wait_for()
+        assert page.locator("#token-dialog").count() == 0
+        # the API goes away: the page says so instead of freezing or going blank
+        secured.stop()
+        banner = page.locator("#banner")
+        banner.wait_for(state="visible", timeout=30_000)
+        assert "not reachable" in banner.inner_text()
+        tab.goto("#/scenario")
+        page.locator(".state-error").wait_for()
+        assert "API down" in page.locator(".state-error").inner_text()
+    finally:
+        tab.close()
+        secured.stop()
+    assert not [e for e in tab.errors if "ERR_CONNECTION_REFUSED" not in e], tab.errors

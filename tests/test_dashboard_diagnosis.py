@@ -1,0 +1,91 @@
+"""The dashboard's diagnosis view in a real browser (Playwright, Debian's Chromium, headless)
+against a live ``dualrotor serve`` with its worker: upload a synthetic hold-out CSV through
+the page's form, start the quick diagnosis, and read the verdict, the ranking table and the
+overlaid orbit and spectrum that Plotly drew."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+from services import ROOT, ApiServer, embedded_env
+
+sys.path.insert(0, str(ROOT / "bench"))
+
+from diagnosis_accuracy import holdout_csv  # noqa: E402
+
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--no-first-run", "--disable-sync"]
+ARTIFACTS = ROOT / "tests" / "artifacts"
+
+pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
+                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    api = ApiServer(embedded_env(tmp_path_factory.mktemp("dashboard-diagnosis")), with_worker=True,
+                    DUALROTOR_MAX_BODY_BYTES="3000000").wait_ready(timeout=120)
+    yield api
+    log = api.log()
+    api.stop()
+    assert "internal error" not in log, log[-5000:]
+
+
+def test_upload_and_diagnose_in_the_browser(server, tmp_path):
+    csv_path = tmp_path / "rig-run-7.csv"
+    csv_path.write_text(holdout_csv("rub", {"gap": 1.7e-5}, (1.2e-5, 1.05e-5), drift=0.005, offset=8e-7, seed=3,
+                                    speed_columns=True))
+    errors: list[str] = []
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
+        page = browser.new_context(viewport={"width": 1400, "height": 1000}).new_page()
+        page.set_default_timeout(30_000)
+        page.on("pageerror", lambda e: errors.append(f"pageerror: {e}"))
+        page.on("console", lambda m: m.type == "error" and "Failed to load resource" not in m.text
+                and errors.append(f"console: {m.text}"))
+        page.goto(f"{server.url}/#/diagnosis")
+        assert page.locator("#nav a[data-view=diagnosis]").get_attribute("class") == "active"
+
+        # a refused upload shows the reason (no speeds: the file has none... it has rpm columns; drop them)
+        bad = tmp_path / "no-unit.csv"
+        bad.write_text(csv_path.read_text().replace(" [um]", "", 1))
+        page.set_input_files("#measurement-file", str(bad))
+        page.click("#upload-submit")
+        page.wait_for_selector("#upload-errors .state-error")
+        assert "no unit" in page.inner_text("#upload-errors")
+
+        # the good file: speeds from its rpm columns
+        page.set_input_files("#measurement-file", str(csv_path))
+        page.fill("#measurement-name", "rig run 7")
+        page.click("#upload-submit")
+        page.wait_for_selector("#upload-result .measurement")
+        assert "rig run 7" in page.inner_text("#upload-result")
+        page.wait_for_selector("#measurement-list button[data-diagnose-quick]")
+        page.click("#measurement-list button[data-diagnose-quick]")
+
+        page.wait_for_url("**/#/diagnosis/*")
+        page.wait_for_function("() => document.querySelector('#diagnosis-status .badge')?.dataset.status === 'succeeded'",
+                               timeout=240_000)
+        page.wait_for_selector("#verdict-family")
+        assert page.get_attribute("#verdict-family", "data-family") == "rub", page.inner_text("#diagnosis-verdict")
+        rows = page.locator("#ranking-table tbody tr")
+        assert rows.count() >= 3 and rows.first.get_attribute("data-family") == "rub"
+        assert page.locator("#features-table tbody tr").count() >= 1
+        page.wait_for_function("() => { const gd = document.getElementById('diagnosis-orbit');"
+                               " return gd && gd.data && gd.data.length === 2 && gd.data[1].x.length > 10; }")
+        page.wait_for_function("() => { const gd = document.getElementById('diagnosis-spectrum');"
+                               " return gd && gd.data && gd.data.length === 2 && gd.data[0].x.length > 10; }")
+        names = page.evaluate("() => document.getElementById('diagnosis-orbit').data.map(t => t.name)")
+        assert names[0] == "measured" and names[1].startswith("rub(")
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.evaluate("() => window.scrollTo(0, 0)")
+        page.wait_for_timeout(400)
+        page.screenshot(path=str(ARTIFACTS / "dashboard-diagnosis.png"), full_page=True)
+        browser.close()
+    assert not errors, errors
