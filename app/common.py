@@ -207,3 +207,13 @@ def study_out(state: dict[str, Any], with_jobs: bool) -> dict[str, Any]:
     out["created_at"] = utc(out["created_at"])
     out["links"] = {"self": f"{API}/studies/{state['id']}"}
     return out
+
+
+def channel_points(max_points: int | None, settings: Settings, default: int = 2000) -> int:
+    """Points per channel of one answer: ``max_points``, else ``default``, within the limit."""
+    if max_points is None:
+        return min(default, settings.max_channel_points)
+    if max_points > settings.max_channel_points:
+        raise validation_error([(("query", "max_points"), f"must be <= {settings.max_channel_points} "
+                                 "(limit DUALROTOR_MAX_CHANNEL_POINTS)", "limit_exceeded")])
+    return max_points

@@ -142,7 +142,8 @@ def main() -> None:
             severity_ok[family] += ok_sev
             if not result["distinguishable"]:
                 flagged.append((family, got, result["indistinguishable_from"]))
-            shown = ", ".join(f"{n}={v * 1e6:.1f}um" if n != "k_p1_ratio" else f"{n}={v:.3f}" for n, v in params.items())
+            shown = ", ".join(f"{n}={v * 1e6:.1f}um" if n != "k_p1_ratio" else f"{n}={v:.3f}"
+                              for n, v in params.items())
             print(f"{family:9s} [{shown}] e=({e[0]:.2e},{e[1]:.2e}) drift={drift:+.3f} -> {result['best']['label']} "
                   f"conf={result['confidence']:.2f}{'' if result['distinguishable'] else ' CANNOT TELL APART'}"
                   f"{' severity ok' if ok_sev else (' severity MISSED' if got == family else ' WRONG')} "
@@ -157,7 +158,8 @@ def main() -> None:
     right = sum(confusion[f][f] for f in families)
     wrong_unflagged = sum(confusion[f][g] for f in families for g in dg.FAMILIES if g != f) - sum(
         1 for truth, got, close in flagged if got != truth and truth in close)
-    print(f"right family {right}/{n * len(families)} (wrong and not flagged: {wrong_unflagged}), severity within the neighbouring grid values "
+    print(f"right family {right}/{n * len(families)} (wrong and not flagged: {wrong_unflagged}), "
+          "severity within the neighbouring grid values "
           f"{sum(severity_ok.values())}/{n * len(families)}; flagged cannot-tell-apart: {flagged or 'none'}; "
           f"{time.perf_counter() - t_start:.0f} s, {runner.cache_info().currsize} distinct simulations")
 

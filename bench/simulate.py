@@ -185,9 +185,9 @@ def print_start(c: dict) -> str:
           f"{os.cpu_count()} cores; Python bytecode cache: "
           f"{'on' if c['bytecode_cache'] else 'off (PYTHONDONTWRITEBYTECODE: sim_core compiled at each start)'}",
           flush=True)
-    for label, run in [("cold cache ", cold)] + [(f"cached #{k + 1}  ", r) for k, r in enumerate(c["cached"])]:
-        print(f"[start] {label}: {run['total_s']:.2f} s, cpu {run['cpu_s']:.2f} s ({_phase_line(run)}) | "
-              f"kernel cache {run['cache_hits']} hit / {run['cache_misses']} miss", flush=True)
+    for label, start in [("cold cache ", cold)] + [(f"cached #{k + 1}  ", r) for k, r in enumerate(c["cached"])]:
+        print(f"[start] {label}: {start['total_s']:.2f} s, cpu {start['cpu_s']:.2f} s ({_phase_line(start)}) | "
+              f"kernel cache {start['cache_hits']} hit / {start['cache_misses']} miss", flush=True)
     imports = sum(dt for name, dt in med["phases"] if name.startswith("import"))
     phase = dict(med["phases"])
     numba_first = phase.get("numba runtime init", 0.0) + phase["advance: load/compile + dispatch"]

@@ -84,15 +84,16 @@ def stop_worker(proc: subprocess.Popen, grace: float = WORKER_GRACE_S) -> None:
 
 
 def serve(settings: Settings, host: str, port: int, with_worker: bool, concurrency: int | None) -> int:
+    if settings.embedded or settings.database_url is None:
+        check_data_dir(settings.data_dir)
+    check_port(host, port)
+
     import uvicorn
 
     from app.main import create_app
 
     from .store import get_store
 
-    if settings.embedded or settings.database_url is None:
-        check_data_dir(settings.data_dir)
-    check_port(host, port)
     get_store().create_schema()
     worker = None
     if with_worker:

@@ -7,6 +7,8 @@ import hashlib
 import pathlib
 
 VERSION = "0.1.0"
+#: modules that read results but never shape a stored result (measured data, diagnosis)
+_NOT_IN_RESULTS = frozenset({"measurement.py", "diagnosis.py"})
 
 
 @functools.lru_cache(maxsize=1)
@@ -15,5 +17,7 @@ def code_version() -> str:
     changed model or integrator never serves a result computed by the old one."""
     digest = hashlib.sha256()
     for path in sorted(pathlib.Path(__file__).parent.glob("*.py")):
+        if path.name in _NOT_IN_RESULTS:
+            continue
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
     return f"{VERSION}+{digest.hexdigest()[:12]}"

@@ -445,8 +445,8 @@ def _build(columns: dict[str, np.ndarray], header_units: dict[str, str], *, name
     t = columns[time_key] * (t_factor or 1.0)
     bad_t = np.flatnonzero(~np.isfinite(t))
     if bad_t.size:
-        errors.append(("t", f"empty or non-numeric time at {_rows_text([row_label(i) for i in bad_t[:MAX_LISTED]], bad_t.size)}"
-                            " (the time column may have no gaps)"))
+        where = _rows_text([row_label(i) for i in bad_t[:MAX_LISTED]], bad_t.size)
+        errors.append(("t", f"empty or non-numeric time at {where} (the time column may have no gaps)"))
 
     # channels: units, gaps
     displacement: dict[str, np.ndarray] = {}
@@ -557,7 +557,8 @@ def _build(columns: dict[str, np.ndarray], header_units: dict[str, str], *, name
     if sample_rate <= limits.sample_rate_factor * highest_hz:
         raise ScenarioError([("sample_rate", f"{sample_rate:.6g} Hz is too low: the highest line used (2X of the "
                                              f"faster shaft) is at {highest_hz:.4g} Hz and the rate must exceed "
-                                             f"{limits.sample_rate_factor:g} x that, {limits.sample_rate_factor * highest_hz:.4g} Hz")])
+                                             f"{limits.sample_rate_factor:g} x that, "
+                                             f"{limits.sample_rate_factor * highest_hz:.4g} Hz")])
     kept = stop - start
     revolutions = min(abs(v) for v in speeds.values()) * kept / sample_rate / (2.0 * math.pi)
     where = "segment" if segment_info else "t"

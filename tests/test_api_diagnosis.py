@@ -59,7 +59,8 @@ def test_upload_diagnose_and_overlay(client):
     # read back like a result
     assert client.get(f"/measurements/{m['id']}").json()["fingerprint"] == m["fingerprint"]
     assert client.get("/measurements").json()["total"] >= 1
-    ch = client.get(f"/measurements/{m['id']}/channels", params={"names": "HP_turbine_disc.x", "max_points": 500}).json()
+    ch = client.get(f"/measurements/{m['id']}/channels",
+                    params={"names": "HP_turbine_disc.x", "max_points": 500}).json()
     assert list(ch["channels"]) == ["HP_turbine_disc.x"] and len(ch["t"]) <= 500
     orbit = client.get(f"/measurements/{m['id']}/orbit", params={"station": "HP_turbine_disc"}).json()
     assert orbit["major"] == pytest.approx(m["fingerprint"]["HP_turbine_disc.orbit.major"]["value"], rel=1e-6)

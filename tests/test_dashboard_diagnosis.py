@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import os
 import sys
-from pathlib import Path
 
 import pytest
 from services import ROOT, ApiServer, embedded_env
@@ -70,8 +69,9 @@ def test_upload_and_diagnose_in_the_browser(server, tmp_path):
         page.click("#measurement-list button[data-diagnose-quick]")
 
         page.wait_for_url("**/#/diagnosis/*")
-        page.wait_for_function("() => document.querySelector('#diagnosis-status .badge')?.dataset.status === 'succeeded'",
-                               timeout=240_000)
+        page.wait_for_function(
+            "() => document.querySelector('#diagnosis-status .badge')?.dataset.status === 'succeeded'",
+            timeout=240_000)
         page.wait_for_selector("#verdict-family")
         assert page.get_attribute("#verdict-family", "data-family") == "rub", page.inner_text("#diagnosis-verdict")
         rows = page.locator("#ranking-table tbody tr")

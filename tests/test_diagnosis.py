@@ -289,7 +289,8 @@ def test_npz_round_trip_and_errors():
     assert m.fingerprint()["HP_turbine_disc.x.1X_H_amp"] == pytest.approx(50e-6, rel=0.01)
     with_units = ms.parse(npz_bytes(t=t, **ch, units=np.array(json.dumps({k: "um" for k in ch}))),
                           omega_L=WL, omega_H=WH)
-    assert with_units.result.channels["HP_turbine_disc.x"][0] == pytest.approx(m.result.channels["HP_turbine_disc.x"][0])
+    x = "HP_turbine_disc.x"
+    assert with_units.result.channels[x][0] == pytest.approx(m.result.channels[x][0])
     assert "16 samples" in refused(npz_bytes(t=t, **dict(si, **{"HP_turbine_disc.y": np.zeros(16)})))[
         "npz.HP_turbine_disc.y"]
     assert "1-D" in refused(npz_bytes(t=t, **dict(si, **{"HP_turbine_disc.y": np.zeros((2, t.size))})))[
@@ -310,10 +311,11 @@ def test_grid_validation():
     assert len(dg.hypotheses(dg.parse_grid(None))) == 1 + 16 + 5 + 20
     assert len(dg.hypotheses(dg.parse_grid(TEST_GRID))) == 1 + 9 + 3 + 6
     for grid, path in [({"rub": {"gap": []}}, "grid.rub.gap"), ({"rub": {"gap": [-1.0]}}, "grid.rub.gap"),
-                       ({"rub": {"k_p1_ratio": [0.0]}}, "grid.rub.k_p1_ratio"), ({"families": ["worn"]}, "grid.families"),
+                       ({"rub": {"k_p1_ratio": [0.0]}}, "grid.rub.k_p1_ratio"),
+                       ({"families": ["worn"]}, "grid.families"),
                        ({"pedestal": "bearing2"}, "grid.pedestal"), ({"speed": 1}, "grid.speed"),
-                       ({"loose": {"k_p1_ratio": list(np.linspace(0, 1, 20)), "delta_1": list(np.linspace(1e-5, 1e-4, 20))}},
-                        "grid")]:
+                       ({"loose": {"k_p1_ratio": list(np.linspace(0, 1, 20)),
+                                   "delta_1": list(np.linspace(1e-5, 1e-4, 20))}}, "grid")]:
         with pytest.raises(ScenarioError) as info:
             dg.parse_grid(grid)
         assert path in errors_of(info.value), grid
@@ -327,7 +329,8 @@ def test_hypothesis_scenarios_and_imbalance_rule():
     loose = dg.hypothesis_scenario(base, dg.Hypothesis("loose", (("k_p1_ratio", 0.1), ("delta_1", 3e-5))),
                                    (6e-6, 1.3e-5), pedestal="bearing1")
     assert loose["faults"]["looseness"]["k_p1"] == pytest.approx(0.1 * 250e6)
-    assert loose["faults"]["looseness"]["pedestal"] == "bearing1" and loose["imbalance"]["e_L"] == pytest.approx(6e-6, rel=0.03)
+    assert loose["faults"]["looseness"]["pedestal"] == "bearing1"
+    assert loose["imbalance"]["e_L"] == pytest.approx(6e-6, rel=0.03)
 
 
 def test_imbalance_step_is_exact_for_a_linear_response():

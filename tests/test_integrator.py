@@ -9,7 +9,6 @@ comments are from this code at its default step h = 3.33e-5 s (loose_rub, 200/24
 from __future__ import annotations
 
 import json
-import math
 import os
 import re
 import shutil

@@ -34,7 +34,7 @@ from sim_core.scenario import ScenarioError
 from sim_core.signatures import (FINGERPRINT_KEYS, SPECTRAL_CHANNELS, amplitude_spectrum, find_peaks_labelled,
                                  full_spectrum, orbit)
 
-from ..common import API, Limit, Offset, StoreDep, finite, load_result, settings_of, utc
+from ..common import API, Limit, channel_points, Offset, StoreDep, finite, load_result, settings_of, utc
 from ..errors import ApiError, not_found, validation_error
 from ..resample import minmax, peak_hold
 from ..schemas import ChannelsOut, FullSpectrumOut, OrbitOut, SpectrumOut
@@ -220,15 +220,6 @@ def measurement_or_404(st, mid: str, with_arrays: bool = True) -> Measurement:
     return row
 
 
-def _points(max_points: int | None, settings, default: int) -> int:
-    if max_points is None:
-        return min(default, settings.max_channel_points)
-    if max_points > settings.max_channel_points:
-        raise validation_error([(("query", "max_points"), f"must be <= {settings.max_channel_points} "
-                                 "(limit DUALROTOR_MAX_CHANNEL_POINTS)", "limit_exceeded")])
-    return max_points
-
-
 def _measured(row: Measurement, names: list[str], param: str) -> SimulationResult:
     missing = [n for n in names if n not in row.channels]
     if missing:
@@ -293,7 +284,7 @@ def get_measurement_channels(st: StoreDep, request: Request, measurement_id: Mea
     row = measurement_or_404(st, measurement_id)
     wanted = list(dict.fromkeys(names.split(","))) if names else list(row.channels)
     result = _measured(row, wanted, "names")
-    t, values, bucket = minmax(result.t, result.channels, _points(max_points, settings_of(request), 2000))
+    t, values, bucket = minmax(result.t, result.channels, channel_points(max_points, settings_of(request), 2000))
     return finite({"id": measurement_id, "sample_rate": row.sample_rate, "n_samples": int(result.t.size),
                    "downsampled": bucket > 1, "bucket_size": bucket, "t": t,
                    "channels": {n: {"unit": "m", "values": v} for n, v in values.items()}})
@@ -302,7 +293,9 @@ def get_measurement_channels(st: StoreDep, request: Request, measurement_id: Mea
 @router.get("/measurements/{measurement_id}/spectrum", response_model=SpectrumOut,
             summary="Measured amplitude spectrum", responses=NOT_FOUND)
 def get_measurement_spectrum(st: StoreDep, request: Request, measurement_id: MeasurementId,
-                             channel: Annotated[str, Query(max_length=100, description="a measured channel")] = None,
+                             channel: Annotated[str | None, Query(
+                                 max_length=100, description="a measured channel (default: the first measured "
+                                                             "turbine disc x)")] = None,
                              window: Annotated[Literal["hann", "flattop"], Query()] = "hann",
                              max_frequency_hz: Annotated[float | None, Query(gt=0.0, le=1e6)] = None,
                              max_points: MaxPoints = None) -> dict:
@@ -314,7 +307,7 @@ def get_measurement_spectrum(st: StoreDep, request: Request, measurement_id: Mea
     table = find_peaks_labelled(spectrum, result.omega_L, result.omega_H)
     keep = spectrum.frequency_hz <= (max_frequency_hz if max_frequency_hz is not None else np.inf)
     frequency, amplitude, shrunk = peak_hold(spectrum.frequency_hz[keep], spectrum.amplitude[keep],
-                                             _points(max_points, settings_of(request), 5000))
+                                             channel_points(max_points, settings_of(request), 5000))
     peaks = [p.to_dict() for p in table.peaks if max_frequency_hz is None or p.frequency_hz <= max_frequency_hz]
     return finite({"id": measurement_id, "channel": channel, "unit": "m", "window": window,
                    "sample_rate": spectrum.sample_rate, "n_samples": spectrum.n_samples, "mean": spectrum.mean,
@@ -341,7 +334,7 @@ def get_measurement_full_spectrum(st: StoreDep, request: Request, measurement_id
     station = _station(row, station)
     result = _measured(row, [f"{station}.x", f"{station}.y"], "station")
     fs = full_spectrum(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate)
-    frequency, amplitude, shrunk = peak_hold(fs.frequency_hz, fs.amplitude, _points(max_points, settings_of(request),
+    frequency, amplitude, shrunk = peak_hold(fs.frequency_hz, fs.amplitude, channel_points(max_points, settings_of(request),
                                                                                     5000))
     return finite({"id": measurement_id, "station": station, "unit": "m", "window": "hann",
                    "sample_rate": fs.sample_rate, "n_samples": fs.n_samples, "downsampled": shrunk,
@@ -361,7 +354,7 @@ def get_measurement_orbit(st: StoreDep, request: Request, measurement_id: Measur
     result = _measured(row, [f"{station}.x", f"{station}.y"], "station")
     shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
                   filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
-    start = max(0, shape.x.size - _points(max_points, settings_of(request), 2000))
+    start = max(0, shape.x.size - channel_points(max_points, settings_of(request), 2000))
     return finite({"id": measurement_id, "station": station, "filter": filter, "unit": "m",
                    "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
                    "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
@@ -411,7 +404,8 @@ def diagnosis_out(st, d: Diagnosis) -> dict[str, Any]:
         if best.get("job_id"):
             sim = f"{API}/simulations/{best['job_id']}"
             overlay["best"] = {"job_id": best["job_id"], "label": best["label"],
-                               "orbit": f"{sim}/orbit?station={station}", "spectrum": f"{sim}/spectrum?channel={channel}"}
+                               "orbit": f"{sim}/orbit?station={station}",
+                               "spectrum": f"{sim}/spectrum?channel={channel}"}
     state.pop("top", None)
     state.update(created_at=utc(d.created_at), updated_at=utc(d.updated_at), overlay=overlay,
                  links=dict(diagnosis_links(d.id), measurement=f"{API}/measurements/{d.measurement_id}",

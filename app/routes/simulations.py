@@ -8,7 +8,6 @@ import numpy as np
 from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
-from dualrotor.settings import Settings
 from dualrotor.store import FINAL
 from sim_core.result import channel_unit
 from sim_core.signatures import (FINGERPRINT_KEYS, WINDOWS, amplitude_spectrum, bearing_lines, find_peaks_labelled,
@@ -16,7 +15,7 @@ from sim_core.signatures import (FINGERPRINT_KEYS, WINDOWS, amplitude_spectrum, 
 from worker.submit import submit_simulation
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, finite, job_or_404, job_out, load_result,
+from ..common import (API, channel_points, Limit, Offset, StatusFilter, StoreDep, finite, job_or_404, job_out, load_result,
                       result_or_409, scenario_from, settings_of)
 from ..errors import validation_error
 from ..resample import minmax, peak_hold
@@ -34,15 +33,6 @@ MaxFrequency = Annotated[float | None, Query(gt=0.0, le=1e6, description="highes
                                              "(default: Nyquist)", examples=[500.0])]
 RESULT_ERRORS = {**NOT_FOUND, **NOT_READY}
 STATION = "LP_turbine_disc"
-
-
-def _points(max_points: int | None, settings: Settings, default: int = 2000) -> int:
-    if max_points is None:
-        return min(default, settings.max_channel_points)
-    if max_points > settings.max_channel_points:
-        raise validation_error([(("query", "max_points"), f"must be <= {settings.max_channel_points} "
-                                 "(limit DUALROTOR_MAX_CHANNEL_POINTS)", "limit_exceeded")])
-    return max_points
 
 
 @router.post("", status_code=202, response_model=SubmittedJob, summary="Submit a simulation",
@@ -113,7 +103,7 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     """Channels over time.  Longer series are shrunk to `max_points` by min/max per bucket,
     so that every peak survives; `t` is shared by all channels returned."""
     channels = _channel_names(names)
-    max_points = _points(max_points, settings_of(request))
+    max_points = channel_points(max_points, settings_of(request))
     _, row = result_or_409(st, job_id)
     result = load_result(row, channels)
     t, values, bucket = minmax(result.t, result.channels, max_points)
@@ -130,7 +120,7 @@ def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
                  max_frequency_hz: MaxFrequency = None, max_points: MaxPoints = None) -> dict:
     """Single-sided peak-amplitude spectrum of one channel; its peaks are labelled with the
     speed combinations (`1X_L`, `X_H-X_L`, ...) and bearing lines they match."""
-    max_points = _points(max_points, settings_of(request), default=5000)
+    max_points = channel_points(max_points, settings_of(request), default=5000)
     _, row = result_or_409(st, job_id)
     result = load_result(row, [channel])
     spectrum = amplitude_spectrum(result.channels[channel], result.sample_rate, window)
@@ -153,7 +143,7 @@ def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
                       max_points: MaxPoints = None) -> dict:
     """Spectrum of `x + i y` of one station: positive frequencies whirl forward, negative
     backward; `forward_share`/`backward_share` split the non-DC energy."""
-    max_points = _points(max_points, settings_of(request), default=5000)
+    max_points = channel_points(max_points, settings_of(request), default=5000)
     _, row = result_or_409(st, job_id)
     result = load_result(row, [f"{station}.x", f"{station}.y"])
     fs = full_spectrum(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate, window)
@@ -174,7 +164,7 @@ def get_orbit(st: StoreDep, request: Request, job_id: JobId,
               max_points: MaxPoints = None) -> dict:
     """The (x, y) orbit of a station, raw or filtered to one rotor's 1X, with its shape:
     semi-axes, inclination, whirl direction.  The latest `max_points` samples are returned."""
-    max_points = _points(max_points, settings_of(request))
+    max_points = channel_points(max_points, settings_of(request))
     _, row = result_or_409(st, job_id)
     result = load_result(row, [f"{station}.x", f"{station}.y"])
     speed = {"raw": 1.0, "1X_L": result.omega_L, "1X_H": result.omega_H}[filter]
