@@ -188,7 +188,7 @@ CAMPBELL = {"eta": 1.2, "omega_L": [0.0, 300.0, 600.0], "frequencies_hz": [[52.0
                                  "mode_index": 0, "whirl": "backward"}],
             "reduction_cutoff_hz": 20000.0}
 
-COMPARE = {"ids": [JOB_ID, "9" * 32], "names": ["paper", "rub"], "rtol": 0.01, "atol": 1e-12, "keys": [
+COMPARE = {"ids": [JOB_ID, "9" * 32], "names": ["paper", "rub"], "kinds": ["simulation", "simulation"], "rtol": 0.01, "atol": 1e-12, "keys": [
     {"key": "rub_H.peak_force", "unit": "N", "description": "peak resultant blade-casing normal force, H turbine disc",
      "values": [0.0, 102.9], "differs": True},
     {"key": "omega_L", "unit": "rad/s", "description": "LP speed (signed)", "values": [200.0, 200.0],

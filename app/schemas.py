@@ -464,6 +464,8 @@ class CompareKey(BaseModel):
 class CompareOut(BaseModel):
     ids: list[str]
     names: list[str]
+    kinds: list[Literal["simulation", "measurement"]] = Field(
+        ..., description="what each id is: a simulation result or an uploaded measurement")
     rtol: float
     atol: float
     keys: list[CompareKey]

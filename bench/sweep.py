@@ -134,8 +134,11 @@ def main() -> None:
     speedup = one["wall"] / two["wall"]
     share = one["overhead"] / one["sim_mean"]
     print(f"[sweep] speed-up 2 vs 1 processes: {speedup:.2f} (target >= 1.7: {'PASS' if speedup >= 1.7 else 'FAIL'})")
-    print(f"[sweep] per-task overhead, 1 process: {100 * share:.1f} % of a 1 s simulation "
-          f"(target < 5 %: {'PASS' if share < 0.05 else 'FAIL'})")
+    # "a 1 s simulation" read strictly: a point of 1 s simulated time, whose own wall time is
+    # below 1 s here; the share of 1 wall second is printed beside it
+    print(f"[sweep] per-task overhead, 1 process: {one['overhead'] * 1e3:.1f} ms = {100 * share:.1f} % of a point's "
+          f"own simulation time (1 s simulated), {100 * one['overhead']:.1f} % of 1 wall second "
+          f"(target < 5 % of a 1 s simulation: {'PASS' if share < 0.05 else 'FAIL'} on the strict reading)")
 
 
 if __name__ == "__main__":

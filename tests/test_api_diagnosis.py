@@ -107,6 +107,16 @@ def test_upload_diagnose_and_overlay(client):
     assert client.get(f"/studies/{final['study_id']}").json()["n_items"] == 6
     assert client.get("/diagnoses", params={"measurement_id": m["id"]}).json()["total"] == 1
 
+    # the measurement compares side by side with its best match, like a result
+    cmp = client.get("/compare", params={"ids": f"{m['id']},{ranking['best']['job_id']}"})
+    assert cmp.status_code == 200, cmp.text
+    cmp = cmp.json()
+    assert cmp["kinds"] == ["measurement", "simulation"]
+    values = {k["key"]: k["values"] for k in cmp["keys"]}
+    assert values["HP_turbine_disc.orbit.major"][0] == pytest.approx(
+        m["fingerprint"]["HP_turbine_disc.orbit.major"]["value"])
+    assert values["rub_L.peak_force"][0] is None and values["rub_L.peak_force"][1] is not None
+
 
 def test_bad_uploads_are_refused_with_the_reason(client):
     t = np.arange(4000) / 4000.0

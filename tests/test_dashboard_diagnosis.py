@@ -87,5 +87,18 @@ def test_upload_and_diagnose_in_the_browser(server, tmp_path):
         page.evaluate("() => window.scrollTo(0, 0)")
         page.wait_for_timeout(400)
         page.screenshot(path=str(ARTIFACTS / "dashboard-diagnosis.png"), full_page=True)
+
+        # the measurement in the compare view beside its best match, like a result
+        page.click("#compare-with-best")
+        page.wait_for_url("**/#/compare?ids=*")
+        page.wait_for_function("() => { const gd = document.getElementById('compare-orbit');"
+                               " return gd && gd.data && gd.data.length === 2"
+                               " && gd.data.every(t => t.x.length > 10); }")
+        page.wait_for_function("() => { const gd = document.getElementById('compare-spectrum');"
+                               " return gd && gd.data && gd.data.length === 2"
+                               " && gd.data.every(t => t.x.length > 10); }")
+        assert "measured" in page.inner_text(".legend-list")
+        assert page.locator('#compare-table tr[data-key="rub_L.peak_force"]').count() == 1
+        page.screenshot(path=str(ARTIFACTS / "dashboard-compare-measured.png"), full_page=True)
         browser.close()
     assert not errors, errors

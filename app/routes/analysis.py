@@ -94,7 +94,7 @@ def _differs(values: list[Any], rtol: float, atol: float) -> bool:
 @router.get("/compare", response_model=CompareOut, summary="Fingerprints side by side",
             responses={200: ex.answer(ex.COMPARE), **NOT_FOUND, **NOT_READY})
 def compare(st: StoreDep, request: Request,
-            ids: Annotated[str, Query(min_length=1, max_length=5000, description="comma-separated simulation ids",
+            ids: Annotated[str, Query(min_length=1, max_length=5000, description="comma-separated simulation or measurement ids",
                                       examples=[f"{ex.JOB_ID},{'9' * 32}"])],
             rtol: Annotated[float, Query(ge=0.0, le=1e3, description="relative tolerance of 'differs' [-]")] = 0.01,
             atol: Annotated[float, Query(ge=0.0, le=1e9, description="absolute tolerance of 'differs' "
@@ -106,17 +106,26 @@ def compare(st: StoreDep, request: Request,
     if not wanted or len(wanted) > settings.max_compare_ids:
         raise validation_error([(("query", "ids"), f"give 1 to {settings.max_compare_ids} ids "
                                  "(limit DUALROTOR_MAX_COMPARE_IDS)", "value_error")])
-    jobs = [job_or_404(st, i) for i in wanted]
-    for job in jobs:
+    names, kinds, fingerprints = [], [], st.fingerprints(wanted)
+    for i in wanted:
+        # a measurement compares like a result: the same fingerprint code made its fingerprint
+        measured = None if i in fingerprints or st.get_job(i) else st.get_measurement(i, with_arrays=False)
+        if measured is not None:
+            names.append(measured.name)
+            kinds.append("measurement")
+            fingerprints[i] = measured.fingerprint
+            continue
+        job = job_or_404(st, i)
         if job.status != SUCCEEDED:
             raise ApiError(409, f"simulation {job.id} is {job.status}; it cannot be compared yet",
                            status=job.status, progress=job.progress, error=job.error)
-    fingerprints = st.fingerprints(wanted)
+        names.append(job.name)
+        kinds.append("simulation")
     keys = []
     for key, (unit, description) in FINGERPRINT_KEYS.items():
         values = [finite(fingerprints.get(i, {}).get(key)) for i in wanted]
         keys.append({"key": key, "unit": unit, "description": description, "values": values,
                      "differs": len(values) > 1 and _differs(values, rtol, atol)})
-    return {"ids": wanted, "names": [j.name for j in jobs], "rtol": rtol, "atol": atol, "keys": keys,
+    return {"ids": wanted, "names": names, "kinds": kinds, "rtol": rtol, "atol": atol, "keys": keys,
             "differing": [k["key"] for k in keys if k["differs"]]}
 

@@ -52,7 +52,9 @@ export async function compareView(root, {params}, ctx) {
     }
     throw e;
   }
-  const names = cmp.ids.map((id, i) => `${cmp.names[i]} (${shortId(id)})`);
+  const names = cmp.ids.map((id, i) => `${cmp.names[i]} (${cmp.kinds[i] === 'measurement' ? 'measured ' : ''}${shortId(id)})`);
+  // a measurement overlays like a result, from its own endpoints
+  const sources = cmp.ids.map((id, i) => `/${cmp.kinds[i] === 'measurement' ? 'measurements' : 'simulations'}/${id}`);
   const [channels, stations] = await Promise.all([queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station')]);
   const fp = Object.fromEntries(cmp.keys.map((k) => [k.key, k]));
   const omegaL = fp.omega_L?.values.find((v) => v !== null) ?? 0;
@@ -60,15 +62,16 @@ export async function compareView(root, {params}, ctx) {
 
   show(root,
     h('div', {class: 'view-head'}, h('h1', {}, `Compare ${cmp.ids.length} results`),
-      h('p', {class: 'legend-list'}, cmp.ids.map((id, i) => h('a', {href: `#/result/${id}`, class: 'chip',
+      h('p', {class: 'legend-list'}, cmp.ids.map((id, i) => h('a', {href: cmp.kinds[i] === 'measurement' ?
+        `#/diagnosis` : `#/result/${id}`, class: 'chip',
         style: {borderColor: COLORS[i % COLORS.length]}}, names[i]))),
       h('a', {href: `#/compare?ids=${cmp.ids.join(',')}&pick=1`, class: 'btn btn-small'}, 'change the selection')),
-    h('div', {class: 'columns'}, orbitOverlay(cmp.ids, names, stations, ctx.signal),
-      spectrumOverlay(cmp.ids, names, channels, omegaL, omegaH, ctx.signal)),
+    h('div', {class: 'columns'}, orbitOverlay(sources, names, stations, ctx.signal),
+      spectrumOverlay(sources, names, channels, omegaL, omegaH, ctx.signal)),
     fingerprintTable(cmp, names));
 }
 
-function orbitOverlay(ids, names, stations, signal) {
+function orbitOverlay(sources, names, stations, signal) {
   const c = plotCard('compare-orbit', 'Orbits overlaid', {csvName: 'compare-orbit', tall: true});
   const station = select(ORBIT_STATIONS.filter((s) => !stations.length || stations.includes(s)), 'LP_turbine_disc',
     {id: 'compare-orbit-station', 'aria-label': 'station'});
@@ -78,7 +81,7 @@ function orbitOverlay(ids, names, stations, signal) {
   async function load() {
     const mine = ++seq;
     setStatus(c, 'loading…');
-    const out = await Promise.all(ids.map((id) => api(`/simulations/${id}/orbit?station=${station.value}` +
+    const out = await Promise.all(sources.map((src) => api(`${src}/orbit?station=${station.value}` +
       `&filter=${filter.value}&max_points=2000`, {signal}).catch((e) => e)));
     if (mine !== seq) return;
     const failed = out.filter((o) => o instanceof Error);
@@ -94,7 +97,7 @@ function orbitOverlay(ids, names, stations, signal) {
   return c.card;
 }
 
-function spectrumOverlay(ids, names, channels, omegaL, omegaH, signal) {
+function spectrumOverlay(sources, names, channels, omegaL, omegaH, signal) {
   const c = plotCard('compare-spectrum', 'Spectra overlaid', {csvName: 'compare-spectrum', tall: true});
   const channel = select(channels, 'LP_turbine_disc.x', {id: 'compare-spectrum-channel', 'aria-label': 'channel'});
   const scale = select([['log', 'log'], ['linear', 'linear']], 'log', {'aria-label': 'scale'});
@@ -104,7 +107,7 @@ function spectrumOverlay(ids, names, channels, omegaL, omegaH, signal) {
   async function load() {
     const mine = ++seq;
     setStatus(c, 'loading…');
-    const out = await Promise.all(ids.map((id) => api(`/simulations/${id}/spectrum?channel=${channel.value}` +
+    const out = await Promise.all(sources.map((src) => api(`${src}/spectrum?channel=${channel.value}` +
       `&max_frequency_hz=${maxF}&max_points=3000`, {signal}).catch((e) => e)));
     if (mine !== seq) return;
     const failed = out.filter((o) => o instanceof Error);

@@ -178,7 +178,7 @@ export async function diagnosisView(root, {args: [id]}, ctx) {
     }
     const r = d.ranking;
     if (r && r.best) {
-      show(verdict, verdictBlock(r, d.status));
+      show(verdict, verdictBlock(r, d.status, d.measurement_id));
       show(ranking, rankingTable(r));
       show(features, featuresTable(r));
       if (d.overlay?.best && d.overlay.best.job_id !== overlaid) {
@@ -192,7 +192,7 @@ export async function diagnosisView(root, {args: [id]}, ctx) {
   }, 1500);
 }
 
-function verdictBlock(r, status) {
+function verdictBlock(r, status, measurementId) {
   const best = r.best;
   const sev = r.severity?.params || {};
   const value = (k, v) => (k === 'k_p1_ratio' ? `${fmt(v)} k_p2` : UM(v));
@@ -207,7 +207,9 @@ function verdictBlock(r, status) {
     cannot ? h('p', {class: 'warn', id: 'cannot-tell', style: {color: '#a61e1e', fontWeight: 600}}, `Cannot tell apart from ${r.indistinguishable_from
       .map((f) => FAMILY[f]).join(', ')}: their best hypotheses are within the margin ${fmt(r.margin)} of the distance. ` +
       'Measure more stations (a pedestal, a casing) to separate them.') : null,
-    h('p', {}, `best hypothesis: ${best.label} (D = ${fmt(best.distance, 3)})`),
+    h('p', {}, `best hypothesis: ${best.label} (D = ${fmt(best.distance, 3)}) `,
+      best.job_id ? h('a', {href: `#/compare?ids=${measurementId},${best.job_id}`, class: 'btn btn-small',
+        id: 'compare-with-best'}, 'compare measured with best match') : null),
     bracket.length ? h('ul', {class: 'severity'}, bracket) : null,
     r.imbalance ? h('p', {class: 'hint'}, `fitted imbalance e_L = ${UM(r.imbalance.e_L)}, e_H = ${UM(r.imbalance.e_H)}` +
       ` (rub hypotheses: ${UM(r.imbalance.rub_e_L)}, ${UM(r.imbalance.rub_e_H)})`) : null);
