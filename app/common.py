@@ -217,3 +217,19 @@ def channel_points(max_points: int | None, settings: Settings, default: int = 20
         raise validation_error([(("query", "max_points"), f"must be <= {settings.max_channel_points} "
                                  "(limit DUALROTOR_MAX_CHANNEL_POINTS)", "limit_exceeded")])
     return max_points
+
+
+def orbit_answer(owner_id: str, result: SimulationResult, station: str, filter: str, max_points: int) -> dict:
+    """The orbit of a station of a result or a measurement, with its shape; the latest
+    ``max_points`` samples."""
+    from sim_core.signatures import orbit
+
+    shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
+                  filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
+    start = max(0, shape.x.size - max_points)
+    return finite({"id": owner_id, "station": station, "filter": filter, "unit": "m",
+                   "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
+                   "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
+                   "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
+                   "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
+                   "omega": shape.omega})

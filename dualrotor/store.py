@@ -398,6 +398,14 @@ class Store:
         with self.session() as s:
             s.execute(update(model).where(model.id == row_id).values(error=error[:20000], expanded=True))
 
+    def require(self, model: type[Any], row_id: str) -> Any:
+        """The row of ``model`` with this id; LookupError (a stale task message) if there is none."""
+        with self.session() as s:
+            row = s.get(model, row_id)
+        if row is None:
+            raise LookupError(f"no {model.__name__.lower()} {row_id}")
+        return row
+
     def unexpanded(self, model: type[Sweep] | type[Study]) -> list[Any]:
         with self.session() as s:
             return list(s.scalars(select(model).where(model.expanded.is_(False))))

@@ -177,15 +177,18 @@ def _split_header(cell: str) -> tuple[str, str | None]:
     return m.group("name").strip(), (unit.strip() if unit is not None else None)
 
 
+def _check_size(data: bytes | str, limits: Limits) -> None:
+    if len(data) > limits.max_bytes:
+        raise MeasurementTooLarge([("file", f"{len(data)} bytes; the limit is {limits.max_bytes} bytes")])
+
+
 # --------------------------------------------------------------------------- CSV
 def parse_csv(data: bytes | str, *, name: str = "measurement", units: Mapping[str, str] | None = None,
               channel_map: Mapping[str, str | None] | None = None, omega_L: float | None = None,
               omega_H: float | None = None, gaps: str = "refuse", offsets: str = "absolute",
               limits: Limits = Limits()) -> Measurement:
     """A measurement from CSV text (see the module docstring for the format and rules)."""
-    size = len(data)
-    if size > limits.max_bytes:
-        raise MeasurementTooLarge([("file", f"{size} bytes; the limit is {limits.max_bytes} bytes")])
+    _check_size(data, limits)
     if isinstance(data, bytes):
         try:
             text = data.decode("utf-8-sig")
@@ -232,7 +235,7 @@ def parse_csv(data: bytes | str, *, name: str = "measurement", units: Mapping[st
     return _build(columns, header_units, name=name, units=units, channel_map=channel_map, omega_L=omega_L,
                   omega_H=omega_H, gaps=gaps, offsets=offsets, limits=limits,
                   row_label=lambda i: f"csv.row {row_numbers[i]}",
-                  source={"format": "csv", "rows": len(data_lines), "columns": names, "bytes": size})
+                  source={"format": "csv", "rows": len(data_lines), "columns": names, "bytes": len(data)})
 
 
 def _fast_table(data_lines: list[tuple[int, str]], delimiter: str | None, n_cols: int) -> np.ndarray | None:
@@ -278,9 +281,7 @@ def parse_npz(data: bytes, *, name: str = "measurement", units: Mapping[str, str
               omega_H: float | None = None, gaps: str = "refuse", offsets: str = "absolute",
               limits: Limits = Limits()) -> Measurement:
     """A measurement from an NPZ file (arrays in SI units unless ``units`` says otherwise)."""
-    size = len(data)
-    if size > limits.max_bytes:
-        raise MeasurementTooLarge([("file", f"{size} bytes; the limit is {limits.max_bytes} bytes")])
+    _check_size(data, limits)
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as zf:
             unpacked = sum(info.file_size for info in zf.infolist())
@@ -328,7 +329,7 @@ def parse_npz(data: bytes, *, name: str = "measurement", units: Mapping[str, str
         raise ScenarioError(errors)
     return from_arrays(arrays, name=name, units={**file_units, **(units or {})}, channel_map=channel_map,
                        omega_L=speeds["omega_L"], omega_H=speeds["omega_H"], gaps=gaps, offsets=offsets,
-                       limits=limits, source={"format": "npz", "bytes": size}, path="npz")
+                       limits=limits, source={"format": "npz", "bytes": len(data)}, path="npz")
 
 
 def from_arrays(arrays: Mapping[str, Any], *, name: str = "measurement", units: Mapping[str, str] | None = None,

@@ -36,11 +36,21 @@ def combined_status(counts: dict[str, int], n_expected: int, expanded: bool) -> 
     return QUEUED
 
 
+def sweep_status(sweep: Sweep, counts: dict[str, int]) -> str:
+    return "failed" if sweep.error else combined_status(counts, sweep.n_points, sweep.expanded)
+
+
+def study_status(study, counts: dict[str, int]) -> str:
+    """Before expansion a study expects its items; after, the jobs it made (a job once)."""
+    expected = sum(counts.values()) if study.expanded else study.n_items
+    return "failed" if study.error else combined_status(counts, expected, study.expanded)
+
+
 def sweep_state(store: Store, sweep: Sweep) -> dict[str, Any]:
     points = store.sweep_points(sweep.id)
     jobs = [j for _, j in points]
     counts = status_counts(jobs)
-    status = "failed" if sweep.error else combined_status(counts, sweep.n_points, sweep.expanded)
+    status = sweep_status(sweep, counts)
     return {
         "id": sweep.id, "name": sweep.name, "status": status, "error": sweep.error,
         "created_at": sweep.created_at, "study_id": sweep.study_id, "queue": sweep.queue,
@@ -130,8 +140,7 @@ def study_state(store: Store, study) -> dict[str, Any]:
     jobs = store.study_jobs(study.id)
     counts = status_counts(jobs)
     n_jobs = max(len(jobs), 1) if study.expanded else study.n_items
-    status = "failed" if study.error else combined_status(counts, len(jobs) if study.expanded else study.n_items,
-                                                          study.expanded)
+    status = study_status(study, counts)
     sweeps, _ = store.list_sweeps(limit=10_000, study_id=study.id)
     return {"id": study.id, "name": study.name, "status": status, "error": study.error,
             "created_at": study.created_at, "n_items": study.n_items, "n_jobs": len(jobs), "counts": counts,

@@ -70,9 +70,7 @@ def submit_diagnosis(store: Store, measurement, grid: dict[str, Any] | None = No
 
 def advance(store: Store, diagnosis_id: str) -> str:
     """One step of a diagnosis: ``waiting`` (a calibration run is not done), or the stage."""
-    d = store.get_diagnosis(diagnosis_id)
-    if d is None:
-        raise LookupError(f"no diagnosis {diagnosis_id}")
+    d = store.require(Diagnosis, diagnosis_id)
     stage = d.state["stage"]
     if stage != "calibrating":
         return stage

@@ -130,9 +130,7 @@ def submit_sweep(store: Store, name: str, base: Scenario, axes: list[dict[str, A
 
 def expand_sweep(store: Store, sweep_id: str) -> int:
     """Create (or find) the job of every point and queue the new ones; idempotent."""
-    sweep = store.get_sweep(sweep_id)
-    if sweep is None:
-        raise LookupError(f"no sweep {sweep_id}")
+    sweep = store.require(Sweep, sweep_id)
     points = sweep_scenarios(sweep.base, sweep.axes)
     jobs = submit_simulations(store, [scenario for _, scenario in points], sweep.queue)
     store.add_sweep_points(sweep_id, [(index, values, job.id)
@@ -152,9 +150,7 @@ def submit_study(store: Store, name: str, items: list[dict[str, Any]]) -> Study:
 
 
 def expand_study(store: Store, study_id: str) -> None:
-    study = store.get_study(study_id)
-    if study is None:
-        raise LookupError(f"no study {study_id}")
+    study = store.require(Study, study_id)
     if study.expanded:
         return
     items = list(enumerate(study.spec["items"]))

@@ -32,9 +32,9 @@ from sim_core import measurement as ms
 from sim_core.result import SimulationResult
 from sim_core.scenario import ScenarioError
 from sim_core.signatures import (FINGERPRINT_KEYS, SPECTRAL_CHANNELS, amplitude_spectrum, find_peaks_labelled,
-                                 full_spectrum, orbit)
+                                 full_spectrum)
 
-from ..common import API, Limit, channel_points, Offset, StoreDep, finite, load_result, settings_of, utc
+from ..common import API, Limit, channel_points, orbit_answer, Offset, StoreDep, finite, load_result, settings_of, utc
 from ..errors import ApiError, not_found, validation_error
 from ..resample import minmax, peak_hold
 from ..schemas import ChannelsOut, FullSpectrumOut, OrbitOut, SpectrumOut
@@ -352,15 +352,8 @@ def get_measurement_orbit(st: StoreDep, request: Request, measurement_id: Measur
     row = measurement_or_404(st, measurement_id)
     station = _station(row, station)
     result = _measured(row, [f"{station}.x", f"{station}.y"], "station")
-    shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
-                  filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
-    start = max(0, shape.x.size - channel_points(max_points, settings_of(request), 2000))
-    return finite({"id": measurement_id, "station": station, "filter": filter, "unit": "m",
-                   "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
-                   "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
-                   "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
-                   "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
-                   "omega": shape.omega})
+    return orbit_answer(measurement_id, result, station, filter,
+                        channel_points(max_points, settings_of(request), 2000))
 
 
 @router.get("/measurements/{measurement_id}/download", summary="The parsed measurement (NPZ, SI units)",

@@ -11,11 +11,11 @@ from fastapi.responses import StreamingResponse
 from dualrotor.store import FINAL
 from sim_core.result import channel_unit
 from sim_core.signatures import (FINGERPRINT_KEYS, WINDOWS, amplitude_spectrum, bearing_lines, find_peaks_labelled,
-                                 full_spectrum, orbit)
+                                 full_spectrum)
 from worker.submit import submit_simulation
 
 from .. import examples as ex
-from ..common import (API, channel_points, Limit, Offset, StatusFilter, StoreDep, finite, job_or_404, job_out, load_result,
+from ..common import (API, channel_points, orbit_answer, Limit, Offset, StatusFilter, StoreDep, finite, job_or_404, job_out, load_result,
                       result_or_409, scenario_from, settings_of)
 from ..errors import validation_error
 from ..resample import minmax, peak_hold
@@ -171,15 +171,7 @@ def get_orbit(st: StoreDep, request: Request, job_id: JobId,
     if speed == 0.0:
         raise validation_error([(("query", "filter"), f"filter {filter} needs a turning rotor: its speed is 0 "
                                  "in this result", "value_error")])
-    shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
-                  filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
-    start = max(0, shape.x.size - max_points)
-    return finite({"id": job_id, "station": station, "filter": filter, "unit": "m",
-                   "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
-                   "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
-                   "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
-                   "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
-                   "omega": shape.omega})
+    return orbit_answer(job_id, result, station, filter, max_points)
 
 
 def _csv_rows(t: np.ndarray, columns: list[np.ndarray], names: list[str], chunk: int = 5000):

@@ -63,9 +63,7 @@ def list_studies(st: StoreDep, status: StatusFilter = None, limit: Limit = 50, o
     counts = st.study_status_counts() if status is not None else {}
 
     def status_of(study: Study) -> str:
-        mine = counts.get(study.id, {})
-        expected = sum(mine.values()) if study.expanded else study.n_items
-        return "failed" if study.error else aggregate.combined_status(mine, expected, study.expanded)
+        return aggregate.study_status(study, counts.get(study.id, {}))
 
     items, total = page_by_status(st.list_studies, lambda s: study_out(aggregate.study_state(st, s), with_jobs=False),
                                   status_of, status, limit, offset)

@@ -50,9 +50,7 @@ def list_sweeps(st: StoreDep, status: StatusFilter = None, limit: Limit = 50, of
     counts = st.sweep_status_counts() if status is not None else {}
 
     def status_of(sweep: Sweep) -> str:
-        if sweep.error:
-            return "failed"
-        return aggregate.combined_status(counts.get(sweep.id, {}), sweep.n_points, sweep.expanded)
+        return aggregate.sweep_status(sweep, counts.get(sweep.id, {}))
 
     def summary(sweep: Sweep) -> dict:
         return sweep_out(aggregate.sweep_state(st, sweep), with_points=False)
