@@ -9,10 +9,15 @@ fresh Redis and PostgreSQL databases (or the embedded SQLite broker and store wi
   (target >= 1.7 on 2 cores);
 - the per-task overhead beyond the simulation itself: (sweep wall time x processes - the
   sum of the points' own simulation times) / points, and its share of one point's
-  simulation time (target < 5 % of a 1 s simulation).
+  simulation time (target < 5 % of a 1 s simulation), split into the time in the task
+  beyond the simulation, the wait between tasks and the sweep's start.
 
-Usage: ``python bench/sweep.py [--points 24] [--embedded]`` (Redis on 127.0.0.1:6379 and
-PostgreSQL on 127.0.0.1:5432, trust auth, as on the CI machine).
+The pair of runs is repeated (``--repeat``, default 3) and the medians are judged: the
+database and the broker share the two cores with the workers, and one checkpoint or
+autovacuum of PostgreSQL during a run shows as a stall of a few hundred ms.
+
+Usage: ``python bench/sweep.py [--points 24] [--repeat 3] [--embedded]`` (Redis on
+127.0.0.1:6379 and PostgreSQL on 127.0.0.1:5432, trust auth, as on the CI machine).
 """
 
 from __future__ import annotations
@@ -70,7 +75,7 @@ def run_sweep(processes: int, n_points: int, embedded: bool) -> dict[str, float]
             os.environ.pop(key, None)
         os.environ.update(denv)
         from dualrotor.settings import get_settings
-        from dualrotor.store import Store
+        from dualrotor.store import FINAL, Store, now
         from sim_core.presets import build_scenario
         from worker import celery_app
         from worker.aggregate import sweep_state
@@ -86,27 +91,34 @@ def run_sweep(processes: int, n_points: int, embedded: bool) -> dict[str, float]
         worker = subprocess.Popen(worker_command(processes, loglevel="WARNING"), env=env, cwd=ROOT,
                                   stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         try:
-            # wait until the worker answers (kernels are warmed before it consumes)
-            deadline = time.monotonic() + 120
-            while not celery_app.app.control.ping(timeout=0.5):
-                if time.monotonic() > deadline or worker.poll() is not None:
-                    raise RuntimeError((Path(tmp) / "worker.log").read_text())
             from worker.submit import submit_sweep
 
+            def run(name: str, base, speeds: list[float], before: int, deadline_s: float):
+                sweep = submit_sweep(store, name, base, [{"path": "operating.omega_L", "values": speeds}])
+                deadline = time.monotonic() + deadline_s
+                # poll with one cheap count (the database holds only the bench's jobs)
+                while sum(n for status, n in store.counts().items() if status in FINAL) < before + len(speeds):
+                    if time.monotonic() > deadline or worker.poll() is not None:
+                        raise RuntimeError(f"{name} not done: {(Path(tmp) / 'worker.log').read_text()}")
+                    time.sleep(0.05)
+                return sweep
+
+            # a short sweep first, one point per process: it waits for the worker to start
+            # (kernels are warmed before it consumes; the embedded broker has no remote
+            # control to ping), and what a worker does once in its life (connections, lazy
+            # imports, first allocations) is not per-task overhead
+            run("warm-up", build_scenario(preset="paper", overrides={"simulation.duration": 0.2,
+                                                                     "simulation.discard": 0.1}),
+                [200.0 + k for k in range(processes)], 0, deadline_s=180.0)
             base = build_scenario(preset="loose_rub", overrides={"simulation.duration": 1.0,
                                                              "simulation.discard": 0.2})
-            speeds = [150.0 + 10.0 * k for k in range(n_points)]
-            t0 = time.perf_counter()
-            sweep = submit_sweep(store, f"bench {processes}", base,
-                                 [{"path": "operating.omega_L", "values": speeds}])
-            # poll with one cheap count (the database holds only this sweep's jobs)
-            while sum(n for status, n in store.counts().items() if status in ("succeeded", "failed")) < n_points:
-                time.sleep(0.05)
-            wall = time.perf_counter() - t0
+            submitted_at = now()
+            sweep = run(f"bench {processes}", base, [150.0 + 10.0 * k for k in range(n_points)], processes,
+                        deadline_s=60.0 * n_points)
             state = sweep_state(store, store.get_sweep(sweep.id))
             if state["status"] != "succeeded":
                 raise RuntimeError(f"sweep {state['status']}: {[p['error'] for p in state['points']]}")
-            durations = [store.get_job(p["job_id"]).duration_s for p in state["points"]]
+            jobs = [store.get_job(p["job_id"]) for p in state["points"]]
         finally:
             os.killpg(worker.pid, 15)
             worker.wait(30)
@@ -114,31 +126,64 @@ def run_sweep(processes: int, n_points: int, embedded: bool) -> dict[str, float]
             celery_app.app.close()
             store.engine.dispose()
             drop(db)
-    overhead = (wall * processes - sum(durations)) / n_points
-    return {"wall": wall, "sim_mean": statistics.mean(durations), "overhead": overhead}
+    return measure(jobs, processes, submitted_at)
+
+
+def measure(jobs: list, processes: int, submitted_at) -> dict[str, float]:
+    """The sweep's figures from the store's timestamps (one machine: one clock).
+
+    - ``wall``: submission to the last point stored;
+    - ``overhead``: (wall x processes - the points' own simulation times) / points: all that
+      is not simulation, the sweep's expansion and the idle tail included;
+    - ``in_task``: claim to the result write, beyond the simulation (reading the scenario,
+      packing the arrays, the signatures);
+    - ``between``: the result write (``finished_at`` is stamped as it is issued) and Celery's
+      ack and delivery, up to the next claim by the same process; ``worst_gap`` the longest;
+    - ``first``: submission to the first claim (the sweep task making and sending the jobs).
+    """
+    durations = [job.duration_s for job in jobs]
+    wall = (max(j.finished_at for j in jobs) - submitted_at).total_seconds()
+    by_process: dict[str, list] = {}
+    for job in sorted(jobs, key=lambda j: j.started_at):
+        by_process.setdefault(job.worker, []).append(job)
+    between = [(b.started_at - a.finished_at).total_seconds()
+               for run in by_process.values() for a, b in zip(run, run[1:])]
+    return {"wall": wall, "sim_mean": statistics.mean(durations),
+            "overhead": (wall * processes - sum(durations)) / len(jobs),
+            "in_task": statistics.mean((j.finished_at - j.started_at).total_seconds() - j.duration_s for j in jobs),
+            "between": statistics.mean(between) if between else 0.0, "worst_gap": max(between, default=0.0),
+            "first": (min(j.started_at for j in jobs) - submitted_at).total_seconds()}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--points", type=int, default=24)
+    parser.add_argument("--repeat", type=int, default=3, help="pairs of runs (1 then 2 processes); medians reported")
     parser.add_argument("--embedded", action="store_true", help="embedded SQLite broker and store")
     args = parser.parse_args()
     kind = "embedded SQLite broker + SQLite store" if args.embedded else "Redis broker + PostgreSQL store"
     print(f"[sweep] {args.points}-point omega_L sweep, loose_rub preset, 1 s simulated per point, {kind}, "
-          f"{os.cpu_count()} cores")
-    one = run_sweep(1, args.points, args.embedded)
-    two = run_sweep(2, args.points, args.embedded)
-    for n, r in ((1, one), (2, two)):
-        print(f"[sweep] {n} process(es): {r['wall']:.2f} s wall, mean simulation {r['sim_mean']:.3f} s/point, "
-              f"overhead {r['overhead'] * 1e3:.1f} ms/task ({100 * r['overhead'] / r['sim_mean']:.1f} % of a point)")
-    speedup = one["wall"] / two["wall"]
-    share = one["overhead"] / one["sim_mean"]
-    print(f"[sweep] speed-up 2 vs 1 processes: {speedup:.2f} (target >= 1.7: {'PASS' if speedup >= 1.7 else 'FAIL'})")
-    # "a 1 s simulation" read strictly: a point of 1 s simulated time, whose own wall time is
-    # below 1 s here; the share of 1 wall second is printed beside it
-    print(f"[sweep] per-task overhead, 1 process: {one['overhead'] * 1e3:.1f} ms = {100 * share:.1f} % of a point's "
-          f"own simulation time (1 s simulated), {100 * one['overhead']:.1f} % of 1 wall second "
-          f"(target < 5 % of a 1 s simulation: {'PASS' if share < 0.05 else 'FAIL'} on the strict reading)")
+          f"{os.cpu_count()} cores, {args.repeat} pair(s) of runs")
+    speedups, shares = [], []
+    for rep in range(1, args.repeat + 1):
+        one = run_sweep(1, args.points, args.embedded)
+        two = run_sweep(2, args.points, args.embedded)
+        for n, r in ((1, one), (2, two)):
+            print(f"[sweep] #{rep} {n} process(es): {r['wall']:.2f} s wall, simulation {r['sim_mean']:.3f} s/point, "
+                  f"overhead {r['overhead'] * 1e3:.1f} ms/point ({100 * r['overhead'] / r['sim_mean']:.1f} %): "
+                  f"{r['in_task'] * 1e3:.1f} ms in the task + {r['between'] * 1e3:.1f} ms between tasks "
+                  f"(worst {r['worst_gap'] * 1e3:.0f} ms), {r['first'] * 1e3:.0f} ms to the first start")
+        speedups.append(one["wall"] / two["wall"])
+        shares.append(one["overhead"] / one["sim_mean"])
+        print(f"[sweep] #{rep} speed-up {speedups[-1]:.2f}, overhead {100 * shares[-1]:.1f} % of a point "
+              f"({one['overhead'] * 1e3:.1f} ms, {100 * one['overhead']:.1f} % of 1 wall second)")
+    speedup, share = statistics.median(speedups), statistics.median(shares)
+    print(f"[sweep] speed-up 2 vs 1 processes, median: {speedup:.2f} (target >= 1.7: "
+          f"{'PASS' if speedup >= 1.7 else 'FAIL'})")
+    # "a 1 s simulation" read strictly: 5 % of a point of 1 s simulated time, whose own wall
+    # time is below 1 s here (the share of 1 wall second is printed per run above)
+    print(f"[sweep] overhead per point, 1 process, median: {100 * share:.1f} % of the point's own simulation time "
+          f"(target < 5 % of a 1 s simulation: {'PASS' if share < 0.05 else 'FAIL'})")
 
 
 if __name__ == "__main__":

@@ -1,9 +1,10 @@
 """The durable store: studies, sweeps, jobs and results (SQLAlchemy 2, SQLite or PostgreSQL).
 
 The store, not the broker, is the record of every job: its scenario, hash, status, progress,
-timings, worker and error.  Result arrays live here (compressed NPZ) and never travel through
-Celery; tasks pass job ids.  A job is unique per scenario hash (canonical scenario JSON plus
-code version), so the same scenario is computed once however often it is asked for.
+timings, worker and error.  Result arrays live here (an NPZ file, Blosc-compressed: see
+:class:`CompressedNpz`) and never travel through Celery; tasks pass job ids.  A job is unique
+per scenario hash (canonical scenario JSON plus code version), so the same scenario is
+computed once however often it is asked for.
 
 Job life: ``queued`` -> ``running`` -> ``succeeded`` | ``failed``.  A worker *claims* a job
 with one conditional UPDATE; a running job whose heartbeat is older than ``stale_after`` (its
@@ -14,19 +15,24 @@ be claimed again, so kill -9 of a worker re-runs its job and nothing runs twice 
 from __future__ import annotations
 
 import datetime as dt
+import math
 import os
+import time
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from sqlalchemy import (JSON, Float, ForeignKey, Integer, LargeBinary, String, Text, create_engine, event,
-                        func, select, text, union, update)
+import numcodecs.blosc
+from numcodecs import Blosc
+from sqlalchemy import (JSON, Float, ForeignKey, Integer, LargeBinary, String, Text, TypeDecorator, create_engine,
+                        event, func, insert, select, text, union, update)
 from sqlalchemy.engine import Engine
-from sqlalchemy.exc import IntegrityError, OperationalError, ProgrammingError
+from sqlalchemy.exc import DisconnectionError, IntegrityError, OperationalError, ProgrammingError
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
-SCHEMA_VERSION = 1
+#: 2: array columns Blosc-compressed (version 1 rows, plain NPZ, are still read)
+SCHEMA_VERSION = 2
 
 QUEUED, RUNNING, SUCCEEDED, FAILED = "queued", "running", "succeeded", "failed"
 FINAL = (SUCCEEDED, FAILED)
@@ -42,6 +48,34 @@ def now() -> dt.datetime:
 
 def new_id() -> str:
     return uuid.uuid4().hex
+
+
+# one core per worker process: Blosc's own threads would compete with the other workers, and
+# threads started before a prefork pool forks are not fork-safe
+numcodecs.blosc.use_threads = False
+NPZ_CODEC = Blosc(cname="lz4", clevel=1, shuffle=Blosc.SHUFFLE, typesize=8)
+_ZIP_MAGIC = b"PK\x03\x04"
+
+
+class CompressedNpz(TypeDecorator):
+    """An NPZ file stored Blosc-compressed (LZ4 on byte-shuffled 8-byte words).
+
+    float64 samples do not compress as a stream (zlib: 10-15 % in ~50 ms per result), but
+    shuffled, their sign/exponent bytes do: 25 % smaller in ~1 ms, which pays for itself in
+    the database write.  Python code always sees the plain NPZ bytes; rows written before
+    schema version 2 (plain NPZ, recognised by the ZIP signature) are read as they are.
+    """
+
+    impl = LargeBinary
+    cache_ok = True
+
+    def process_bind_param(self, value: bytes | None, dialect) -> bytes | None:
+        return None if value is None else bytes(NPZ_CODEC.encode(value))
+
+    def process_result_value(self, value: bytes | None, dialect) -> bytes | None:
+        if value is None or bytes(value[:4]) == _ZIP_MAGIC:
+            return value
+        return bytes(NPZ_CODEC.decode(value))
 
 
 class Base(DeclarativeBase):
@@ -105,7 +139,7 @@ class Job(Base):
 class Result(Base):
     __tablename__ = "results"
     job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), primary_key=True)
-    npz: Mapped[bytes] = mapped_column(LargeBinary)
+    npz: Mapped[bytes] = mapped_column(CompressedNpz)
     fingerprint: Mapped[dict[str, Any]]
     summary: Mapped[dict[str, Any]]
     size_bytes: Mapped[int] = mapped_column(Integer)
@@ -133,7 +167,7 @@ class Measurement(Base):
     __tablename__ = "measurements"
     id: Mapped[str] = mapped_column(String(32), primary_key=True, default=new_id)
     name: Mapped[str] = mapped_column(String(200))
-    npz: Mapped[bytes] = mapped_column(LargeBinary)
+    npz: Mapped[bytes] = mapped_column(CompressedNpz)
     fingerprint: Mapped[dict[str, Any]]
     omega_L: Mapped[float] = mapped_column(Float)
     omega_H: Mapped[float] = mapped_column(Float)
@@ -174,6 +208,35 @@ def _sqlite_pragmas(dbapi_connection, _record) -> None:
     cur.close()
 
 
+#: a pooled connection left unused for longer than this [s] is pinged before it is used again,
+#: so that a database restarted meanwhile costs a reconnection, not an error
+PING_AFTER_IDLE_S = 1.0
+
+
+def _ping_when_idle(engine: Engine) -> None:
+    """SQLAlchemy's ``pool_pre_ping``, but only for connections idle > PING_AFTER_IDLE_S.
+
+    A task's claim and its result write follow the previous task's within milliseconds; a
+    ping before each would add a round trip to each (the database's latency, not ours, is
+    most of a task's overhead: bench/sweep.py).  A restart in the second between two uses
+    fails that use, which the task retries (transient) and the API answers with 503.
+    """
+
+    @event.listens_for(engine, "connect")
+    @event.listens_for(engine, "checkin")
+    def _mark(dbapi_connection, record) -> None:
+        record.info["last_used"] = time.monotonic()
+
+    @event.listens_for(engine, "checkout")
+    def _ping(dbapi_connection, record, proxy) -> None:
+        if time.monotonic() - record.info.get("last_used", -math.inf) <= PING_AFTER_IDLE_S:
+            return
+        try:
+            engine.dialect.do_ping(dbapi_connection)
+        except Exception as exc:   # the pool replaces the connection and checks out again
+            raise DisconnectionError(str(exc)) from exc
+
+
 def engine_url(url: str) -> str:
     """PostgreSQL through psycopg 3 unless a driver is named: it sends the result arrays as
     binary parameters (psycopg2 escapes them into a text literal three times their size)."""
@@ -189,13 +252,18 @@ class Store:
     def __init__(self, url: str):
         url = engine_url(url)
         self.url = url
-        kwargs: dict[str, Any] = {"pool_pre_ping": True}
+        kwargs: dict[str, Any] = {}
         if url.startswith("sqlite"):
             kwargs["connect_args"] = {"timeout": 30, "check_same_thread": False}
         self.engine: Engine = create_engine(url, **kwargs)
+        _ping_when_idle(self.engine)
         if url.startswith("sqlite"):
             event.listen(self.engine, "connect", _sqlite_pragmas)
         self.sessions = sessionmaker(self.engine, expire_on_commit=False)
+        # a single statement is atomic on its own: without BEGIN and COMMIT it costs one
+        # round trip to the database instead of three (every task claims and heartbeats)
+        self.statement_sessions = sessionmaker(self.engine.execution_options(isolation_level="AUTOCOMMIT"),
+                                               expire_on_commit=False)
 
     def create_schema(self) -> None:
         """Create missing tables and record the schema version; refuse a newer schema."""
@@ -207,21 +275,32 @@ class Store:
             Base.metadata.create_all(self.engine)
         with self.session() as s:
             if self.engine.dialect.name == "postgresql":
-                # float64 samples barely compress (zlib: 10-25 %); PostgreSQL's own pglz
-                # attempt costs ~40 ms per result, so the arrays are stored as they are
-                s.execute(text("ALTER TABLE results ALTER COLUMN npz SET STORAGE EXTERNAL"))
+                # the arrays arrive compressed (CompressedNpz); PostgreSQL's pglz attempt on
+                # them would cost ~40 ms per result for nothing
+                for table in ("results", "measurements"):
+                    s.execute(text(f"ALTER TABLE {table} ALTER COLUMN npz SET STORAGE EXTERNAL"))
             row = s.get(Meta, "schema_version")
             if row is None:
                 s.add(Meta(key="schema_version", value=str(SCHEMA_VERSION)))
             elif int(row.value) > SCHEMA_VERSION:
                 raise StoreError(f"the database holds schema version {row.value}, newer than this "
                                  f"dualrotor ({SCHEMA_VERSION}); upgrade dualrotor")
+            elif int(row.value) < SCHEMA_VERSION:
+                # 1 -> 2 changes nothing in place: older rows stay plain NPZ and are read as such
+                row.value = str(SCHEMA_VERSION)
 
     @contextmanager
     def session(self) -> Iterator[Session]:
+        """A transaction: committed at the end of the block, rolled back on an exception."""
         with self.sessions() as s:
             with s.begin():
                 yield s
+
+    @contextmanager
+    def statement(self) -> Iterator[Session]:
+        """For one data-changing statement, which commits itself (autocommit)."""
+        with self.statement_sessions() as s:
+            yield s
 
     # ---------------------------------------------------------------- jobs
     def get_or_create_jobs(self, items: list[tuple[dict[str, Any], str]], queue: str) -> list[tuple[Job, bool]]:
@@ -264,12 +343,12 @@ class Store:
         values: dict[str, Any] = {"task_id": task_id, "status": QUEUED, "queued_at": now(), "sent_at": None}
         if queue is not None:
             values["queue"] = queue
-        with self.session() as s:
+        with self.statement() as s:
             s.execute(update(Job).where(Job.id == job_id, Job.status.in_((QUEUED, RUNNING))).values(**values))
         return task_id
 
     def mark_sent(self, job_ids: list[str]) -> None:
-        with self.session() as s:
+        with self.statement() as s:
             s.execute(update(Job).where(Job.id.in_(job_ids), Job.sent_at.is_(None)).values(sent_at=now()))
 
     def unsent_jobs(self, older_than: float) -> list[Job]:
@@ -279,25 +358,40 @@ class Store:
             return list(s.scalars(select(Job).where(Job.status == QUEUED, Job.sent_at.is_(None),
                                                     Job.queued_at < before)))
 
+    @staticmethod
+    def _claimable(task_id: str, stale_after: float):
+        """Queued, or running for a delivery thought dead (stale heartbeat) or for this one."""
+        stale = now() - dt.timedelta(seconds=stale_after)
+        return (Job.status == QUEUED) | ((Job.status == RUNNING)
+                                         & ((Job.heartbeat_at < stale) | (Job.task_id == task_id)))
+
     def claim(self, job_id: str, task_id: str, worker: str, stale_after: float) -> Job | None:
-        """Mark the job running for this delivery, if nobody else is running it."""
+        """Mark the job running for this delivery, if nobody else is running it and it has
+        attempts left; one round trip (UPDATE ... RETURNING), as every task starts with it."""
         t = now()
-        stale = t - dt.timedelta(seconds=stale_after)
-        with self.session() as s:
+        with self.statement() as s:
+            return s.scalars(
+                update(Job)
+                .where(Job.id == job_id, self._claimable(task_id, stale_after), Job.attempts < MAX_ATTEMPTS)
+                .values(status=RUNNING, task_id=task_id, worker=worker, attempts=Job.attempts + 1,
+                        started_at=t, heartbeat_at=t, progress=0.0, error=None)
+                .returning(Job)
+                .execution_options(synchronize_session=False)).one_or_none()
+
+    def fail_exhausted(self, job_id: str, task_id: str, stale_after: float) -> bool:
+        """Fail a job this delivery could have claimed but for its attempts (its workers kept
+        dying while running it: a poison job); False when it is not such a job."""
+        with self.statement() as s:
             res = s.execute(
                 update(Job)
-                .where(Job.id == job_id,
-                       (Job.status == QUEUED)
-                       | ((Job.status == RUNNING) & ((Job.heartbeat_at < stale) | (Job.task_id == task_id))))
-                .values(status=RUNNING, task_id=task_id, worker=worker, attempts=Job.attempts + 1,
-                        started_at=t, heartbeat_at=t, progress=0.0, error=None))
-            if res.rowcount != 1:
-                return None
-            return s.get(Job, job_id)
+                .where(Job.id == job_id, self._claimable(task_id, stale_after), Job.attempts >= MAX_ATTEMPTS)
+                .values(status=FAILED, finished_at=now(),
+                        error=f"worker lost {MAX_ATTEMPTS} times while running this job; not retried"))
+            return res.rowcount == 1
 
     def heartbeat(self, job_id: str, task_id: str, progress: float) -> bool:
         """Record progress; False when the job is no longer this delivery's."""
-        with self.session() as s:
+        with self.statement() as s:
             res = s.execute(update(Job).where(Job.id == job_id, Job.task_id == task_id, Job.status == RUNNING)
                             .values(progress=progress, heartbeat_at=now()))
             return res.rowcount == 1
@@ -306,23 +400,34 @@ class Store:
         cond = [Job.id == job_id, Job.status.in_((QUEUED, RUNNING))]
         if task_id is not None:
             cond.append(Job.task_id == task_id)
-        with self.session() as s:
+        with self.statement() as s:
             s.execute(update(Job).where(*cond).values(status=FAILED, error=error[:20000], finished_at=now()))
 
     def finish(self, job_id: str, task_id: str, npz: bytes, fingerprint: dict[str, Any],
                summary: dict[str, Any], duration_s: float) -> bool:
-        """Store the result once and mark the job succeeded; False if it was already stored."""
+        """Store the result once and mark the job succeeded; False if it was already stored.
+
+        Plain statements, no unit of work: this runs once per task.  On PostgreSQL the INSERT
+        is a data-modifying CTE of the UPDATE: one atomic statement, one round trip instead of
+        four (BEGIN, INSERT, UPDATE, COMMIT); SQLite runs the two in a transaction.
+        """
+        stored = insert(Result).values(job_id=job_id, npz=npz, fingerprint=fingerprint, summary=summary,
+                                       size_bytes=len(npz))
+        succeeded = (update(Job).values(status=SUCCEEDED, progress=1.0, finished_at=now(), duration_s=duration_s,
+                                        error=None)
+                     .execution_options(synchronize_session=False))
         try:
-            with self.session() as s:
-                s.add(Result(job_id=job_id, npz=npz, fingerprint=fingerprint, summary=summary,
-                             size_bytes=len(npz)))
-                s.flush()
-                s.execute(update(Job).where(Job.id == job_id)
-                          .values(status=SUCCEEDED, progress=1.0, finished_at=now(), duration_s=duration_s,
-                                  error=None))
+            if self.engine.dialect.name == "postgresql":
+                cte = stored.returning(Result.job_id).cte("stored")
+                with self.statement() as s:
+                    s.execute(succeeded.where(Job.id == select(cte.c.job_id).scalar_subquery()).add_cte(cte))
+            else:
+                with self.session() as s:
+                    s.execute(stored)
+                    s.execute(succeeded.where(Job.id == job_id))
             return True
         except IntegrityError:
-            with self.session() as s:
+            with self.statement() as s:
                 s.execute(update(Job).where(Job.id == job_id, Job.status != SUCCEEDED)
                           .values(status=SUCCEEDED, progress=1.0, finished_at=now()))
             return False

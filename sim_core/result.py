@@ -68,8 +68,9 @@ class SimulationResult:
     def to_npz_bytes(self, compressed: bool = True) -> bytes:
         """The NPZ file: ``t``, every channel, ``scenario`` and ``info`` (JSON strings).
 
-        ``compressed=False`` is for the store: float64 vibration samples shrink by only
-        10-25 % under zlib, which costs ~80 ms per 1 s result (bench/sweep.py's overhead).
+        ``compressed=False`` is for the store, which compresses the file itself (Blosc on
+        shuffled bytes, ~1 ms): zlib shrinks float64 vibration samples by only 10-25 % and
+        costs ~50-80 ms per 1 s result.
         """
         buf = io.BytesIO()
         save = np.savez_compressed if compressed else np.savez

@@ -11,7 +11,6 @@ Overrides use dotted paths (``operating.omega_H=240``) on the JSON form; see
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import json
 import math
@@ -319,9 +318,12 @@ def parse_value(text: str) -> Any:
 def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:
     """Return a copy of the scenario dict with dotted-path overrides set.
 
-    Only existing keys can be set (``operating.eta``, which defaults to null, exists).
+    Only existing keys can be set (``operating.eta``, which defaults to null, exists).  The
+    input is not changed: the objects along each overridden path are copied, the rest is
+    shared with it (a sweep makes one such copy per point; a deep copy of the whole scenario
+    each time cost more than validating it).
     """
-    out = copy.deepcopy(data)
+    out = dict(data)
     errors = []
     for path, value in overrides.items():
         parts = path.split(".")
@@ -335,7 +337,8 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any]) -> dict[str
             if i == len(parts) - 1:
                 node[part] = value
             else:
-                node = node[part]
+                node[part] = child = dict(node[part]) if isinstance(node[part], dict) else node[part]
+                node = child
     if errors:
         raise ScenarioError(errors)
     return out

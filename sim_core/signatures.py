@@ -31,7 +31,6 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import scipy.fft
 import scipy.signal
-import scipy.stats
 
 from .result import SimulationResult
 
@@ -610,6 +609,22 @@ def _autocorrelation_period(values: np.ndarray, sample_rate: float) -> float | N
     return (k + offset) / sample_rate
 
 
+def butter_lowpass_sos(order: int, cutoff_hz: float, sample_rate: float) -> np.ndarray:
+    """Digital Butterworth low-pass of even ``order`` as second-order sections, equal to
+    ``scipy.signal.butter(order, cutoff_hz, fs=sample_rate, output='sos')`` (its twin in the
+    tests): conjugate pole pairs with two zeros at z = -1 each, ordered by pole radius (closest
+    to the unit circle last), the gain in the first.  scipy's general pole-zero pairing costs
+    ~0.5-1 ms, a tenth of a fingerprint; this is ~0.1 ms.
+    """
+    if order < 2 or order % 2:
+        raise ValueError(f"order must be even and >= 2, not {order}")
+    _, poles, gain = scipy.signal.butter(order, cutoff_hz, fs=sample_rate, output="zpk")
+    pairs = sorted((p for p in poles if p.imag > 0.0), key=abs)
+    sos = np.array([[1.0, 2.0, 1.0, 1.0, -2.0 * p.real, abs(p) ** 2] for p in pairs])
+    sos[0, :3] *= gain
+    return sos
+
+
 def beat(signal: Any, sample_rate: float, cutoff_hz: float | None = None) -> BeatAnalysis:
     """Envelope (Hilbert transform of the mean-removed signal, zero-phase Butterworth
     low-pass), beat period and modulation depth.
@@ -622,8 +637,7 @@ def beat(signal: Any, sample_rate: float, cutoff_hz: float | None = None) -> Bea
         cutoff_hz = BEAT_CUTOFF_RATIO * omega / (2.0 * math.pi)
     envelope = np.abs(scipy.signal.hilbert((x - x.mean()) * _taper(x.size)))
     if 0.0 < cutoff_hz < 0.5 * sample_rate:
-        sos = scipy.signal.butter(BEAT_FILTER_ORDER, cutoff_hz, fs=sample_rate, output="sos")
-        envelope = scipy.signal.sosfiltfilt(sos, envelope)
+        envelope = scipy.signal.sosfiltfilt(butter_lowpass_sos(BEAT_FILTER_ORDER, cutoff_hz, sample_rate), envelope)
     else:
         cutoff_hz = 0.0
     trim = int(math.ceil(BEAT_TRIM_FRACTION * x.size))
@@ -706,13 +720,14 @@ def reference_omega(station: str, omega_L: float, omega_H: float) -> float:
 
 
 def _crest_and_kurtosis(centred: np.ndarray) -> list[tuple[float, float | None, float | None]]:
-    """(RMS, crest factor, Pearson kurtosis) of each row of mean-removed signals; crest and
-    kurtosis are None for a zero row."""
-    rms = np.sqrt(np.mean(centred ** 2, axis=1))
+    """(RMS, crest factor, Pearson kurtosis m4 / m2^2) of each row of mean-removed signals;
+    crest and kurtosis are None for a zero row."""
+    squares = centred * centred
+    m2 = squares.mean(axis=1)
+    m4 = np.einsum("ij,ij->i", squares, squares) / centred.shape[1]
     peak = np.abs(centred).max(axis=1)
-    kurtosis = scipy.stats.kurtosis(centred, axis=1, fisher=False)
-    return [(float(r), float(p) / r if r > 0 else None, _number(k) if r > 0 else None)
-            for r, p, k in zip(rms, peak, kurtosis)]
+    return [(math.sqrt(v), float(p) / math.sqrt(v) if v > 0 else None, _number(q / v ** 2) if v > 0 else None)
+            for v, p, q in zip(m2, peak, m4)]
 
 
 def _harmonic_ratios(spectrum: Spectrum, omega_ref: float) -> tuple[float | None, dict[str, float | None]]:

@@ -18,7 +18,7 @@ import pytest
 
 from sim_core.model import build_model
 from sim_core.presets import PRESETS, build_scenario, preset_dict
-from sim_core.scenario import ScenarioError, parse_scenario, parse_set_options
+from sim_core.scenario import ScenarioError, apply_overrides, parse_scenario, parse_set_options
 
 CLI = [sys.executable, "-m", "dualrotor.cli"]
 CODE_VERSION = "test-1"
@@ -126,6 +126,18 @@ def test_cli_and_api_overrides_agree(items, expected):
     assert parsed == expected
     assert (build_scenario("paper", overrides=parsed).canonical_json()
             == build_scenario("paper", overrides=expected).canonical_json())
+
+
+def test_overrides_copy_and_leave_the_input_alone():
+    base = preset_dict("loose_rub")
+    before = json.dumps(base, sort_keys=True)
+    first = apply_overrides(base, {"operating.omega_L": 150.0, "operating.omega_H": 180.0})
+    second = apply_overrides(base, {"operating.omega_L": 160.0})
+    assert json.dumps(base, sort_keys=True) == before
+    assert (first["operating"]["omega_L"], first["operating"]["omega_H"]) == (150.0, 180.0)
+    assert second["operating"]["omega_L"] == 160.0 and second["operating"]["omega_H"] == base["operating"]["omega_H"]
+    with pytest.raises(ScenarioError, match="unknown key 'omega_X'"):
+        apply_overrides(base, {"operating.omega_X": 1.0})
 
 
 def test_set_option_without_equals_refused():

@@ -180,6 +180,21 @@ def test_beat_period_and_depth(omega_1, omega_2, depth, seed):
     json.dumps(result.to_dict(), allow_nan=False)
 
 
+@pytest.mark.parametrize("order", [2, 4, 8, 10])
+@pytest.mark.parametrize("cutoff_hz", [0.5, 12.3, 300.0, 4999.0])
+def test_butterworth_sections_equal_scipy(order, cutoff_hz):
+    import scipy.signal
+
+    twin = scipy.signal.butter(order, cutoff_hz, fs=FS, output="sos")
+    # same sections in the same order: only round-off may differ
+    np.testing.assert_allclose(sg.butter_lowpass_sos(order, cutoff_hz, FS), twin, rtol=1e-12, atol=0.0)
+
+
+def test_butterworth_sections_refuse_odd_order():
+    with pytest.raises(ValueError, match="even"):
+        sg.butter_lowpass_sos(3, 10.0, FS)
+
+
 def test_no_beat_on_a_pure_sine():
     result = sg.beat(np.sin(200.0 * T) + 1e-3 * np.random.default_rng(5).standard_normal(N), FS)
     assert result.period is None

@@ -3,7 +3,10 @@
 Used when ``REDIS_URL`` is not set, so ``dualrotor serve`` needs no server.  kombu hands every
 transport option to ``create_engine``; this subclass keeps the engine's own options apart
 (a busy timeout for the file lock) and polls every 0.1 s instead of 1 s, so a queued task
-starts without a noticeable wait.  Messages a killed worker had taken are re-sent from the
+starts without a noticeable wait.  The poll is the price of needing no server: a worker
+process waits half a poll on average for its next task (``bench/sweep.py --embedded``: about
+60 ms per task, against 12 ms with Redis), and polling faster costs an idle worker more
+(measured: 3 % of a core at 0.1 s, 11 % at 0.02 s).  Messages a killed worker had taken are re-sent from the
 store by ``worker.submit.recover`` (this transport has no visibility timeout).
 """
 

@@ -19,7 +19,7 @@ from redis.exceptions import ConnectionError as RedisConnectionError
 from sqlalchemy.exc import DBAPIError, OperationalError
 
 from dualrotor.settings import get_settings
-from dualrotor.store import MAX_ATTEMPTS, Study, Sweep, get_store
+from dualrotor.store import Store, Study, Sweep, get_store
 from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
 from sim_core.simulate import SimulationDiverged, simulate as run_simulation
@@ -42,23 +42,27 @@ def _worker_name(task) -> str:
     return f"{task.request.hostname or 'local'}/pid {os.getpid()}"
 
 
-@app.task(bind=True, name="dualrotor.simulate", **RETRY)
-def simulate(self, job_id: str) -> str:
-    """Run one job; returns its final status (or why it was skipped)."""
-    settings = get_settings()
-    store = get_store()
+def _not_claimed(store: Store, job_id: str, task_id: str, stale_after: float) -> str:
+    """Why a delivery did not get its job (the rare path: a second read)."""
+    if store.fail_exhausted(job_id, task_id, stale_after):
+        return "failed"
     job = store.get_job(job_id)
     if job is None:
         return "missing"
     if job.status in ("succeeded", "failed"):
         return f"already {job.status}"
-    if job.attempts >= MAX_ATTEMPTS:
-        store.fail(job_id, None, f"worker lost {job.attempts} times while running this job; not retried")
-        return "failed"
-    job = store.claim(job_id, self.request.id, _worker_name(self), settings.stale_after)
-    if job is None:
-        return "skipped: running elsewhere"
+    return "skipped: running elsewhere"
+
+
+@app.task(bind=True, name="dualrotor.simulate", **RETRY)
+def simulate(self, job_id: str) -> str:
+    """Run one job; returns its final status (or why it was skipped)."""
+    settings = get_settings()
+    store = get_store()
     task_id = self.request.id
+    job = store.claim(job_id, task_id, _worker_name(self), settings.stale_after)
+    if job is None:
+        return _not_claimed(store, job_id, task_id, settings.stale_after)
     last = [time.monotonic()]
 
     def progress(share: float) -> None:
@@ -74,9 +78,8 @@ def simulate(self, job_id: str) -> str:
         t0 = time.perf_counter()
         result = run_simulation(scenario, progress)
         duration = time.perf_counter() - t0
-        fp = fingerprint(result)
-        npz = result.to_npz_bytes(compressed=False)
-        summary = result.summary()
+        store.finish(job_id, task_id, result.to_npz_bytes(compressed=False), fingerprint(result), result.summary(),
+                     duration)
     except JobTakenOver:
         return "skipped: taken over"
     except ScenarioError as exc:
@@ -96,7 +99,6 @@ def simulate(self, job_id: str) -> str:
         store.fail(job_id, task_id, f"internal error: {type(exc).__name__}: {exc}\n"
                                     + "".join(traceback.format_exception(exc)[-3:]))
         return "failed"
-    store.finish(job_id, task_id, npz, fp, summary, duration)
     return "succeeded"
 
 
