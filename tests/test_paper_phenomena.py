@@ -54,7 +54,7 @@ def test_light_partial_rub_at_184_276():
 
     The paper's rub lines (omega_L + omega_H, omega_H - omega_L, 2 omega_H, Fig. 15) are not
     asserted: over three initial states (offsets 0, +-0.1 um) their ratio rub / healthy
-    scatters between 0.4 and 2.8 on the disc, casings and pedestal, with no consistent rise
+    scatters between 0.4 and 1.6 on the disc, casings and pedestal, with no consistent rise
     (docs/validation.md), so this model does not reproduce them beyond the chaotic scatter.
     """
     rub = run("rub", **RUB_184)
