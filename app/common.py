@@ -6,7 +6,6 @@ from __future__ import annotations
 import datetime as dt
 import io
 import json
-import math
 from typing import Annotated, Any, Callable
 
 import numpy as np
@@ -18,6 +17,7 @@ from dualrotor.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
 from sim_core.result import SimulationResult
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
+from sim_core.signatures import jsonable
 from worker.submit import limit_errors, sweep_scenarios, sweep_size
 
 from .errors import ApiError, Loc, not_found, scenario_error, validation_error
@@ -139,24 +139,6 @@ def utc(value: dt.datetime | None) -> dt.datetime | None:
     return None if value is None else value.replace(tzinfo=dt.timezone.utc)
 
 
-def finite(value: Any) -> Any:
-    """JSON-safe copy: numpy scalars and arrays to Python, NaN and Infinity to None."""
-    if isinstance(value, np.ndarray):
-        return finite(value.tolist())
-    if isinstance(value, dict):
-        return {str(k): finite(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [finite(v) for v in value]
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    return value
-
-
 def job_links(job_id: str) -> dict[str, str]:
     base = f"{API}/simulations/{job_id}"
     return {"self": base, "result": f"{base}/result", "channels": f"{base}/channels",
@@ -185,7 +167,7 @@ def sweep_out(state: dict[str, Any], with_points: bool) -> dict[str, Any]:
     out = {k: v for k, v in state.items() if with_points or k != "points"}
     out["created_at"] = utc(out["created_at"])
     out["links"] = sweep_links(state["id"])
-    return finite(out)
+    return jsonable(out)
 
 
 def page_by_status(rows_page: Callable[[int, int], tuple[list[Any], int]], state: Callable[[Any], dict[str, Any]],
@@ -227,9 +209,9 @@ def orbit_answer(owner_id: str, result: SimulationResult, station: str, filter: 
     shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
                   filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
     start = max(0, shape.x.size - max_points)
-    return finite({"id": owner_id, "station": station, "filter": filter, "unit": "m",
-                   "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
-                   "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
-                   "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
-                   "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
-                   "omega": shape.omega})
+    return jsonable({"id": owner_id, "station": station, "filter": filter, "unit": "m",
+                     "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
+                     "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
+                     "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
+                     "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
+                     "omega": shape.omega})

@@ -11,6 +11,8 @@ from typing import Any
 
 from sim_core.presets import preset_dict
 
+from .common import job_links
+
 JOB_ID = "3f2a9c0d5b6e4f718293a4b5c6d7e8f9"
 SWEEP_ID = "8d1e2f3a4b5c6d7e8f9a0b1c2d3e4f50"
 STUDY_ID = "c0ffee00c0ffee00c0ffee00c0ffee00"
@@ -23,13 +25,6 @@ def _scenario() -> dict[str, Any]:
     data["operating"]["omega_L"] = 250.0
     data["simulation"].update(duration=0.5, discard=0.2)
     return data
-
-
-def _job_links(job_id: str) -> dict[str, str]:
-    base = f"/api/v1/simulations/{job_id}"
-    return {"self": base, "result": f"{base}/result", "channels": f"{base}/channels",
-            "spectrum": f"{base}/spectrum", "full_spectrum": f"{base}/full-spectrum", "orbit": f"{base}/orbit",
-            "download_npz": f"{base}/download?format=npz", "download_csv": f"{base}/download?format=csv"}
 
 
 def examples(**named: tuple[str, Any]) -> dict[str, dict[str, Any]]:
@@ -87,7 +82,7 @@ _TIMES = {"created_at": "2025-01-07T09:30:00Z", "queued_at": "2025-01-07T09:30:0
 JOB = {"id": JOB_ID, "name": "rub", "status": "succeeded", "progress": 1.0, "queue": "interactive", "attempts": 1,
        "worker": "dualrotor-1234@host/pid 1240", "error": None,
        "scenario_hash": "5c1f0e6b2d9a8c7f6e5d4c3b2a19087f6e5d4c3b2a19087f6e5d4c3b2a190870", **_TIMES,
-       "duration_s": 1.84, "links": _job_links(JOB_ID)}
+       "duration_s": 1.84, "links": job_links(JOB_ID)}
 JOB_QUEUED = {**JOB, "status": "queued", "progress": 0.0, "attempts": 0, "worker": None, "started_at": None,
               "heartbeat_at": None, "finished_at": None, "duration_s": None}
 SUBMITTED = {**JOB_QUEUED, "scenario": {"name": "rub", "...": "the full validated scenario"}, "cached": False}

@@ -98,17 +98,19 @@ ORBIT_DISCS = (("LP_turbine_disc", "1X_L"), ("HP_turbine_disc", "1X_H"))
 
 
 # --------------------------------------------------------------------------- helpers
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """JSON-safe copy: signature objects to dicts, numpy scalars and arrays to Python, NaN
+    and Infinity to None (the API's answers use it too)."""
     if isinstance(value, _Serialisable):
         return value.to_dict()
     if isinstance(value, np.ndarray):
         if value.dtype.kind == "f" and not np.isfinite(value).all():
-            return _jsonable(value.tolist())
+            return jsonable(value.tolist())
         return value.tolist()
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, (bool, np.bool_)):
         return bool(value)
     if isinstance(value, (int, np.integer)):
@@ -129,7 +131,7 @@ def _number(value: Any) -> float | None:
 class _Serialisable:
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dict (arrays as lists, NaN as None)."""
-        return {f.name: _jsonable(getattr(self, f.name)) for f in fields(self)}
+        return {f.name: jsonable(getattr(self, f.name)) for f in fields(self)}
 
 
 @lru_cache(maxsize=32)

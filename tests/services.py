@@ -197,6 +197,13 @@ class ApiServer(Process):
         assert self.alive(), f"API exited:\n{self.log()[-3000:]}"
         return self
 
+    def stop_checked(self, forbidden: tuple[str, ...] = ("internal error", "Traceback")) -> None:
+        """Stop, then fail if the log holds any of ``forbidden`` (a 500 or an uncaught error)."""
+        log = self.log()
+        self.stop()
+        for text in forbidden:
+            assert text not in log, log[-5000:]
+
     def stop(self, timeout: float = 30.0) -> None:
         # SIGINT is Ctrl-C: uvicorn shuts down, then serve stops its worker
         if self.alive():

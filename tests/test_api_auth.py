@@ -21,9 +21,7 @@ def secured(tmp_path_factory):
     api = ApiServer(embedded_env(tmp_path_factory.mktemp("api-auth")),
                     DUALROTOR_API_TOKENS=f" {TOKENS[0]}, {TOKENS[1]} ,", DUALROTOR_CORS_ORIGINS=ORIGIN).wait_ready()
     yield api
-    log = api.log()
-    api.stop()
-    assert "internal error" not in log and "Traceback" not in log, log[-5000:]
+    api.stop_checked()
 
 
 @pytest.fixture(scope="module")

@@ -33,9 +33,7 @@ def client(tmp_path_factory):
     http = httpx.Client(base_url=f"{api.url}/api/v1", timeout=60)
     yield http
     http.close()
-    log = api.log()
-    api.stop()
-    assert "internal error" not in log, log[-5000:]
+    api.stop_checked(forbidden=("internal error",))
 
 
 def upload(client, text: str, **form: str) -> httpx.Response:

@@ -55,9 +55,7 @@ def server(tmp_path_factory):
     api = ApiServer(embedded_env(tmp_path_factory.mktemp("api-schema")), DUALROTOR_API_TOKENS=TOKEN,
                     **LIMITS).wait_ready()
     yield api
-    log = api.log()
-    api.stop()
-    assert "internal error" not in log and "Traceback" not in log, log[-5000:]
+    api.stop_checked()
 
 
 @pytest.fixture(scope="module")

@@ -23,9 +23,7 @@ SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.samp
 def server(tmp_path_factory):
     api = ApiServer(embedded_env(tmp_path_factory.mktemp("api-validation")), **LIMITS).wait_ready()
     yield api
-    log = api.log()
-    api.stop()
-    assert "internal error" not in log and "Traceback" not in log, log[-5000:]
+    api.stop_checked()
 
 
 @pytest.fixture(scope="module")

@@ -41,9 +41,7 @@ pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
 def server(tmp_path_factory):
     api = ApiServer(embedded_env(tmp_path_factory.mktemp("dashboard")), with_worker=True).wait_ready()
     yield api
-    log = api.log()
-    api.stop()
-    assert "internal error" not in log, log[-5000:]
+    api.stop_checked(forbidden=("internal error",))
 
 
 @pytest.fixture(scope="module")

@@ -31,9 +31,7 @@ def server(tmp_path_factory):
     api = ApiServer(embedded_env(tmp_path_factory.mktemp("dashboard-diagnosis")), with_worker=True,
                     DUALROTOR_MAX_BODY_BYTES="3000000").wait_ready(timeout=120)
     yield api
-    log = api.log()
-    api.stop()
-    assert "internal error" not in log, log[-5000:]
+    api.stop_checked(forbidden=("internal error",))
 
 
 def test_upload_and_diagnose_in_the_browser(server, tmp_path):

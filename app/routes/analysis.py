@@ -24,7 +24,7 @@ from sim_core.scenario import Scenario
 from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
-from ..common import StoreDep, finite, job_or_404, scenario_from, settings_of
+from ..common import StoreDep, jsonable, job_or_404, scenario_from, settings_of
 from ..errors import ApiError, validation_error
 from ..schemas import CampbellOut, CampbellRequest, CompareOut, ModesOut, ModesRequest, ScenarioSource
 from .responses import NOT_FOUND, NOT_READY
@@ -52,7 +52,7 @@ def _analyse(what: str, scenario: Scenario, run: Callable[[Any], Any]) -> dict[s
     that does not converge) is answered 422 with the reason, not as a server error."""
     try:
         with single_threaded(), np.errstate(all="ignore"):
-            return finite(run(build_model(scenario)).to_dict())
+            return jsonable(run(build_model(scenario)).to_dict())
     except (np.linalg.LinAlgError, ValueError, ArithmeticError, RuntimeError) as exc:
         # RuntimeError: sim_core's "did not converge"
         log.warning("%s analysis refused: %s: %s", what, type(exc).__name__, exc)
@@ -123,7 +123,7 @@ def compare(st: StoreDep, request: Request,
         kinds.append("simulation")
     keys = []
     for key, (unit, description) in FINGERPRINT_KEYS.items():
-        values = [finite(fingerprints.get(i, {}).get(key)) for i in wanted]
+        values = [jsonable(fingerprints.get(i, {}).get(key)) for i in wanted]
         keys.append({"key": key, "unit": unit, "description": description, "values": values,
                      "differs": len(values) > 1 and _differs(values, rtol, atol)})
     return {"ids": wanted, "names": names, "kinds": kinds, "rtol": rtol, "atol": atol, "keys": keys,

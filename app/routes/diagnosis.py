@@ -34,7 +34,7 @@ from sim_core.scenario import ScenarioError
 from sim_core.signatures import (FINGERPRINT_KEYS, SPECTRAL_CHANNELS, amplitude_spectrum, find_peaks_labelled,
                                  full_spectrum)
 
-from ..common import API, Limit, channel_points, orbit_answer, Offset, StoreDep, finite, load_result, settings_of, utc
+from ..common import API, Limit, channel_points, orbit_answer, Offset, StoreDep, jsonable, load_result, settings_of, utc
 from ..errors import ApiError, not_found, validation_error
 from ..resample import minmax, peak_hold
 from ..schemas import ChannelsOut, FullSpectrumOut, OrbitOut, SpectrumOut
@@ -210,7 +210,7 @@ def measurement_out(row: Measurement, detail: bool) -> dict[str, Any]:
         out["warnings"] = row.source.get("warnings", [])
         out["fingerprint"] = {key: {"value": row.fingerprint.get(key), "unit": unit, "description": description}
                               for key, (unit, description) in FINGERPRINT_KEYS.items()}
-    return finite(out)
+    return jsonable(out)
 
 
 def measurement_or_404(st, mid: str, with_arrays: bool = True) -> Measurement:
@@ -252,9 +252,9 @@ async def upload(request: Request, response: Response, st: StoreDep) -> dict:
                               settings_of(request))
     fp = measurement.fingerprint()
     source = dict(measurement.source, warnings=measurement.warnings)
-    row = st.add_measurement(measurement.name, measurement.to_npz_bytes(), finite(fp), measurement.omega_L,
+    row = st.add_measurement(measurement.name, measurement.to_npz_bytes(), jsonable(fp), measurement.omega_L,
                              measurement.omega_H, measurement.sample_rate, int(measurement.result.t.size),
-                             measurement.channels, finite(source))
+                             measurement.channels, jsonable(source))
     response.headers["Location"] = f"{API}/measurements/{row.id}"
     return measurement_out(row, detail=True)
 
@@ -285,9 +285,9 @@ def get_measurement_channels(st: StoreDep, request: Request, measurement_id: Mea
     wanted = list(dict.fromkeys(names.split(","))) if names else list(row.channels)
     result = _measured(row, wanted, "names")
     t, values, bucket = minmax(result.t, result.channels, channel_points(max_points, settings_of(request), 2000))
-    return finite({"id": measurement_id, "sample_rate": row.sample_rate, "n_samples": int(result.t.size),
-                   "downsampled": bucket > 1, "bucket_size": bucket, "t": t,
-                   "channels": {n: {"unit": "m", "values": v} for n, v in values.items()}})
+    return jsonable({"id": measurement_id, "sample_rate": row.sample_rate, "n_samples": int(result.t.size),
+                     "downsampled": bucket > 1, "bucket_size": bucket, "t": t,
+                     "channels": {n: {"unit": "m", "values": v} for n, v in values.items()}})
 
 
 @router.get("/measurements/{measurement_id}/spectrum", response_model=SpectrumOut,
@@ -309,11 +309,11 @@ def get_measurement_spectrum(st: StoreDep, request: Request, measurement_id: Mea
     frequency, amplitude, shrunk = peak_hold(spectrum.frequency_hz[keep], spectrum.amplitude[keep],
                                              channel_points(max_points, settings_of(request), 5000))
     peaks = [p.to_dict() for p in table.peaks if max_frequency_hz is None or p.frequency_hz <= max_frequency_hz]
-    return finite({"id": measurement_id, "channel": channel, "unit": "m", "window": window,
-                   "sample_rate": spectrum.sample_rate, "n_samples": spectrum.n_samples, "mean": spectrum.mean,
-                   "omega_L": result.omega_L, "omega_H": result.omega_H, "downsampled": shrunk,
-                   "frequency_hz": frequency, "amplitude": amplitude, "peaks": peaks,
-                   "noise_floor": table.noise_floor, "amplitude_threshold": table.amplitude_threshold})
+    return jsonable({"id": measurement_id, "channel": channel, "unit": "m", "window": window,
+                     "sample_rate": spectrum.sample_rate, "n_samples": spectrum.n_samples, "mean": spectrum.mean,
+                     "omega_L": result.omega_L, "omega_H": result.omega_H, "downsampled": shrunk,
+                     "frequency_hz": frequency, "amplitude": amplitude, "peaks": peaks,
+                     "noise_floor": table.noise_floor, "amplitude_threshold": table.amplitude_threshold})
 
 
 def _station(row: Measurement, station: str | None) -> str:
@@ -336,10 +336,10 @@ def get_measurement_full_spectrum(st: StoreDep, request: Request, measurement_id
     fs = full_spectrum(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate)
     frequency, amplitude, shrunk = peak_hold(fs.frequency_hz, fs.amplitude, channel_points(max_points, settings_of(request),
                                                                                     5000))
-    return finite({"id": measurement_id, "station": station, "unit": "m", "window": "hann",
-                   "sample_rate": fs.sample_rate, "n_samples": fs.n_samples, "downsampled": shrunk,
-                   "frequency_hz": frequency, "amplitude": amplitude, "mean_x": fs.mean_x, "mean_y": fs.mean_y,
-                   "forward_share": fs.forward_share, "backward_share": fs.backward_share})
+    return jsonable({"id": measurement_id, "station": station, "unit": "m", "window": "hann",
+                     "sample_rate": fs.sample_rate, "n_samples": fs.n_samples, "downsampled": shrunk,
+                     "frequency_hz": frequency, "amplitude": amplitude, "mean_x": fs.mean_x, "mean_y": fs.mean_y,
+                     "forward_share": fs.forward_share, "backward_share": fs.backward_share})
 
 
 @router.get("/measurements/{measurement_id}/orbit", response_model=OrbitOut, summary="Measured orbit",
@@ -404,7 +404,7 @@ def diagnosis_out(st, d: Diagnosis) -> dict[str, Any]:
                  links=dict(diagnosis_links(d.id), measurement=f"{API}/measurements/{d.measurement_id}",
                             **({"study": f"{API}/studies/{d.study_id}"} if d.study_id else {})))
     state.setdefault("failed_hypotheses", [])
-    return finite(state)
+    return jsonable(state)
 
 
 SIMULATION_KEYS = ("duration", "discard", "sample_rate")

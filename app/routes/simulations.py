@@ -15,7 +15,7 @@ from sim_core.signatures import (FINGERPRINT_KEYS, WINDOWS, amplitude_spectrum, 
 from worker.submit import submit_simulation
 
 from .. import examples as ex
-from ..common import (API, channel_points, orbit_answer, Limit, Offset, StatusFilter, StoreDep, finite, job_or_404, job_out, load_result,
+from ..common import (API, channel_points, orbit_answer, Limit, Offset, StatusFilter, StoreDep, jsonable, job_or_404, job_out, load_result,
                       result_or_409, scenario_from, settings_of)
 from ..errors import validation_error
 from ..resample import minmax, peak_hold
@@ -76,8 +76,8 @@ def get_result(st: StoreDep, job_id: JobId) -> dict:
     job, row = result_or_409(st, job_id, with_arrays=False)
     fingerprint = {key: {"value": row.fingerprint.get(key), "unit": unit, "description": description}
                    for key, (unit, description) in FINGERPRINT_KEYS.items()}
-    return finite({"id": job.id, "status": job.status, "size_bytes": row.size_bytes, "summary": row.summary,
-                   "fingerprint": fingerprint})
+    return jsonable({"id": job.id, "status": job.status, "size_bytes": row.size_bytes, "summary": row.summary,
+                     "fingerprint": fingerprint})
 
 
 def _channel_names(names: str | None) -> list[str]:
@@ -107,9 +107,9 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     _, row = result_or_409(st, job_id)
     result = load_result(row, channels)
     t, values, bucket = minmax(result.t, result.channels, max_points)
-    return finite({"id": job_id, "sample_rate": result.sample_rate, "n_samples": int(result.t.size),
-                   "downsampled": bucket > 1, "bucket_size": bucket, "t": t,
-                   "channels": {n: {"unit": channel_unit(n), "values": v} for n, v in values.items()}})
+    return jsonable({"id": job_id, "sample_rate": result.sample_rate, "n_samples": int(result.t.size),
+                     "downsampled": bucket > 1, "bucket_size": bucket, "t": t,
+                     "channels": {n: {"unit": channel_unit(n), "values": v} for n, v in values.items()}})
 
 
 @router.get("/{job_id}/spectrum", response_model=SpectrumOut, summary="Amplitude spectrum with labelled peaks",
@@ -128,11 +128,11 @@ def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
     keep = spectrum.frequency_hz <= (max_frequency_hz if max_frequency_hz is not None else np.inf)
     frequency, amplitude, shrunk = peak_hold(spectrum.frequency_hz[keep], spectrum.amplitude[keep], max_points)
     peaks = [p.to_dict() for p in table.peaks if max_frequency_hz is None or p.frequency_hz <= max_frequency_hz]
-    return finite({"id": job_id, "channel": channel, "unit": channel_unit(channel), "window": window,
-                   "sample_rate": spectrum.sample_rate, "n_samples": spectrum.n_samples, "mean": spectrum.mean,
-                   "omega_L": result.omega_L, "omega_H": result.omega_H, "downsampled": shrunk,
-                   "frequency_hz": frequency, "amplitude": amplitude, "peaks": peaks,
-                   "noise_floor": table.noise_floor, "amplitude_threshold": table.amplitude_threshold})
+    return jsonable({"id": job_id, "channel": channel, "unit": channel_unit(channel), "window": window,
+                     "sample_rate": spectrum.sample_rate, "n_samples": spectrum.n_samples, "mean": spectrum.mean,
+                     "omega_L": result.omega_L, "omega_H": result.omega_H, "downsampled": shrunk,
+                     "frequency_hz": frequency, "amplitude": amplitude, "peaks": peaks,
+                     "noise_floor": table.noise_floor, "amplitude_threshold": table.amplitude_threshold})
 
 
 @router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, summary="Full (two-sided) spectrum",
@@ -149,10 +149,10 @@ def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
     fs = full_spectrum(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate, window)
     keep = np.abs(fs.frequency_hz) <= (max_frequency_hz if max_frequency_hz is not None else np.inf)
     frequency, amplitude, shrunk = peak_hold(fs.frequency_hz[keep], fs.amplitude[keep], max_points)
-    return finite({"id": job_id, "station": station, "unit": "m", "window": window, "sample_rate": fs.sample_rate,
-                   "n_samples": fs.n_samples, "downsampled": shrunk, "frequency_hz": frequency,
-                   "amplitude": amplitude, "mean_x": fs.mean_x, "mean_y": fs.mean_y,
-                   "forward_share": fs.forward_share, "backward_share": fs.backward_share})
+    return jsonable({"id": job_id, "station": station, "unit": "m", "window": window, "sample_rate": fs.sample_rate,
+                     "n_samples": fs.n_samples, "downsampled": shrunk, "frequency_hz": frequency,
+                     "amplitude": amplitude, "mean_x": fs.mean_x, "mean_y": fs.mean_y,
+                     "forward_share": fs.forward_share, "backward_share": fs.backward_share})
 
 
 @router.get("/{job_id}/orbit", response_model=OrbitOut, summary="Orbit of a station",

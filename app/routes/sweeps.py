@@ -12,7 +12,7 @@ from worker import aggregate
 from worker.submit import submit_sweep
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, checked_sweep, finite, page_by_status, scenario_from,
+from ..common import (API, Limit, Offset, StatusFilter, StoreDep, checked_sweep, jsonable, page_by_status, scenario_from,
                       settings_of, sweep_out)
 from ..errors import not_found
 from ..schemas import (Channel, ImpactMapOut, MaxDisplacementOut, SweepId, SweepList, SweepOut, SweepRequest,
@@ -74,8 +74,8 @@ def impact_map(st: StoreDep, sweep_id: SweepId) -> dict:
     sweep = _sweep_or_404(st, sweep_id)
     out = aggregate.impact(st, sweep)
     out.setdefault("grid", None)
-    return finite({"id": sweep.id, "units": {"peak_force_N": "N", "contact_fraction": "-", "rub_class": "-"},
-                   **out})
+    return jsonable({"id": sweep.id, "units": {"peak_force_N": "N", "contact_fraction": "-", "rub_class": "-"},
+                     **out})
 
 
 @router.get("/{sweep_id}/waterfall", response_model=WaterfallOut, summary="Spectra along the sweep",
@@ -88,7 +88,7 @@ def waterfall(st: StoreDep, sweep_id: SweepId,
     sweep = _sweep_or_404(st, sweep_id)
     out = aggregate.sweep_waterfall(st, sweep, channel, max_frequency_hz)
     out.setdefault("window", None)
-    return finite({"id": sweep.id, **out})
+    return jsonable({"id": sweep.id, **out})
 
 
 @router.get("/{sweep_id}/max-displacement", response_model=MaxDisplacementOut, summary="Max displacement per station",
@@ -97,4 +97,4 @@ def max_displacement(st: StoreDep, sweep_id: SweepId,
                      direction: Annotated[Literal["x", "y"], Query(description="x (vertical) or y")] = "x") -> dict:
     """Max |x| (or |y|) of every station at every finished point [m]."""
     sweep = _sweep_or_404(st, sweep_id)
-    return finite({"id": sweep.id, **aggregate.max_displacements(st, sweep, direction)})
+    return jsonable({"id": sweep.id, **aggregate.max_displacements(st, sweep, direction)})
