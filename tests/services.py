@@ -25,7 +25,9 @@ from dualrotor.store import FAILED, SUCCEEDED, Job, Result, Store
 from worker import celery_app
 
 ROOT = Path(__file__).resolve().parent.parent
-REDIS_HOST, REDIS_PORT = "127.0.0.1", 6379
+# a second checkout testing on the same machine points its runs at a Redis of its own
+REDIS_HOST = "127.0.0.1"
+REDIS_PORT = int(os.environ.get("DUALROTOR_TEST_REDIS_PORT", "6379"))
 POSTGRES_ADMIN_DSN = "host=127.0.0.1 port=5432 user=postgres dbname=test"
 
 
