@@ -12,13 +12,13 @@ import numpy as np
 from fastapi import Depends, Query, Request
 from pydantic import ValidationError
 
-from dualrotor.settings import Settings
-from dualrotor.store import SUCCEEDED, Job, Result, Store, get_store
+from services.settings import Settings
+from services.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
 from sim_core.result import SimulationResult
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
 from sim_core.signatures import jsonable
-from worker.submit import limit_errors, sweep_scenarios, sweep_size
+from services.submission import limit_errors, sweep_scenarios, sweep_size
 
 from .errors import ApiError, Loc, not_found, scenario_error, validation_error
 from .schemas import Axis, ScenarioSource, Status

@@ -24,8 +24,8 @@ from typing import Any, Callable
 
 from sqlalchemy import text
 
-from dualrotor.settings import Settings
-from dualrotor.store import get_store
+from services.settings import Settings
+from services.store import get_store
 
 #: seconds the health route waits for all checks together
 DEADLINE_S = 1.8
@@ -77,9 +77,9 @@ def check_broker(settings: Settings) -> dict[str, Any]:
 
 
 def _ping_workers() -> dict[str, Any]:
-    from worker.celery_app import app as celery
+    from services.dispatch import sending_app
 
-    replies = celery.control.ping(timeout=PING_TIMEOUT_S) or []
+    replies = sending_app().control.ping(timeout=PING_TIMEOUT_S) or []
     names = sorted(name for reply in replies for name in reply)
     return {"status": "ok" if names else "error", "count": len(names), "names": names,
             "method": "celery ping", "detail": None if names else "no worker answered"}

@@ -15,8 +15,9 @@ from fastapi.staticfiles import StaticFiles
 from starlette.routing import Match, Mount
 from starlette.types import Scope
 
-from dualrotor.settings import Settings, get_settings
-from dualrotor.store import get_store
+from services.recovery import recover
+from services.settings import Settings, get_settings
+from services.store import get_store
 
 from .errors import BodyLimitMiddleware, install_handlers
 from .routes import api_router
@@ -40,8 +41,6 @@ log = logging.getLogger(__name__)
 
 
 def _recovery_loop(settings: Settings, stop: threading.Event) -> None:
-    from worker.submit import recover
-
     while not stop.wait(settings.recovery_interval):
         try:
             recover(get_store(), settings)
@@ -54,8 +53,6 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI):
-        from worker.submit import recover
-
         store = get_store()
         store.create_schema()
         try:

@@ -74,16 +74,16 @@ def run_sweep(processes: int, n_points: int, embedded: bool) -> dict[str, float]
         for key in SERVICE_VARS:
             os.environ.pop(key, None)
         os.environ.update(denv)
-        from dualrotor.settings import get_settings
-        from dualrotor.store import FINAL, Store, now
+        from services import dispatch
+        from services.aggregate import sweep_state
+        from services.settings import get_settings
+        from services.store import FINAL, Store, now
         from sim_core.presets import build_scenario
-        from worker import celery_app
-        from worker.aggregate import sweep_state
 
         get_settings.cache_clear()
         settings = get_settings()
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-        celery_app.app = celery_app.make_app(settings)
+        dispatch._sending_app = dispatch.make_app(settings)
         store = Store(settings.store_url)
         store.create_schema()
         env = dict(os.environ, PYTHONPATH=str(ROOT))
@@ -91,7 +91,7 @@ def run_sweep(processes: int, n_points: int, embedded: bool) -> dict[str, float]
         worker = subprocess.Popen(worker_command(processes, loglevel="WARNING"), env=env, cwd=ROOT,
                                   stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         try:
-            from worker.submit import submit_sweep
+            from services.submission import submit_sweep
 
             def run(name: str, base, speeds: list[float], before: int, deadline_s: float):
                 sweep = submit_sweep(store, name, base, [{"path": "operating.omega_L", "values": speeds}])
@@ -123,7 +123,7 @@ def run_sweep(processes: int, n_points: int, embedded: bool) -> dict[str, float]
             os.killpg(worker.pid, 15)
             worker.wait(30)
             log.close()
-            celery_app.app.close()
+            dispatch.sending_app().close()
             store.engine.dispose()
             drop(db)
     return measure(jobs, processes, submitted_at)

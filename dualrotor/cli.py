@@ -128,14 +128,14 @@ def cmd_signature(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     from .service import serve
-    from .settings import get_settings
+    from services.settings import get_settings
 
     return serve(get_settings(), args.host, args.port, not args.no_worker, args.concurrency)
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
     from .service import run_worker
-    from .settings import get_settings
+    from services.settings import get_settings
 
     return run_worker(get_settings(), args.concurrency, args.queues, args.loglevel)
 
@@ -207,9 +207,10 @@ def main(argv: list[str] | None = None) -> int:
     from sim_core.scenario import ScenarioError
     from sim_core.simulate import SimulationDiverged
 
+    from services.settings import SettingsError
+    from services.store import StoreError
+
     from .service import ServiceError
-    from .settings import SettingsError
-    from .store import StoreError
 
     args = build_parser().parse_args(argv)
     try:

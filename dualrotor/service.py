@@ -17,8 +17,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from .settings import Settings
+from services.settings import Settings
+from services.store import get_store
 
+#: the API application factory uvicorn imports
+APP_FACTORY = "app.main:create_app"
+#: the Celery app a worker process runs
+WORKER_APP = "worker.celery_app"
 #: seconds a stopping worker gets to finish (warm shutdown) before it is stopped cold
 WORKER_GRACE_S = 10.0
 
@@ -53,7 +58,7 @@ def check_port(host: str, port: int) -> None:
 
 def worker_command(concurrency: int, queues: str = "interactive,batch", loglevel: str = "INFO",
                    name: str | None = None) -> list[str]:
-    cmd = [sys.executable, "-m", "celery", "-A", "worker.celery_app", "worker", "-Q", queues,
+    cmd = [sys.executable, "-m", "celery", "-A", WORKER_APP, "worker", "-Q", queues,
            "-c", str(concurrency), "--loglevel", loglevel, "--without-gossip", "--without-mingle"]
     if name:
         cmd += ["-n", name]
@@ -90,10 +95,6 @@ def serve(settings: Settings, host: str, port: int, with_worker: bool, concurren
 
     import uvicorn
 
-    from app.main import create_app
-
-    from .store import get_store
-
     get_store().create_schema()
     worker = None
     if with_worker:
@@ -107,7 +108,9 @@ def serve(settings: Settings, host: str, port: int, with_worker: bool, concurren
           + (f"  worker log: {settings.data_dir / 'worker.log'}\n" if worker else "")
           + "  stop with Ctrl-C", flush=True)
     try:
-        uvicorn.Server(uvicorn.Config(create_app(settings), host=host, port=port, log_level="warning")).run()
+        # the app by its import string: the launcher sits above the API and does not import it;
+        # the factory reads the same settings from the environment
+        uvicorn.Server(uvicorn.Config(APP_FACTORY, factory=True, host=host, port=port, log_level="warning")).run()
     except KeyboardInterrupt:       # uvicorn re-raises Ctrl-C after its own clean shutdown
         pass
     finally:
@@ -119,8 +122,6 @@ def serve(settings: Settings, host: str, port: int, with_worker: bool, concurren
 
 def run_worker(settings: Settings, concurrency: int | None, queues: str, loglevel: str) -> int:
     """Run a Celery worker in the foreground (the process is replaced by Celery)."""
-    from .store import get_store
-
     if settings.embedded:
         check_data_dir(settings.data_dir)
     get_store().create_schema()

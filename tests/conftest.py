@@ -12,7 +12,7 @@ import pytest
 # of its own, never the user's
 os.environ.setdefault("DUALROTOR_DATA_DIR", tempfile.mkdtemp(prefix="dualrotor-tests-"))
 
-from services import drop_postgres_database, embedded_env, redis_postgres_env  # noqa: E402
+from deployments import drop_postgres_database, embedded_env, redis_postgres_env  # noqa: E402
 
 
 @pytest.fixture(params=["embedded", "redis+postgres"])

@@ -9,7 +9,7 @@ import re
 
 import httpx
 import pytest
-from services import ApiServer, embedded_env
+from deployments import ApiServer, embedded_env
 
 TOKENS = ("tok-alpha-0123456789", "tok-beta-9876543210")
 ORIGIN = "http://dash.example"

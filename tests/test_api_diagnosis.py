@@ -12,7 +12,7 @@ from pathlib import Path
 import httpx
 import numpy as np
 import pytest
-from services import ApiServer, embedded_env, wait_until
+from deployments import ApiServer, embedded_env, wait_until
 
 from sim_core.result import SimulationResult
 

@@ -15,7 +15,7 @@ import sys
 import httpx
 import numpy as np
 import pytest
-from services import ROOT, ApiServer, Worker, wait_until
+from deployments import ROOT, ApiServer, Worker, wait_until
 
 from sim_core.result import SimulationResult
 from sim_core.signatures import FINGERPRINT_KEYS, STATIONS

@@ -31,7 +31,7 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
 from schemathesis.config import SchemathesisConfig
-from services import ApiServer, embedded_env
+from deployments import ApiServer, embedded_env
 
 TOKEN = "schema-test-token-5f1c"
 #: small synchronous analyses (the paper rotor has 34 shaft elements), so that the many valid

@@ -10,7 +10,7 @@ import time
 
 import httpx
 import pytest
-from services import ApiServer, embedded_env
+from deployments import ApiServer, embedded_env
 
 LIMITS = {"DUALROTOR_MAX_DURATION": "2", "DUALROTOR_MAX_SAMPLES": "20000", "DUALROTOR_MAX_SWEEP_POINTS": "4",
           "DUALROTOR_MAX_STUDY_ITEMS": "5", "DUALROTOR_MAX_BODY_BYTES": "50000",
@@ -333,7 +333,7 @@ def test_a_real_defect_is_a_logged_json_500(tmp_path, caplog):
     from fastapi.testclient import TestClient
 
     from app.main import create_app
-    from dualrotor.settings import Settings
+    from services.settings import Settings
 
     app = create_app(Settings(data_dir=tmp_path))
 
@@ -354,7 +354,7 @@ def test_health_answers_in_time_when_the_broker_does_not(tmp_path):
     within its deadline, with the broker (and so the workers) not ok."""
     import socket
 
-    from services import free_port, wait_until
+    from deployments import free_port, wait_until
 
     silent = socket.socket()
     silent.bind(("127.0.0.1", free_port()))

@@ -19,7 +19,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from services import ROOT, ApiServer, embedded_env, wait_until
+from deployments import ROOT, ApiServer, embedded_env, wait_until
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
 

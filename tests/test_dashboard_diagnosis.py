@@ -9,7 +9,7 @@ import os
 import sys
 
 import pytest
-from services import ROOT, ApiServer, embedded_env
+from deployments import ROOT, ApiServer, embedded_env
 
 sys.path.insert(0, str(ROOT / "bench"))
 

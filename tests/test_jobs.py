@@ -1,7 +1,7 @@
 """The job system with real worker processes: Celery on the embedded SQLite broker and on the
 machine's Redis, the store on SQLite and on a fresh PostgreSQL database.
 
-Submissions go through ``worker.submit`` in this process (the same code the API calls), with
+Submissions go through ``services.submission`` in this process (the same code the API calls), with
 the Celery app and the store of the deployment under test; the work happens in separate
 ``celery worker`` processes.
 """
@@ -16,12 +16,13 @@ import threading
 import time
 
 import pytest
-from dualrotor.store import FAILED, RUNNING, SUCCEEDED
-from services import Deployment, wait_until
+from services.store import FAILED, RUNNING, SUCCEEDED
+from deployments import Deployment, wait_until
 from sim_core.presets import build_scenario
-from worker import celery_app
-from worker.aggregate import impact, study_state, sweep_state
-from worker.submit import recover, submit_simulation, submit_study, submit_sweep
+from services import dispatch
+from services.aggregate import impact, study_state, sweep_state
+from services.recovery import recover
+from services.submission import submit_simulation, submit_study, submit_sweep
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 4000.0}
 
@@ -157,7 +158,7 @@ def test_failed_validation_and_divergence_are_not_retried(deployment):
     bad = short().model_dump(mode="json")
     bad["simulation"]["discard"] = 5.0
     invalid, _ = deployment.store.get_or_create_job(bad, "not-a-real-hash-" + os.urandom(4).hex(), "interactive")
-    celery_app.app.send_task("dualrotor.simulate", args=(invalid.id,), task_id=invalid.task_id,
+    dispatch.sending_app().send_task("dualrotor.simulate", args=(invalid.id,), task_id=invalid.task_id,
                              queue="interactive")
     d = deployment.wait_final(diverging.id)
     v = deployment.wait_final(invalid.id)
@@ -197,7 +198,7 @@ def test_killed_pool_process_is_requeued_at_once(redis_deployment):
 
 
 def test_embedded_broker_job_of_a_killed_worker_is_recovered_from_the_store(tmp_path, monkeypatch):
-    from services import embedded_env
+    from deployments import embedded_env
 
     d = Deployment(embedded_env(tmp_path), monkeypatch, DUALROTOR_STALE_AFTER="2")
     try:
@@ -283,16 +284,16 @@ def test_transient_database_outage_is_retried_with_backoff(redis_deployment):
 def test_job_whose_message_never_reached_the_broker_is_sent_by_recovery(redis_deployment, monkeypatch):
     d = redis_deployment
     d.worker("a")
-    live_app = celery_app.app
-    dead = celery_app.make_app(d.settings.model_copy(update={"redis_url": "redis://127.0.0.1:1/0"}))
+    live_app = dispatch.sending_app()
+    dead = dispatch.make_app(d.settings.model_copy(update={"redis_url": "redis://127.0.0.1:1/0"}))
     dead.conf.broker_connection_max_retries = 0
     dead.conf.task_publish_retry = False
-    monkeypatch.setattr(celery_app, "app", dead)
+    monkeypatch.setattr(dispatch, "_sending_app", dead)
     with pytest.raises(Exception):
         submit_simulation(d.store, short(**{"operating.omega_L": 177.0}))
     job = d.store.get_job(d.store.unsent_jobs(0.0)[0].id)
     assert job.status == "queued" and job.sent_at is None
-    monkeypatch.setattr(celery_app, "app", live_app)
+    monkeypatch.setattr(dispatch, "_sending_app", live_app)
     wait_until(lambda: job.id in {j.id for j in d.store.unsent_jobs(5.0)}, 10, what="the grace period")
     assert recover(d.store, d.settings) == 1
     done = d.wait_final(job.id)

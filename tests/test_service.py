@@ -12,10 +12,10 @@ import sys
 import httpx
 import pytest
 
-from dualrotor.store import QUEUED, RUNNING, SUCCEEDED
-from services import ROOT, ApiServer, Deployment, embedded_env, free_port, wait_until
+from services.store import QUEUED, RUNNING, SUCCEEDED
+from deployments import ROOT, ApiServer, Deployment, embedded_env, free_port, wait_until
 from sim_core.presets import build_scenario
-from worker.submit import submit_simulation
+from services.submission import submit_simulation
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 4000.0}
 

@@ -8,9 +8,9 @@ import time
 
 import numpy as np
 import pytest
-from dualrotor.store import (FAILED, MAX_ATTEMPTS, QUEUED, RUNNING, SCHEMA_VERSION, SUCCEEDED, Job, Meta, Result,
+from services.store import (FAILED, MAX_ATTEMPTS, QUEUED, RUNNING, SCHEMA_VERSION, SUCCEEDED, Job, Meta, Result,
                              Store, new_id, now)
-from services import create_postgres_database, drop_postgres_database
+from deployments import create_postgres_database, drop_postgres_database
 from sim_core.result import SimulationResult
 from sqlalchemy import select, update
 
@@ -121,7 +121,7 @@ def test_plain_npz_of_schema_version_1_is_read_and_the_version_moves_on(store):
 def test_a_pooled_connection_the_database_dropped_is_replaced(monkeypatch):
     import psycopg
     from dualrotor import store as store_module
-    from services import POSTGRES_ADMIN_DSN
+    from deployments import POSTGRES_ADMIN_DSN
     from sqlalchemy.exc import OperationalError
 
     monkeypatch.setattr(store_module, "PING_AFTER_IDLE_S", 0.2)

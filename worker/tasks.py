@@ -1,5 +1,6 @@
 """Celery tasks: ``simulate`` (one job), ``sweep`` (fan a sweep out into jobs), ``study``
-(fan a study out on the batch queue).  Tasks take ids; everything else is in the store.
+(fan a study out on the batch queue), ``diagnose`` (advance a diagnosis).  Tasks take ids;
+everything else is in the store, and what they do is in :mod:`services` and :mod:`sim_core`.
 
 A simulation that fails validation, diverges or hits the soft time limit ends ``failed`` with
 its message and is not retried (it would fail again); a transient store or broker error is
@@ -14,24 +15,19 @@ import time
 import traceback
 
 from celery.exceptions import SoftTimeLimitExceeded
-from kombu.exceptions import OperationalError as BrokerError
-from redis.exceptions import ConnectionError as RedisConnectionError
-from sqlalchemy.exc import DBAPIError, OperationalError
 
-from dualrotor.settings import get_settings
-from dualrotor.store import Store, Study, Sweep, get_store
+from services.diagnosis import POLL_S, advance
+from services.dispatch import BATCH
+from services.settings import get_settings
+from services.store import Store, Study, Sweep, get_store
+from services.submission import check_limits, expand_study, expand_sweep
 from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
 from sim_core.simulate import SimulationDiverged, simulate as run_simulation
 
-from .celery_app import app
-from .submit import check_limits, expand_study, expand_sweep
+from .celery_app import RETRY, TRANSIENT, app
 
 log = logging.getLogger(__name__)
-
-TRANSIENT = (OperationalError, DBAPIError, BrokerError, RedisConnectionError, ConnectionError)
-RETRY = {"autoretry_for": TRANSIENT, "retry_backoff": 2, "retry_backoff_max": 120, "retry_jitter": True,
-         "max_retries": 10}
 
 
 class JobTakenOver(RuntimeError):
@@ -125,3 +121,21 @@ def study(self, study_id: str) -> None:
         store.set_error(Study, study_id, str(exc))
     except LookupError:
         pass
+
+
+@app.task(bind=True, name="dualrotor.diagnose", **RETRY)
+def diagnose(self, diagnosis_id: str) -> str:
+    """Advance a diagnosis; while a calibration run or the library is going, look again in
+    POLL_S seconds."""
+    store = get_store()
+    try:
+        stage = advance(store, diagnosis_id)
+    except LookupError:
+        return "missing"
+    except ScenarioError as exc:
+        d = store.get_diagnosis(diagnosis_id)
+        store.update_diagnosis(diagnosis_id, d.version, state=dict(d.state, stage="failed"), error=str(exc))
+        return "failed"
+    if stage == "waiting":
+        self.apply_async(args=(diagnosis_id,), countdown=POLL_S, queue=BATCH)
+    return stage

@@ -14,8 +14,8 @@ from typing import Annotated, Any, Callable
 import numpy as np
 from fastapi import APIRouter, Body, Query, Request
 
-from dualrotor.settings import Settings
-from dualrotor.store import SUCCEEDED
+from services.settings import Settings
+from services.store import SUCCEEDED
 from sim_core.blas import single_threaded
 from sim_core.linear import campbell as campbell_diagram
 from sim_core.linear import modal_analysis

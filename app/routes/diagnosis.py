@@ -27,7 +27,7 @@ import numpy as np
 from fastapi import APIRouter, Body, Query, Request, Response
 from pydantic import ValidationError
 
-from dualrotor.store import Diagnosis, Measurement
+from services.store import Diagnosis, Measurement
 from sim_core import measurement as ms
 from sim_core.result import SimulationResult
 from sim_core.scenario import ScenarioError
@@ -370,7 +370,7 @@ def diagnosis_links(did: str) -> dict[str, str]:
 
 
 def diagnosis_out(st, d: Diagnosis) -> dict[str, Any]:
-    from worker.diagnose import diagnosis_state
+    from services.diagnosis import diagnosis_state
 
     state = diagnosis_state(st, d)
     measurement = st.get_measurement(d.measurement_id, with_arrays=False)
@@ -432,8 +432,8 @@ def submit_diagnosis(st: StoreDep, request: Request, response: Response,
     simulate the hypothesis library at the measured speeds as a study on the batch queue
     (equal scenarios are cached jobs).  Poll the diagnosis: its ranking fills in as the
     library runs."""
-    from worker.submit import limit_errors
-    from worker.diagnose import submit_diagnosis as submit
+    from services.submission import limit_errors
+    from services.diagnosis import submit_diagnosis as submit
 
     measurement = measurement_or_404(st, body.measurement_id, with_arrays=False)
     unknown = sorted(set(body.simulation or {}) - set(SIMULATION_KEYS))

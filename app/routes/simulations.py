@@ -8,11 +8,11 @@ import numpy as np
 from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
-from dualrotor.store import FINAL
+from services.store import FINAL
 from sim_core.result import channel_unit
 from sim_core.signatures import (FINGERPRINT_KEYS, WINDOWS, amplitude_spectrum, bearing_lines, find_peaks_labelled,
                                  full_spectrum)
-from worker.submit import submit_simulation
+from services.submission import submit_simulation
 
 from .. import examples as ex
 from ..common import (API, channel_points, orbit_answer, Limit, Offset, StatusFilter, StoreDep, jsonable, job_or_404, job_out, load_result,

@@ -6,10 +6,10 @@ from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Request, Response
 
-from dualrotor.settings import Settings
-from dualrotor.store import Study
-from worker import aggregate
-from worker.submit import submit_study
+from services.settings import Settings
+from services.store import Study
+from services import aggregate
+from services.submission import submit_study
 
 from .. import examples as ex
 from ..common import (API, Limit, Offset, StatusFilter, StoreDep, checked_sweep, page_by_status, scenario_from,

@@ -7,9 +7,9 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, Body, Query, Request, Response
 
-from dualrotor.store import Store, Sweep
-from worker import aggregate
-from worker.submit import submit_sweep
+from services.store import Store, Sweep
+from services import aggregate
+from services.submission import submit_sweep
 
 from .. import examples as ex
 from ..common import (API, Limit, Offset, StatusFilter, StoreDep, checked_sweep, jsonable, page_by_status, scenario_from,

@@ -14,9 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from dualrotor.store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 from sim_core.result import SimulationResult
 from sim_core.signatures import ROTORS, STATIONS, impact_vs_axis, max_displacement, waterfall
+
+from .store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 
 
 def _progress(jobs: list[Job], n_expected: int) -> float:

@@ -7,7 +7,7 @@ starts without a noticeable wait.  The poll is the price of needing no server: a
 process waits half a poll on average for its next task (``bench/sweep.py --embedded``: about
 60 ms per task, against 12 ms with Redis), and polling faster costs an idle worker more
 (measured: 3 % of a core at 0.1 s, 11 % at 0.02 s).  Messages a killed worker had taken are re-sent from the
-store by ``worker.submit.recover`` (this transport has no visibility timeout).
+store by ``services.recovery.recover`` (this transport has no visibility timeout).
 """
 
 from __future__ import annotations

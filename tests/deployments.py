@@ -20,9 +20,9 @@ from pathlib import Path
 import httpx
 from sqlalchemy import func, select
 
-from dualrotor.settings import Settings
-from dualrotor.store import FAILED, SUCCEEDED, Job, Result, Store
-from worker import celery_app
+from services.settings import Settings
+from services.store import FAILED, SUCCEEDED, Job, Result, Store
+from services import dispatch
 
 ROOT = Path(__file__).resolve().parent.parent
 # a second checkout testing on the same machine points its runs at a Redis of its own
@@ -231,7 +231,7 @@ class Deployment:
                 monkeypatch.setenv(key, value)
         self.settings = Settings()
         self.settings.data_dir.mkdir(parents=True, exist_ok=True)
-        monkeypatch.setattr(celery_app, "app", celery_app.make_app(self.settings))
+        monkeypatch.setattr(dispatch, "_sending_app", dispatch.make_app(self.settings))
         self.store = Store(self.settings.store_url)
         self.store.create_schema()
         self.workers: list[Worker] = []
@@ -255,5 +255,5 @@ class Deployment:
     def close(self) -> None:
         for w in self.workers:
             w.stop()
-        celery_app.app.close()
+        dispatch.sending_app().close()
         self.store.engine.dispose()

@@ -1,29 +1,24 @@
 """Submitting work: the one path from a validated scenario, sweep or study to store rows and
-queued tasks, shared by the API, the CLI and the tasks themselves.
+queued tasks, shared by the API and the tasks themselves, and the service limits a scenario
+must keep.
 
 Every function here records the job in the store *before* its message is sent, so a lost
-message is recovered from the store (:func:`recover`), and sends a message only for a job
+message is recovered from the store (:func:`services.recovery.recover`), and sends a message only for a job
 that is not already computed or being computed (the scenario hash decides).
 """
 
 from __future__ import annotations
 
 import itertools
-import logging
 from typing import Any
 
-from dualrotor.settings import Settings
-from dualrotor.store import QUEUED, RUNNING, Job, Store, Study, Sweep
 from sim_core import code_version
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, parse_scenario
 
-from . import celery_app
-from .celery_app import BATCH, INTERACTIVE
-
-log = logging.getLogger(__name__)
-
-#: a queued job whose message did not reach the broker this long ago is sent again [s]
-UNSENT_GRACE_S = 5.0
+from . import dispatch
+from .dispatch import BATCH, INTERACTIVE
+from .settings import Settings
+from .store import QUEUED, Job, Store, Study, Sweep
 
 
 def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario") -> list[tuple[str, str]]:
@@ -47,11 +42,6 @@ def check_limits(scenario: Scenario, settings: Settings, prefix: str = "scenario
         raise ScenarioError(errors)
 
 
-def _send(name: str, arg: str, queue: str, task_id: str | None = None) -> None:
-    """Queue a task by name (the API never imports the numerics)."""
-    celery_app.app.send_task(f"dualrotor.{name}", args=(arg,), queue=queue, task_id=task_id)
-
-
 def submit_simulation(store: Store, scenario: Scenario, queue: str = INTERACTIVE) -> tuple[Job, bool]:
     """The job computing ``scenario``: an existing one (any status) or a new queued one.
 
@@ -72,10 +62,10 @@ def submit_simulations(store: Store, scenarios: list[Scenario], queue: str = INT
             if job.id in sent:
                 continue
             if created:
-                _send("simulate", job.id, queue, job.task_id)
+                dispatch.send("simulate", job.id, queue, job.task_id)
                 sent.append(job.id)
             elif job.status == QUEUED and queue == INTERACTIVE and job.queue == BATCH:
-                _send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
+                dispatch.send("simulate", job.id, INTERACTIVE, store.requeue(job.id, INTERACTIVE))
                 sent.append(job.id)
     finally:
         # a job whose message did not go out (broker down) stays unsent; recover() sends it
@@ -124,7 +114,7 @@ def submit_sweep(store: Store, name: str, base: Scenario, axes: list[dict[str, A
                  queue: str = INTERACTIVE) -> Sweep:
     """Record a sweep and queue the ``sweep`` task that creates one job per point."""
     sweep = store.add_sweep(name, base.model_dump(mode="json"), axes, queue)
-    _send("sweep", sweep.id, queue)
+    dispatch.send("sweep", sweep.id, queue)
     return sweep
 
 
@@ -145,7 +135,7 @@ def submit_study(store: Store, name: str, items: list[dict[str, Any]]) -> Study:
     expansion on the batch queue."""
     n_items = sum(1 if it["kind"] == "simulation" else sweep_size(it["axes"]) for it in items)
     study = store.add_study(name, {"items": items}, n_items)
-    _send("study", study.id, BATCH)
+    dispatch.send("study", study.id, BATCH)
     return study
 
 
@@ -167,28 +157,3 @@ def expand_study(store: Store, study_id: str) -> None:
                 item["axes"], BATCH, study_id=study_id, study_index=index)
             expand_sweep(store, sweep.id)
     store.mark_study_expanded(study_id)
-
-
-# ------------------------------------------------------------------------------ recovery
-def recover(store: Store, settings: Settings, at_start: bool = False) -> int:
-    """Send again what the broker may have lost; returns the number of jobs re-sent.
-
-    At start: every queued job (a broker without persistence forgets its queue), every sweep
-    and study not yet expanded, and running jobs whose heartbeat is stale (with the embedded
-    broker, where this machine runs every worker, all running jobs).  Periodically: running
-    jobs with a stale heartbeat, and queued jobs whose message never reached the broker.  Duplicate messages are harmless: a job is claimed once.
-    """
-    if at_start:
-        jobs = store.stale_jobs(settings.stale_after, include_running=settings.embedded)
-        for sweep in store.unexpanded(Sweep):
-            _send("sweep", sweep.id, sweep.queue)
-        for study in store.unexpanded(Study):
-            _send("study", study.id, BATCH)
-    else:
-        jobs = store.stale_running(settings.stale_after) + store.unsent_jobs(UNSENT_GRACE_S)
-    for job in jobs:
-        if job.status == RUNNING:
-            log.warning("job %s: worker %s stopped answering; re-queued", job.id, job.worker)
-        _send("simulate", job.id, job.queue, store.requeue(job.id))
-        store.mark_sent([job.id])
-    return len(jobs)
