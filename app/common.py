@@ -10,13 +10,12 @@ from typing import Annotated, Any, Callable
 
 import numpy as np
 from fastapi import Depends, Query, Request
-from pydantic import ValidationError
 
 from services.settings import Settings
 from services.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
 from sim_core.result import SimulationResult
-from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
+from sim_core.scenario import Scenario, ScenarioError, apply_overrides, parse_scenario
 from sim_core.signatures import jsonable
 from services.submission import limit_errors, sweep_scenarios, sweep_size
 
@@ -42,15 +41,6 @@ Offset = Annotated[int, Query(ge=0, le=10**9, description="items skipped (newest
 
 
 # ------------------------------------------------------------------ scenarios
-def strict_scenario(data: dict[str, Any]) -> Scenario:
-    """Validate with JSON's types as the schema states them (``parse_scenario`` is lax:
-    it would take 0 for false and "250" for 250)."""
-    try:
-        return Scenario.model_validate(data, strict=True)
-    except ValidationError as exc:
-        raise ScenarioError(error_list(exc)) from None
-
-
 def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body",)) -> Scenario:
     """The validated scenario of a request (preset or scenario, then overrides), within the
     service limits; errors are 422 at the request's paths (under ``base``)."""
@@ -60,7 +50,7 @@ def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body
             scenario = source.scenario
         else:
             data = preset_dict(source.preset) if source.preset is not None else source.scenario.model_dump(mode="json")
-            scenario = strict_scenario(apply_overrides(data, overrides))
+            scenario = parse_scenario(data, overrides)
     except ScenarioError as exc:
         raise scenario_error(exc, base, source.source, list(overrides)) from None
 

@@ -70,10 +70,8 @@ def preset_dict(name: str) -> dict[str, Any]:
 
 def build_scenario(preset: str | None = None, scenario: dict[str, Any] | None = None,
                    overrides: dict[str, Any] | None = None) -> Scenario:
-    """A validated scenario from a preset or a full dict, with dotted-path overrides."""
+    """A validated scenario from a preset or a full dict, with dotted-path overrides
+    (:func:`~sim_core.scenario.parse_scenario`, strict)."""
     if (preset is None) == (scenario is None):
         raise ScenarioError([("preset", "give exactly one of a preset name or a scenario")])
-    data = preset_dict(preset) if preset is not None else scenario
-    if overrides:
-        data = apply_overrides(data, overrides)
-    return parse_scenario(data)
+    return parse_scenario(preset_dict(preset) if preset is not None else scenario, overrides)

@@ -297,9 +297,15 @@ def error_list(exc: ValidationError) -> list[tuple[str, str]]:
     return [(".".join(str(p) for p in e["loc"]) or "<root>", e["msg"]) for e in exc.errors()]
 
 
-def parse_scenario(data: dict[str, Any]) -> Scenario:
+def parse_scenario(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> Scenario:
+    """The one scenario builder (API, CLI, worker, presets): ``data`` with the dotted-path
+    ``overrides`` set, validated with JSON's types as the schema states them (strict: "250"
+    is not a number, 0 is not false; an integer is a number).  The CLI turns ``--set`` text
+    into typed values first (:func:`parse_set_options`)."""
+    if overrides:
+        data = apply_overrides(data, overrides)
     try:
-        return Scenario.model_validate(data)
+        return Scenario.model_validate(data, strict=True)
     except ValidationError as exc:
         raise ScenarioError(error_list(exc)) from None
 

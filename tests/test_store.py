@@ -120,7 +120,7 @@ def test_plain_npz_of_schema_version_1_is_read_and_the_version_moves_on(store):
 
 def test_a_pooled_connection_the_database_dropped_is_replaced(monkeypatch):
     import psycopg
-    from dualrotor import store as store_module
+    from services import store as store_module
     from deployments import POSTGRES_ADMIN_DSN
     from sqlalchemy.exc import OperationalError
 
