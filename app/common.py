@@ -4,11 +4,8 @@ that answer 404/409, and the conversion of store rows to response dicts."""
 from __future__ import annotations
 
 import datetime as dt
-import io
-import json
 from typing import Annotated, Any, Callable
 
-import numpy as np
 from fastapi import Depends, Query, Request
 
 from services.settings import Settings
@@ -116,11 +113,7 @@ def result_or_409(st: Store, job_id: str, with_arrays: bool = True) -> tuple[Job
 
 def load_result(row: Result, channels: list[str] | None = None) -> SimulationResult:
     """The stored result with only the listed channels read (all when None)."""
-    with np.load(io.BytesIO(row.npz), allow_pickle=False) as data:
-        names = [k for k in data.files if k not in ("t", "scenario", "info")] if channels is None else channels
-        return SimulationResult(t=data["t"], channels={n: data[n] for n in names},
-                                scenario=json.loads(str(data["scenario"])),
-                                info=json.loads(str(data["info"])) if "info" in data.files else {})
+    return SimulationResult.from_npz(row.npz, channels)
 
 
 # ------------------------------------------------------------------ conversions
@@ -189,19 +182,3 @@ def channel_points(max_points: int | None, settings: Settings, default: int = 20
         raise validation_error([(("query", "max_points"), f"must be <= {settings.max_channel_points} "
                                  "(limit DUALROTOR_MAX_CHANNEL_POINTS)", "limit_exceeded")])
     return max_points
-
-
-def orbit_answer(owner_id: str, result: SimulationResult, station: str, filter: str, max_points: int) -> dict:
-    """The orbit of a station of a result or a measurement, with its shape; the latest
-    ``max_points`` samples."""
-    from sim_core.signatures import orbit
-
-    shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
-                  filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
-    start = max(0, shape.x.size - max_points)
-    return jsonable({"id": owner_id, "station": station, "filter": filter, "unit": "m",
-                     "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
-                     "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
-                     "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
-                     "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
-                     "omega": shape.omega})

@@ -40,13 +40,13 @@ AxisValue = bool | int | float | str | None
 
 
 # ====================================================================== requests
-class _Request(BaseModel):
+class RequestModel(BaseModel):
     """Unknown fields, NaN/Infinity and JSON types other than the schema's are refused."""
 
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
 
-class ScenarioSource(_Request):
+class ScenarioSource(RequestModel):
     """Exactly one of ``scenario`` or ``preset``, plus optional ``overrides``."""
 
     scenario: Scenario | None = Field(None, description="a full scenario (GET /api/v1/presets/{name} gives one)")
@@ -77,12 +77,12 @@ class SimulationRequest(ScenarioSource):
     queue: Queue = Field("interactive", description="'interactive' (people waiting) or 'batch' (overnight)")
 
 
-class Axis(_Request):
+class Axis(RequestModel):
     path: DottedPath = Field(..., description="dotted scenario path swept, e.g. operating.omega_L")
     values: list[AxisValue] = Field(..., min_length=1, description="values of the path, in the path's unit")
 
 
-class _SweepFields(_Request):
+class _SweepFields(RequestModel):
     axes: list[Axis] = Field(..., min_length=1, max_length=2,
                              description="one or two axes; points are every combination, the first axis slowest")
 
@@ -110,7 +110,7 @@ class StudySweep(ScenarioSource, _SweepFields):
 StudyItem = Annotated[StudySimulation | StudySweep, Field(discriminator="kind")]
 
 
-class StudyRequest(_Request):
+class StudyRequest(RequestModel):
     name: Annotated[str, StringConstraints(min_length=1, max_length=200)] = Field(..., description="free label")
     items: list[StudyItem] = Field(..., min_length=1,
                                    description="simulations and sweeps; all run on the batch queue")

@@ -8,9 +8,9 @@ import datetime as dt
 from typing import Annotated, Any, Literal
 
 from fastapi import Path as FastApiPath
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 
-from .schemas import FingerprintValue, Page
+from .schemas import FingerprintValue, Page, RequestModel
 
 MeasurementId = Annotated[str, FastApiPath(description="measurement id", examples=["5e1d" * 8])]
 DiagnosisId = Annotated[str, FastApiPath(description="diagnosis id", examples=["d1a9" * 8])]
@@ -19,11 +19,7 @@ OffsetMode = Literal["absolute", "ac"]
 Family = Literal["healthy", "loose", "rub", "loose_rub"]
 
 
-class _Request(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
-
-
-class MeasurementOptions(_Request):
+class MeasurementOptions(RequestModel):
     """How to read an upload (the same fields as the multipart form or the query)."""
 
     name: str = Field("measurement", min_length=1, max_length=200, description="free label")
@@ -73,7 +69,7 @@ class MeasurementList(Page):
     items: list[MeasurementSummary]
 
 
-class DiagnosisRequest(_Request):
+class DiagnosisRequest(RequestModel):
     measurement_id: str = Field(..., min_length=1, max_length=64)
     grid: dict[str, Any] | None = Field(
         None, description="library grid (sim_core.diagnosis.DEFAULT_GRID replaced entry by entry): families, "

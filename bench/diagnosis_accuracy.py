@@ -33,7 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sim_core import diagnosis as dg  # noqa: E402
-from sim_core import measurement as ms  # noqa: E402
+from services import ingest as ms  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.simulate import simulate  # noqa: E402
 
@@ -72,10 +72,10 @@ def holdout_csv(family: str, params: dict[str, float], e: tuple[float, float], d
                                   reported_speeds=STATED)
 
 
-def parse_upload(text: str, speed_columns: bool) -> ms.Measurement:
+def parse_upload(text: str, speed_columns: bool) -> ms.MeasuredRecord:
     if speed_columns:
-        return ms.parse_csv(text.encode())
-    return ms.parse_csv(text.encode(), omega_L=STATED[0], omega_H=STATED[1])
+        return ms.read_csv(text.encode())
+    return ms.read_csv(text.encode(), omega_L=STATED[0], omega_H=STATED[1])
 
 
 def draw_case(family: str, grid: dict, rng: np.random.Generator) -> dict[str, float]:

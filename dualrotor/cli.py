@@ -67,11 +67,12 @@ def cmd_modes(args: argparse.Namespace) -> int:
 def cmd_campbell(args: argparse.Namespace) -> int:
     from sim_core.linear import campbell
     from sim_core.model import build_model
+    from sim_core.signatures import jsonable
 
     result = campbell(build_model(_scenario_from_args(args)), eta=args.eta, max_speed=args.max_speed,
                       n_speeds=args.n_speeds, n_modes=args.n_modes)
     if args.json:
-        _print_json(json.loads(json.dumps(result.to_dict()).replace("NaN", "null")))
+        _print_json(jsonable(result.to_dict()))
         return 0
     print(f"eta = {result.eta:g}; critical speeds (1X crossings):")
     for c in result.critical_speeds:

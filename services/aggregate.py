@@ -7,15 +7,12 @@ physics of each aggregate is in :mod:`sim_core.signatures`; this module only gat
 
 from __future__ import annotations
 
-import io
-import json
-import math
 from typing import Any
 
 import numpy as np
 
 from sim_core.result import SimulationResult
-from sim_core.signatures import ROTORS, STATIONS, impact_vs_axis, max_displacement, waterfall
+from sim_core.signatures import ROTORS, STATIONS, impact_vs_axis, jsonable, max_displacement, waterfall
 
 from .store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 
@@ -67,10 +64,6 @@ def _finished(store: Store, sweep: Sweep) -> tuple[list[Any], list[str]]:
     return [p for p, _ in points], [j.id for _, j in points]
 
 
-def _jsonable(array: np.ndarray) -> list[Any]:
-    return [None if isinstance(v, float) and not math.isfinite(v) else v for v in array.tolist()]
-
-
 def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     """Peak rub force, contact fraction and rub class per rotor at every finished point;
     on a 2-axis sweep also as (axis1 x axis2) grids with ``None`` where a point is not done."""
@@ -81,8 +74,8 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     out: dict[str, Any] = {
         "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(items),
         "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],
-        "peak_force_N": {r: _jsonable(curve.peak_force[r]) for r in ROTORS},
-        "contact_fraction": {r: _jsonable(curve.contact_fraction[r]) for r in ROTORS},
+        "peak_force_N": {r: jsonable(curve.peak_force[r]) for r in ROTORS},
+        "contact_fraction": {r: jsonable(curve.contact_fraction[r]) for r in ROTORS},
         "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
     }
     if len(sweep.axes) == 2:
@@ -110,17 +103,12 @@ def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[
     return {"axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids), "direction": direction,
             "unit": "m", "points": [{"index": p.index, "values": p.values, "job_id": j}
                                     for p, j in zip(points, job_ids)],
-            "values": {s: _jsonable(v) for s, v in md.values.items()}}
+            "values": {s: jsonable(v) for s, v in md.values.items()}}
 
 
 def load_channel(store: Store, job_id: str, channel: str) -> SimulationResult:
     """The result of a job with only ``t`` and one channel decompressed (waterfall rows)."""
-    row = store.get_result(job_id)
-    with np.load(io.BytesIO(row.npz), allow_pickle=False) as data:
-        if channel not in data.files:
-            raise KeyError(channel)
-        return SimulationResult(t=data["t"], channels={channel: data[channel]},
-                                scenario=json.loads(str(data["scenario"])))
+    return SimulationResult.from_npz(store.get_result(job_id).npz, [channel])
 
 
 def sweep_waterfall(store: Store, sweep: Sweep, channel: str, max_frequency_hz: float) -> dict[str, Any]:

@@ -7,8 +7,8 @@ import hashlib
 import pathlib
 
 VERSION = "0.1.0"
-#: modules that read results but never shape a stored result (measured data, diagnosis)
-_NOT_IN_RESULTS = frozenset({"measurement.py", "diagnosis.py"})
+#: modules that read results but never shape a stored result (the diagnosis library)
+_NOT_IN_RESULTS = frozenset({"diagnosis.py"})
 
 
 @functools.lru_cache(maxsize=1)

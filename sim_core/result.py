@@ -83,12 +83,24 @@ class SimulationResult:
             fh.write(self.to_npz_bytes())
 
     @classmethod
-    def from_npz(cls, source: str | bytes | io.BytesIO) -> "SimulationResult":
-        if isinstance(source, bytes):
-            source = io.BytesIO(source)
-        with np.load(source, allow_pickle=False) as data:
-            t = data["t"]
-            scenario = json.loads(str(data["scenario"]))
-            info = json.loads(str(data["info"])) if "info" in data else {}
-            channels = {k: data[k] for k in data.files if k not in ("t", "scenario", "info")}
-        return cls(t=t, channels=channels, scenario=scenario, info=info)
+    def from_npz(cls, source: str | bytes | io.BytesIO, channels: list[str] | None = None) -> "SimulationResult":
+        """A saved result with the listed ``channels`` read (all when None; KeyError for one
+        the file lacks)."""
+        t, arrays, meta = read_npz(source, ("scenario", "info"), channels)
+        return cls(t=t, channels=arrays, scenario=meta["scenario"], info=meta.get("info", {}))
+
+
+def read_npz(source: str | bytes | io.BytesIO, json_entries: tuple[str, ...], channels: list[str] | None = None
+             ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
+    """The one NPZ decoder of results and measurements: ``t``, the listed ``channels`` (all
+    arrays but ``t`` and the JSON entries when None) and the ``json_entries`` present, parsed
+    (0-d string arrays holding JSON).  No pickles."""
+    if isinstance(source, bytes):
+        source = io.BytesIO(source)
+    with np.load(source, allow_pickle=False) as data:
+        meta = {k: json.loads(str(data[k])) for k in json_entries if k in data.files}
+        names = [k for k in data.files if k != "t" and k not in json_entries] if channels is None else channels
+        missing = [n for n in names if n not in data.files]
+        if missing:
+            raise KeyError(", ".join(missing))
+        return data["t"], {n: data[n] for n in names}, meta

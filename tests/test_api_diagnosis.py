@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from deployments import ApiServer, embedded_env, wait_until
 
-from sim_core.result import SimulationResult
+from services.ingest import MeasuredRecord
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 
@@ -65,7 +65,7 @@ def test_upload_diagnose_and_overlay(client):
     spectrum = client.get(f"/measurements/{m['id']}/spectrum", params={"channel": "HP_turbine_disc.x"}).json()
     assert spectrum["peaks"][0]["label"] == "1X_H"
     npz = client.get(f"/measurements/{m['id']}/download")
-    stored = SimulationResult.from_npz(npz.content)
+    stored = MeasuredRecord.from_npz_bytes(npz.content)
     assert stored.omega_L == 200.0 and set(stored.channels) == set(m["channels"])
 
     # diagnose

@@ -1,7 +1,7 @@
 """Diagnosis: measured data in (parsed and validated as a user uploads it), ranked fault
 hypotheses out.
 
-Part 1 checks every validation rule of ``sim_core.measurement`` on small synthetic records
+Part 1 checks every validation rule of ``services.ingest`` on small synthetic records
 (sines; no simulation).  Part 2 runs the real diagnosis: hold-out synthetic measurements are
 simulations with parameters off the library grid, an imbalance away from the nominal one,
 true speeds 0.5 % off the stated ones, another initial state and 2 % white sensor noise,
@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from sim_core import diagnosis as dg
-from sim_core import measurement as ms
+from services import ingest as ms
 from sim_core.scenario import ScenarioError
 from sim_core.signatures import FINGERPRINT_KEYS
 
@@ -59,27 +59,27 @@ def csv_text(t, channels, units: dict[str, str] | None = None, extra: dict[str, 
     return "\n".join(lines) + "\n"
 
 
-def errors_of(exc: ScenarioError) -> dict[str, str]:
+def errors_of(exc: ScenarioError | ms.MeasurementError) -> dict[str, str]:
     return {path: msg for path, msg in exc.errors}
 
 
-def refused(text_or_bytes, exc_type=ScenarioError, **kwargs) -> dict[str, str]:
+def refused(text_or_bytes, exc_type=ms.MeasurementError, **kwargs) -> dict[str, str]:
     data = text_or_bytes.encode() if isinstance(text_or_bytes, str) else text_or_bytes
     kwargs.setdefault("omega_L", WL)
     kwargs.setdefault("omega_H", WH)
     with pytest.raises(exc_type) as info:
-        ms.parse(data, **kwargs)
+        ms.read_file(data, **kwargs)
     return errors_of(info.value)
 
 
 # =============================================================================== parsing
 def test_csv_round_trip_units_and_fingerprint_of_a_partial_record():
     t, ch = sine_record()
-    m = ms.parse_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH, name="rig 1")
-    assert m.channels == ["HP_turbine_disc.x", "HP_turbine_disc.y"]
+    m = ms.read_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH, name="rig 1")
+    assert m.channel_names == ["HP_turbine_disc.x", "HP_turbine_disc.y"]
     assert m.sample_rate == pytest.approx(FS, rel=1e-9)
     assert m.omega_L == WL and m.omega_H == WH
-    assert np.max(np.abs(m.result.channels["HP_turbine_disc.x"])) == pytest.approx(52e-6, rel=0.01)  # um -> m
+    assert np.max(np.abs(m.channels["HP_turbine_disc.x"])) == pytest.approx(52e-6, rel=0.01)  # um -> m
     fp = m.fingerprint()
     assert list(fp) == list(FINGERPRINT_KEYS)
     json.dumps(fp, allow_nan=False)
@@ -95,11 +95,11 @@ def test_csv_round_trip_units_and_fingerprint_of_a_partial_record():
 def test_displacement_units_in_header_or_mapping(unit, factor):
     t, ch = sine_record()
     values = {k: v * 1e-6 / factor for k, v in ch.items()}          # the same motion in that unit
-    from_header = ms.parse_csv(csv_text(t, values, unit=unit).encode(), omega_L=WL, omega_H=WH)
-    from_mapping = ms.parse_csv(csv_text(t, values, unit="").encode(), omega_L=WL, omega_H=WH,
+    from_header = ms.read_csv(csv_text(t, values, unit=unit).encode(), omega_L=WL, omega_H=WH)
+    from_mapping = ms.read_csv(csv_text(t, values, unit="").encode(), omega_L=WL, omega_H=WH,
                                 units={n: unit for n in ch})
     for m in (from_header, from_mapping):
-        assert m.result.channels["HP_turbine_disc.y"][0] == pytest.approx(ch["HP_turbine_disc.y"][0] * 1e-6, rel=1e-6)
+        assert m.channels["HP_turbine_disc.y"][0] == pytest.approx(ch["HP_turbine_disc.y"][0] * 1e-6, rel=1e-6)
 
 
 def test_unit_errors():
@@ -115,7 +115,7 @@ def test_unit_errors():
 def test_time_in_ms_and_semicolons():
     t, ch = sine_record()
     text = csv_text(t * 1000.0, ch, time_header="t [ms]").replace(",", ";")
-    m = ms.parse_csv(text.encode(), omega_L=WL, omega_H=WH)
+    m = ms.read_csv(text.encode(), omega_L=WL, omega_H=WH)
     assert m.sample_rate == pytest.approx(FS, rel=1e-6)
 
 
@@ -123,9 +123,9 @@ def test_channel_map_renames_ignores_and_refuses():
     t, ch = sine_record()
     user = {"probe A": ch["HP_turbine_disc.x"], "probe B": ch["HP_turbine_disc.y"], "temperature": t * 0 + 300}
     text = csv_text(t, user, units={"temperature": "um"})
-    m = ms.parse_csv(text.encode(), omega_L=WL, omega_H=WH,
+    m = ms.read_csv(text.encode(), omega_L=WL, omega_H=WH,
                      channel_map={"probe A": "HP_turbine_disc.x", "probe B": "HP_turbine_disc.y", "temperature": None})
-    assert m.channels == ["HP_turbine_disc.x", "HP_turbine_disc.y"]
+    assert m.channel_names == ["HP_turbine_disc.x", "HP_turbine_disc.y"]
     errs = refused(text, channel_map={"probe A": "HP_turbine_disc.x", "probe B": "HP_turbine_disc.y"})
     assert "not a model channel" in errs["channels.temperature"] and "channel_map" in errs["channels.temperature"]
     errs = refused(text, channel_map={"probe A": "HP_turbine_disc.x", "probe B": "HP_turbine_disc.x",
@@ -171,8 +171,8 @@ def test_gaps_refused_or_channel_dropped():
     errs = refused(text)
     assert "2 empty or non-finite cells" in errs["channels.LP_turbine_disc.x"]
     assert "csv.row 102" in errs["channels.LP_turbine_disc.x"] and "gaps=drop" in errs["channels.LP_turbine_disc.x"]
-    m = ms.parse_csv(text.encode(), omega_L=WL, omega_H=WH, gaps="drop")
-    assert m.channels == ["HP_turbine_disc.x", "HP_turbine_disc.y"]
+    m = ms.read_csv(text.encode(), omega_L=WL, omega_H=WH, gaps="drop")
+    assert m.channel_names == ["HP_turbine_disc.x", "HP_turbine_disc.y"]
     assert any("LP_turbine_disc.x" in w and "dropped" in w for w in m.warnings)
     no_time = text.replace(text.splitlines()[50].split(",")[0] + ",", ",", 1)
     assert "time column may have no gaps" in refused(no_time)["t"]
@@ -234,15 +234,15 @@ def test_speed_channels_cut_the_longest_constant_segment():
     rng = np.random.default_rng(0)
     extra = {"omega_L [rpm]": WL * 60 / (2 * math.pi) * (1 + 5e-4 * rng.standard_normal(t.size)),
              "omega_H [rpm]": rpm_H}
-    m = ms.parse_csv(csv_text(t, ch, extra=extra).encode())
+    m = ms.read_csv(csv_text(t, ch, extra=extra).encode())
     segment = m.source["segment"]
     assert 1300 <= int(segment["first_row"].split()[-1]) - 2 <= 1700     # within 1 % (block means)
     assert 6900 <= int(segment["last_row"].split()[-1]) - 2 <= 7000
     assert m.omega_H == pytest.approx(WH, rel=2e-3) and m.omega_L == pytest.approx(WL, rel=1e-3)
-    assert m.result.t.size == segment["samples"] and any("constant-speed" in w for w in m.warnings)
+    assert m.t.size == segment["samples"] and any("constant-speed" in w for w in m.warnings)
     # in rad/s, without a unit (rad/s is the default)
-    m2 = ms.parse_csv(csv_text(t, ch, extra={"omega_L": np.full(t.size, WL), "omega_H": np.full(t.size, WH)}).encode())
-    assert m2.omega_H == pytest.approx(WH) and m2.result.t.size == t.size
+    m2 = ms.read_csv(csv_text(t, ch, extra={"omega_L": np.full(t.size, WL), "omega_H": np.full(t.size, WH)}).encode())
+    assert m2.omega_H == pytest.approx(WH) and m2.t.size == t.size
     # no segment long enough: a steady ramp of 10 % over the record
     ramp = {"omega_L": np.full(t.size, WL), "omega_H": WH * np.linspace(0.95, 1.05, t.size)}
     assert "constant speed" in refused(csv_text(t, ch, extra=ramp), omega_L=None, omega_H=None)["segment"]
@@ -262,16 +262,16 @@ def test_size_limits_are_their_own_error():
     text = csv_text(t, ch)
     small = ms.Limits(max_bytes=1000)
     with pytest.raises(ms.MeasurementTooLarge, match="bytes"):
-        ms.parse_csv(text.encode(), omega_L=WL, omega_H=WH, limits=small)
+        ms.read_csv(text.encode(), omega_L=WL, omega_H=WH, limits=small)
     with pytest.raises(ms.MeasurementTooLarge, match="data rows"):
-        ms.parse_csv(text.encode(), omega_L=WL, omega_H=WH, limits=ms.Limits(max_samples=3000))
+        ms.read_csv(text.encode(), omega_L=WL, omega_H=WH, limits=ms.Limits(max_samples=3000))
     with pytest.raises(ms.MeasurementTooLarge, match="columns"):
-        ms.parse_csv(text.encode(), omega_L=WL, omega_H=WH, limits=ms.Limits(max_channels=2))
+        ms.read_csv(text.encode(), omega_L=WL, omega_H=WH, limits=ms.Limits(max_channels=2))
 
 
 def test_offsets_ac_blank_the_means():
     t, ch = sine_record()
-    fp = ms.parse_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH, offsets="ac").fingerprint()
+    fp = ms.read_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH, offsets="ac").fingerprint()
     assert fp["HP_turbine_disc.x.mean"] is None and fp["HP_turbine_disc.x.rms"] > 0
 
 
@@ -284,13 +284,13 @@ def npz_bytes(**arrays) -> bytes:
 def test_npz_round_trip_and_errors():
     t, ch = sine_record()
     si = {k: v * 1e-6 for k, v in ch.items()}
-    m = ms.parse(npz_bytes(t=t, **si, omega_L=np.array(WL), omega_H=np.array(WH)), filename="rig.npz")
+    m = ms.read_file(npz_bytes(t=t, **si, omega_L=np.array(WL), omega_H=np.array(WH)), filename="rig.npz")
     assert m.source["format"] == "npz" and m.source["filename"] == "rig.npz"
     assert m.fingerprint()["HP_turbine_disc.x.1X_H_amp"] == pytest.approx(50e-6, rel=0.01)
-    with_units = ms.parse(npz_bytes(t=t, **ch, units=np.array(json.dumps({k: "um" for k in ch}))),
+    with_units = ms.read_file(npz_bytes(t=t, **ch, units=np.array(json.dumps({k: "um" for k in ch}))),
                           omega_L=WL, omega_H=WH)
     x = "HP_turbine_disc.x"
-    assert with_units.result.channels[x][0] == pytest.approx(m.result.channels[x][0])
+    assert with_units.channels[x][0] == pytest.approx(m.channels[x][0])
     assert "16 samples" in refused(npz_bytes(t=t, **dict(si, **{"HP_turbine_disc.y": np.zeros(16)})))[
         "npz.HP_turbine_disc.y"]
     assert "1-D" in refused(npz_bytes(t=t, **dict(si, **{"HP_turbine_disc.y": np.zeros((2, t.size))})))[
@@ -351,7 +351,7 @@ def test_imbalance_step_is_exact_for_a_linear_response():
 
 def test_distance_is_normalised_and_uses_shared_features_only():
     t, ch = sine_record()
-    fp = ms.parse_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH).fingerprint()
+    fp = ms.read_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH).fingerprint()
     assert dg.distance(fp, fp) == 0.0
     other = dict(fp, **{"HP_turbine_disc.x.rms": fp["HP_turbine_disc.x.rms"] * 1e3,
                         "HP_turbine_disc.x.mean": 1.0})
@@ -388,7 +388,7 @@ def test_holdout_ranks_the_right_family_first(family):
     text = holdout(family)
     assert text.startswith("t [s],LP_turbine_disc.x [um]")
     measurement = parse_upload(text, columns)
-    assert measurement.channels == sorted(SENSORS)
+    assert measurement.channel_names == sorted(SENSORS)
     assert measurement.omega_L == pytest.approx(STATED[0], rel=1e-3)
     result = dg.diagnose(measurement.fingerprint(), GRID, RUNNER)
     ranked = [(e["label"], round(e["distance"], 3)) for e in result["ranking"][:5]]
@@ -405,8 +405,8 @@ def test_without_the_pedestal_and_casing_looseness_cannot_be_told_apart():
     """Only the disc probes: the loose pedestal's markers are not measured."""
     params, _, _, _, _, columns = HOLDOUTS["loose"]
     measurement = parse_upload(holdout("loose"), columns)
-    discs = ms.from_arrays({"t": measurement.result.t,
-                            **{k: v for k, v in measurement.result.channels.items() if "disc" in k}},
+    discs = ms.read_arrays({"t": measurement.t,
+                            **{k: v for k, v in measurement.channels.items() if "disc" in k}},
                            omega_L=measurement.omega_L, omega_H=measurement.omega_H)
     result = dg.diagnose(discs.fingerprint(), GRID, RUNNER)
     assert not result["distinguishable"]

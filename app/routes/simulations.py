@@ -9,28 +9,21 @@ from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
 from services.store import FINAL
-from sim_core.result import channel_unit
-from sim_core.signatures import (FINGERPRINT_KEYS, WINDOWS, amplitude_spectrum, bearing_lines, find_peaks_labelled,
-                                 full_spectrum)
 from services.submission import submit_simulation
+from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
-from ..common import (API, channel_points, orbit_answer, Limit, Offset, StatusFilter, StoreDep, jsonable, job_or_404, job_out, load_result,
-                      result_or_409, scenario_from, settings_of)
+from ..common import (API, Limit, Offset, StatusFilter, StoreDep, channel_points, job_or_404, job_out, jsonable,
+                      load_result, result_or_409, scenario_from, settings_of)
 from ..errors import validation_error
-from ..resample import minmax, peak_hold
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
                        JobList, OrbitOut, ResultOut, SimulationRequest, SpectrumOut, Station, SubmittedJob)
+from .answers import (SERIES_POINTS, SPECTRUM_POINTS, FilterQuery, MaxFrequency, MaxPoints, Window, WindowQuery,
+                      channels_answer, full_spectrum_answer, orbit_answer, spectrum_answer)
 from .responses import NOT_FOUND, NOT_READY
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
 
-Window = Literal[WINDOWS]  # type: ignore[valid-type]
-MaxPoints = Annotated[int | None, Query(ge=10, le=1_000_000, description="most points per channel returned "
-                                        "(at most DUALROTOR_MAX_CHANNEL_POINTS; default 2000 for time series and "
-                                        "orbits, 5000 for spectra, or that limit if lower)", examples=[2000])]
-MaxFrequency = Annotated[float | None, Query(gt=0.0, le=1e6, description="highest frequency returned [Hz] "
-                                             "(default: Nyquist)", examples=[500.0])]
 RESULT_ERRORS = {**NOT_FOUND, **NOT_READY}
 STATION = "LP_turbine_disc"
 
@@ -103,36 +96,22 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     """Channels over time.  Longer series are shrunk to `max_points` by min/max per bucket,
     so that every peak survives; `t` is shared by all channels returned."""
     channels = _channel_names(names)
-    max_points = channel_points(max_points, settings_of(request))
+    max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
     _, row = result_or_409(st, job_id)
-    result = load_result(row, channels)
-    t, values, bucket = minmax(result.t, result.channels, max_points)
-    return jsonable({"id": job_id, "sample_rate": result.sample_rate, "n_samples": int(result.t.size),
-                     "downsampled": bucket > 1, "bucket_size": bucket, "t": t,
-                     "channels": {n: {"unit": channel_unit(n), "values": v} for n, v in values.items()}})
+    return channels_answer(job_id, load_result(row, channels), max_points)
 
 
 @router.get("/{job_id}/spectrum", response_model=SpectrumOut, summary="Amplitude spectrum with labelled peaks",
             responses={200: ex.answer(ex.SPECTRUM), **RESULT_ERRORS})
 def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
                  channel: Annotated[Channel, Query(description="channel name")] = "LP_turbine_disc.x",
-                 window: Annotated[Window, Query(description="window of the FFT")] = "hann",
-                 max_frequency_hz: MaxFrequency = None, max_points: MaxPoints = None) -> dict:
+                 window: WindowQuery = "hann", max_frequency_hz: MaxFrequency = None,
+                 max_points: MaxPoints = None) -> dict:
     """Single-sided peak-amplitude spectrum of one channel; its peaks are labelled with the
     speed combinations (`1X_L`, `X_H-X_L`, ...) and bearing lines they match."""
-    max_points = channel_points(max_points, settings_of(request), default=5000)
+    max_points = channel_points(max_points, settings_of(request), SPECTRUM_POINTS)
     _, row = result_or_409(st, job_id)
-    result = load_result(row, [channel])
-    spectrum = amplitude_spectrum(result.channels[channel], result.sample_rate, window)
-    table = find_peaks_labelled(spectrum, result.omega_L, result.omega_H, extra_lines=bearing_lines(result.info))
-    keep = spectrum.frequency_hz <= (max_frequency_hz if max_frequency_hz is not None else np.inf)
-    frequency, amplitude, shrunk = peak_hold(spectrum.frequency_hz[keep], spectrum.amplitude[keep], max_points)
-    peaks = [p.to_dict() for p in table.peaks if max_frequency_hz is None or p.frequency_hz <= max_frequency_hz]
-    return jsonable({"id": job_id, "channel": channel, "unit": channel_unit(channel), "window": window,
-                     "sample_rate": spectrum.sample_rate, "n_samples": spectrum.n_samples, "mean": spectrum.mean,
-                     "omega_L": result.omega_L, "omega_H": result.omega_H, "downsampled": shrunk,
-                     "frequency_hz": frequency, "amplitude": amplitude, "peaks": peaks,
-                     "noise_floor": table.noise_floor, "amplitude_threshold": table.amplitude_threshold})
+    return spectrum_answer(job_id, load_result(row, [channel]), channel, window, max_frequency_hz, max_points)
 
 
 @router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, summary="Full (two-sided) spectrum",
@@ -143,35 +122,22 @@ def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
                       max_points: MaxPoints = None) -> dict:
     """Spectrum of `x + i y` of one station: positive frequencies whirl forward, negative
     backward; `forward_share`/`backward_share` split the non-DC energy."""
-    max_points = channel_points(max_points, settings_of(request), default=5000)
+    max_points = channel_points(max_points, settings_of(request), SPECTRUM_POINTS)
     _, row = result_or_409(st, job_id)
     result = load_result(row, [f"{station}.x", f"{station}.y"])
-    fs = full_spectrum(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate, window)
-    keep = np.abs(fs.frequency_hz) <= (max_frequency_hz if max_frequency_hz is not None else np.inf)
-    frequency, amplitude, shrunk = peak_hold(fs.frequency_hz[keep], fs.amplitude[keep], max_points)
-    return jsonable({"id": job_id, "station": station, "unit": "m", "window": window, "sample_rate": fs.sample_rate,
-                     "n_samples": fs.n_samples, "downsampled": shrunk, "frequency_hz": frequency,
-                     "amplitude": amplitude, "mean_x": fs.mean_x, "mean_y": fs.mean_y,
-                     "forward_share": fs.forward_share, "backward_share": fs.backward_share})
+    return full_spectrum_answer(job_id, result, station, window, max_frequency_hz, max_points)
 
 
 @router.get("/{job_id}/orbit", response_model=OrbitOut, summary="Orbit of a station",
             responses={200: ex.answer(ex.ORBIT), **RESULT_ERRORS})
 def get_orbit(st: StoreDep, request: Request, job_id: JobId,
               station: Annotated[Station, Query(description="station")] = STATION,
-              filter: Annotated[Literal["raw", "1X_L", "1X_H"], Query(
-                  description="raw, or the 1X component of the LP or HP rotor")] = "raw",
-              max_points: MaxPoints = None) -> dict:
+              filter: FilterQuery = "raw", max_points: MaxPoints = None) -> dict:
     """The (x, y) orbit of a station, raw or filtered to one rotor's 1X, with its shape:
     semi-axes, inclination, whirl direction.  The latest `max_points` samples are returned."""
-    max_points = channel_points(max_points, settings_of(request))
+    max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
     _, row = result_or_409(st, job_id)
-    result = load_result(row, [f"{station}.x", f"{station}.y"])
-    speed = {"raw": 1.0, "1X_L": result.omega_L, "1X_H": result.omega_H}[filter]
-    if speed == 0.0:
-        raise validation_error([(("query", "filter"), f"filter {filter} needs a turning rotor: its speed is 0 "
-                                 "in this result", "value_error")])
-    return orbit_answer(job_id, result, station, filter, max_points)
+    return orbit_answer(job_id, load_result(row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
 
 
 def _csv_rows(t: np.ndarray, columns: list[np.ndarray], names: list[str], chunk: int = 5000):
