@@ -67,7 +67,8 @@ def submit_diagnosis(store: Store, measurement, grid: dict[str, Any] | None = No
 
 
 def advance(store: Store, diagnosis_id: str) -> str:
-    """One step of a diagnosis: ``waiting`` (a calibration run is not done), or the stage."""
+    """One step of a diagnosis: ``waiting`` (a calibration run or the library is not done:
+    look again), or the final stage (``library`` once its study is final, ``failed``)."""
     d = store.require(Diagnosis, diagnosis_id)
     stage = d.state["stage"]
     if stage == "library":
