@@ -33,6 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sim_core import diagnosis as dg  # noqa: E402
+from sim_core import diagnosis_driver as driver  # noqa: E402
 from services import ingest as ms  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.simulate import simulate  # noqa: E402
@@ -119,7 +120,7 @@ def main() -> None:
                         help="full: discs, bearing-3 pedestal, inner casing; discs: the turbine discs only")
     args = parser.parse_args()
     grid = dg.parse_grid(TEST_GRID if args.grid == "test" else None)
-    runner = dg.cached_runner()
+    runner = driver.cached_runner()
     rng = np.random.default_rng(args.seed)
     families = args.families.split(",")
     confusion = {f: dict.fromkeys(dg.FAMILIES, 0) for f in families}
@@ -135,7 +136,7 @@ def main() -> None:
             measurement = parse_upload(holdout_csv(family, params, e, drift, offset, seed=int(rng.integers(1 << 30)),
                                                    speed_columns=speed_columns, sensors=SENSOR_SETS[args.sensors]),
                                        speed_columns)
-            result = dg.diagnose(measurement.fingerprint(), grid, runner)
+            result = driver.diagnose(measurement.fingerprint(), grid, runner)
             got = result["family"]
             confusion[family][got] += 1
             ok_sev = got == family and within_neighbours(result, params)

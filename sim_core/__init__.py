@@ -8,7 +8,7 @@ import pathlib
 
 VERSION = "0.1.0"
 #: modules that read results but never shape a stored result (the diagnosis library)
-_NOT_IN_RESULTS = frozenset({"diagnosis.py"})
+_NOT_IN_RESULTS = frozenset({"diagnosis.py", "diagnosis_driver.py"})
 
 
 @functools.lru_cache(maxsize=1)

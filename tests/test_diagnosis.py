@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 from sim_core import diagnosis as dg
+from sim_core import diagnosis_driver as driver
 from services import ingest as ms
 from sim_core.scenario import ScenarioError
 from sim_core.signatures import FINGERPRINT_KEYS
@@ -362,7 +363,7 @@ def test_distance_is_normalised_and_uses_shared_features_only():
 
 
 # =============================================================================== hold-out diagnosis
-RUNNER = dg.cached_runner()
+RUNNER = driver.cached_runner()
 GRID = dg.parse_grid(TEST_GRID)
 
 #: family -> (severity, (e_L, e_H), speed drift, initial offset [m], noise seed, speed columns)
@@ -390,7 +391,7 @@ def test_holdout_ranks_the_right_family_first(family):
     measurement = parse_upload(text, columns)
     assert measurement.channel_names == sorted(SENSORS)
     assert measurement.omega_L == pytest.approx(STATED[0], rel=1e-3)
-    result = dg.diagnose(measurement.fingerprint(), GRID, RUNNER)
+    result = driver.diagnose(measurement.fingerprint(), GRID, RUNNER)
     ranked = [(e["label"], round(e["distance"], 3)) for e in result["ranking"][:5]]
     assert result["family"] == family, ranked
     assert result["best"]["effective_family"] == family
@@ -408,6 +409,6 @@ def test_without_the_pedestal_and_casing_looseness_cannot_be_told_apart():
     discs = ms.read_arrays({"t": measurement.t,
                             **{k: v for k, v in measurement.channels.items() if "disc" in k}},
                            omega_L=measurement.omega_L, omega_H=measurement.omega_H)
-    result = dg.diagnose(discs.fingerprint(), GRID, RUNNER)
+    result = driver.diagnose(discs.fingerprint(), GRID, RUNNER)
     assert not result["distinguishable"]
     assert {result["family"], *result["indistinguishable_from"]} >= {"healthy", "loose"}
