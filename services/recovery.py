@@ -1,6 +1,6 @@
-"""Recovery: send again what the broker may have lost, from the store's record of every job.
-
-The API runs :func:`recover` at its start and every ``DUALROTOR_RECOVERY_INTERVAL`` seconds.
+"""Recovery: send again what the broker may have lost, from the store's record of every job
+and diagnosis.  The API runs :func:`recover` at its start and every
+``DUALROTOR_RECOVERY_INTERVAL`` seconds.
 """
 
 from __future__ import annotations

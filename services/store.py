@@ -2,7 +2,7 @@
 
 The store, not the broker, is the record of every job: its scenario, hash, status, progress,
 timings, worker and error.  Result arrays live here (an NPZ file, Blosc-compressed: see
-:class:`CompressedNpz`) and never travel through Celery; tasks pass job ids.  A job is unique
+:class:`~services.tables.CompressedNpz`) and never travel through Celery; tasks pass job ids.  A job is unique
 per scenario hash (canonical scenario JSON plus code version), so the same scenario is
 computed once however often it is asked for.
 
@@ -27,6 +27,7 @@ from sqlalchemy.engine import Engine
 from sqlalchemy.exc import DisconnectionError, IntegrityError, OperationalError, ProgrammingError
 from sqlalchemy.orm import Session, sessionmaker
 
+# the rows and the status names are part of the store's interface: callers import them from here
 from .tables import (FAILED, FINAL, MAX_ATTEMPTS, QUEUED, RUNNING, SCHEMA_VERSION, STATUSES, SUCCEEDED, Base,
                      Diagnosis, Job, Measurement, Meta, Result, Study, StudyJob, Sweep, SweepPoint, new_id, now)
 

@@ -3,8 +3,8 @@ queued tasks, shared by the API and the tasks themselves, and the service limits
 must keep.
 
 Every function here records the job in the store *before* its message is sent, so a lost
-message is recovered from the store (:func:`services.recovery.recover`), and sends a message only for a job
-that is not already computed or being computed (the scenario hash decides).
+message is recovered from the store (:func:`services.recovery.recover`), and sends a message
+only for a job that is not already computed or being computed (the scenario hash decides).
 """
 
 from __future__ import annotations
