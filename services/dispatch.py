@@ -24,16 +24,15 @@ from .settings import Settings, get_settings
 
 INTERACTIVE, BATCH = "interactive", "batch"
 QUEUES = (INTERACTIVE, BATCH)
-#: the modules that register the tasks, imported by a worker (never by the services)
-TASK_MODULES = ["worker.tasks"]
 
 
-def make_app(settings: Settings | None = None) -> Celery:
-    """A Celery app configured for this deployment (the worker's and the sender's)."""
+def make_app(settings: Settings | None = None, include: tuple[str, ...] = ()) -> Celery:
+    """A Celery app configured for this deployment: the worker's (``include`` names its task
+    modules) and the sender's (no tasks: it sends by name)."""
     settings = settings or get_settings()
     if settings.embedded:
         settings.data_dir.mkdir(parents=True, exist_ok=True)
-    app = Celery("dualrotor", broker=settings.broker_url, include=TASK_MODULES)
+    app = Celery("dualrotor", broker=settings.broker_url, include=list(include))
     if settings.embedded:
         app.conf.broker_transport = "services.embedded_broker:Transport"
         transport = {}

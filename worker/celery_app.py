@@ -28,7 +28,7 @@ TRANSIENT = (OperationalError, DBAPIError, BrokerError, RedisConnectionError, Co
 RETRY = {"autoretry_for": TRANSIENT, "retry_backoff": 2, "retry_backoff_max": 120, "retry_jitter": True,
          "max_retries": 10}
 
-app = make_app()
+app = make_app(include=("worker.tasks",))
 
 
 @signals.worker_init.connect
