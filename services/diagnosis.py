@@ -5,7 +5,8 @@ queue and rank its finished runs against the measurement.
 Nothing here blocks a worker: :func:`advance` looks at the state once, submits what the
 finished runs allow and stores the ranking when it changed; the ``dualrotor.diagnose`` task
 calls it and, while a calibration run or the library is still going, sends itself again
-after ``POLL_S`` seconds (storing is the heartbeat).  Reads (:func:`diagnosis_state`) only
+after ``POLL_S`` seconds (storing is the heartbeat); a library job that ends refreshes the
+ranking at once (:func:`refresh_for_job`).  Reads (:func:`diagnosis_state`) only
 read: a lost follow-up message is re-sent by :func:`stale_diagnoses` in the recovery loop
 once the diagnosis has not moved for ``STALE_S``.  Concurrent deliveries are harmless: the
 calibration runs are cached jobs, state changes are compare-and-set on ``version``, and a
@@ -146,6 +147,15 @@ def _library_state(store: Store, d: Diagnosis) -> dict[str, Any]:
     return jsonable({"study_status": sstate["status"], "status": status,
                      "progress": (dg.CALIBRATION_RUNS + sstate["progress"] * n_hyp) / total,
                      "ranking": ranking, "failed_hypotheses": failed})
+
+
+def refresh_for_job(store: Store, job_id: str) -> None:
+    """Store the ranking of every diagnosis in progress whose library holds ``job_id`` (the
+    worker calls it when the job ends), so that the stored ranking follows the finished runs
+    without waiting for the follow-up task behind the library's own simulations."""
+    for d in store.diagnoses_of_job(job_id):
+        if d.state["stage"] == "library" and not d.state.get("settled"):
+            _refresh_library(store, d)
 
 
 def stale_diagnoses(store: Store) -> int:

@@ -459,6 +459,12 @@ class Store:
                             .values(version=version + 1, updated_at=now(), **values))
             return res.rowcount == 1
 
+    def diagnoses_of_job(self, job_id: str) -> list[Diagnosis]:
+        """The diagnoses whose library study holds this job."""
+        with self.session() as s:
+            return list(s.scalars(select(Diagnosis).join(StudyJob, StudyJob.study_id == Diagnosis.study_id)
+                                  .where(StudyJob.job_id == job_id)))
+
     def diagnoses_not_updated_since(self, cutoff: dt.datetime) -> list[Diagnosis]:
         with self.session() as s:
             return list(s.scalars(select(Diagnosis).where(Diagnosis.updated_at < cutoff)))

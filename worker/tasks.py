@@ -16,7 +16,7 @@ import traceback
 
 from celery.exceptions import SoftTimeLimitExceeded
 
-from services.diagnosis import POLL_S, advance
+from services.diagnosis import POLL_S, advance, refresh_for_job
 from services.dispatch import BATCH
 from services.settings import get_settings
 from services.store import Store, Study, Sweep, get_store
@@ -52,11 +52,22 @@ def _not_claimed(store: Store, job_id: str, task_id: str, stale_after: float) ->
 
 @app.task(bind=True, name="dualrotor.simulate", **RETRY)
 def simulate(self, job_id: str) -> str:
-    """Run one job; returns its final status (or why it was skipped)."""
+    """Run one job; returns its final status (or why it was skipped).  A job that ended
+    refreshes the ranking of the diagnoses whose library holds it."""
+    status = _run_job(self, job_id)
+    if status in ("succeeded", "failed"):
+        try:
+            refresh_for_job(get_store(), job_id)
+        except Exception:  # bookkeeping only: the diagnosis' follow-up task refreshes it too
+            log.exception("job %s: refreshing its diagnoses failed", job_id)
+    return status
+
+
+def _run_job(task, job_id: str) -> str:
     settings = get_settings()
     store = get_store()
-    task_id = self.request.id
-    job = store.claim(job_id, task_id, _worker_name(self), settings.stale_after)
+    task_id = task.request.id
+    job = store.claim(job_id, task_id, _worker_name(task), settings.stale_after)
     if job is None:
         return _not_claimed(store, job_id, task_id, settings.stale_after)
     last = [time.monotonic()]
