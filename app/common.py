@@ -17,7 +17,7 @@ from dualrotor.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
 from sim_core.result import SimulationResult
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
-from sim_core.signatures import jsonable
+from sim_core.json_safe import jsonable
 from worker.submit import limit_errors, sweep_scenarios, sweep_size
 
 from .errors import ApiError, Loc, not_found, scenario_error, validation_error

@@ -15,10 +15,14 @@ import sys
 
 import numpy as np
 
-from sim_core.presets import build_scenario
-from sim_core.signatures import envelope_period, rub_indicators
-from sim_core.signatures import line_amplitude_lsq as line
-from sim_core.simulate import simulate
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+
+from signal_helpers import envelope_period  # noqa: E402  (shared with the tests)
+from signal_helpers import line_amplitude_lsq as line  # noqa: E402
+
+from sim_core.presets import build_scenario  # noqa: E402
+from sim_core.signatures import rub_indicators  # noqa: E402
+from sim_core.simulate import simulate  # noqa: E402
 
 STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3}
 

@@ -12,10 +12,10 @@ import functools
 
 import numpy as np
 import pytest
+from signal_helpers import envelope_period
+from signal_helpers import line_amplitude_lsq as line_amplitude
 
 from sim_core.presets import build_scenario
-from sim_core.signatures import envelope_period
-from sim_core.signatures import line_amplitude_lsq as line_amplitude
 from sim_core.simulate import simulate
 
 

@@ -1,0 +1,57 @@
+"""Vibration signatures of a dual-rotor result: spectra, orbits, beats, rub and looseness
+indicators, one flat fingerprint per result and sweep aggregates.
+
+Conventions
+-----------
+* SI units: m, N, s; ``frequency_hz`` in Hz, every ``omega`` in rad/s.
+* Speeds are signed (negative = counter-rotation).  x is vertical, y lateral; positive spin
+  turns x towards y, so *forward* whirl is counter-clockwise in (x, y): the ``e^{+i w t}``
+  component of ``x + i y``.
+* Spectral line names (:func:`line_name`) describe ``|m omega_L + n omega_H|`` with the
+  **signed** speeds; ``(m, n)`` and ``(-m, -n)`` are the same line and the pair is taken with
+  ``n > 0`` (or ``n = 0, m > 0``).  Single terms carry their order (``"1X_L"``, ``"2X_H"``);
+  two-term names drop a coefficient of 1 and list the positive term first (``"X_L+X_H"``,
+  ``"X_H-X_L"``, ``"2X_H-X_L"``, ``"X_L+2X_H"``, ``"X_H-2X_L"``).  In counter-rotation
+  (``omega_H < 0``) ``"X_L+X_H"`` therefore sits at ``||omega_L| - |omega_H||`` and
+  ``"X_H-X_L"`` at ``|omega_L| + |omega_H|``.
+* Amplitudes are peak amplitudes (a sine ``A sin(w t)`` reads ``A``).  Values that are
+  undefined for a result (no beat, zero reference amplitude, a line at zero frequency, a rotor
+  at rest) are ``None`` (JSON null), never NaN.
+
+Modules: :mod:`.spectrum`, :mod:`.peaks`, :mod:`.orbit`, :mod:`.beat`, :mod:`.rub`,
+:mod:`.looseness`, :mod:`.fingerprint`, :mod:`.sweep`; the channels they read are in
+:mod:`.channels`.  Thresholds are module constants; every result object has ``to_dict()``.
+"""
+
+from __future__ import annotations
+
+from ..json_safe import jsonable
+from .channels import (BEAT_CHANNEL, DISPLACEMENT_CHANNELS, FINGERPRINT_LINES, LOOSENESS_CHANNELS, ORBIT_DISCS,
+                       RATIO_CHANNELS, ROTORS, SPECTRAL_CHANNELS, STATIONS)
+from .spectrum import (FullSpectrum, Spectrum, TOLERANCE_BINS, TOLERANCE_RELATIVE, WINDOWS, amplitude_spectrum,
+                       full_spectrum, label_tolerance)
+from .peaks import (MAX_PEAKS, NAMED_LINE_ORDER, PEAK_MIN_PROMINENCE, PEAK_NOISE_FACTOR, PEAK_RELATIVE_THRESHOLD,
+                    Peak, PeakTable, bearing_lines, find_peaks_labelled, line_name)
+from .orbit import ORBIT_LINE_RATIO, OrbitShape, orbit
+from .beat import (BEAT_CUTOFF_RATIO, BEAT_FILTER_ORDER, BEAT_MIN_CORRELATION, BEAT_TRIM_FRACTION, BeatAnalysis,
+                   beat, butter_lowpass_sos)
+from .rub import (RUB_FULL_ANNULAR_CONTACT_FRACTION, RUB_NONE_CONTACT_FRACTION, RUB_NONE_PEAK_FORCE, RubIndicators,
+                  rub_class, rub_indicators)
+from .looseness import (HP_SIDE_STATIONS, LOOSENESS_ORDERS, LoosenessIndicators, channel_looseness,
+                        looseness_indicators, order_name, reference_omega)
+from .fingerprint import FINGERPRINT_KEYS, fingerprint
+from .sweep import (ImpactCurve, ImpactMap, MaxDisplacement, Waterfall, impact_map, impact_vs_axis,
+                    max_displacement, waterfall)
+
+__all__ = ["BEAT_CHANNEL", "BEAT_CUTOFF_RATIO", "BEAT_FILTER_ORDER", "BEAT_MIN_CORRELATION", "BEAT_TRIM_FRACTION",
+           "BeatAnalysis", "DISPLACEMENT_CHANNELS", "FINGERPRINT_KEYS", "FINGERPRINT_LINES", "FullSpectrum",
+           "HP_SIDE_STATIONS", "ImpactCurve", "ImpactMap", "LOOSENESS_CHANNELS", "LOOSENESS_ORDERS",
+           "LoosenessIndicators", "MAX_PEAKS", "MaxDisplacement", "NAMED_LINE_ORDER", "ORBIT_DISCS",
+           "ORBIT_LINE_RATIO", "OrbitShape", "PEAK_MIN_PROMINENCE", "PEAK_NOISE_FACTOR", "PEAK_RELATIVE_THRESHOLD",
+           "Peak", "PeakTable", "RATIO_CHANNELS", "ROTORS", "RUB_FULL_ANNULAR_CONTACT_FRACTION",
+           "RUB_NONE_CONTACT_FRACTION", "RUB_NONE_PEAK_FORCE", "RubIndicators", "SPECTRAL_CHANNELS", "STATIONS",
+           "Spectrum", "TOLERANCE_BINS", "TOLERANCE_RELATIVE", "WINDOWS", "Waterfall", "amplitude_spectrum",
+           "bearing_lines", "beat", "butter_lowpass_sos", "channel_looseness", "find_peaks_labelled",
+           "fingerprint", "full_spectrum", "impact_map", "impact_vs_axis", "jsonable", "label_tolerance",
+           "line_name", "looseness_indicators", "max_displacement", "orbit", "order_name", "reference_omega",
+           "rub_class", "rub_indicators", "waterfall"]

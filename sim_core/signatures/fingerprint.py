@@ -1,0 +1,161 @@
+"""One flat, JSON-safe dict of signatures per result, with a unit and description per key."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..json_safe import finite_or_none
+from ..result import SimulationResult
+from .beat import BEAT_CUTOFF_RATIO, beat
+from .channels import (BEAT_CHANNEL, DISPLACEMENT_CHANNELS, FINGERPRINT_LINES, LOOSENESS_CHANNELS, ORBIT_DISCS,
+                       RATIO_CHANNELS, ROTORS, SPECTRAL_CHANNELS)
+from .looseness import LOOSENESS_ORDERS, _crest_and_kurtosis, _harmonic_ratios, _steady_slice, order_name, reference_omega
+from .orbit import orbit
+from .peaks import _combinations, _label, bearing_lines, line_name
+from .rub import blade_count, rotor_speed, rub_indicators
+from .spectrum import amplitude_spectrum, full_spectrum, label_tolerance
+
+
+def _fingerprint_keys() -> dict[str, tuple[str, str]]:
+    keys: dict[str, tuple[str, str]] = {
+        "omega_L": ("rad/s", "LP speed (signed)"),
+        "omega_H": ("rad/s", "HP speed (signed)"),
+        "window_duration": ("s", "length of the analysed (steady) window"),
+    }
+    for ch in DISPLACEMENT_CHANNELS:
+        keys[f"{ch}.mean"] = ("m", f"mean (static offset) of {ch}")
+        keys[f"{ch}.max_abs"] = ("m", f"max |{ch}| including the offset")
+        keys[f"{ch}.rms"] = ("m", f"RMS of the mean-removed {ch}")
+    for ch in SPECTRAL_CHANNELS:
+        for m, n in FINGERPRINT_LINES:
+            keys[f"{ch}.{line_name(m, n)}_amp"] = (
+                "m", f"amplitude of {ch} at |{m} omega_L + {n} omega_H| (Hann, interpolated); None at 0 Hz")
+        keys[f"{ch}.dominant_omega"] = ("rad/s", f"frequency of the largest line of {ch}")
+        keys[f"{ch}.dominant_amp"] = ("m", f"amplitude of the largest line of {ch}")
+        keys[f"{ch}.dominant_label"] = (
+            "-", f"label of the largest line of {ch} (find_peaks_labelled rules); 'none' if zero")
+    for ch in LOOSENESS_CHANNELS:
+        keys[f"{ch}.crest_factor"] = ("-", f"max |s - mean| / RMS of {ch}; None if constant")
+        keys[f"{ch}.kurtosis"] = ("-", f"Pearson kurtosis (normal = 3) of {ch}; None if constant")
+    for ch in RATIO_CHANNELS:
+        keys[f"{ch}.ref_omega"] = ("rad/s", f"|speed| the harmonics of {ch} refer to (reference_omega)")
+        for order in LOOSENESS_ORDERS:
+            keys[f"{ch}.ratio_{order_name(order)}"] = (
+                "-", f"amplitude at {order:g} x ref_omega over 1X of {ch}; None if 1X is 0 or undefined")
+    for rotor in ROTORS:
+        r = f"rub_{rotor}"
+        keys[f"{r}.peak_force"] = ("N", f"peak resultant blade-casing normal force, {rotor} turbine disc")
+        keys[f"{r}.rms_force"] = ("N", "RMS of that force over the window")
+        keys[f"{r}.contact_fraction"] = ("-", "share of samples with >= 1 blade in contact")
+        keys[f"{r}.contacts_per_rev"] = ("1/rev", "contact onsets per revolution; None at rest")
+        keys[f"{r}.blade_impacts_per_rev"] = ("1/rev", "blade contact onsets per revolution; None at rest")
+        keys[f"{r}.class"] = ("-", "rub class: none / partial / full_annular (rub_class)")
+    keys[f"{BEAT_CHANNEL}.beat_period"] = ("s", f"beat period of {BEAT_CHANNEL}; None if no beat")
+    keys[f"{BEAT_CHANNEL}.beat_depth"] = ("-", f"envelope modulation depth of {BEAT_CHANNEL}; None if zero")
+    for disc, filt in ORBIT_DISCS:
+        keys[f"{disc}.orbit.major"] = ("m", f"major semi-axis of the raw {disc} orbit (covariance ellipse)")
+        keys[f"{disc}.orbit.minor"] = ("m", f"minor semi-axis of the raw {disc} orbit")
+        keys[f"{disc}.orbit.whirl"] = ("-", "forward / backward / none (counter-clockwise = forward)")
+        keys[f"{disc}.orbit_{filt}.major"] = ("m", f"major semi-axis of the {filt} {disc} orbit; None at rest")
+        keys[f"{disc}.orbit_{filt}.minor"] = ("m", f"minor semi-axis of the {filt} {disc} orbit; None at rest")
+        keys[f"{disc}.orbit_{filt}.inclination"] = ("rad", "major axis angle from x towards y; None at rest")
+        keys[f"{disc}.orbit_{filt}.whirl"] = ("-", "forward / backward / none of the 1X orbit; None at rest")
+        keys[f"{disc}.full.backward_share"] = ("-", f"backward share of the full-spectrum energy of {disc}")
+    return keys
+
+
+#: every fingerprint key -> (unit, description); :func:`fingerprint` returns exactly these keys
+FINGERPRINT_KEYS: dict[str, tuple[str, str]] = _fingerprint_keys()
+
+
+def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | None = None) -> dict[str, Any]:
+    """One flat, JSON-safe dict of signatures with exactly the keys of FINGERPRINT_KEYS.
+
+    ``steady_window = (t_start, t_end)`` [s] restricts the analysis to that part of ``result.t``.
+    Values are floats, strings or None (undefined, see the module conventions).
+
+    A result may hold only some channels (a measurement: a few probes, no rub force): every
+    key that needs a missing channel is None - the station keys of an absent channel, the
+    orbit and full-spectrum keys of a disc without both x and y, the rub keys of a rotor
+    without ``rub_{rotor}.force`` and ``.contacts``.  The key set never changes.
+    """
+    window = _steady_slice(result.t, steady_window)
+    fs, omega_L, omega_H = result.sample_rate, result.omega_L, result.omega_H
+    signals = {name: np.asarray(result.channels[name][window], dtype=float) for name in DISPLACEMENT_CHANNELS
+               if name in result.channels}
+    n = np.asarray(result.t[window]).size
+    out: dict[str, Any] = dict.fromkeys(FINGERPRINT_KEYS)
+    out.update(omega_L=omega_L, omega_H=omega_H, window_duration=n / fs)
+    means = {}
+    for name, s in signals.items():
+        means[name] = float(s.mean())
+        out[f"{name}.mean"] = means[name]
+        out[f"{name}.max_abs"] = float(np.abs(s).max())
+        out[f"{name}.rms"] = float(np.sqrt(np.mean((s - means[name]) ** 2)))
+
+    spectra = {name: amplitude_spectrum(signals[name], fs) for name in SPECTRAL_CHANNELS if name in signals}
+    combinations = _combinations(omega_L, omega_H, 8)
+    extra = bearing_lines(result.info)
+    dominant_omega = {}
+    for name, spectrum in spectra.items():
+        for m, n_H in FINGERPRINT_LINES:
+            line = spectrum.line(m * omega_L + n_H * omega_H)
+            out[f"{name}.{line_name(m, n_H)}_amp"] = line[1] if line else None
+        omega, amplitude = spectrum.dominant()
+        dominant_omega[name] = omega
+        tolerance = label_tolerance(omega, spectrum.bin_width_omega)
+        out[f"{name}.dominant_omega"] = omega
+        out[f"{name}.dominant_amp"] = amplitude
+        out[f"{name}.dominant_label"] = _label(omega, tolerance, combinations, extra)[0] if amplitude > 0 else "none"
+
+    present = [name for name in LOOSENESS_CHANNELS if name in signals]
+    if present:
+        statistics = _crest_and_kurtosis(np.vstack([signals[name] - means[name] for name in present]))
+        for name, (_, crest, kurt) in zip(present, statistics):
+            out[f"{name}.crest_factor"] = crest
+            out[f"{name}.kurtosis"] = kurt
+    for name in RATIO_CHANNELS:
+        if name not in spectra:
+            continue
+        omega_ref = reference_omega(name.rsplit(".", 1)[0], omega_L, omega_H)
+        out[f"{name}.ref_omega"] = omega_ref
+        for order, ratio in _harmonic_ratios(spectra[name], omega_ref)[1].items():
+            out[f"{name}.ratio_{order}"] = ratio
+
+    for rotor in ROTORS:
+        r = f"rub_{rotor}"
+        if f"{r}.force" not in result.channels or f"{r}.contacts" not in result.channels:
+            continue
+        rub = rub_indicators(result.channels[f"{r}.force"][window], result.channels[f"{r}.contacts"][window], fs,
+                             rotor_speed(result, rotor), blade_count(result.scenario, rotor))
+        out[f"{r}.peak_force"] = rub.peak_force
+        out[f"{r}.rms_force"] = rub.rms_force
+        out[f"{r}.contact_fraction"] = rub.contact_fraction
+        out[f"{r}.contacts_per_rev"] = rub.contacts_per_rev
+        out[f"{r}.blade_impacts_per_rev"] = rub.blade_impacts_per_rev
+        out[f"{r}.class"] = rub.rub_class
+
+    if BEAT_CHANNEL in spectra:
+        beat_cutoff = BEAT_CUTOFF_RATIO * dominant_omega[BEAT_CHANNEL] / (2.0 * math.pi)
+        beat_result = beat(signals[BEAT_CHANNEL], fs, cutoff_hz=beat_cutoff)
+        out[f"{BEAT_CHANNEL}.beat_period"] = beat_result.period
+        out[f"{BEAT_CHANNEL}.beat_depth"] = beat_result.depth
+
+    for disc, filt in ORBIT_DISCS:
+        if f"{disc}.x" not in signals or f"{disc}.y" not in signals:
+            continue
+        x, y = signals[f"{disc}.x"], signals[f"{disc}.y"]
+        raw = orbit(x, y, fs)
+        out[f"{disc}.orbit.major"] = raw.major
+        out[f"{disc}.orbit.minor"] = raw.minor
+        out[f"{disc}.orbit.whirl"] = raw.whirl
+        speed = omega_L if filt == "1X_L" else omega_H
+        filtered = orbit(x, y, fs, filter=filt, omega_L=omega_L, omega_H=omega_H) if speed else None
+        for key in ("major", "minor", "inclination", "whirl"):
+            out[f"{disc}.orbit_{filt}.{key}"] = getattr(filtered, key) if filtered else None
+        out[f"{disc}.full.backward_share"] = full_spectrum(x, y, fs).backward_share
+
+    return {key: out[key] if isinstance(out[key], str) else finite_or_none(out[key]) for key in FINGERPRINT_KEYS}
