@@ -100,6 +100,8 @@ PRESET_LIST = {"items": [{"name": "rub", "description": "blade-casing rub enable
                           "overrides": {"faults.rub.enabled": True, "faults.rub.gap_L": 2e-5,
                                         "faults.rub.gap_H": 2e-5}}]}
 PRESET = {**PRESET_LIST["items"][0], "scenario": preset_dict("rub")}
+STATION_LIST = {"items": [{"name": "LP_turbine_disc", "kind": "disc",
+                           "channels": ["LP_turbine_disc.x", "LP_turbine_disc.y"]}]}
 
 RESULT = {"id": JOB_ID, "status": "succeeded", "size_bytes": 197423,
           "summary": {"scenario": "rub",

@@ -172,6 +172,16 @@ class PresetOut(PresetSummary):
     scenario: Scenario
 
 
+class StationOut(BaseModel):
+    name: Station
+    kind: Literal["disc", "bearing_ring", "pedestal", "casing"]
+    channels: list[str] = Field(..., description="its displacement channels [m]: x (vertical), y (lateral)")
+
+
+class StationList(BaseModel):
+    items: list[StationOut]
+
+
 class JobOut(BaseModel):
     id: str
     name: str

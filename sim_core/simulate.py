@@ -21,18 +21,16 @@ import scipy.linalg as sla
 from .blas import single_threaded
 from .integrator import STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, RUB_N, advance
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
-from .model import DISC_STATIONS, SUPPORT_BEARINGS, RotorModel, build_model
+from .model import RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
 from .result import SimulationResult
 from .scenario import Scenario
+from .stations import OUTPUT_STATIONS
 
 #: a coordinate beyond this displacement [m] ends the run as diverged (250x the default gaps)
 DIVERGENCE_BOUND = 5e-3
 #: RK4's stability limit on the imaginary axis, |h lambda| <= 2 sqrt(2)
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
-#: output stations, in channel order
-OUTPUT_STATIONS = DISC_STATIONS + tuple(f"{b}_{part}" for part in ("ring", "pedestal")
-                                        for b in SUPPORT_BEARINGS) + ("inner_casing", "outer_casing")
 RUB_CHANNELS = ("rub_L", "rub_H")
 #: progress is reported (and divergence checked) after chunks of this much simulated time [s]
 CHUNK_SECONDS = 0.02

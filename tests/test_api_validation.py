@@ -12,6 +12,8 @@ import httpx
 import pytest
 from services import ApiServer, embedded_env
 
+from sim_core.stations import OUTPUT_STATIONS
+
 LIMITS = {"DUALROTOR_MAX_DURATION": "2", "DUALROTOR_MAX_SAMPLES": "20000", "DUALROTOR_MAX_SWEEP_POINTS": "4",
           "DUALROTOR_MAX_STUDY_ITEMS": "5", "DUALROTOR_MAX_BODY_BYTES": "50000",
           "DUALROTOR_MAX_CHANNEL_POINTS": "1000", "DUALROTOR_MAX_COMPARE_IDS": "3",
@@ -381,3 +383,11 @@ def test_health_answers_in_time_when_the_broker_does_not(tmp_path):
     finally:
         api.stop()
         silent.close()
+
+
+def test_stations_listed_in_channel_order(client):
+    """The station list is the model's (sim_core.stations), so a result's channels follow it."""
+    items = client.get("/stations").json()["items"]
+    assert [s["name"] for s in items] == list(OUTPUT_STATIONS)
+    assert {s["kind"] for s in items} == {"disc", "bearing_ring", "pedestal", "casing"}
+    assert all(s["channels"] == [f"{s['name']}.x", f"{s['name']}.y"] for s in items)

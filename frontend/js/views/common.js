@@ -1,10 +1,12 @@
 // Pieces shared by the result, compare and sweep views.
 
-import {download, token} from '../api.js';
+import {api, download, token} from '../api.js';
 import {h} from '../dom.js';
 
-export const ORBIT_STATIONS = ['LP_compressor_disc', 'LP_turbine_disc', 'HP_compressor_disc', 'HP_turbine_disc',
-  'inner_casing', 'outer_casing'];
+/** Stations whose orbits are drawn: the discs and casings of the server's station list. */
+export const ORBIT_STATIONS = await api('/stations')
+  .then(({items}) => items.filter((s) => s.kind === 'disc' || s.kind === 'casing').map((s) => s.name))
+  .catch((e) => { console.error('station list unavailable:', e); return []; });
 
 export const pretty = (station) => station.replace(/_/g, ' ');
 
