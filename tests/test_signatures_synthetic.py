@@ -472,6 +472,15 @@ def test_impact_and_displacement_from_results_and_fingerprints():
     assert grid.rub_class["L"][1] == ("full_annular", "none", "partial") == flat.rub_class["L"][1]
     json.dumps(grid.to_dict(), allow_nan=False)
 
+    # a running sweep: points 1 and 5 of the 2 x 3 grid done, the rest NaN / None
+    partial = sg.impact_map([prints[1], prints[1]], [1.0, 2.0], SWEEP_SPEEDS, indices=[1, 5])
+    assert np.array_equal(partial.peak_force["L"][[0, 1], [1, 2]], flat.peak_force["L"][[0, 1], [1, 2]])
+    assert np.isnan(partial.peak_force["L"]).sum() == 4
+    assert partial.rub_class["L"] == ((None, "partial", None), (None, None, "partial"))
+    assert partial.to_dict()["peak_force"]["L"][0] == [None, flat.peak_force["L"][0, 1], None]
+    with pytest.raises(ValueError, match="indices"):
+        sg.impact_map([prints[1]], [1.0, 2.0], SWEEP_SPEEDS, indices=[6])
+
     stations = ("LP_turbine_disc", "bearing3_pedestal")
     displacement = sg.max_displacement(results, SWEEP_SPEEDS, stations)
     assert np.allclose(displacement.values["LP_turbine_disc"],

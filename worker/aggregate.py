@@ -9,14 +9,14 @@ from __future__ import annotations
 
 import io
 import json
-import math
 from typing import Any
 
 import numpy as np
 
 from dualrotor.store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 from sim_core.result import SimulationResult
-from sim_core.signatures import ROTORS, STATIONS, impact_vs_axis, max_displacement, waterfall
+from sim_core.json_safe import jsonable
+from sim_core.signatures import ROTORS, STATIONS, impact_map, impact_vs_axis, max_displacement, waterfall
 
 
 def _progress(jobs: list[Job], n_expected: int) -> float:
@@ -66,10 +66,6 @@ def _finished(store: Store, sweep: Sweep) -> tuple[list[Any], list[str]]:
     return [p for p, _ in points], [j.id for _, j in points]
 
 
-def _jsonable(array: np.ndarray) -> list[Any]:
-    return [None if isinstance(v, float) and not math.isfinite(v) else v for v in array.tolist()]
-
-
 def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     """Peak rub force, contact fraction and rub class per rotor at every finished point;
     on a 2-axis sweep also as (axis1 x axis2) grids with ``None`` where a point is not done."""
@@ -80,24 +76,16 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     out: dict[str, Any] = {
         "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(items),
         "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],
-        "peak_force_N": {r: _jsonable(curve.peak_force[r]) for r in ROTORS},
-        "contact_fraction": {r: _jsonable(curve.contact_fraction[r]) for r in ROTORS},
+        "peak_force_N": {r: jsonable(curve.peak_force[r]) for r in ROTORS},
+        "contact_fraction": {r: jsonable(curve.contact_fraction[r]) for r in ROTORS},
         "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
     }
     if len(sweep.axes) == 2:
-        n2 = len(sweep.axes[1]["values"])
-        shape = (len(sweep.axes[0]["values"]), n2)
-        grids: dict[str, Any] = {}
-        for key, source in (("peak_force_N", curve.peak_force), ("contact_fraction", curve.contact_fraction),
-                            ("rub_class", curve.rub_class)):
-            grids[key] = {}
-            for r in ROTORS:
-                grid: list[list[Any]] = [[None] * shape[1] for _ in range(shape[0])]
-                for k, p in enumerate(points):
-                    v = source[r][k]
-                    grid[p.index // n2][p.index % n2] = v if isinstance(v, str) else float(v)
-                grids[key][r] = grid
-        out["grid"] = grids
+        n1, n2 = len(sweep.axes[0]["values"]), len(sweep.axes[1]["values"])
+        grid = impact_map(items, np.arange(n1, dtype=float), np.arange(n2, dtype=float), [p.index for p in points])
+        out["grid"] = {"peak_force_N": {r: jsonable(grid.peak_force[r]) for r in ROTORS},
+                       "contact_fraction": {r: jsonable(grid.contact_fraction[r]) for r in ROTORS},
+                       "rub_class": {r: jsonable(grid.rub_class[r]) for r in ROTORS}}
     return out
 
 
@@ -109,7 +97,7 @@ def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[
     return {"axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids), "direction": direction,
             "unit": "m", "points": [{"index": p.index, "values": p.values, "job_id": j}
                                     for p, j in zip(points, job_ids)],
-            "values": {s: _jsonable(v) for s, v in md.values.items()}}
+            "values": {s: jsonable(v) for s, v in md.values.items()}}
 
 
 def load_channel(store: Store, job_id: str, channel: str) -> SimulationResult:

@@ -89,30 +89,38 @@ def impact_vs_axis(results: Sequence[SimulationResult | Mapping[str, Any]], axis
 class ImpactMap(JsonRecord):
     axis1_values: np.ndarray
     axis2_values: np.ndarray
-    peak_force: dict[str, np.ndarray]        # rotor -> [N], shape (len(axis1), len(axis2))
+    peak_force: dict[str, np.ndarray]        # rotor -> [N], shape (len(axis1), len(axis2)); NaN if not given
     contact_fraction: dict[str, np.ndarray]  # rotor -> [-], same shape
-    rub_class: dict[str, tuple[tuple[str, ...], ...]]  # rotor -> classes, same shape
+    rub_class: dict[str, tuple[tuple[str | None, ...], ...]]  # rotor -> classes, same shape; None if not given
 
 
-def impact_map(results: Sequence[Any], axis1_values: Any, axis2_values: Any) -> ImpactMap:
-    """:func:`impact_vs_axis` over a 2-D sweep.
+def impact_map(results: Sequence[Any], axis1_values: Any, axis2_values: Any,
+               indices: Sequence[int] | None = None) -> ImpactMap:
+    """:func:`impact_vs_axis` over a 2-D sweep, as (len(axis1), len(axis2)) grids.
 
     ``results`` is nested (``results[i][j]`` at ``axis1[i], axis2[j]``) or flat in that
-    row-major order; items are results or fingerprints.
+    row-major order; items are results or fingerprints.  For a sweep still running, ``indices``
+    gives the row-major point index of each flat item: cells without an item are NaN (force,
+    fraction) and None (class).
     """
     axis1, axis2 = np.asarray(axis1_values, dtype=float), np.asarray(axis2_values, dtype=float)
     flat = [item for row in results for item in row] if results and isinstance(results[0], (list, tuple)) \
         else list(results)
-    if len(flat) != axis1.size * axis2.size:
-        raise ValueError(f"{len(flat)} results for a {axis1.size} x {axis2.size} sweep")
     shape = (axis1.size, axis2.size)
+    size = shape[0] * shape[1]
+    if indices is None:
+        if len(flat) != size:
+            raise ValueError(f"{len(flat)} results for a {shape[0]} x {shape[1]} sweep")
+        indices = range(size)
+    elif len(indices) != len(flat) or not all(0 <= i < size for i in indices):
+        raise ValueError(f"indices must give one point of the {shape[0]} x {shape[1]} sweep per result")
     peak, fraction, classes = {}, {}, {}
     for rotor in ROTORS:
-        summaries = [_rub_summary(item, rotor) for item in flat]
-        peak[rotor] = np.array([s[0] for s in summaries]).reshape(shape)
-        fraction[rotor] = np.array([s[1] for s in summaries]).reshape(shape)
-        classes[rotor] = tuple(tuple(s[2] for s in summaries[i * shape[1]:(i + 1) * shape[1]])
-                               for i in range(shape[0]))
+        forces, fractions, names = np.full(size, np.nan), np.full(size, np.nan), [None] * size
+        for index, item in zip(indices, flat):
+            forces[index], fractions[index], names[index] = _rub_summary(item, rotor)
+        peak[rotor], fraction[rotor] = forces.reshape(shape), fractions.reshape(shape)
+        classes[rotor] = tuple(tuple(names[i * shape[1]:(i + 1) * shape[1]]) for i in range(shape[0]))
     return ImpactMap(axis1_values=axis1, axis2_values=axis2, peak_force=peak, contact_fraction=fraction,
                      rub_class=classes)
 
