@@ -1,10 +1,10 @@
-"""Run each claim of the paper (MODEL_NOTES list) on the presets; write docs/validation.md tables.
+"""Run each claim of the paper (docs/model.md section 16.7) on the presets; write docs/validation.md tables.
 
     python bench/paper_claims.py            # all claims, ~3 minutes on one core
     python bench/paper_claims.py --quick    # coarser speed sweeps
 
 Every number in docs/validation.md's generated section comes from this script.  Single runs
-are chaotic (MODEL_NOTES): the tables report steady-window statistics.
+are chaotic (docs/model.md section 16.5): the tables report steady-window statistics.
 """
 
 from __future__ import annotations

@@ -29,7 +29,7 @@ Printed, in one run:
 4. steady-window line amplitudes at omega_L and omega_H of LP_turbine_disc.x for the
    reduced model vs the full mesh (``simulation.reduction.enabled=false``), ensemble means
    over runs whose initial LP disc position differs by 0..1e-11 m (the response is chaotic:
-   MODEL_NOTES "Chaos"); target within 2 %.  The paper preset, which is regular, is
+   docs/model.md section 16.5); target within 2 %.  The paper preset, which is regular, is
    shown as well for a single-run comparison free of chaos scatter.
 5. peak memory (``ru_maxrss`` of a fresh subprocess) of a 2 s loose_rub run; target < 300 MB.
 

@@ -74,7 +74,7 @@ class DiscInertia:
 
 
 def rigid_disc(outer_radius: float, inner_radius: float, thickness: float, density: float) -> DiscInertia:
-    """Rigid disc (eqs. 11-12) from its annulus geometry (MODEL_NOTES formulas)."""
+    """Rigid disc (eqs. 11-12) from its annulus geometry (docs/model.md section 3.2)."""
     mass = density * np.pi * (outer_radius**2 - inner_radius**2) * thickness
     diametral = mass * (3.0 * (outer_radius**2 + inner_radius**2) + thickness**2) / 12.0
     polar = mass * (outer_radius**2 + inner_radius**2) / 2.0

@@ -1,7 +1,7 @@
 """Nonlinear force laws as small numba kernels: ``(relative state, parameters) -> force``.
 
 Each kernel has a plain-numpy twin in :mod:`sim_core.forces_numpy` that the tests compare
-against.  Angles are measured from x towards y, the spin sense of eq. 13 (MODEL_NOTES):
+against.  Angles are measured from x towards y, the spin sense of eq. 13 (docs/model.md section 10):
 a ball or blade at angle ``a`` has the outward unit vector ``(cos a, sin a)`` and, for a
 positive speed, moves along ``(-sin a, cos a)``.  Equal spacing is handled by rotating
 ``(cos, sin)`` by the pitch, so each kernel evaluates two trigonometric functions.
@@ -42,7 +42,7 @@ def looseness_force(d: float, d_rate: float, k_p1: float, c_p1: float, k_p2: flo
                     delta_1: float) -> float:
     """Tri-linear restoring plus switched damping force of the loose pedestal link.
 
-    ``d = x_pedestal - x_casing``; continuous form of eq. 21 (ref. [39], MODEL_NOTES):
+    ``d = x_pedestal - x_casing``; continuous form of eq. 21 (ref. [39], docs/model.md section 5):
     ``k_p2 d`` below 0, ``k_p1 d`` in ``[0, delta_1]``, ``k_p1 delta_1 + k_p2 (d - delta_1)``
     above; damping ``c_p1`` inside the gap, ``c_p2`` outside (eq. 22 on x, not y).
     The pedestal gets ``-F``, the casing ``+F``.

@@ -72,7 +72,7 @@ class BallBearing:
 
 @dataclass(frozen=True)
 class LoosePedestal:
-    """Tri-linear vertical pedestal-casing link (eqs. 21-22 as MODEL_NOTES corrects them)."""
+    """Tri-linear vertical pedestal-casing link (eqs. 21-22 read as docs/model.md section 5 says)."""
 
     pedestal: Station
     casing: Station

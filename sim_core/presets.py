@@ -1,4 +1,4 @@
-"""Named scenarios: Table 1 of the paper with the MODEL_NOTES defaults, and its faults.
+"""Named scenarios: Table 1 of the paper with the assumed defaults (docs/model.md 16.4), and its faults.
 
 Layout (the paper prints no axial positions; this one is assumed, every value is a
 parameter).  z is measured from the LP front end:
@@ -10,7 +10,7 @@ parameter).  z is measured from the LP front end:
   HP shaft   99.6 .. 600.6 mm, 14 elements of 35.8 mm, around the LP shaft
     bearing 3 (node 0, z = 99.6 mm)  HP compressor disc (node 3, z = 207.0 mm)
     HP turbine disc and inter-shaft bearing 2 (node 13, z = 564.8 mm: the LP node 16's
-    axial position, as MODEL_NOTES asks)
+    axial position, docs/model.md section 16.2)
 
 Pedestals of bearings 1 and 4 stand on the outer casing, that of bearing 3 on the inner
 casing (eq. 23).  The HP spool thus sits between the LP compressor and LP turbine.
@@ -43,7 +43,7 @@ _PAPER: dict[str, Any] = {
 }
 
 PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
-    "paper": ("Table 1 with the MODEL_NOTES defaults, healthy: no looseness, rub disabled", {}),
+    "paper": ("Table 1 with the assumed defaults, healthy: no looseness, rub disabled", {}),
     "loose": ("pedestal looseness k_p1 = 0 on the bearing-3 (HP support) pedestal",
               {"faults.looseness.enabled": True, "faults.looseness.k_p1": 0.0}),
     "rub": ("blade-casing rub enabled on both turbine discs, gaps 0.02 mm",

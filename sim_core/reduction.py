@@ -5,7 +5,7 @@ translations at bearings and turbine discs, rings, pedestals, casings).  The rem
 shaft DOFs are represented by static constraint modes plus the fixed-interface modes
 below a cutoff frequency.  Boundary coordinates stay physical, so force kernels see the
 same displacements as in the full model; the stable explicit step is no longer set by the
-highest finite-element mode (MODEL_NOTES, "Speed").
+highest finite-element mode (docs/model.md sections 11 and 16.6).
 """
 
 from __future__ import annotations

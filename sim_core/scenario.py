@@ -3,7 +3,7 @@
 Every parameter of the model is named, documented (with its unit) and bounded here once.
 The API, the CLI, the worker and the presets all speak this format.  Values the paper
 (Yang, Ouyang et al., Table 1) does not give are marked ``assumed`` in their description,
-following ``shared/MODEL_NOTES.md``.
+following ``docs/model.md`` section 16.4.
 
 Overrides use dotted paths (``operating.omega_H=240``) on the JSON form; see
 :func:`apply_overrides`.

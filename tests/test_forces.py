@@ -1,7 +1,7 @@
 """Force kernels: numba vs plain-numpy twins, analytic sanity of each law, the compiled
 right-hand side vs :mod:`sim_core.reference`, and action-reaction of the internal forces.
 
-Angles run from x towards y (MODEL_NOTES "Conventions"); relative displacements are
+Angles run from x towards y (docs/model.md section 10); relative displacements are
 inner-minus-outer (bearings), pedestal-minus-casing (looseness), disc-minus-casing (rub).
 """
 

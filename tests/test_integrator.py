@@ -1,7 +1,7 @@
 """Time integration: convergence, statistics under step halving, an analytic linear case,
 divergence, progress, result channels, the CLI and the reduction.
 
-The response is chaotic without preload (MODEL_NOTES "Chaos"): pointwise comparisons use
+The response is chaotic without preload (docs/model.md section 16.5): pointwise comparisons use
 short windows, statistics use ensembles or a regular preset.  Measured facts quoted in the
 comments are from this code at its default step h = 3.33e-5 s (loose_rub, 200/240 rad/s).
 """
@@ -126,7 +126,7 @@ def test_pointwise_agreement_with_blade_rub():
 
 @pytest.mark.parametrize("grazing_velocity", [1e-3, 1e-2])
 def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
-    """MODEL_NOTES "Integration": halving the step must leave the statistics unchanged.
+    """docs/model.md section 16.6: halving the step must leave the statistics unchanged.
 
     From the default grazing floor (1e-3 m/s) up.  Below it the statistics are not
     step-converged: at 1e-4 m/s the mean HP rub force was 8.3 N at h and 12.4 N at h/2 (the
@@ -163,7 +163,7 @@ def test_steady_line_amplitudes_under_step_halving():
     assert np.all(amps[0] > 1e-6)                 # both lines present (5 um and 55 um measured)
     # regular response: a 1e-11 m offset moves the lines by < 1e-4 (measured 1e-9), so no ensemble
     np.testing.assert_allclose(amps[1], amps[0], rtol=1e-4)
-    # MODEL_NOTES asks 0.5 % on peaks; 1 % on lines leaves room for the window (measured 0.1 %)
+    # docs/model.md 16.6 asks 0.5 % on peaks; 1 % on lines leaves room for the window (measured 0.1 %)
     np.testing.assert_allclose(amps[2], amps[0], rtol=1e-2)
 
 

@@ -1,6 +1,6 @@
 """The paper's phenomena that the physics makes robust, checked on the presets.
 
-The response without preload is chaotic (MODEL_NOTES, "Chaos"), so every check here is a
+The response without preload is chaotic (docs/model.md section 16.5), so every check here is a
 statistic of a steady window (line amplitudes by least squares at an exact frequency,
 envelope periods, contact fractions, mean forces), never a point-by-point comparison.
 Thresholds are stated with their reasons; docs/validation.md reports the values.
@@ -72,7 +72,7 @@ def test_smaller_gap_harder_rub_smaller_orbit():
     and a smaller gap gives a larger mean (and RMS) impact force and a smaller LP orbit.
 
     The peak force is not asserted: in full annular rub it is set by the beat maxima and
-    scatters by ~20 % between runs (MODEL_NOTES), more than its change with the gap.
+    scatters by ~20 % between runs (docs/model.md section 16.5), more than its change with the gap.
     """
     forces, orbits = [], []
     for gap in (2e-5, 1.2e-5, 8e-6):

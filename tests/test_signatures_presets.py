@@ -1,4 +1,4 @@
-"""Fingerprints of simulated presets: each fault moves the indicators MODEL_NOTES expects."""
+"""Fingerprints of simulated presets: each fault moves the indicators docs/model.md section 16.7 expects."""
 
 from __future__ import annotations
 
@@ -45,7 +45,7 @@ def test_lp_rubs_where_its_orbit_exceeds_the_gap(preset):
 
 
 def test_looseness_indicators_move():
-    """MODEL_NOTES: the loose pedestal shows an offset and a strong 2X; rub does not."""
+    """docs/model.md 16.7: the loose pedestal shows an offset and a strong 2X; rub does not."""
     healthy, loose, rub = fp("paper"), fp("loose"), fp("rub")
     assert loose["bearing3_pedestal.x.mean"] > 1e-5 > abs(healthy["bearing3_pedestal.x.mean"]) * 100
     assert loose["bearing3_pedestal.x.1X_H_amp"] > 10 * healthy["bearing3_pedestal.x.1X_H_amp"]
