@@ -8,6 +8,7 @@ inner-minus-outer (bearings), pedestal-minus-casing (looseness), disc-minus-casi
 from __future__ import annotations
 
 import math
+import zlib
 
 import numpy as np
 import pytest
@@ -63,7 +64,7 @@ def test_cage_speed_eq16_and_bearing_twins(case, bearing, omega_L, omega_H, expe
     cage = b.cage_speed(speeds)
     # closed form, no rounding beyond a few ulps
     assert cage == pytest.approx(expected(omega_L, omega_H), rel=1e-14)
-    rng = np.random.default_rng(abs(hash(case)) % 2**32)
+    rng = np.random.default_rng(zlib.crc32(case.encode()))   # fixed per case (hash() is salted)
     for _ in range(20):
         t = rng.uniform(0.0, 1.0)
         dx, dy = rng.normal(0.0, 6e-6, 2)
