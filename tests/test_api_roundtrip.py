@@ -2,7 +2,8 @@
 subprocess), a real Celery worker, and the deployment's real broker and store (embedded
 SQLite, and Redis + PostgreSQL).  Submit, poll, read every result endpoint, download both
 formats and read them back; a sweep with its aggregates, a study, compare, and the
-script users' example."""
+script users' example.  One server and worker per deployment serve all the tests of this module
+(they share the jobs they make); each test checks one part of the round trip."""
 
 from __future__ import annotations
 
@@ -23,13 +24,13 @@ from sim_core.signatures import FINGERPRINT_KEYS, STATIONS
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
 
 
-@pytest.fixture
-def live(service_env):
-    worker = Worker(service_env, "api-rt", concurrency=1).wait_ready()
-    api = ApiServer(service_env).wait_ready()
+@pytest.fixture(scope="module")
+def live(module_service_env):
+    worker = Worker(module_service_env, "api-rt", concurrency=1).wait_ready()
+    api = ApiServer(module_service_env).wait_ready()
     client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=30)
     try:
-        yield client, service_env
+        yield client, module_service_env
     finally:
         client.close()
         api.stop()
@@ -45,44 +46,84 @@ def finished(client: httpx.Client, url: str, timeout: float = 120.0, status: str
     return body
 
 
-def test_round_trip(live, tmp_path):
-    client, senv = live
+REQUEST = {"preset": "paper", "overrides": SHORT}
+SPEEDS = [150, 200, 250]
 
-    # health: every part answers, and the worker is counted
+
+@pytest.fixture(scope="module")
+def submitted(live):
+    """The first submission of REQUEST and the same request again at once."""
+    client, _ = live
+    return client.post("/simulations", json=REQUEST), client.post("/simulations", json=REQUEST)
+
+
+@pytest.fixture(scope="module")
+def job(live, submitted) -> dict:
+    """The finished job of REQUEST."""
+    client, _ = live
+    return finished(client, f"/simulations/{submitted[0].json()['id']}")
+
+
+@pytest.fixture(scope="module")
+def stored(live, job) -> SimulationResult:
+    """The job's result, downloaded as npz."""
+    client, _ = live
+    npz = client.get(f"/simulations/{job['id']}/download", params={"format": "npz"})
+    assert npz.status_code == 200 and "attachment" in npz.headers["content-disposition"]
+    return SimulationResult.from_npz(npz.content)
+
+
+@pytest.fixture(scope="module")
+def sweeps(live) -> dict:
+    """A finished 3-point rub sweep along omega_L and the id of a 2 x 2 map sent with it."""
+    client, _ = live
+    r = client.post("/sweeps", json={"name": "rt speed", "preset": "rub", "overrides": SHORT,
+                                     "axes": [{"path": "operating.omega_L", "values": SPEEDS}]})
+    assert r.status_code == 202, r.text
+    r2 = client.post("/sweeps", json={"name": "rt map", "preset": "rub", "overrides": SHORT,
+                                      "axes": [{"path": "operating.omega_L", "values": [150, 200]},
+                                               {"path": "faults.rub.gap_L", "values": [1e-5, 2e-5]}]})
+    assert r2.status_code == 202, r2.text
+    return {"sweep": finished(client, f"/sweeps/{r.json()['id']}"), "map_id": r2.json()["id"]}
+
+
+def test_health_counts_the_worker(live):
+    client, senv = live
     health = wait_until(lambda: (h := client.get("/health").json())["workers"]["count"] and h, 30,
                         what="a worker in /health")
     assert health["status"] == "ok", health
     assert health["deployment"] == ("embedded" if senv.kind == "embedded" else "redis")
     assert all(health[p]["status"] == "ok" for p in ("api", "database", "broker", "workers"))
 
-    # submit, the same scenario again (cached), poll
-    request = {"preset": "paper", "overrides": SHORT}
-    r = client.post("/simulations", json=request)
+
+def test_submission_deduplicated_and_polled(live, submitted):
+    client, _ = live
+    r, again = submitted
     assert r.status_code == 202, r.text
     job = r.json()
     assert r.headers["location"] == f"/api/v1/simulations/{job['id']}"
     assert job["cached"] is False and job["status"] in ("queued", "running", "succeeded")
-    again = client.post("/simulations", json=request)
     assert again.json()["id"] == job["id"] and again.json()["cached"] is True
     done = finished(client, f"/simulations/{job['id']}")
     assert done["progress"] == 1.0 and done["duration_s"] > 0 and done["finished_at"]
     assert done["scenario"]["simulation"]["duration"] == 0.3
-    cached = client.post("/simulations", json=request)
+    cached = client.post("/simulations", json=REQUEST)
     assert cached.status_code == 200 and cached.json()["cached"] is True
     listed = client.get("/simulations", params={"status": "succeeded"}).json()
     assert job["id"] in [j["id"] for j in listed["items"]] and listed["total"] >= 1
 
-    # result: summary and the fingerprint with units
+
+def test_result_fingerprint_with_units(live, job):
+    client, _ = live
     result = client.get(f"/simulations/{job['id']}/result").json()
     assert set(result["fingerprint"]) == set(FINGERPRINT_KEYS)
     assert all(v["unit"] == FINGERPRINT_KEYS[k][0] for k, v in result["fingerprint"].items())
     assert result["fingerprint"]["omega_L"]["value"] == 200.0
     assert result["summary"]["channels"]["LP_turbine_disc.x"]["unit"] == "m"
 
-    # download both formats and read them back
-    npz = client.get(f"/simulations/{job['id']}/download", params={"format": "npz"})
-    assert npz.status_code == 200 and "attachment" in npz.headers["content-disposition"]
-    stored = SimulationResult.from_npz(npz.content)
+
+def test_downloads_read_back(live, job, stored):
+    client, _ = live
     assert stored.t.size == 1000 and stored.scenario["simulation"]["sample_rate"] == 5000
     text = client.get(f"/simulations/{job['id']}/download", params={"format": "csv"})
     assert text.headers["content-type"].startswith("text/csv")
@@ -94,7 +135,10 @@ def test_round_trip(live, tmp_path):
     for k, name in enumerate(stored.channels, start=1):
         np.testing.assert_array_equal(table[:, k], stored.channels[name])
 
-    # channels: raw when short enough, min/max buckets otherwise (every peak survives)
+
+def test_channels_raw_or_min_max(live, job, stored):
+    """Raw when short enough, min/max buckets otherwise (every peak survives)."""
+    client, _ = live
     names = "LP_turbine_disc.x,rub_L.force"
     raw = client.get(f"/simulations/{job['id']}/channels", params={"names": names, "max_points": 5000}).json()
     assert raw["downsampled"] is False and raw["t"] == stored.t.tolist()
@@ -109,7 +153,9 @@ def test_round_trip(live, tmp_path):
     everything = client.get(f"/simulations/{job['id']}/channels", params={"max_points": 50}).json()
     assert set(everything["channels"]) == set(stored.channels)
 
-    # spectrum with labelled peaks, full spectrum, orbits
+
+def test_spectrum_and_full_spectrum(live, job):
+    client, _ = live
     spectrum = client.get(f"/simulations/{job['id']}/spectrum",
                           params={"channel": "LP_turbine_disc.x", "window": "hann"}).json()
     largest = spectrum["peaks"][0]          # the HP imbalance dominates this channel
@@ -123,6 +169,10 @@ def test_round_trip(live, tmp_path):
     full = client.get(f"/simulations/{job['id']}/full-spectrum", params={"station": "HP_turbine_disc"}).json()
     assert min(full["frequency_hz"]) < 0 < max(full["frequency_hz"])
     assert full["forward_share"] + full["backward_share"] == pytest.approx(1.0)
+
+
+def test_orbits(live, job, stored):
+    client, _ = live
     for filt in ("raw", "1X_L", "1X_H"):
         shape = client.get(f"/simulations/{job['id']}/orbit",
                            params={"station": "LP_turbine_disc", "filter": filt, "max_points": 300}).json()
@@ -131,38 +181,38 @@ def test_round_trip(live, tmp_path):
     raw_orbit = client.get(f"/simulations/{job['id']}/orbit", params={"filter": "raw", "max_points": 300}).json()
     assert raw_orbit["x"] == stored.channels["LP_turbine_disc.x"][-300:].tolist()
 
-    # a 3-point sweep and a 2 x 2 map, with their aggregates
-    speeds = [150, 200, 250]
-    r = client.post("/sweeps", json={"name": "rt speed", "preset": "rub", "overrides": SHORT,
-                                     "axes": [{"path": "operating.omega_L", "values": speeds}]})
-    assert r.status_code == 202, r.text
-    sweep_id = r.json()["id"]
-    r2 = client.post("/sweeps", json={"name": "rt map", "preset": "rub", "overrides": SHORT,
-                                      "axes": [{"path": "operating.omega_L", "values": [150, 200]},
-                                               {"path": "faults.rub.gap_L", "values": [1e-5, 2e-5]}]})
-    assert r2.status_code == 202, r2.text
-    sweep = finished(client, f"/sweeps/{sweep_id}")
-    assert [p["values"] for p in sweep["points"]] == [[s] for s in speeds]
+
+def test_sweep_aggregates(live, sweeps):
+    client, _ = live
+    sweep = sweeps["sweep"]
+    assert [p["values"] for p in sweep["points"]] == [[s] for s in SPEEDS]
     assert sweep["counts"]["succeeded"] == 3 and sweep["progress"] == 1.0
-    impact = client.get(f"/sweeps/{sweep_id}/impact-map").json()
+    impact = client.get(f"/sweeps/{sweep['id']}/impact-map").json()
     assert impact["n_finished"] == 3 and impact["grid"] is None
     assert len(impact["peak_force_N"]["L"]) == len(impact["rub_class"]["H"]) == 3
     point_fp = client.get(f"/simulations/{sweep['points'][2]['job_id']}/result").json()["fingerprint"]
     assert impact["peak_force_N"]["L"][2] == point_fp["rub_L.peak_force"]["value"]
     assert impact["rub_class"]["L"][2] == point_fp["rub_L.class"]["value"]
-    wf = client.get(f"/sweeps/{sweep_id}/waterfall", params={"channel": "LP_turbine_disc.x",
-                                                            "max_frequency_hz": 200}).json()
+    wf = client.get(f"/sweeps/{sweep['id']}/waterfall", params={"channel": "LP_turbine_disc.x",
+                                                               "max_frequency_hz": 200}).json()
     assert len(wf["amplitude"]) == 3 and len(wf["amplitude"][0]) == len(wf["frequency_hz"])
     assert max(wf["frequency_hz"]) <= 200
-    md = client.get(f"/sweeps/{sweep_id}/max-displacement", params={"direction": "y"}).json()
+    md = client.get(f"/sweeps/{sweep['id']}/max-displacement", params={"direction": "y"}).json()
     assert set(md["values"]) == set(STATIONS) and md["unit"] == "m"
     assert md["values"]["LP_turbine_disc"][2] == point_fp["LP_turbine_disc.y.max_abs"]["value"]
-    map_id = finished(client, f"/sweeps/{r2.json()['id']}")["id"]
+    assert sweep["id"] in [s["id"] for s in client.get("/sweeps", params={"status": "succeeded"}).json()["items"]]
+
+
+def test_impact_grid_of_a_map(live, sweeps):
+    client, _ = live
+    map_id = finished(client, f"/sweeps/{sweeps['map_id']}")["id"]
     grid = client.get(f"/sweeps/{map_id}/impact-map").json()
     assert len(grid["grid"]["peak_force_N"]["H"]) == 2 and len(grid["grid"]["peak_force_N"]["H"][0]) == 2
-    assert sweep_id in [s["id"] for s in client.get("/sweeps", params={"status": "succeeded"}).json()["items"]]
 
-    # a study: one simulation and a sweep that shares a point with the sweep above
+
+def test_study_shares_a_point_with_a_sweep(live, sweeps):
+    """One simulation and a sweep that shares a point with the speed sweep."""
+    client, _ = live
     r = client.post("/studies", json={"name": "rt study", "items": [
         {"kind": "simulation", "preset": "loose", "overrides": SHORT},
         {"kind": "sweep", "name": "rt study sweep", "preset": "rub", "overrides": SHORT,
@@ -171,13 +221,16 @@ def test_round_trip(live, tmp_path):
     assert r.headers["location"] == f"/api/v1/studies/{r.json()['id']}"
     study = finished(client, f"/studies/{r.json()['id']}")
     assert study["n_items"] == 3 and study["n_jobs"] == 3 and len(study["sweeps"]) == 1
-    assert sweep["points"][2]["job_id"] in study["jobs"]            # the shared point is one job
+    assert sweeps["sweep"]["points"][2]["job_id"] in study["jobs"]            # the shared point is one job
     assert study["id"] in [s["id"] for s in client.get("/studies").json()["items"]]
     assert study["id"] in [s["id"] for s in client.get("/studies", params={"status": "succeeded"}).json()["items"]]
     assert client.get("/studies", params={"status": "running"}).json()["total"] == 0
 
-    # compare: the healthy result against a rubbing one
-    rub_job = sweep["points"][1]["job_id"]
+
+def test_compare_healthy_with_rubbing(live, job, sweeps):
+    client, _ = live
+    result = client.get(f"/simulations/{job['id']}/result").json()
+    rub_job = sweeps["sweep"]["points"][1]["job_id"]
     cmp = client.get("/compare", params={"ids": f"{job['id']},{rub_job}"}).json()
     assert cmp["ids"] == [job["id"], rub_job] and len(cmp["keys"]) == len(FINGERPRINT_KEYS)
     by_key = {k["key"]: k for k in cmp["keys"]}
@@ -185,7 +238,10 @@ def test_round_trip(live, tmp_path):
     assert by_key["HP_turbine_disc.x.rms"]["values"][0] == result["fingerprint"]["HP_turbine_disc.x.rms"]["value"]
     assert set(cmp["differing"]) == {k for k, v in by_key.items() if v["differs"]} and cmp["differing"]
 
-    # a job that fails (a fixed step far beyond the RK4 stability limit): its result is a 409
+
+def test_failed_job_answers_409(live, job):
+    """A fixed step far beyond the RK4 stability limit diverges: its result is a 409."""
+    client, _ = live
     r = client.post("/simulations", json={"preset": "paper", "overrides": {**SHORT, "simulation.step": 1e-3}})
     failed = finished(client, r.headers["location"].removeprefix("/api/v1"), status="failed")
     assert "diverged" in failed["error"]
@@ -195,7 +251,10 @@ def test_round_trip(live, tmp_path):
         assert "diverged" in refused.json()["error"]
     assert client.get("/compare", params={"ids": f"{job['id']},{failed['id']}"}).status_code == 409
 
-    # the script users' example, against this server
+
+def test_script_example(live, tmp_path):
+    """The script users' example, against this server."""
+    client, senv = live
     table = tmp_path / "impact.csv"
     out = subprocess.run([sys.executable, str(ROOT / "examples" / "speed_sweep.py"),
                           "--url", str(client.base_url).removesuffix("/api/v1/"), "--csv", str(table)],
