@@ -382,6 +382,7 @@ def holdout(family: str) -> str:
     return _csv[family]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", list(HOLDOUTS))
 def test_holdout_ranks_the_right_family_first(family):
     params, _, _, _, _, columns = HOLDOUTS[family]

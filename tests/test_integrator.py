@@ -124,6 +124,7 @@ def test_pointwise_agreement_with_blade_rub():
         assert _peak_relative_difference(runs[0], runs[1], ch, 0.01) <= 1e-3, ch
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("grazing_velocity", [1e-3, 1e-2])
 def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
     """docs/model.md section 16.6: halving the step must leave the statistics unchanged.
@@ -143,6 +144,7 @@ def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
 
 
 # ----------------------------------------------------------------------------- (b) spectral lines
+@pytest.mark.slow
 def test_steady_line_amplitudes_under_step_halving():
     """Lines at omega_L and omega_H of LP_turbine_disc.x within 1 % between h and h/2.
 
@@ -350,6 +352,7 @@ def test_cli_simulate_json_summary(monkeypatch, capsys):
 
 
 # ----------------------------------------------------------------------------- (h) reduction vs full mesh
+@pytest.mark.slow
 @pytest.mark.parametrize("preset,step_divisor,tol", [
     # the reduced run at h/4 isolates the reduction: measured <= 1.0 % over 0.02 s.  At the
     # default step the difference is 6 % (LP) / 4.6 % (HP), mostly the reduced run's own step

@@ -18,6 +18,8 @@ from signal_helpers import line_amplitude_lsq as line_amplitude
 from sim_core.presets import build_scenario
 from sim_core.simulate import simulate
 
+pytestmark = pytest.mark.slow     # each test runs presets for 1.5 s of simulated time
+
 
 @functools.lru_cache(maxsize=None)
 def run(preset: str, **overrides):
