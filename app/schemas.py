@@ -276,6 +276,9 @@ class PeakOut(BaseModel):
     line_omega: float | None
     deviation: float | None
     tolerance: float
+    floor_margin_db: float | None = Field(..., description="[dB] above the noise floor (running median of the "
+                                          "spectrum) at the peak; a line's name needs 15 dB, 6 dB more per order "
+                                          "beyond 2, else the peak is named by its frequency")
 
 
 class SpectrumOut(BaseModel):

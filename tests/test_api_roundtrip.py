@@ -160,7 +160,7 @@ def test_spectrum_and_full_spectrum(live, job):
                           params={"channel": "LP_turbine_disc.x", "window": "hann"}).json()
     largest = spectrum["peaks"][0]          # the HP imbalance dominates this channel
     assert largest["label"] == "1X_H" and math.isclose(largest["omega"], 240.0, rel_tol=0.01)
-    assert all(abs(p["deviation"]) <= p["tolerance"] for p in spectrum["peaks"] if p["label"] != "unlabelled")
+    assert all(abs(p["deviation"]) <= p["tolerance"] for p in spectrum["peaks"] if p["line_omega"] is not None)
     assert len(spectrum["frequency_hz"]) == len(spectrum["amplitude"]) == 501
     capped = client.get(f"/simulations/{job['id']}/spectrum",
                         params={"channel": "LP_turbine_disc.x", "max_frequency_hz": 100, "max_points": 20}).json()

@@ -10,7 +10,8 @@ import sys
 import pytest
 
 from sim_core.presets import build_scenario
-from sim_core.signatures import FINGERPRINT_KEYS, fingerprint
+from sim_core.signatures import (DISPLACEMENT_CHANNELS, FINGERPRINT_KEYS, amplitude_spectrum, bearing_lines,
+                                 find_peaks_labelled, fingerprint, label_margin_db)
 from sim_core.simulate import simulate
 
 #: one operating point for all presets (200/240 rad/s, eta = 1.2); the HP gap is opened in the
@@ -20,9 +21,14 @@ LP_ONLY_RUB = {"faults.rub.gap_H": 1e-3}
 
 
 @functools.lru_cache(maxsize=None)
-def fp(preset: str) -> dict:
+def run(preset: str):
     overrides = dict(POINT, **(LP_ONLY_RUB if "rub" in preset else {}))
-    return fingerprint(simulate(build_scenario(preset, overrides=overrides)))
+    return simulate(build_scenario(preset, overrides=overrides))
+
+
+@functools.lru_cache(maxsize=None)
+def fp(preset: str) -> dict:
+    return fingerprint(run(preset))
 
 
 @pytest.mark.parametrize("preset", ["paper", "loose", "rub", "loose_rub"])
@@ -70,3 +76,26 @@ def test_cli_signature_round_trip(tmp_path):
     printed = json.loads(subprocess.run([sys.executable, "-m", "dualrotor.cli", "signature", str(out)],
                                         check=True, capture_output=True, text=True).stdout)
     assert printed == summary["fingerprint"]
+
+
+def test_healthy_peaks_carry_no_combination_labels_on_noise():
+    """The healthy run's spectra hold many small bumps in broadband stretches (bearing
+    rattle), each within the tolerance of some combination up to order 8.  Only lines clear
+    of the noise floor by label_margin_db are named: the two 1X lines everywhere, and lines
+    that stand out on several stations (3X_L on the LP side, X_L+3X_H on the HP side, 22-29 dB
+    above the floor when measured); nothing of order 5 or more (before: 4X_L+3X_H, 6X_L+6X_H
+    and the like on bumps 2-3 orders below 1X).  The rest are named by frequency."""
+    result = run("paper")
+    named_by_frequency = 0
+    for channel in DISPLACEMENT_CHANNELS:
+        table = find_peaks_labelled(amplitude_spectrum(result.channels[channel], result.sample_rate),
+                                    result.omega_L, result.omega_H, extra_lines=bearing_lines(result.info))
+        assert {"1X_L", "1X_H"} <= {p.label for p in table.peaks}, channel
+        for peak in table.peaks:
+            if peak.line_omega is None:
+                assert peak.label == f"{peak.frequency_hz:.2f} Hz"
+                named_by_frequency += 1
+                continue
+            order = abs(peak.m) + abs(peak.n) if peak.m is not None else 2.5
+            assert order <= 4 and peak.floor_margin_db >= label_margin_db(order), (channel, peak.label)
+    assert named_by_frequency > 100       # the bumps are there, named by their frequency

@@ -149,12 +149,38 @@ def test_peaks_found_labelled_and_measured(omega_L, omega_H, lines, extra, seed)
     json.dumps(table.to_dict(), allow_nan=False)
 
 
-def test_unlabelled_peak_and_max_order():
+def test_peak_without_a_line_named_by_frequency_and_max_order():
     # 777 rad/s is 6X_H-4X_L (778) at max_order 8 but nothing of order <= 3 lies within 3.9 rad/s
     spectrum = sg.amplitude_spectrum(sine_sum({"1X_L": (200.0, 1e-4), "odd": (777.0, 1e-5)}, 3, 1e-8), FS)
     assert sg.find_peaks_labelled(spectrum, 200.0, 263.0).peaks[1].label == "6X_H-4X_L"
     peak = sg.find_peaks_labelled(spectrum, 200.0, 263.0, max_order=3).peaks[1]
-    assert (peak.label, peak.m, peak.line_omega) == ("unlabelled", None, None)
+    assert (peak.label, peak.m, peak.line_omega) == (f"{777.0 / (2 * math.pi):.2f} Hz", None, None)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_labels_only_lines_clear_of_the_noise_floor(seed):
+    """A line takes its name only label_margin_db(order) above the floor: 15 dB for orders
+    1-2, 6 dB more per further order; the rest are named by frequency.  Each line is placed at
+    a margin over the measured floor of the noise alone; 5 dB of slack covers the noise bins
+    under the line (its measured margin is checked within 3 dB)."""
+    rng = np.random.default_rng(seed)
+    noise = 1e-6 * rng.standard_normal(N)      # floor ~1.3e-8: every line clears the -60 dB threshold
+    floor = float(np.median(sg.amplitude_spectrum(noise, FS).amplitude[1:]))
+    # (omega [rad/s], margin over the floor [dB], total order, name if labelled)
+    lines = [(463.0, 25.0, 2, "X_L+X_H"), (526.0, 25.0, 2, "2X_H"), (789.0, 35.0, 3, "3X_H"),
+             (863.0, 22.0, 4, None), (1589.0, 35.0, 7, None)]
+    signal = noise + 1e-4 * np.sin(200.0 * T) + 1e-4 * np.sin(263.0 * T)
+    for omega, db, _, _ in lines:
+        signal = signal + floor * 10 ** (db / 20) * np.sin(omega * T + rng.uniform(0, 2 * math.pi))
+    table = sg.find_peaks_labelled(sg.amplitude_spectrum(signal, FS), 200.0, 263.0)
+    assert table.label_margin_db == sg.LABEL_MARGIN_DB == 15.0 and sg.LABEL_MARGIN_PER_ORDER_DB == 6.0
+    for omega, db, order, name in lines:
+        peak = min(table.peaks, key=lambda p: abs(p.omega - omega))
+        assert abs(peak.omega - omega) < BIN_OMEGA and peak.floor_margin_db == pytest.approx(db, abs=3.0)
+        assert (db >= sg.label_margin_db(order) + 5.0) == (name is not None)      # the cases are clear-cut
+        assert peak.label == (name or sg.frequency_label(peak.frequency_hz)), (omega, db)
+        assert (peak.line_omega is None) == (name is None) and (peak.m is None) == (name is None)
+    assert sg.frequency_label(1.0234) == "1.02 Hz"
 
 
 def test_threshold_drops_small_lines():

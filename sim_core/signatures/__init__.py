@@ -30,8 +30,9 @@ from .channels import (BEAT_CHANNEL, DISPLACEMENT_CHANNELS, FINGERPRINT_LINES, L
                        RATIO_CHANNELS, ROTORS, SPECTRAL_CHANNELS, STATIONS)
 from .spectrum import (FullSpectrum, Spectrum, TOLERANCE_BINS, TOLERANCE_RELATIVE, WINDOWS, amplitude_spectrum,
                        full_spectrum, label_tolerance)
-from .peaks import (MAX_PEAKS, NAMED_LINE_ORDER, PEAK_MIN_PROMINENCE, PEAK_NOISE_FACTOR, PEAK_RELATIVE_THRESHOLD,
-                    Peak, PeakTable, bearing_lines, find_peaks_labelled, line_name)
+from .peaks import (LABEL_MARGIN_DB, LABEL_MARGIN_PER_ORDER_DB, MAX_PEAKS, NAMED_LINE_ORDER, NOISE_FLOOR_BINS,
+                    PEAK_MIN_PROMINENCE, PEAK_NOISE_FACTOR, PEAK_RELATIVE_THRESHOLD, Peak, PeakTable, bearing_lines,
+                    find_peaks_labelled, frequency_label, label_margin_db, line_name, noise_floor_of)
 from .orbit import ORBIT_LINE_RATIO, OrbitShape, orbit
 from .beat import (BEAT_CUTOFF_RATIO, BEAT_FILTER_ORDER, BEAT_MIN_CORRELATION, BEAT_TRIM_FRACTION, BeatAnalysis,
                    beat, butter_lowpass_sos)
@@ -45,13 +46,14 @@ from .sweep import (ImpactCurve, ImpactMap, MaxDisplacement, Waterfall, impact_m
 
 __all__ = ["BEAT_CHANNEL", "BEAT_CUTOFF_RATIO", "BEAT_FILTER_ORDER", "BEAT_MIN_CORRELATION", "BEAT_TRIM_FRACTION",
            "BeatAnalysis", "DISPLACEMENT_CHANNELS", "FINGERPRINT_KEYS", "FINGERPRINT_LINES", "FullSpectrum",
-           "HP_SIDE_STATIONS", "ImpactCurve", "ImpactMap", "LOOSENESS_CHANNELS", "LOOSENESS_ORDERS",
-           "LoosenessIndicators", "MAX_PEAKS", "MaxDisplacement", "NAMED_LINE_ORDER", "ORBIT_DISCS",
-           "ORBIT_LINE_RATIO", "OrbitShape", "PEAK_MIN_PROMINENCE", "PEAK_NOISE_FACTOR", "PEAK_RELATIVE_THRESHOLD",
-           "Peak", "PeakTable", "RATIO_CHANNELS", "ROTORS", "RUB_FULL_ANNULAR_CONTACT_FRACTION",
-           "RUB_NONE_CONTACT_FRACTION", "RUB_NONE_PEAK_FORCE", "RubIndicators", "SPECTRAL_CHANNELS", "STATIONS",
-           "Spectrum", "TOLERANCE_BINS", "TOLERANCE_RELATIVE", "WINDOWS", "Waterfall", "amplitude_spectrum",
-           "bearing_lines", "beat", "butter_lowpass_sos", "channel_looseness", "find_peaks_labelled",
-           "fingerprint", "full_spectrum", "impact_map", "impact_vs_axis", "jsonable", "label_tolerance",
-           "line_name", "looseness_indicators", "max_displacement", "orbit", "order_name", "reference_omega",
-           "rub_class", "rub_indicators", "waterfall"]
+           "HP_SIDE_STATIONS", "ImpactCurve", "ImpactMap", "LABEL_MARGIN_DB", "LABEL_MARGIN_PER_ORDER_DB",
+           "LOOSENESS_CHANNELS", "LOOSENESS_ORDERS", "LoosenessIndicators", "MAX_PEAKS", "MaxDisplacement",
+           "NAMED_LINE_ORDER", "NOISE_FLOOR_BINS", "ORBIT_DISCS", "ORBIT_LINE_RATIO", "OrbitShape",
+           "PEAK_MIN_PROMINENCE", "PEAK_NOISE_FACTOR", "PEAK_RELATIVE_THRESHOLD", "Peak", "PeakTable",
+           "RATIO_CHANNELS", "ROTORS", "RUB_FULL_ANNULAR_CONTACT_FRACTION", "RUB_NONE_CONTACT_FRACTION",
+           "RUB_NONE_PEAK_FORCE", "RubIndicators", "SPECTRAL_CHANNELS", "STATIONS", "Spectrum", "TOLERANCE_BINS",
+           "TOLERANCE_RELATIVE", "WINDOWS", "Waterfall", "amplitude_spectrum", "bearing_lines", "beat",
+           "butter_lowpass_sos", "channel_looseness", "find_peaks_labelled", "fingerprint", "frequency_label",
+           "full_spectrum", "impact_map", "impact_vs_axis", "jsonable", "label_margin_db", "label_tolerance",
+           "line_name", "looseness_indicators", "max_displacement", "noise_floor_of", "orbit", "order_name",
+           "reference_omega", "rub_class", "rub_indicators", "waterfall"]

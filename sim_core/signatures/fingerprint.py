@@ -36,7 +36,8 @@ def _fingerprint_keys() -> dict[str, tuple[str, str]]:
         keys[f"{ch}.dominant_omega"] = ("rad/s", f"frequency of the largest line of {ch}")
         keys[f"{ch}.dominant_amp"] = ("m", f"amplitude of the largest line of {ch}")
         keys[f"{ch}.dominant_label"] = (
-            "-", f"label of the largest line of {ch} (find_peaks_labelled rules); 'none' if zero")
+            "-", f"label of the largest line of {ch}: the lowest-order line within the label tolerance "
+                 "(no noise-floor margin); 'none' if zero")
     for ch in LOOSENESS_CHANNELS:
         keys[f"{ch}.crest_factor"] = ("-", f"max |s - mean| / RMS of {ch}; None if constant")
         keys[f"{ch}.kurtosis"] = ("-", f"Pearson kurtosis (normal = 3) of {ch}; None if constant")

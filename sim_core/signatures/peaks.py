@@ -1,4 +1,11 @@
-"""Spectral peaks labelled with the speed combination or named line they sit on."""
+"""Spectral peaks labelled with the speed combination or named line they sit on.
+
+A peak is named after a line only when it stands out of the local noise floor (the running
+median of the spectrum over NOISE_FLOOR_BINS bins) by LABEL_MARGIN_DB, plus
+LABEL_MARGIN_PER_ORDER_DB for each order of a speed combination beyond 2: combinations up to
+order 8 lie a few Hz apart, so a bump in a broadband stretch nearly always sits within the
+tolerance of one of them.  Every other peak is named by its frequency (``"1.02 Hz"``).
+"""
 
 from __future__ import annotations
 
@@ -7,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
+import scipy.ndimage
 import scipy.signal
 
 from ..json_safe import JsonRecord, finite_or_none
@@ -23,6 +31,14 @@ MAX_PEAKS = 64
 #: rank of a named (bearing) line among combinations ranked by total order |m| + |n|:
 #: 1X, 2X, sum and difference lines win over it, third and higher orders lose to it
 NAMED_LINE_ORDER = 2.5
+#: the noise floor under a peak is the running median of the amplitude over this many bins
+#: (wide enough that a line and its window's main lobe do not raise it)
+NOISE_FLOOR_BINS = 65
+#: a peak takes a line's name only this far [dB] above the noise floor ...
+LABEL_MARGIN_DB = 15.0
+#: ... plus this much [dB] per order |m| + |n| beyond 2 of a speed combination (a named
+#: bearing line counts as NAMED_LINE_ORDER)
+LABEL_MARGIN_PER_ORDER_DB = 6.0
 
 
 def _canonical(m: int, n: int) -> tuple[int, int]:
@@ -90,12 +106,13 @@ class Peak(JsonRecord):
     omega: float              # [rad/s] interpolated
     frequency_hz: float       # [Hz]
     amplitude: float          # [signal unit] interpolated
-    label: str                # line name, extra-line name or 'unlabelled'
-    m: int | None             # combination orders (None for named lines / unlabelled)
+    label: str                # line name, extra-line name, or the frequency ("1.02 Hz")
+    m: int | None             # combination orders (None for named lines and frequency names)
     n: int | None
-    line_omega: float | None  # [rad/s] frequency of the matched line
+    line_omega: float | None  # [rad/s] frequency of the matched line; None for a frequency name
     deviation: float | None   # [rad/s] peak minus line frequency
     tolerance: float          # [rad/s] matching half-width used for this peak
+    floor_margin_db: float | None  # [dB] above the noise floor at the peak (None: zero floor)
 
 
 @dataclass(frozen=True, eq=False)
@@ -112,11 +129,31 @@ class PeakTable(JsonRecord):
     relative_threshold: float
     noise_factor: float
     noise_floor: float           # [signal unit] median non-DC amplitude
+    noise_floor_bins: int        # running-median width of the floor under each peak
+    label_margin_db: float       # [dB] LABEL_MARGIN_DB used
+    label_margin_per_order_db: float  # [dB] LABEL_MARGIN_PER_ORDER_DB used
     amplitude_threshold: float   # [signal unit] max(relative * largest, factor * noise floor)
 
     def by_label(self, label: str) -> Peak | None:
         """The largest peak with this label, or None."""
         return next((p for p in self.peaks if p.label == label), None)
+
+
+def noise_floor_of(spectrum: Spectrum) -> np.ndarray:
+    """Noise floor [signal unit] under each bin: the running median of the amplitude over
+    NOISE_FLOOR_BINS bins (reflected at the ends)."""
+    return scipy.ndimage.median_filter(spectrum.amplitude, size=NOISE_FLOOR_BINS, mode="reflect")
+
+
+def label_margin_db(order: float) -> float:
+    """Margin [dB] above the noise floor a peak needs to take the name of a line of total
+    order ``order``: LABEL_MARGIN_DB, plus LABEL_MARGIN_PER_ORDER_DB per order beyond 2."""
+    return LABEL_MARGIN_DB + LABEL_MARGIN_PER_ORDER_DB * max(order - 2.0, 0.0)
+
+
+def frequency_label(frequency_hz: float) -> str:
+    """Name of a peak that matches no line clearly: its frequency, ``"1.02 Hz"``."""
+    return f"{frequency_hz:.2f} Hz"
 
 
 def find_peaks_labelled(spectrum: Spectrum, omega_L: float, omega_H: float,
@@ -134,6 +171,9 @@ def find_peaks_labelled(spectrum: Spectrum, omega_L: float, omega_H: float,
     ``extra_lines`` entry (name -> rad/s, e.g. ``"bearing1.VC"``) lying within
     ``max(tolerance_bins * bin width, tolerance_relative * omega)``; among matches the lowest
     total order ``|m| + |n|`` wins (named lines rank NAMED_LINE_ORDER), then the nearest.
+    The match names the peak only if the peak clears :func:`noise_floor` by
+    :func:`label_margin_db` of the match's order; otherwise, and without a match, the peak is
+    named by its frequency (:func:`frequency_label`) with ``m``, ``n``, ``line_omega`` None.
     """
     extra = {str(k): abs(float(v)) for k, v in (extra_lines or {}).items()}
     amplitude = spectrum.amplitude
@@ -143,7 +183,8 @@ def find_peaks_labelled(spectrum: Spectrum, omega_L: float, omega_H: float,
     table = dict(omega_L=float(omega_L), omega_H=float(omega_H), extra_lines=extra, max_order=int(max_order),
                  tolerance_bins=float(tolerance_bins), tolerance_relative=float(tolerance_relative),
                  relative_threshold=float(relative_threshold), noise_factor=float(noise_factor),
-                 noise_floor=noise_floor)
+                 noise_floor=noise_floor, noise_floor_bins=NOISE_FLOOR_BINS, label_margin_db=LABEL_MARGIN_DB,
+                 label_margin_per_order_db=LABEL_MARGIN_PER_ORDER_DB)
     if candidates.size == 0:
         return PeakTable(peaks=(), amplitude_threshold=0.0, **table)
     threshold = max(relative_threshold * float(amplitude[candidates].max()), noise_factor * noise_floor)
@@ -154,16 +195,25 @@ def find_peaks_labelled(spectrum: Spectrum, omega_L: float, omega_H: float,
     candidates = candidates[np.argsort(-amplitude[candidates], kind="stable")][:max_peaks]
     combinations = _combinations(float(omega_L), float(omega_H), int(max_order))
     d_omega = spectrum.bin_width_omega
+    floor = noise_floor_of(spectrum)
     peaks = []
     for k in candidates:
         delta, value = _interpolate(amplitude, int(k), spectrum.window)
         omega = (k + delta) * d_omega
+        frequency_hz = float(omega / (2.0 * math.pi))
         tolerance = label_tolerance(omega, d_omega, tolerance_bins, tolerance_relative)
         label, m, n, line_omega = _label(omega, tolerance, combinations, extra)
-        peaks.append(Peak(omega=float(omega), frequency_hz=float(omega / (2.0 * math.pi)), amplitude=value,
+        margin = 20.0 * math.log10(value / floor[k]) if floor[k] > 0.0 else math.inf
+        if line_omega is not None:
+            order = NAMED_LINE_ORDER if m is None else abs(m) + abs(n)
+            if margin < label_margin_db(order):
+                line_omega = m = n = None
+        if line_omega is None:
+            label = frequency_label(frequency_hz)
+        peaks.append(Peak(omega=float(omega), frequency_hz=frequency_hz, amplitude=value,
                           label=label, m=m, n=n, line_omega=line_omega,
                           deviation=None if line_omega is None else float(omega - line_omega),
-                          tolerance=tolerance))
+                          tolerance=tolerance, floor_margin_db=finite_or_none(margin)))
     return PeakTable(peaks=tuple(peaks), amplitude_threshold=threshold, **table)
 
 

@@ -206,7 +206,7 @@ function spectrumSection(id, channels, omegaL, omegaH, signal) {
       if (mine !== seq) return;
       const unit = s.unit;
       const top = [...s.peaks].sort((a, b) => b.amplitude - a.amplitude).slice(0, 8);
-      const labelled = top.filter((p) => p.label !== 'unlabelled');
+      const labelled = top.filter((p) => p.line_omega !== null);   // lines clear of the noise floor
       const marks = referenceMarks(referenceLines(s.omega_L, s.omega_H), {maxF: s.frequency_hz.at(-1)});
       setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmt(s.noise_floor)} ${unit}` +
         (s.downsampled ? ' · bins merged by peak hold' : ''));
