@@ -67,7 +67,7 @@ def cmd_modes(args: argparse.Namespace) -> int:
 def cmd_campbell(args: argparse.Namespace) -> int:
     from sim_core.linear import campbell
     from sim_core.model import build_model
-    from sim_core.signatures import jsonable
+    from sim_core.json_safe import jsonable
 
     result = campbell(build_model(_scenario_from_args(args)), eta=args.eta, max_speed=args.max_speed,
                       n_speeds=args.n_speeds, n_modes=args.n_modes)

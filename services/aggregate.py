@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 
 from sim_core.result import SimulationResult
-from sim_core.signatures import ROTORS, STATIONS, impact_vs_axis, jsonable, max_displacement, waterfall
+from sim_core.json_safe import jsonable
+from sim_core.signatures import ROTORS, STATIONS, impact_map, impact_vs_axis, max_displacement, waterfall
 
 from .store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 
@@ -79,19 +80,11 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
         "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
     }
     if len(sweep.axes) == 2:
-        n2 = len(sweep.axes[1]["values"])
-        shape = (len(sweep.axes[0]["values"]), n2)
-        grids: dict[str, Any] = {}
-        for key, source in (("peak_force_N", curve.peak_force), ("contact_fraction", curve.contact_fraction),
-                            ("rub_class", curve.rub_class)):
-            grids[key] = {}
-            for r in ROTORS:
-                grid: list[list[Any]] = [[None] * shape[1] for _ in range(shape[0])]
-                for k, p in enumerate(points):
-                    v = source[r][k]
-                    grid[p.index // n2][p.index % n2] = v if isinstance(v, str) else float(v)
-                grids[key][r] = grid
-        out["grid"] = grids
+        n1, n2 = len(sweep.axes[0]["values"]), len(sweep.axes[1]["values"])
+        grid = impact_map(items, np.arange(n1, dtype=float), np.arange(n2, dtype=float), [p.index for p in points])
+        out["grid"] = {"peak_force_N": {r: jsonable(grid.peak_force[r]) for r in ROTORS},
+                       "contact_fraction": {r: jsonable(grid.contact_fraction[r]) for r in ROTORS},
+                       "rub_class": {r: jsonable(grid.rub_class[r]) for r in ROTORS}}
     return out
 
 

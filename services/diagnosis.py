@@ -25,7 +25,7 @@ from typing import Any
 
 from sim_core import diagnosis as dg
 from sim_core.scenario import parse_scenario
-from sim_core.signatures import jsonable
+from sim_core.json_safe import jsonable
 
 from . import dispatch
 from .aggregate import study_state

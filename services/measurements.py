@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from sim_core.result import read_npz
-from sim_core.signatures import jsonable
+from sim_core.json_safe import jsonable
 
 from .ingest import MeasuredRecord
 from .store import Measurement, Store
