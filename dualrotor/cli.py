@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 from typing import Any
 
+from sim_core.blas import one_blas_thread
+
+# before numpy and scipy load their BLAS: the analyses are small dense eigenproblems, where
+# a thread pool per core is several times slower than one thread (38 s against 3 s for the
+# default Campbell diagram on a shared 2-core machine)
+one_blas_thread()
 
 
 def _scenario_from_args(args: argparse.Namespace):
@@ -94,12 +102,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
         result = simulate(scenario, progress)
     if args.out:
-        result.save_npz(args.out)
+        try:
+            result.save_npz(args.out)
+        except OSError as exc:
+            print(f"error: --out: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        # with --json stdout carries the JSON alone
+        print(f"wrote {os.path.abspath(args.out)} (t and {len(result.channels)} channels, "
+              f"{result.t.size} samples)", file=sys.stderr if args.json else sys.stdout)
     if args.json:
         out = result.summary()
         out["fingerprint"] = _fingerprint(result)
         _print_json(out)
-    elif not args.out:
+    else:
         s = result.summary()
         for rotor, facts in s["rub"].items():
             print(f"{rotor}: peak force {facts['peak_force_N']:.3g} N, contact fraction "
@@ -214,7 +229,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         _check_positive(args)
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()          # a reader that left fails here, not in the exit's flush
+        return status
     except ScenarioError as exc:
         for path, message in exc.errors:
             print(f"error: {path}: {message}", file=sys.stderr)
@@ -225,6 +242,11 @@ def main(argv: list[str] | None = None) -> int:
     except (SettingsError, ServiceError, StoreError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader left (`dualrotor modes --json | head`): stop quietly, as a command killed
+        # by SIGPIPE does; stdout goes to /dev/null so that the exit's flush cannot fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
 
 
 if __name__ == "__main__":

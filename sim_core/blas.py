@@ -12,15 +12,29 @@ eigenvalues of an axisymmetric rotor ``eigh`` then picks a different (equally va
 basis of each repeated eigenspace for the Craig-Bampton modes.
 
 The limit uses threadpoolctl and is undone when the block ends; it is process-wide, not
-per thread.
+per thread.  A process whose whole work is such algebra (the CLI, a worker) sets one thread
+for good with :func:`one_blas_thread` before numpy and scipy load their BLAS: threadpoolctl
+only reaches the libraries already loaded, and scipy loads its own copy later.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Iterator
 
 from threadpoolctl import threadpool_limits
+
+
+#: the thread-count variables of OpenBLAS, OpenMP and MKL, read when the library loads
+BLAS_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def one_blas_thread() -> None:
+    """One BLAS thread in this process and its children, unless the environment says
+    otherwise; call before numpy is imported."""
+    for variable in BLAS_THREAD_VARIABLES:
+        os.environ.setdefault(variable, "1")
 
 
 @contextlib.contextmanager

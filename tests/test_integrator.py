@@ -315,6 +315,7 @@ def test_cli_simulate_writes_npz(tmp_path):
     proc = subprocess.run(_cli() + ["simulate", *CLI_SETS, "--out", str(out), "--quiet"],
                           capture_output=True, text=True, timeout=300, env=dict(os.environ))
     assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"wrote {out} (t and "), proc.stdout     # the path, absolute
     with np.load(out, allow_pickle=False) as data:
         files = set(data.files)
         assert {"t", "scenario"} | _expected_channels() <= files

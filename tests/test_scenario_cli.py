@@ -275,6 +275,26 @@ def test_cli_campbell_json():
         assert c["excitation"] in ("1X_L", "1X_H")
 
 
+def test_cli_runs_blas_on_one_thread_unless_told_otherwise():
+    # the default Campbell diagram took 38 s with a BLAS thread per core, 3 s with one
+    probe = ("import dualrotor.cli, numpy, scipy.linalg, threadpoolctl; "
+             "print(sorted({i['num_threads'] for i in threadpoolctl.threadpool_info() if i['user_api'] == 'blas'}))")
+    bare = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")}
+    threads = [subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60, check=True,
+                              env={**bare, **extra}).stdout.strip() for extra in ({}, {"OPENBLAS_NUM_THREADS": "2"})]
+    assert threads == ["[1]", "[2]"], threads
+
+
+def test_cli_output_into_a_closed_pipe_ends_quietly():
+    """`dualrotor campbell --json | head -1`: the reader leaves; no traceback, SIGPIPE's status."""
+    proc = subprocess.Popen([*CLI, "campbell", "--n-speeds", "8", "--json"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=CLI_ENV)
+    proc.stdout.close()                 # before the child has written anything
+    stderr = proc.stderr.read()
+    assert proc.wait(timeout=120) == 141, stderr
+    assert stderr == ""
+
+
 @pytest.mark.parametrize(("args", "expected"), [
     (["modes", "--set", "structure.LP.shaft.lenght=1"],
      "error: structure.LP.shaft.lenght: unknown key 'lenght'"),

@@ -14,10 +14,11 @@ from __future__ import annotations
 
 import os
 
+from sim_core.blas import one_blas_thread
+
 # numba kernels are single-threaded; one BLAS thread per process keeps N workers on N cores
 # and is fork-safe (set before numpy is imported by the tasks)
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+one_blas_thread()
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
