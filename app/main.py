@@ -18,6 +18,7 @@ from starlette.types import Scope
 from dualrotor.settings import Settings, get_settings
 from dualrotor.store import get_store
 
+from .docs_pages import mount_api_docs
 from .errors import BodyLimitMiddleware, install_handlers
 from .routes import api_router
 
@@ -72,7 +73,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
         stop.set()
 
     app = FastAPI(title="dualrotor", version=__import__("sim_core").VERSION, lifespan=lifespan,
-                  description=DESCRIPTION)
+                  description=DESCRIPTION, docs_url=None, redoc_url=None)
     app.state.settings = settings
     install_handlers(app)
     app.include_router(api_router())
@@ -81,6 +82,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     if origins:       # off by default; the outermost layer, so that errors carry the headers too
         app.add_middleware(CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST"],
                            allow_headers=["Authorization", "Content-Type"], expose_headers=["Location"])
+    mount_api_docs(app)
     mount_frontend(app, frontend_dir)
     document_limits(app, settings)
     return app

@@ -282,9 +282,14 @@ def test_jobs_list_then_compare_three_results(tab, server):
     assert table.locator('tbody tr[data-key="omega_L"]').get_attribute("class") == ""   # same speed: not flagged
     assert table.locator('tr[data-key="rub_H.peak_force"]').get_attribute("class") == "differs"
     tab.shot("compare")      # docs/images/compare.png (README) is a copy of this artifact
-    # "only differing" hides the equal keys
+    # "only differing" hides the equal keys and keeps every differing one
     page.check("#only-differing")
     assert table.locator('tbody tr[data-key="omega_L"]').is_hidden()
+    assert table.locator('tbody tr[data-key="rub_H.peak_force"]').is_visible()
+    visible = table.locator("tbody tr:not([hidden])")
+    assert visible.count() == differing.count() > 10
+    assert visible.count() == table.locator('tbody tr[data-differs="true"]').count()
+    tab.shot("compare-only-differing")
 
 
 def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab, server):
@@ -392,3 +397,37 @@ def test_not_found_and_token_prompt_and_api_down(browser, server, tmp_path):
         tab.close()
         secured.stop()
     assert not [e for e in tab.errors if "ERR_CONNECTION_REFUSED" not in e], tab.errors
+
+
+@pytest.mark.parametrize(("path", "operation"), [("/docs", ".opblock"), ("/redoc", "[data-section-id*='/operation/']")])
+def test_api_docs_render_with_outside_requests_blocked(browser, server, path, operation):
+    """Swagger UI and ReDoc come from the server: every operation listed, nothing fetched
+    elsewhere.  ReDoc's 'by Redocly' logo (an image on its vendor's CDN) is refused by the
+    page's Content-Security-Policy before any request goes out."""
+    n_operations = sum(len(ops) for ops in httpx.get(f"{server.url}/openapi.json", timeout=10).json()["paths"].values())
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    page = context.new_page()
+    outside, problems, refused = [], [], []
+
+    def only_this_server(route):
+        if route.request.url.startswith((server.url, "data:", "blob:")):
+            return route.continue_()
+        outside.append(route.request.url)
+        return route.abort()
+
+    page.route("**/*", only_this_server)
+    page.on("pageerror", lambda e: problems.append(f"pageerror: {e}"))
+    page.on("console", lambda m: m.type == "error" and (refused if "Content Security Policy" in m.text
+                                                         else problems).append(m.text))
+    try:
+        page.goto(f"{server.url}{path}")
+        page.wait_for_function("([sel, n]) => document.querySelectorAll(sel).length === n", arg=[operation, n_operations],
+                               timeout=30_000)
+        assert page.locator(operation).first.is_visible()
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / f"api{path.replace('/', '-')}.png"))
+    finally:
+        context.close()
+    assert not outside, outside
+    assert not problems, problems
+    assert all("https://" in m and server.url not in m for m in refused), refused    # only other hosts refused

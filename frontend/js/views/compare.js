@@ -135,7 +135,7 @@ function differsFromFirst(a, b) {
 function fingerprintTable(cmp, names) {
   const only = h('input', {type: 'checkbox', id: 'only-differing'});
   const filter = h('input', {type: 'search', placeholder: 'filter keys', 'aria-label': 'filter keys'});
-  const rows = cmp.keys.map((k) => h('tr', {class: k.differs ? 'differs' : '', 'data-key': k.key, 'data-differs': k.differs},
+  const rows = cmp.keys.map((k) => h('tr', {class: k.differs ? 'differs' : '', 'data-key': k.key, 'data-differs': String(k.differs)},
     h('td', {class: 'mono'}, k.key), h('td', {}, k.unit),
     k.values.map((v, i) => h('td', {class: `num${i > 0 && k.differs && differsFromFirst(k.values[0], v) ? ' cell-diff' : ''}`,
       title: v === null ? 'undefined' : String(v)}, fmt(v)))));
