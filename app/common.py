@@ -10,13 +10,14 @@ from typing import Annotated, Any, Callable
 
 import numpy as np
 from fastapi import Depends, Query, Request
+from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 
 from dualrotor.settings import Settings
 from dualrotor.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
 from sim_core.result import SimulationResult
-from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
+from sim_core.scenario import Scenario, ScenarioError, Simulation, apply_overrides, error_list
 from sim_core.signatures import jsonable
 from worker.submit import limit_errors, sweep_scenarios, sweep_size
 
@@ -51,20 +52,45 @@ def strict_scenario(data: dict[str, Any]) -> Scenario:
         raise ScenarioError(error_list(exc)) from None
 
 
+def _limits(scenario: Scenario, settings: Settings) -> list[tuple[str, str]]:
+    return [(path.removeprefix("scenario."), msg) for path, msg in limit_errors(scenario, settings)]
+
+
+def _limits_of_invalid(data: dict[str, Any] | None, settings: Settings) -> list[tuple[str, str]]:
+    """The service limits of a scenario that failed validation, so that one 422 names every
+    problem: the limits read only the simulation settings, checked when each of those is
+    valid on its own (a broken cross-field rule, type "bound", leaves every value valid)."""
+    raw = (data or {}).get("simulation")
+    try:
+        simulation = Simulation.model_validate(raw, strict=True)
+    except ValidationError as exc:
+        if any(e["type"] != "bound" for e in exc.errors()):
+            return []
+        simulation = Simulation.model_construct(**raw)
+    return _limits(Scenario.model_construct(simulation=simulation), settings)
+
+
 def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body",)) -> Scenario:
     """The validated scenario of a request (preset or scenario, then overrides), within the
-    service limits; errors are 422 at the request's paths (under ``base``)."""
+    service limits; errors are 422 at the request's paths (under ``base``), all in one answer."""
     overrides = dict(source.overrides)
+    data = None
     try:
         if source.preset is None and not overrides:
             scenario = source.scenario
         else:
             data = preset_dict(source.preset) if source.preset is not None else source.scenario.model_dump(mode="json")
-            scenario = strict_scenario(apply_overrides(data, overrides))
+            data = apply_overrides(data, overrides)
+            scenario = strict_scenario(data)
     except ScenarioError as exc:
-        raise scenario_error(exc, base, source.source, list(overrides)) from None
+        invalid = scenario_error(exc, base, source.source, list(overrides)).errors()
+        limits = _limits_of_invalid(data, settings)
+        if limits:
+            invalid = [*invalid, *scenario_error(ScenarioError(limits), base, source.source, list(overrides),
+                                                 typ="limit_exceeded").errors()]
+        raise RequestValidationError(invalid) from None
 
-    limits = [(path.removeprefix("scenario."), msg) for path, msg in limit_errors(scenario, settings)]
+    limits = _limits(scenario, settings)
     if limits:
         raise scenario_error(ScenarioError(limits), base, source.source, list(overrides), typ="limit_exceeded")
     return scenario

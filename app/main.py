@@ -89,14 +89,28 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
 
 
 def document_limits(app: FastAPI, settings: Settings) -> None:
-    """Put the deployment's answer-size limits into the OpenAPI document as bounds, so that
-    the document tells exactly which ``max_points`` and ``n_speeds`` this server takes."""
+    """Put the deployment's limits into the OpenAPI document as bounds, so that the document
+    (and the dashboard's forms, which read their bounds from it) tells exactly which
+    ``max_points``, ``n_speeds`` and simulated duration this server takes; the samples limit,
+    a product of three fields, is stated in the sample rate's description."""
     generate = app.openapi
 
     def integer_bound(schema: dict, maximum: int) -> None:
         for option in schema.get("anyOf", [schema]):
             if option.get("type") == "integer":
                 option["maximum"] = min(option.get("maximum", maximum), maximum)
+
+    def with_limit(field: dict, text: str) -> None:
+        """``text`` added to the description before its trailing ``[unit]``."""
+        description, unit = field["description"].rsplit(" [", 1)
+        field["description"] = f"{description}; {text} [{unit}"
+
+    def simulation_limits(simulation: dict) -> None:
+        duration, rate = simulation["properties"]["duration"], simulation["properties"]["sample_rate"]
+        duration["maximum"] = min(duration["maximum"], settings.max_duration)
+        with_limit(duration, f"at most {settings.max_duration:g} s on this server (DUALROTOR_MAX_DURATION)")
+        with_limit(rate, f"this server keeps at most {settings.max_samples:,} samples per channel, "
+                         "(duration - discard) x sample_rate (DUALROTOR_MAX_SAMPLES)")
 
     def openapi() -> dict:
         if app.openapi_schema is None:
@@ -109,6 +123,7 @@ def document_limits(app: FastAPI, settings: Settings) -> None:
             for name, model in document["components"]["schemas"].items():
                 if name.startswith("CampbellRequest"):
                     integer_bound(model["properties"]["n_speeds"], settings.max_campbell_speeds)
+            simulation_limits(document["components"]["schemas"]["Simulation"])
         return app.openapi_schema
 
     app.openapi = openapi

@@ -30,6 +30,22 @@ def _f(default: float, unit: str, doc: str, **bounds: float) -> Any:
     return Field(default, description=f"{doc} [{unit}]", json_schema_extra={"unit": unit}, **bounds)
 
 
+Problem = tuple[tuple[str | int, ...], str, Any]
+
+
+def _refuse(model: str, problems: list[Problem]) -> None:
+    """Raise the cross-field ``problems`` (loc within the model, message, value) together.
+
+    Each rule sits in the smallest model holding its fields: pydantic runs a model's own
+    checks once its fields are valid, whatever the rest of the scenario holds, so one answer
+    lists these errors beside the field errors elsewhere (a rule on the whole scenario would
+    wait until every field is valid)."""
+    if problems:
+        raise ValidationError.from_exception_data(
+            model, [InitErrorDetails(type=PydanticCustomError("bound", msg), loc=loc, input=value)
+                    for loc, msg, value in problems])
+
+
 # --------------------------------------------------------------------------- geometry
 class Shaft(_Strict):
     length: float = _f(0.706, "m", "shaft length", gt=0.0, le=20.0)
@@ -38,6 +54,13 @@ class Shaft(_Strict):
     n_elements: int = Field(20, ge=1, le=200, description="number of Rayleigh beam elements (uniform mesh) [-]")
     axial_offset: float = _f(0.0, "m", "axial position of node 0 from the LP front end", ge=-20.0, le=20.0)
 
+    @model_validator(mode="after")
+    def _hollow(self) -> "Shaft":
+        if self.inner_radius >= self.outer_radius:
+            _refuse("Shaft", [(("inner_radius",), f"must be < shaft.outer_radius = {self.outer_radius} m",
+                               self.inner_radius)])
+        return self
+
 
 class Disc(_Strict):
     node: int = Field(..., ge=0, description="shaft node carrying the rigid disc [-]")
@@ -45,6 +68,13 @@ class Disc(_Strict):
     inner_radius: float = _f(0.0125, "m", "disc inner radius r_d", ge=0.0, le=5.0)
     thickness: float = _f(0.0273, "m", "disc thickness T_d", gt=0.0, le=5.0)
     density: float = _f(7850.0, "kg/m^3", "disc density rho_d", gt=0.0, le=3.0e4)
+
+    @model_validator(mode="after")
+    def _annulus(self) -> "Disc":
+        if self.inner_radius >= self.outer_radius:
+            _refuse("Disc", [(("inner_radius",), f"must be < outer_radius = {self.outer_radius} m",
+                              self.inner_radius)])
+        return self
 
 
 class Blades(_Strict):
@@ -61,6 +91,14 @@ class Rotor(_Strict):
     shaft: Shaft
     compressor_disc: Disc
     turbine_disc: TurbineDisc
+
+    @model_validator(mode="after")
+    def _discs_on_the_shaft(self) -> "Rotor":
+        n_el = self.shaft.n_elements
+        _refuse("Rotor", [((name, "node"), f"must be <= {n_el} (nodes 0..{n_el})", disc.node)
+                          for name, disc in (("compressor_disc", self.compressor_disc), ("turbine_disc", self.turbine_disc))
+                          if disc.node > n_el])
+        return self
 
 
 class Material(_Strict):
@@ -147,6 +185,25 @@ class Structure(_Strict):
     damping: Damping = Damping()
     gravity: Gravity = Gravity()
 
+    @model_validator(mode="after")
+    def _bearings_on_the_shafts(self) -> "Structure":
+        problems: list[Problem] = []
+        b = self.bearings
+        for name, rotor_name in (("bearing1", "LP"), ("bearing3", "HP"), ("bearing4", "LP")):
+            n_el = getattr(self, rotor_name).shaft.n_elements
+            node = getattr(b, name).node
+            if node > n_el:
+                problems.append((("bearings", name, "node"), f"must be <= {n_el} ({rotor_name} nodes 0..{n_el})", node))
+        for key, rotor_name in (("LP_node", "LP"), ("HP_node", "HP")):
+            n_el = getattr(self, rotor_name).shaft.n_elements
+            node = getattr(b.bearing2, key)
+            if node > n_el:
+                problems.append((("bearings", "bearing2", key), f"must be <= {n_el} ({rotor_name} nodes 0..{n_el})", node))
+        if b.bearing1.node == b.bearing4.node:
+            problems.append((("bearings", "bearing4", "node"), "must differ from bearing1.node", b.bearing4.node))
+        _refuse("Structure", problems)
+        return self
+
 
 # --------------------------------------------------------------------------- operation and faults
 class Operating(_Strict):
@@ -219,6 +276,12 @@ class Simulation(_Strict):
                                ge=-1e-3, le=1e-3)
     reduction: Reduction = Reduction()
 
+    @model_validator(mode="after")
+    def _discard_within_duration(self) -> "Simulation":
+        if self.discard >= self.duration:
+            _refuse("Simulation", [(("discard",), f"must be < simulation.duration = {self.duration} s", self.discard)])
+        return self
+
 
 class Scenario(_Strict):
     name: str = Field("custom", max_length=200, description="free label")
@@ -227,52 +290,6 @@ class Scenario(_Strict):
     imbalance: Imbalance = Imbalance()
     faults: Faults = Faults()
     simulation: Simulation = Simulation()
-
-    @model_validator(mode="after")
-    def _cross_checks(self) -> "Scenario":
-        problems: list[tuple[tuple[str | int, ...], str, Any]] = []
-        st = self.structure
-        for rotor_name in ("LP", "HP"):
-            rotor: Rotor = getattr(st, rotor_name)
-            base = ("structure", rotor_name)
-            shaft = rotor.shaft
-            if shaft.inner_radius >= shaft.outer_radius:
-                problems.append((base + ("shaft", "inner_radius"),
-                                 f"must be < shaft.outer_radius = {shaft.outer_radius} m", shaft.inner_radius))
-            for disc_name in ("compressor_disc", "turbine_disc"):
-                disc: Disc = getattr(rotor, disc_name)
-                if disc.inner_radius >= disc.outer_radius:
-                    problems.append((base + (disc_name, "inner_radius"),
-                                     f"must be < outer_radius = {disc.outer_radius} m", disc.inner_radius))
-                if disc.node > shaft.n_elements:
-                    problems.append((base + (disc_name, "node"),
-                                     f"must be <= {shaft.n_elements} (nodes 0..{shaft.n_elements})", disc.node))
-        b = st.bearings
-        for name, rotor_name in (("bearing1", "LP"), ("bearing3", "HP"), ("bearing4", "LP")):
-            n_el = getattr(st, rotor_name).shaft.n_elements
-            node = getattr(b, name).node
-            if node > n_el:
-                problems.append((("structure", "bearings", name, "node"),
-                                 f"must be <= {n_el} ({rotor_name} nodes 0..{n_el})", node))
-        for key, rotor_name in (("LP_node", "LP"), ("HP_node", "HP")):
-            n_el = getattr(st, rotor_name).shaft.n_elements
-            node = getattr(b.bearing2, key)
-            if node > n_el:
-                problems.append((("structure", "bearings", "bearing2", key),
-                                 f"must be <= {n_el} ({rotor_name} nodes 0..{n_el})", node))
-        if b.bearing1.node == b.bearing4.node:
-            problems.append((("structure", "bearings", "bearing4", "node"),
-                             "must differ from bearing1.node", b.bearing4.node))
-        sim = self.simulation
-        if sim.discard >= sim.duration:
-            problems.append((("simulation", "discard"), f"must be < simulation.duration = {sim.duration} s",
-                             sim.discard))
-        if problems:
-            raise ValidationError.from_exception_data(
-                "Scenario",
-                [InitErrorDetails(type=PydanticCustomError("bound", msg), loc=loc, input=value)
-                 for loc, msg, value in problems])
-        return self
 
     # ------------------------------------------------------------------ helpers
     def canonical_json(self) -> str:

@@ -70,6 +70,34 @@ def test_duration_limit_named(client, source):
     assert "DUALROTOR_MAX_DURATION" in e["msg"] and "2.0" in e["msg"] and e["type"] == "limit_exceeded"
 
 
+def test_field_cross_field_and_limit_errors_come_in_one_answer(client):
+    """A bad speed, discard >= duration and a duration over the limit: all three at once (the
+    cross-field rule and the limit used to wait until every other field was valid)."""
+    r = client.post("/simulations", json={"preset": "paper", "overrides": {
+        "operating.omega_L": 9000, "simulation.duration": 3, "simulation.discard": 4}})
+    by_field = {e["loc"][-1]: e for e in errors(r)}
+    assert set(by_field) == {"operating.omega_L", "simulation.discard", "simulation.duration"}, r.text
+    assert "less than or equal to 5000" in by_field["operating.omega_L"]["msg"]
+    assert by_field["simulation.discard"]["msg"] == "must be < simulation.duration = 3.0 s"
+    assert by_field["simulation.duration"]["type"] == "limit_exceeded"
+    assert "DUALROTOR_MAX_DURATION" in by_field["simulation.duration"]["msg"]
+    # a full scenario: the body's own validation reports the rule beside the field error
+    scenario = client.get("/presets/paper").json()["scenario"]
+    scenario["operating"]["omega_L"] = 9000
+    scenario["simulation"]["discard"] = 1.5
+    scenario["structure"]["HP"]["shaft"]["inner_radius"] = 0.5
+    locs = {tuple(e["loc"][2:]) for e in errors(client.post("/simulations", json={"scenario": scenario}))}
+    assert locs == {("operating", "omega_L"), ("simulation", "discard"), ("structure", "HP", "shaft", "inner_radius")}
+
+
+def test_openapi_states_this_servers_limits(server):
+    simulation = httpx.get(f"{server.url}/openapi.json", timeout=30).json()[
+        "components"]["schemas"]["Simulation"]["properties"]
+    assert simulation["duration"]["maximum"] == 2.0          # DUALROTOR_MAX_DURATION, not the format's 600
+    assert simulation["duration"]["description"].endswith("DUALROTOR_MAX_DURATION) [s]")
+    assert "at most 20,000 samples per channel" in simulation["sample_rate"]["description"]
+
+
 def test_samples_limit_named(client):
     r = client.post("/simulations", json={"preset": "paper", "overrides": {
         "simulation.duration": 2, "simulation.discard": 0, "simulation.sample_rate": 20000}})

@@ -153,10 +153,11 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     page = tab.page
     tab.goto("#/scenario")
     page.wait_for_selector("#run-simulation")
-    # units and bounds come from the OpenAPI schema and sit next to their field
+    # units and bounds come from the OpenAPI schema and sit next to their field; the duration's
+    # bound is this server's DUALROTOR_MAX_DURATION (30 s by default), not the format's 600 s
     duration = page.locator('[data-field="simulation.duration"]')
     assert duration.locator(".unit").inner_text() == "s"
-    assert "600" in duration.locator(".hint").inner_text()
+    assert duration.locator(".hint").inner_text() == "0 < value ≤ 30"
     assert page.locator('[data-field="operating.omega_L"] .unit').inner_text() == "rad/s"
     assert page.locator('[data-field="faults.rub.gap_L"] .unit').inner_text() == "m"
     fill_short_run(page, "paper")
@@ -244,8 +245,25 @@ def test_validation_errors_are_shown_next_to_their_field(tab, server):
     error.wait_for(state="visible")
     assert "must be < simulation.duration" in error.inner_text()
     assert page.locator('[data-field="simulation.duration"] .field-error').inner_text() == ""
+    # every problem at once: a bound, a value that is no number, the cross-field rule and the
+    # server's duration limit, all from one answer of the API
+    page.fill("#f-operating-omega_L", "9000")
+    page.fill("#f-imbalance-e_L", "abc")
+    page.fill("#f-simulation-duration", "40")
+    page.fill("#f-simulation-discard", "50")
+    page.click("#run-simulation")
+    page.locator('[data-field="simulation.duration"] .field-error').wait_for(state="visible")
+    shown = {path: page.locator(f'[data-field="{path}"] .field-error').inner_text()
+             for path in ("operating.omega_L", "imbalance.e_L", "simulation.duration", "simulation.discard")}
+    assert "less than or equal to 5000" in shown["operating.omega_L"], shown
+    assert "valid number" in shown["imbalance.e_L"], shown
+    assert "DUALROTOR_MAX_DURATION" in shown["simulation.duration"], shown
+    assert "must be < simulation.duration = 40.0 s" in shown["simulation.discard"], shown
+    assert "#/scenario" in page.url
     tab.shot("validation")
     # a sweep value out of bounds: the error sits at that axis' values
+    page.fill("#f-operating-omega_L", "200")
+    page.fill("#f-imbalance-e_L", "1e-5")
     page.fill("#f-simulation-duration", "0.4")
     page.fill("#f-simulation-discard", "0.1")
     page.fill("#axis-0-values", "150, 9000")

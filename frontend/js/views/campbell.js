@@ -36,11 +36,7 @@ export async function campbellView(root, {params}, ctx) {
   async function run() {
     clearErrors(form);
     const body = {preset: preset.value};
-    for (const el of form.querySelectorAll('[data-path]')) {
-      const {value, error} = readValue(el);
-      if (error) { showErrors(form, {detail: [{loc: ['body', el.dataset.path], msg: error}]}); return; }
-      body[el.dataset.path] = value;
-    }
+    for (const el of form.querySelectorAll('[data-path]')) body[el.dataset.path] = readValue(el);
     history.replaceState(null, '', `#/campbell?${new URLSearchParams({preset: body.preset,
       ...Object.fromEntries(FIELDS.map(([n]) => [n, body[n]]))})}`);
     const button = form.querySelector('#run-campbell');

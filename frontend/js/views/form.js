@@ -48,18 +48,17 @@ function numberText(value) {
   return abs < 1e-3 || abs >= 1e7 ? value.toExponential().replace('e+', 'e') : String(value);
 }
 
-/** Read one field: {value} or {error}. */
+/**
+ * Read one field's value.  Text that is not a number is sent as it is: the API's one 422
+ * then names it together with every other problem of the request (bounds, cross-field
+ * rules, service limits), instead of the page stopping at the first.
+ */
 export function readValue(input) {
   const kind = input.dataset.kind;
-  if (kind === 'bool') return {value: input.checked};
+  if (kind === 'bool') return input.checked;
   const text = input.value.trim();
-  if (kind === 'number') {
-    if (text === '') return {error: 'a number is needed'};
-    const number = Number(text);
-    if (!Number.isFinite(number)) return {error: `'${text}' is not a number`};
-    return {value: number};
-  }
-  return {value: text};
+  const number = Number(text);
+  return kind === 'number' && text !== '' && Number.isFinite(number) ? number : text;
 }
 
 export function clearErrors(scope) {

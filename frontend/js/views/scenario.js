@@ -135,21 +135,19 @@ export async function scenarioView(root, {params}, ctx) {
     syncEnabled();
   }
 
-  /** The request body's preset and overrides, or null after showing local errors. */
+  /** The request body's preset and overrides (the API judges every value). */
   function collect() {
     clearErrors(root);
     const overrides = {};
-    let ok = true;
     for (const el of form.querySelectorAll('[data-path]')) {
       const path = el.dataset.path;
       if (path === 'operating.eta' && mode() !== 'eta') { overrides[path] = null; continue; }
       if (path === 'operating.omega_H' && mode() === 'eta') continue;
-      const {value, error} = readValue(el);
-      if (error) { ok = false; showFieldError(root, path, error); continue; }
+      const value = readValue(el);
       if (path === 'name' && value === '') continue;
       overrides[path] = value;
     }
-    return ok ? {preset: presetSelect.value, overrides} : null;
+    return {preset: presetSelect.value, overrides};
   }
 
   async function submit(button, path, body, target) {
@@ -172,8 +170,7 @@ export async function scenarioView(root, {params}, ctx) {
 
   form.addEventListener('submit', (event) => {
     event.preventDefault();
-    const body = collect();
-    if (body) submit(form.querySelector('#run-simulation'), '/simulations', body, (job) => `#/result/${job.id}`);
+    submit(form.querySelector('#run-simulation'), '/simulations', collect(), (job) => `#/result/${job.id}`);
   });
   form.addEventListener('input', syncEnabled);
   form.addEventListener('change', syncEnabled);
@@ -230,7 +227,7 @@ export async function scenarioView(root, {params}, ctx) {
     event.preventDefault();
     const body = collect();
     const axes = [];
-    let ok = !!body;
+    let ok = true;
     for (const k of second.checked ? [0, 1] : [0]) {
       const path = sweepForm.querySelector(`#axis-${k}-path`).value.trim();
       const parsed = parseValues(sweepForm.querySelector(`#axis-${k}-values`).value);
