@@ -94,7 +94,7 @@ HEALTH = {"status": "ok", "version": "0.1.0", "deployment": "redis", "auth": Fal
           "database": {"status": "ok", "detail": None, "latency_ms": 1.2},
           "broker": {"status": "ok", "detail": "redis", "latency_ms": 0.8},
           "workers": {"status": "ok", "detail": None, "latency_ms": 1003.1, "count": 1,
-                      "names": ["celery@host"], "method": "celery ping"}}
+                      "processes": 2, "names": ["celery@host"], "method": "celery stats"}}
 
 PRESET_LIST = {"items": [{"name": "rub", "description": "blade-casing rub enabled on both turbine discs, gaps 0.02 mm",
                           "overrides": {"faults.rub.enabled": True, "faults.rub.gap_L": 2e-5,

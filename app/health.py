@@ -6,10 +6,11 @@ about that time, even when a host does not answer at all.  A check still hanging
 earlier call is waited for again rather than started twice, so a dead host costs one thread
 per part, and daemon threads never hold up the server's exit.
 
-Workers: with Redis they are counted by a Celery broadcast ping.  The embedded broker
-(kombu's SQLAlchemy transport) cannot broadcast, and in that deployment every worker runs
-on this machine, so they are counted in the process table instead: Celery worker main
-processes of this project whose data directory is this service's.
+Workers: with Redis they are counted by a Celery broadcast (``stats``, which also gives
+each worker's pool).  The embedded broker (kombu's SQLAlchemy transport) cannot broadcast,
+and in that deployment every worker runs on this machine, so they are counted in the
+process table instead: Celery worker main processes of this project whose data directory is
+this service's, and their pool processes (their children; a solo pool is the main process).
 """
 
 from __future__ import annotations
@@ -79,10 +80,12 @@ def check_broker(settings: Settings) -> dict[str, Any]:
 def _ping_workers() -> dict[str, Any]:
     from worker.celery_app import app as celery
 
-    replies = celery.control.ping(timeout=PING_TIMEOUT_S) or []
-    names = sorted(name for reply in replies for name in reply)
-    return {"status": "ok" if names else "error", "count": len(names), "names": names,
-            "method": "celery ping", "detail": None if names else "no worker answered"}
+    replies = celery.control.inspect(timeout=PING_TIMEOUT_S).stats() or {}
+    names = sorted(replies)
+    pools = [stats.get("pool") or {} for stats in replies.values()]
+    processes = sum(len(pool.get("processes") or []) or pool.get("max-concurrency", 1) for pool in pools)
+    return {"status": "ok" if names else "error", "count": len(names), "processes": processes, "names": names,
+            "method": "celery stats", "detail": None if names else "no worker answered"}
 
 
 def _data_dir_of(environ: dict[str, str]) -> pathlib.Path:
@@ -117,9 +120,12 @@ def _local_workers(settings: Settings) -> dict[str, Any]:
         if b"-n" in argv[:-1]:
             name = argv[argv.index(b"-n") + 1].decode(errors="replace").replace("%h", socket.gethostname())
         found[int(entry.name)] = (ppid, name)
-    # pool processes are children of their worker's main process: count main processes only
-    main = sorted(name for pid, (ppid, name) in found.items() if ppid not in found)
-    return {"status": "ok" if main else "error", "count": len(main), "names": main,
+    # pool processes are children of their worker's main process (a solo pool has none)
+    main = {pid: name for pid, (ppid, name) in found.items() if ppid not in found}
+    children = [ppid for ppid, _ in found.values() if ppid in main]
+    processes = sum(children.count(pid) or 1 for pid in main)
+    return {"status": "ok" if main else "error", "count": len(main), "processes": processes,
+            "names": sorted(main.values()),
             "method": "process table (the embedded broker cannot broadcast)",
             "detail": None if main else "no worker process runs for this data directory"}
 
@@ -152,7 +158,7 @@ def health(settings: Settings) -> dict[str, Any]:
         thread.join(max(0.0, deadline - time.monotonic()))
         parts[name] = dict(outcome) if not thread.is_alive() else {
             "status": "timeout", "detail": f"no answer within {DEADLINE_S} s", "latency_ms": DEADLINE_S * 1000}
-    parts["workers"].setdefault("method", "celery ping" if settings.redis_url else "process table")
+    parts["workers"].setdefault("method", "celery stats" if settings.redis_url else "process table")
     if parts["broker"]["status"] != "ok" and parts["workers"]["status"] != "ok":
         parts["workers"]["status"] = "unknown"
     ok = all(p["status"] == "ok" for p in parts.values())

@@ -143,6 +143,8 @@ class HealthPart(BaseModel):
 
 class WorkersPart(HealthPart):
     count: int | None = Field(None, description="workers found (None when unknown)")
+    processes: int | None = Field(None, description="pool processes of those workers, each running one task at "
+                                  "a time (None when unknown)")
     names: list[str] = []
     method: str = Field(..., description="how workers were counted")
 

@@ -25,7 +25,7 @@ SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.samp
 
 @pytest.fixture
 def live(service_env):
-    worker = Worker(service_env, "api-rt", concurrency=1).wait_ready()
+    worker = Worker(service_env, "api-rt", concurrency=2).wait_ready()
     api = ApiServer(service_env).wait_ready()
     client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=30)
     try:
@@ -48,9 +48,10 @@ def finished(client: httpx.Client, url: str, timeout: float = 120.0, status: str
 def test_round_trip(live, tmp_path):
     client, senv = live
 
-    # health: every part answers, and the worker is counted
-    health = wait_until(lambda: (h := client.get("/health").json())["workers"]["count"] and h, 30,
-                        what="a worker in /health")
+    # health: every part answers, and the worker is counted with its two pool processes
+    health = wait_until(lambda: (h := client.get("/health").json())["workers"]["processes"] == 2 and h, 30,
+                        what="a worker's two pool processes in /health")
+    assert health["workers"]["count"] == 1 and len(health["workers"]["names"]) == 1, health["workers"]
     assert health["status"] == "ok", health
     assert health["deployment"] == ("embedded" if senv.kind == "embedded" else "redis")
     assert all(health[p]["status"] == "ok" for p in ("api", "database", "broker", "workers"))

@@ -185,7 +185,11 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     for station in ORBITS:
         orbit = tab.wait_plot(f"orbit-{station}", "gd.data[0].x.length > 100")
         assert orbit["traces"][0]["nx"] == orbit["traces"][0]["ny"] > 100
-        assert orbit["x"] == "x [m]" and orbit["y"] == "y [m]"
+        # analysts' convention: x (vertical) up, y (lateral) across
+        assert orbit["x"] == "y, lateral [m]" and orbit["y"] == "x, vertical [m]"
+    drawn = page.evaluate("() => document.getElementById('orbit-LP_turbine_disc').data[0]")
+    orbit = httpx.get(f"{server.url}/api/v1/simulations/{job_id}/orbit?station=LP_turbine_disc", timeout=30).json()
+    assert drawn["x"][:50] == orbit["y"][:50] and drawn["y"][:50] == orbit["x"][:50]
     # the 1X filter redraws the orbits with the filtered data
     page.select_option("#orbit-filter", "1X_L")
     tab.wait_plot("orbit-LP_turbine_disc", "gd.data[0].name.includes('1X_L') && gd.data[0].x.length > 100")
@@ -210,6 +214,7 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     assert rows.count() > 100
     omega = page.locator('#fingerprint-table tr[data-key="omega_L"] td')
     assert [omega.nth(i).inner_text() for i in range(3)] == ["omega_L", "200", "rad/s"]
+    # rub is off in the paper preset: the rub-force plot (blades of both rotors) is in the rub test
     tab.shot("result")
 
     # the plot's CSV button and the result's CSV download
@@ -308,6 +313,23 @@ def test_jobs_list_then_compare_three_results(tab, server):
     assert visible.count() == differing.count() > 10
     assert visible.count() == table.locator('tbody tr[data-differs="true"]').count()
     tab.shot("compare-only-differing")
+    assert orbit["x"] == "y, lateral [m]" and orbit["y"] == "x, vertical [m]"
+
+    # the rub run: force and blades in contact of both rotors, whole-blade ticks
+    tab.goto(f"#/result/{ids['rub']}")
+    force = tab.wait_plot("plot-force", "gd.data.length === 4 && gd.data[3].x.length > 100")
+    assert [t["name"] for t in force["traces"]] == ["rub_L.force [N]", "rub_H.force [N]", "rub_L.contacts [-]",
+                                                     "rub_H.contacts [-]"]
+    blades = page.evaluate("""() => { const gd = document.getElementById('plot-force');
+        return {title: gd.layout.yaxis2.title.text, ticks: gd._fullLayout.yaxis2._vals.map(v => v.x),
+                hp: Math.max(...gd.data[3].y)}; }""")
+    assert blades["title"] == "blades in contact [-]"
+    assert blades["hp"] >= 1, "the HP blades rub in the rub preset"
+    assert blades["ticks"] and all(v == int(v) for v in blades["ticks"]), blades["ticks"]
+    # the health badge counts pool processes (this server's worker runs one)
+    assert page.locator("#health").inner_text() == "API ok · 1 worker process"
+    page.locator("#plot-force").scroll_into_view_if_needed()
+    tab.shot("result-rub")
 
 
 def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab, server):

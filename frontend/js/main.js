@@ -108,10 +108,13 @@ async function health() {
   const el = document.getElementById('health');
   try {
     const hl = await api('/health');
-    const workers = hl.workers?.count;
-    el.textContent = `${hl.status === 'ok' ? 'API ok' : 'degraded'} · ${workers ?? '?'} worker${workers === 1 ? '' : 's'}`;
+    // what runs tasks side by side: pool processes, not worker nodes (one node runs -c of them)
+    const processes = hl.workers?.processes;
+    el.textContent = `${hl.status === 'ok' ? 'API ok' : 'degraded'} · ${processes ?? '?'} worker` +
+      ` process${processes === 1 ? '' : 'es'}`;
     el.className = `health health-${hl.status}`;
     el.title = `database ${hl.database.status}, broker ${hl.broker.status}, workers ${hl.workers.status}` +
+      ` (${hl.workers.count ?? '?'} worker node${hl.workers.count === 1 ? '' : 's'})` +
       ` (${hl.deployment}, version ${hl.version}${hl.auth ? ', token required' : ''})`;
   } catch (e) {
     el.textContent = 'API unreachable';

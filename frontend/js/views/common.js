@@ -8,6 +8,14 @@ export const ORBIT_STATIONS = ['LP_compressor_disc', 'LP_turbine_disc', 'HP_comp
 
 export const pretty = (station) => station.replace(/_/g, ' ');
 
+/**
+ * Orbits as analysts draw them: the scenario's x (vertical, docs/model.md) up and y (lateral)
+ * across, so a plot's horizontal data is the orbit's y.  Viewed that way a positive speed,
+ * which turns x towards y, whirls clockwise.
+ */
+export const orbitXY = (o) => ({x: o.y, y: o.x});
+export const ORBIT_AXIS_TITLES = {horizontal: 'y, lateral [m]', vertical: 'x, vertical [m]'};
+
 /** A link to an API file; with a token it is fetched (a plain link cannot send the header). */
 export function downloadLink(path, filename, text, attrs = {}) {
   const a = h('a', {href: `/api/v1${path}`, download: filename, class: 'btn', ...attrs}, text);

@@ -5,7 +5,7 @@ import {api} from '../api.js';
 import {card, empty, errorBox, fmt, h, loading, saveBlob, select, shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum} from '../schema.js';
-import {defaultMaxFrequency, ORBIT_STATIONS, referenceLines, referenceMarks} from './common.js';
+import {defaultMaxFrequency, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
 
 async function picker(root, chosen, ctx) {
   const page = await api('/simulations?status=succeeded&limit=200', {signal: ctx.signal});
@@ -87,8 +87,9 @@ function orbitOverlay(sources, names, stations, signal) {
     const failed = out.filter((o) => o instanceof Error);
     setStatus(c, failed.length ? failed.map((e) => e.message).join('; ') : '', failed.length ? 'error' : '');
     await draw(c.plot, out.map((o, i) => (o instanceof Error ? {type: 'scatter', x: [], y: [], name: names[i]} : {
-      type: 'scatter', mode: 'lines', name: names[i], x: o.x, y: o.y, line: {width: 1, color: COLORS[i % COLORS.length]}})),
-    {xaxis: axis('x [m]', {automargin: false}), yaxis: axis('y [m]', {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+      type: 'scatter', mode: 'lines', name: names[i], ...orbitXY(o), line: {width: 1, color: COLORS[i % COLORS.length]}})),
+    {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}),
+      yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
       margin: {l: 70, r: 20, t: 20, b: 90}});
   }
   station.addEventListener('change', () => load().catch(() => {}));

@@ -7,7 +7,8 @@ import {card, empty, errorBox, fmt, fmtDuration, fmtTime, h, loading, progressBa
   show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum, queryMaximum} from '../schema.js';
-import {defaultMaxFrequency, downloadLink, ORBIT_STATIONS, pretty, referenceLines, referenceMarks} from './common.js';
+import {defaultMaxFrequency, downloadLink, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
+  referenceMarks} from './common.js';
 
 function jobHeader(job) {
   const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
@@ -121,7 +122,7 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
   let seq = 0;
   async function load() {
     const mine = ++seq;
-    const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts'];
+    const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts', 'rub_H.contacts'];
     const names = [...chosen, ...rubChannels];
     setStatus(displacement, 'loading…');
     try {
@@ -136,11 +137,16 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
         margin: {l: 70, r: 20, t: 20, b: 50}});
       const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
         name: `${c} [N]`, x: data.t, y: data.channels[c].values, line: {width: 1, color: COLORS[i + 1]}}));
-      forceTraces.push({type: 'scatter', mode: 'lines', name: 'rub_L.contacts [-]', x: data.t, yaxis: 'y2',
-        y: data.channels['rub_L.contacts'].values, line: {width: 1, color: '#adb5bd'}});
+      // blades in contact of both rotors (the HP blades are the ones that rub in most runs)
+      const contacts = ['rub_L.contacts', 'rub_H.contacts'];
+      contacts.forEach((c, i) => forceTraces.push({type: 'scatter', mode: 'lines', name: `${c} [-]`, x: data.t,
+        yaxis: 'y2', y: data.channels[c].values, line: {width: 1, dash: 'dot', color: COLORS[i + 1]}}));
       if (!rubOn) return;
+      const most = Math.max(1, ...contacts.flatMap((c) => data.channels[c].values));
       await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]'),
-        yaxis2: axis('LP blades in contact [-]', {overlaying: 'y', side: 'right', showgrid: false, rangemode: 'tozero'}),
+        // whole blades: integer ticks, about five of them
+        yaxis2: axis('blades in contact [-]', {overlaying: 'y', side: 'right', showgrid: false, rangemode: 'tozero',
+          tick0: 0, dtick: Math.max(1, Math.ceil(most / 5)), tickformat: 'd'}),
         margin: {l: 70, r: 60, t: 20, b: 50}});
     } catch (e) {
       if (e?.name !== 'AbortError') setStatus(displacement, `could not load the channels: ${e.message}`, 'error');
@@ -167,13 +173,14 @@ function orbitSection(id, stations, signal) {
         if (mine !== seq) return;
         setStatus(c, `${o.whirl} whirl · major ${fmt(o.major)} m · minor ${fmt(o.minor)} m`);
         const n = o.x.length;
+        const {x, y} = orbitXY(o);
         await draw(c.plot, [
-          {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x: o.x, y: o.y, line: {width: 1, color: COLORS[0]}},
-          {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [o.x[n - 1]] : [], y: n ? [o.y[n - 1]] : [],
+          {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x, y, line: {width: 1, color: COLORS[0]}},
+          {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [x[n - 1]] : [], y: n ? [y[n - 1]] : [],
             marker: {color: COLORS[1], size: 7}, meta: {csv: false}},
-        ], {xaxis: axis('x [m]', {automargin: false}), showlegend: false,
+        ], {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}), showlegend: false,
           // equal scales; fixed margins (auto margins and a locked aspect ratio can chase each other)
-          yaxis: axis('y [m]', {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+          yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
           margin: {l: 60, r: 10, t: 10, b: 45}});
       } catch (e) {
         if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');

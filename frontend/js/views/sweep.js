@@ -161,9 +161,10 @@ export async function sweepView(root, {args: [id]}, ctx) {
       await draw(waterfallCard.plot, [{type: 'surface', name: w.channel, x: w.frequency_hz, y: ys, z: w.amplitude,
         colorscale: 'Viridis', colorbar: {title: {text: zTitle}}, showscale: true}],
       {scene: {xaxis: {title: {text: 'frequency [Hz]'}}, yaxis: {title: {text: yTitle}},
-        zaxis: {title: {text: zTitle}, exponentformat: 'SI'}, camera: {eye: {x: 1.5, y: -1.5, z: 0.8}},
-        aspectmode: 'manual', aspectratio: {x: 1.6, y: 1.3, z: 0.7}},
-      margin: {l: 0, r: 0, t: 10, b: 0}});
+        // the camera stands back far enough for the axis titles nearest to it to stay in the frame
+        zaxis: {title: {text: zTitle}, exponentformat: 'SI'}, camera: {eye: {x: 1.6, y: -1.9, z: 1.0}},
+        aspectmode: 'manual', aspectratio: {x: 1.5, y: 1.1, z: 0.6}},
+      margin: {l: 0, r: 0, t: 10, b: 10}});
     }
     waterfallCost = performance.now() - started;
     return true;
