@@ -102,6 +102,9 @@ class RankedHypothesis(BaseModel):
 class Ranking(BaseModel):
     n_hypotheses: int
     n_finished: int
+    families_waiting: list[Family] = Field(default_factory=list, description=(
+        "families of the library without a finished simulation yet: until every family has one, the first "
+        "family is only the first computed and its confidence means nothing"))
     family: Family | None = None
     confidence: float | None = Field(None, description="probability of the first family [-]")
     distinguishable: bool | None = Field(None, description="false: another family is within the margin")

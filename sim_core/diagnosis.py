@@ -480,8 +480,12 @@ def rank(measured: Mapping[str, Any], entries: Sequence[tuple[Hypothesis, Mappin
                        "extra": dict(extra[i]) if extra else {}})
     scored.sort(key=lambda s: (s["distance"], s["hypothesis"].label))
     n_done = len(scored)
+    finished_families = {s["hypothesis"].family for s in scored}
     out: dict[str, Any] = {"n_hypotheses": n_expected if n_expected is not None else len(entries),
-                           "n_finished": n_done, "imbalance": None if e_fit is None else
+                           "n_finished": n_done,
+                           "families_waiting": [f for f in dict.fromkeys(h.family for h, _ in entries)
+                                                if f not in finished_families],
+                           "imbalance": None if e_fit is None else
                            {"e_L": e_fit[0], "e_H": e_fit[1],
                             "rub_e_L": rub_imbalance(e_fit)[0], "rub_e_H": rub_imbalance(e_fit)[1]},
                            "margin": MARGIN, "temperature": TEMPERATURE}

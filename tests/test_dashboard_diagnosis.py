@@ -6,8 +6,10 @@ overlaid orbit and spectrum that Plotly drew."""
 from __future__ import annotations
 
 import os
+import re
 import sys
 
+import httpx
 import pytest
 from services import ROOT, ApiServer, embedded_env
 
@@ -63,13 +65,32 @@ def test_upload_and_diagnose_in_the_browser(server, tmp_path):
         page.click("#upload-submit")
         page.wait_for_selector("#upload-result .measurement")
         assert "rig run 7" in page.inner_text("#upload-result")
+        # each label sits over its value, as typed (no uppercase style: ω_L, not Ω_L)
+        facts = page.evaluate("""() => [...document.querySelectorAll('#upload-result .fact')].map(f => {
+            const [dt, dd] = [f.querySelector('dt'), f.querySelector('dd')].map(e => e.getBoundingClientRect());
+            return {label: f.querySelector('dt').innerText, over: dt.bottom <= dd.top + 0.5 && Math.abs(dt.left - dd.left) < 1};
+        })""")
+        assert [f["label"] for f in facts[:2]] == ["ω_L", "ω_H"], facts
+        assert all(f["over"] for f in facts), facts
+        page.screenshot(path=str(ARTIFACTS / "dashboard-diagnosis-upload.png"), full_page=True)
         page.wait_for_selector("#measurement-list button[data-diagnose-quick]")
         page.click("#measurement-list button[data-diagnose-quick]")
 
         page.wait_for_url("**/#/diagnosis/*")
-        page.wait_for_function(
-            "() => document.querySelector('#diagnosis-status .badge')?.dataset.status === 'succeeded'",
-            timeout=240_000)
+        diagnosis_url = f"{server.url}/api/v1/diagnoses/{page.url.rsplit('/', 1)[-1]}"
+        # while it runs: the count, and a verdict only once every family has a finished simulation
+        counts, early_verdicts = set(), 0
+        while page.evaluate("() => document.querySelector('#diagnosis-status .badge')?.dataset.status") != "succeeded":
+            waiting = page.locator("#verdict-waiting")
+            if waiting.count():
+                counts.add(re.match(r"(\d+) of 10 hypotheses computed", waiting.inner_text()).group(1))
+            elif page.locator("#verdict-family").count():
+                # the page shows what the API said before; the API's state now is as new or newer
+                d = httpx.get(diagnosis_url, timeout=10).json()
+                assert d["ranking"]["families_waiting"] == [], d["ranking"]
+                early_verdicts += 1
+            page.wait_for_timeout(250)
+        assert counts, "the page never showed how many hypotheses were computed"
         page.wait_for_selector("#verdict-family")
         assert page.get_attribute("#verdict-family", "data-family") == "rub", page.inner_text("#diagnosis-verdict")
         rows = page.locator("#ranking-table tbody tr")

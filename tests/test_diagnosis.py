@@ -361,6 +361,20 @@ def test_distance_is_normalised_and_uses_shared_features_only():
     assert dg.distance({"omega_L": WL}, fp) == math.inf
 
 
+def test_ranking_names_the_families_still_without_a_finished_simulation():
+    """After 1 of 4 hypotheses the first family is only the first computed: the ranking says
+    which families of the library wait, and none once each has a finished simulation."""
+    t, ch = sine_record()
+    fp = ms.parse_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH).fingerprint()
+    library = [dg.Hypothesis("healthy"), dg.Hypothesis("rub", (("gap", 2e-5),)),
+               dg.Hypothesis("rub", (("gap", 3e-5),)), dg.Hypothesis("loose", (("k_p1_ratio", 0.0), ("delta_1", 5e-5)))]
+    grid = dg.parse_grid(None)
+    first = dg.rank(fp, [(h, fp if i == 0 else None) for i, h in enumerate(library)], grid)
+    assert (first["n_finished"], first["families_waiting"]) == (1, ["rub", "loose"])
+    one_each = dg.rank(fp, [(h, fp if i in (0, 1, 3) else None) for i, h in enumerate(library)], grid)
+    assert (one_each["n_finished"], one_each["families_waiting"]) == (3, [])
+
+
 # =============================================================================== hold-out diagnosis
 RUNNER = dg.cached_runner()
 GRID = dg.parse_grid(TEST_GRID)

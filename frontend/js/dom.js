@@ -118,6 +118,11 @@ export function field(labelText, control, unit, hint) {
     hint ? h('span', {class: 'hint'}, hint) : null);
 }
 
+/** The items of a <dl class="facts">: each label over its value, one grid cell per pair. */
+export function factItems(pairs) {
+  return pairs.map(([label, value]) => h('div', {class: 'fact'}, h('dt', {}, label), h('dd', {}, value)));
+}
+
 /** Save a Blob as a file (a temporary object URL and an <a download>). */
 export function saveBlob(blob, filename) {
   const url = URL.createObjectURL(blob);

@@ -5,15 +5,26 @@
 // the best-matching simulation.
 
 import {api, ApiError, BASE, NetworkError, token} from '../api.js';
-import {card, empty, errorBox, field, fmt, fmtTime, h, loading, progressBar, setProgress, shortId, show,
+import {card, empty, errorBox, factItems, field, fmt, fmtTime, h, loading, progressBar, setProgress, shortId, show,
   statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
-import {pretty, referenceLines, referenceMarks} from './common.js';
+import {ORBIT_AXIS_TITLES, orbitXY, pretty, referenceLines, referenceMarks} from './common.js';
 
 const FAMILY = {healthy: 'healthy', loose: 'pedestal looseness', rub: 'blade-casing rub',
   loose_rub: 'looseness + rub'};
 const UM = (m) => (m === null || m === undefined ? '—' : `${fmt(m * 1e6)} µm`);
 const PARAM = {k_p1_ratio: (v) => `k_p1 = ${fmt(v)} k_p2`, delta_1: (v) => `δ1 = ${UM(v)}`, gap: (v) => `gap = ${UM(v)}`};
+/**
+ * The families of a diagnosis' library that have no finished simulation yet, while it runs.
+ * The ranking compares each family's best match, so a verdict means something only once
+ * every family has one: before that the first family is merely the first one computed
+ * ("healthy, confidence 1" after 1 of 42), and the page shows the count instead.  A finished
+ * diagnosis shows its verdict (a family whose every simulation failed is listed as failed).
+ */
+function familiesWaiting(d) {
+  return d.status === 'succeeded' || d.status === 'failed' ? [] : d.ranking?.families_waiting || [];
+}
+const computed = (d) => `${d.ranking?.n_finished ?? 0} of ${d.n_hypotheses} hypotheses computed`;
 const paramText = (params) => Object.entries(params || {}).map(([k, v]) => (PARAM[k] || ((x) => `${k} = ${fmt(x)}`))(v))
   .join(', ') || '—';
 /** the small library of the "quick" option (1 + 4 + 3 + 2 hypotheses) */
@@ -104,7 +115,8 @@ export async function diagnosisHomeView(root, _route, ctx) {
         h('td', {}, h('a', {href: `#/diagnosis/${d.id}`, class: 'mono'}, shortId(d.id))),
         h('td', {class: 'mono'}, shortId(d.measurement_id)), h('td', {}, statusBadge(d.status)),
         h('td', {}, progressBar(d.progress)),
-        h('td', {}, d.ranking?.family ? `${FAMILY[d.ranking.family]} (${fmt(d.ranking.confidence, 2)})` : '—'),
+        h('td', {}, d.ranking?.family && !familiesWaiting(d).length
+          ? `${FAMILY[d.ranking.family]} (${fmt(d.ranking.confidence, 2)})` : d.ranking ? computed(d) : '—'),
         h('td', {}, fmtTime(d.created_at))))))
       : empty('No diagnosis yet.'));
     return true;
@@ -138,10 +150,9 @@ function measurementCard(m) {
   const fp = m.fingerprint || {};
   return h('div', {class: 'measurement', id: `measurement-${m.id}`},
     h('p', {}, h('strong', {}, m.name), ' uploaded: ', h('span', {class: 'mono'}, m.id)),
-    h('dl', {class: 'facts'}, [['ω_L', `${fmt(m.omega_L)} rad/s`], ['ω_H', `${fmt(m.omega_H)} rad/s`],
+    h('dl', {class: 'facts'}, factItems([['ω_L', `${fmt(m.omega_L)} rad/s`], ['ω_H', `${fmt(m.omega_H)} rad/s`],
       ['sample rate', `${fmt(m.sample_rate)} Hz`], ['samples', m.n_samples], ['channels', m.channels.join(', ')],
-      ['HP disc orbit', fp['HP_turbine_disc.orbit.major']?.value != null ? UM(fp['HP_turbine_disc.orbit.major'].value) : '—']]
-      .map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)])),
+      ['HP disc orbit', fp['HP_turbine_disc.orbit.major']?.value != null ? UM(fp['HP_turbine_disc.orbit.major'].value) : '—']])),
     (m.warnings || []).length ? h('ul', {class: 'hint'}, m.warnings.map((w) => h('li', {}, w))) : null);
 }
 
@@ -171,14 +182,17 @@ export async function diagnosisView(root, {args: [id]}, ctx) {
     setProgress(bar, d.progress, d.status);
     stage.textContent = d.stage === 'calibrating'
       ? `fitting the imbalance to the measured 1X (run ${d.calibration.length} of 2)`
-      : d.stage === 'library' ? `library: ${d.ranking?.n_finished ?? 0} of ${d.n_hypotheses} hypotheses simulated` : '';
+      : d.stage === 'library' ? `library: ${computed(d)}` : '';
     if (d.status === 'failed' && !d.ranking?.n_finished) {
       show(verdict, errorBox({title: 'The diagnosis failed', message: d.error || 'see its calibration jobs'}));
       return false;
     }
     const r = d.ranking;
+    const waiting = familiesWaiting(d);
     if (r && r.best) {
-      show(verdict, verdictBlock(r, d.status, d.measurement_id));
+      show(verdict, waiting.length ? h('p', {class: 'verdict-line', id: 'verdict-waiting'}, h('strong', {}, computed(d)),
+        h('span', {class: 'hint'}, ` · no verdict until every family has a finished simulation; waiting for ` +
+          waiting.map((f) => FAMILY[f]).join(', '))) : verdictBlock(r, d.status, d.measurement_id));
       show(ranking, rankingTable(r));
       show(features, featuresTable(r));
       if (d.overlay?.best && d.overlay.best.job_id !== overlaid) {
@@ -246,9 +260,10 @@ async function overlay(ov, measurement, orbitCard, spectrumCard, signal) {
     const [mo, so] = await Promise.all([api(rel(ov.measured.orbit), {signal}), api(rel(ov.best.orbit), {signal})]);
     setStatus(orbitCard, `${pretty(ov.station)} · measured major ${UM(mo.major)} · ${ov.best.label} ${UM(so.major)}`);
     await draw(orbitCard.plot, [
-      {type: 'scatter', mode: 'lines', name: 'measured', x: mo.x, y: mo.y, line: {width: 1, color: COLORS[0]}},
-      {type: 'scatter', mode: 'lines', name: ov.best.label, x: so.x, y: so.y, line: {width: 1, color: COLORS[1]}}],
-    {xaxis: axis('x [m]', {automargin: false}), yaxis: axis('y [m]', {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+      {type: 'scatter', mode: 'lines', name: 'measured', ...orbitXY(mo), line: {width: 1, color: COLORS[0]}},
+      {type: 'scatter', mode: 'lines', name: ov.best.label, ...orbitXY(so), line: {width: 1, color: COLORS[1]}}],
+    {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}),
+      yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
       margin: {l: 60, r: 10, t: 10, b: 60}});
   } catch (e) {
     if (e?.name !== 'AbortError') setStatus(orbitCard, e.message, 'error');

@@ -3,8 +3,8 @@
 // fingerprint with units; downloads of the whole result.
 
 import {api} from '../api.js';
-import {card, empty, errorBox, fmt, fmtDuration, fmtTime, h, loading, progressBar, select, setProgress, shortId,
-  show, statusBadge} from '../dom.js';
+import {card, empty, errorBox, factItems, fmt, fmtDuration, fmtTime, h, loading, progressBar, select, setProgress,
+  shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum, queryMaximum} from '../schema.js';
 import {defaultMaxFrequency, downloadLink, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
@@ -21,9 +21,9 @@ function jobHeader(job) {
   const update = (j) => {
     show(status, statusBadge(j.status));
     setProgress(bar, j.status === 'succeeded' ? 1 : j.progress, j.status);
-    show(facts, [['created', fmtTime(j.created_at)], ['started', fmtTime(j.started_at)],
+    show(facts, factItems([['created', fmtTime(j.created_at)], ['started', fmtTime(j.started_at)],
       ['finished', fmtTime(j.finished_at)], ['run time', fmtDuration(j.duration_s)], ['queue', j.queue],
-      ['attempts', j.attempts], ['worker', j.worker || '—']].map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)]));
+      ['attempts', j.attempts], ['worker', j.worker || '—']]));
     if (j.status === 'failed') {
       show(error, errorBox({title: 'The simulation failed', message: j.error || 'no error message was recorded'}));
     } else show(error);
@@ -79,10 +79,9 @@ function summaryCard(id, result) {
   const rub = Object.entries(s.rub || {}).map(([rotor, r]) =>
     h('tr', {}, h('td', {}, rotor), h('td', {}, fmt(r.peak_force_N)), h('td', {}, fmt(r.contact_fraction))));
   return card('Summary',
-    h('dl', {class: 'facts'},
+    h('dl', {class: 'facts'}, factItems(
       [['scenario', s.scenario ?? '—'], ['wall time', fmtDuration(s.wall_time_s)], ['steps', s.steps ?? '—'],
-        ['time step', s.step_s ? `${fmt(s.step_s)} s` : '—'], ['stored', `${fmt(result.size_bytes / 1e6, 3)} MB`]]
-        .map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)])),
+        ['time step', s.step_s ? `${fmt(s.step_s)} s` : '—'], ['stored', `${fmt(result.size_bytes / 1e6, 3)} MB`]])),
     s.method ? h('p', {class: 'hint'}, `method: ${s.method}`) : null,
     rub.length ? h('table', {class: 'table compact'}, h('thead', {}, h('tr', {}, h('th', {}, 'rub'),
       h('th', {}, 'peak force [N]'), h('th', {}, 'contact fraction [-]'))), h('tbody', {}, rub)) : null,
