@@ -153,10 +153,11 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     page = tab.page
     tab.goto("#/scenario")
     page.wait_for_selector("#run-simulation")
-    # units and bounds come from the OpenAPI schema and sit next to their field
+    # units and bounds come from the OpenAPI schema and sit next to their field; the duration's
+    # bound is this server's DUALROTOR_MAX_DURATION (30 s by default), not the format's 600 s
     duration = page.locator('[data-field="simulation.duration"]')
     assert duration.locator(".unit").inner_text() == "s"
-    assert "600" in duration.locator(".hint").inner_text()
+    assert duration.locator(".hint").inner_text() == "0 < value ≤ 30"
     assert page.locator('[data-field="operating.omega_L"] .unit').inner_text() == "rad/s"
     assert page.locator('[data-field="faults.rub.gap_L"] .unit').inner_text() == "m"
     fill_short_run(page, "paper")
@@ -184,7 +185,11 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     for station in ORBITS:
         orbit = tab.wait_plot(f"orbit-{station}", "gd.data[0].x.length > 100")
         assert orbit["traces"][0]["nx"] == orbit["traces"][0]["ny"] > 100
-        assert orbit["x"] == "x [m]" and orbit["y"] == "y [m]"
+        # analysts' convention: x (vertical) up, y (lateral) across
+        assert orbit["x"] == "y, lateral [m]" and orbit["y"] == "x, vertical [m]"
+    drawn = page.evaluate("() => document.getElementById('orbit-LP_turbine_disc').data[0]")
+    orbit = httpx.get(f"{server.url}/api/v1/simulations/{job_id}/orbit?station=LP_turbine_disc", timeout=30).json()
+    assert drawn["x"][:50] == orbit["y"][:50] and drawn["y"][:50] == orbit["x"][:50]
     # the 1X filter redraws the orbits with the filtered data
     page.select_option("#orbit-filter", "1X_L")
     tab.wait_plot("orbit-LP_turbine_disc", "gd.data[0].name.includes('1X_L') && gd.data[0].x.length > 100")
@@ -209,6 +214,7 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     assert rows.count() > 100
     omega = page.locator('#fingerprint-table tr[data-key="omega_L"] td')
     assert [omega.nth(i).inner_text() for i in range(3)] == ["omega_L", "200", "rad/s"]
+    # rub is off in the paper preset: the rub-force plot (blades of both rotors) is in the rub test
     tab.shot("result")
 
     # the plot's CSV button and the result's CSV download
@@ -244,8 +250,25 @@ def test_validation_errors_are_shown_next_to_their_field(tab, server):
     error.wait_for(state="visible")
     assert "must be < simulation.duration" in error.inner_text()
     assert page.locator('[data-field="simulation.duration"] .field-error').inner_text() == ""
+    # every problem at once: a bound, a value that is no number, the cross-field rule and the
+    # server's duration limit, all from one answer of the API
+    page.fill("#f-operating-omega_L", "9000")
+    page.fill("#f-imbalance-e_L", "abc")
+    page.fill("#f-simulation-duration", "40")
+    page.fill("#f-simulation-discard", "50")
+    page.click("#run-simulation")
+    page.locator('[data-field="simulation.duration"] .field-error').wait_for(state="visible")
+    shown = {path: page.locator(f'[data-field="{path}"] .field-error').inner_text()
+             for path in ("operating.omega_L", "imbalance.e_L", "simulation.duration", "simulation.discard")}
+    assert "less than or equal to 5000" in shown["operating.omega_L"], shown
+    assert "valid number" in shown["imbalance.e_L"], shown
+    assert "DUALROTOR_MAX_DURATION" in shown["simulation.duration"], shown
+    assert "must be < simulation.duration = 40.0 s" in shown["simulation.discard"], shown
+    assert "#/scenario" in page.url
     tab.shot("validation")
     # a sweep value out of bounds: the error sits at that axis' values
+    page.fill("#f-operating-omega_L", "200")
+    page.fill("#f-imbalance-e_L", "1e-5")
     page.fill("#f-simulation-duration", "0.4")
     page.fill("#f-simulation-discard", "0.1")
     page.fill("#axis-0-values", "150, 9000")
@@ -282,9 +305,31 @@ def test_jobs_list_then_compare_three_results(tab, server):
     assert table.locator('tbody tr[data-key="omega_L"]').get_attribute("class") == ""   # same speed: not flagged
     assert table.locator('tr[data-key="rub_H.peak_force"]').get_attribute("class") == "differs"
     tab.shot("compare")      # docs/images/compare.png (README) is a copy of this artifact
-    # "only differing" hides the equal keys
+    # "only differing" hides the equal keys and keeps every differing one
     page.check("#only-differing")
     assert table.locator('tbody tr[data-key="omega_L"]').is_hidden()
+    assert table.locator('tbody tr[data-key="rub_H.peak_force"]').is_visible()
+    visible = table.locator("tbody tr:not([hidden])")
+    assert visible.count() == differing.count() > 10
+    assert visible.count() == table.locator('tbody tr[data-differs="true"]').count()
+    tab.shot("compare-only-differing")
+    assert orbit["x"] == "y, lateral [m]" and orbit["y"] == "x, vertical [m]"
+
+    # the rub run: force and blades in contact of both rotors, whole-blade ticks
+    tab.goto(f"#/result/{ids['rub']}")
+    force = tab.wait_plot("plot-force", "gd.data.length === 4 && gd.data[3].x.length > 100")
+    assert [t["name"] for t in force["traces"]] == ["rub_L.force [N]", "rub_H.force [N]", "rub_L.contacts [-]",
+                                                     "rub_H.contacts [-]"]
+    blades = page.evaluate("""() => { const gd = document.getElementById('plot-force');
+        return {title: gd.layout.yaxis2.title.text, ticks: gd._fullLayout.yaxis2._vals.map(v => v.x),
+                hp: Math.max(...gd.data[3].y)}; }""")
+    assert blades["title"] == "blades in contact [-]"
+    assert blades["hp"] >= 1, "the HP blades rub in the rub preset"
+    assert blades["ticks"] and all(v == int(v) for v in blades["ticks"]), blades["ticks"]
+    # the health badge counts pool processes (this server's worker runs one)
+    assert page.locator("#health").inner_text() == "API ok · 1 worker process"
+    page.locator("#plot-force").scroll_into_view_if_needed()
+    tab.shot("result-rub")
 
 
 def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab, server):
@@ -392,3 +437,37 @@ def test_not_found_and_token_prompt_and_api_down(browser, server, tmp_path):
         tab.close()
         secured.stop()
     assert not [e for e in tab.errors if "ERR_CONNECTION_REFUSED" not in e], tab.errors
+
+
+@pytest.mark.parametrize(("path", "operation"), [("/docs", ".opblock"), ("/redoc", "[data-section-id*='/operation/']")])
+def test_api_docs_render_with_outside_requests_blocked(browser, server, path, operation):
+    """Swagger UI and ReDoc come from the server: every operation listed, nothing fetched
+    elsewhere.  ReDoc's 'by Redocly' logo (an image on its vendor's CDN) is refused by the
+    page's Content-Security-Policy before any request goes out."""
+    n_operations = sum(len(ops) for ops in httpx.get(f"{server.url}/openapi.json", timeout=10).json()["paths"].values())
+    context = browser.new_context(viewport={"width": 1400, "height": 1000})
+    page = context.new_page()
+    outside, problems, refused = [], [], []
+
+    def only_this_server(route):
+        if route.request.url.startswith((server.url, "data:", "blob:")):
+            return route.continue_()
+        outside.append(route.request.url)
+        return route.abort()
+
+    page.route("**/*", only_this_server)
+    page.on("pageerror", lambda e: problems.append(f"pageerror: {e}"))
+    page.on("console", lambda m: m.type == "error" and (refused if "Content Security Policy" in m.text
+                                                         else problems).append(m.text))
+    try:
+        page.goto(f"{server.url}{path}")
+        page.wait_for_function("([sel, n]) => document.querySelectorAll(sel).length === n", arg=[operation, n_operations],
+                               timeout=30_000)
+        assert page.locator(operation).first.is_visible()
+        ARTIFACTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(ARTIFACTS / f"api{path.replace('/', '-')}.png"))
+    finally:
+        context.close()
+    assert not outside, outside
+    assert not problems, problems
+    assert all("https://" in m and server.url not in m for m in refused), refused    # only other hosts refused
