@@ -28,6 +28,71 @@ SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.samp
 def live(module_service_env):
     worker = Worker(module_service_env, "api-rt", concurrency=2).wait_ready()
     api = ApiServer(module_service_env).wait_ready()
+    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=30)
+    try:
+        yield client, module_service_env
+    finally:
+        client.close()
+        api.stop()
+        worker.stop()
+
+
+def finished(client: httpx.Client, url: str, timeout: float = 120.0, status: str = "succeeded") -> dict:
+    def done():
+        body = client.get(url).json()
+        return body if body["status"] in ("succeeded", "failed") else None
+    body = wait_until(done, timeout, interval=0.3, what=url)
+    assert body["status"] == status, body
+    return body
+
+
+REQUEST = {"preset": "paper", "overrides": SHORT}
+SPEEDS = [150, 200, 250]
+
+
+@pytest.fixture(scope="module")
+def submitted(live):
+    """The first submission of REQUEST and the same request again at once."""
+    client, _ = live
+    return client.post("/simulations", json=REQUEST), client.post("/simulations", json=REQUEST)
+
+
+@pytest.fixture(scope="module")
+def job(live, submitted) -> dict:
+    """The finished job of REQUEST."""
+    client, _ = live
+    return finished(client, f"/simulations/{submitted[0].json()['id']}")
+
+
+@pytest.fixture(scope="module")
+def stored(live, job) -> SimulationResult:
+    """The job's result, downloaded as npz."""
+    client, _ = live
+    npz = client.get(f"/simulations/{job['id']}/download", params={"format": "npz"})
+    assert npz.status_code == 200 and "attachment" in npz.headers["content-disposition"]
+    return SimulationResult.from_npz(npz.content)
+
+
+@pytest.fixture(scope="module")
+def sweeps(live) -> dict:
+    """A finished 3-point rub sweep along omega_L and the id of a 2 x 2 map sent with it."""
+    client, _ = live
+    r = client.post("/sweeps", json={"name": "rt speed", "preset": "rub", "overrides": SHORT,
+                                     "axes": [{"path": "operating.omega_L", "values": SPEEDS}]})
+    assert r.status_code == 202, r.text
+    r2 = client.post("/sweeps", json={"name": "rt map", "preset": "rub", "overrides": SHORT,
+                                      "axes": [{"path": "operating.omega_L", "values": [150, 200]},
+                                               {"path": "faults.rub.gap_L", "values": [1e-5, 2e-5]}]})
+    assert r2.status_code == 202, r2.text
+    return {"sweep": finished(client, f"/sweeps/{r.json()['id']}"), "map_id": r2.json()["id"]}
+
+
+def test_health_counts_the_worker(live):
+    client, senv = live
+    # every part answers, and the worker is counted with its two pool processes
+    health = wait_until(lambda: (h := client.get("/health").json())["workers"]["processes"] == 2 and h, 30,
+                        what="a worker's two pool processes in /health")
+    assert health["workers"]["count"] == 1 and len(health["workers"]["names"]) == 1, health["workers"]
     assert health["status"] == "ok", health
     assert health["deployment"] == ("embedded" if senv.kind == "embedded" else "redis")
     assert all(health[p]["status"] == "ok" for p in ("api", "database", "broker", "workers"))
