@@ -1,6 +1,6 @@
 """``python -m app.api_doc > docs/api.md``: the REST reference as Markdown, rendered from the
 OpenAPI document (the same examples ``/docs`` shows), so the two cannot drift apart;
-``tests/test_api_doc.py`` checks the committed file is current."""
+``tests/test_app/test_api_doc.py`` checks the committed file is current."""
 
 from __future__ import annotations
 

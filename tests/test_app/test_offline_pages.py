@@ -7,7 +7,7 @@ Our own pages, styles and scripts name no outside URL at all.  The third-party b
 (plotly.js, Swagger UI, ReDoc) carry URLs in their code as identifiers, messages and links
 for the reader; each host they name is listed in :data:`BUNDLE_HOSTS` with why it is never
 fetched here, so that an upgrade bringing a new one fails this test until someone looks.
-``tests/test_dashboard.py`` loads the pages in Chromium with outside requests blocked.
+``tests/test_frontend/test_dashboard.py`` loads the pages in Chromium with outside requests blocked.
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ from services import ingest as ms
 from sim_core.scenario import ScenarioError
 from sim_core.signatures import FINGERPRINT_KEYS
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
 from diagnosis_accuracy import SENSORS, STATED, TEST_GRID, holdout_csv, parse_upload, within_neighbours  # noqa: E402
 

@@ -16,7 +16,7 @@ from deployments import ApiServer, embedded_env, wait_until
 
 from services.ingest import MeasuredRecord
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
 from diagnosis_accuracy import holdout_csv  # noqa: E402
 
