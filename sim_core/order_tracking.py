@@ -1,0 +1,207 @@
+"""Keyphasor events and per-revolution order tracking (1X, 2X, 0.5X amplitude and phase).
+
+Condition-monitoring tools (Bently Nevada ADRE and System 1 and the plant suites built on
+them) read a machine through keyphasor-referenced vectors.  This module computes them from
+sampled signals, at steady or varying speed.
+
+Keyphasor
+    One event per revolution of a rotor: when its rotation angle, counted in its own sense
+    of rotation from the angle at t = 0, passes a whole number of turns
+    (:func:`keyphasor_from_angle`, :func:`keyphasor_from_speed`), or the rising edges of a
+    once-per-turn pulse channel (:func:`keyphasor_from_pulses`).  For a simulated rotor the
+    event is the instant its imbalance (of phase 0) points along +x.
+
+Order tracking (:func:`track_orders`)
+    The rotation angle between events is the cubic interpolation of (event time, 2 pi k),
+    so a varying speed is followed inside each revolution.  The probe signal is resampled at
+    ``samples_per_rev`` equal angle steps per revolution and, over consecutive windows of N
+    whole revolutions from the first event, the order n is the angle-domain DFT coefficient
+    ``c_n = 2 / (N M) sum_j x_j exp(-i n theta_j)`` (theta from the window's first event),
+    so that ``x ~ |c_n| cos(n theta - phase)`` inside the window.  N is the least common
+    multiple of the orders' denominators (1 for 1X and 2X, 2 once 0.5X is tracked): every
+    tracked order then fits a whole number of cycles and none leaks into another (a 0.5X
+    component would swing a one-revolution 1X by its own amplitude).  An amplitude that
+    changes along the window leaks into the order by at most half its change per radian.
+
+Phase convention (as in ADRE / System 1)
+    **phase lag** = the angle, in degrees of the filtered order's own cycle, from the
+    keyphasor event to the next positive peak of that order: ``phase = -arg(c_n)`` wrapped to
+    [0, 360).  A response that lags further behind the imbalance (as through a critical)
+    has a *larger* phase lag.  For 0.5X the reference is the window's first event (every
+    other keyphasor event from the first one).
+
+Units
+    Amplitudes are in the signal's unit, peak (m peak for displacement channels);
+    :func:`m_peak_to_um_pk_pk` and :func:`m_peak_to_mils_pk_pk` give the peak-to-peak units
+    analysts read, :func:`rad_s_to_rpm` the speed in rpm.  Times in s, speeds in rad/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+from scipy.interpolate import CubicSpline, make_interp_spline
+
+#: orders tracked by default: 1X, 2X and 0.5X [-]
+DEFAULT_ORDERS = (1.0, 2.0, 0.5)
+#: angle samples per revolution of the resampled signal (resolves orders up to 16X) [-]
+SAMPLES_PER_REV = 64
+M_PER_MIL = 25.4e-6
+
+
+def rad_s_to_rpm(omega: np.ndarray | float) -> np.ndarray | float:
+    """Speed [rad/s] -> [rpm]."""
+    return np.asarray(omega) * 60.0 / (2.0 * np.pi)
+
+
+def m_peak_to_um_pk_pk(amplitude: np.ndarray | float) -> np.ndarray | float:
+    """Amplitude [m peak] of a sinusoid -> [um pk-pk]."""
+    return 2e6 * np.asarray(amplitude)
+
+
+def m_peak_to_mils_pk_pk(amplitude: np.ndarray | float) -> np.ndarray | float:
+    """Amplitude [m peak] of a sinusoid -> [mils pk-pk] (1 mil = 25.4 um)."""
+    return 2.0 * np.asarray(amplitude) / M_PER_MIL
+
+
+def wrap_degrees(phase_deg: np.ndarray | float) -> np.ndarray:
+    """Angle [deg] wrapped to [0, 360)."""
+    return np.mod(np.asarray(phase_deg, dtype=float), 360.0)
+
+
+def phase_lag_deg(coefficient: np.ndarray | complex) -> np.ndarray:
+    """Phase lag [deg, 0-360) of ``x = Re(c exp(i n theta))``: the keyphasor convention."""
+    return wrap_degrees(-np.degrees(np.angle(coefficient)))
+
+
+# ----------------------------------------------------------------------------- keyphasor
+def keyphasor_from_angle(t: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Event times [s] where the rotation travelled a whole number of turns since ``t[0]``.
+
+    ``angle`` [rad] is the rotation angle at ``t`` (either sign: the rotor's own sense of
+    rotation counts), monotonic; crossing instants are linear interpolations between
+    samples.  The first event is ``t[0]``.
+    """
+    t, angle = np.asarray(t, float), np.asarray(angle, float)
+    _check_series(t, angle, "angle")
+    travelled = np.abs(angle - angle[0])      # counter-rotation: the travelled angle counts
+    turns = travelled / (2.0 * np.pi)
+    whole = np.floor(turns)
+    crossing = np.flatnonzero(np.diff(whole) > 0)
+    if np.any(np.diff(whole)[crossing] > 1):
+        raise ValueError("angle: more than one revolution between two samples; sample faster")
+    target = whole[crossing + 1]
+    s = (target - turns[crossing]) / (turns[crossing + 1] - turns[crossing])
+    events = t[crossing] + s * (t[crossing + 1] - t[crossing])
+    return np.concatenate([[t[0]], events])
+
+
+def rotation_angle(t: np.ndarray, speed: np.ndarray | float) -> np.ndarray:
+    """Rotation angle [rad] from ``t[0]`` of a speed [rad/s] (a constant or one value per
+    sample; trapezoidal integration, exact for a speed linear between samples)."""
+    t = np.asarray(t, float)
+    w = np.broadcast_to(np.asarray(speed, float), t.shape)
+    return np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
+
+
+def keyphasor_from_speed(t: np.ndarray, speed: np.ndarray | float) -> np.ndarray:
+    """Keyphasor event times [s] of a rotor turning at ``speed`` [rad/s] (constant or per
+    sample), with the first event at ``t[0]``."""
+    return keyphasor_from_angle(t, rotation_angle(t, speed))
+
+
+def keyphasor_from_pulses(t: np.ndarray, pulse: np.ndarray, threshold: float | None = None) -> np.ndarray:
+    """Event times [s] of the rising edges of a once-per-turn pulse channel through
+    ``threshold`` (default: half-way between its minimum and maximum), interpolated
+    linearly between samples."""
+    t, pulse = np.asarray(t, float), np.asarray(pulse, float)
+    _check_series(t, pulse, "pulse")
+    low, high = float(pulse.min()), float(pulse.max())
+    if threshold is None:
+        if not high > low:
+            raise ValueError("pulse: the channel is constant; no keyphasor events")
+        threshold = 0.5 * (low + high)
+    below = pulse < threshold
+    rising = np.flatnonzero(below[:-1] & ~below[1:])
+    s = (threshold - pulse[rising]) / (pulse[rising + 1] - pulse[rising])
+    return t[rising] + s * (t[rising + 1] - t[rising])
+
+
+def _check_series(t: np.ndarray, values: np.ndarray, name: str) -> None:
+    if t.ndim != 1 or values.shape != t.shape:
+        raise ValueError(f"{name}: expected one value per time sample ({t.size}), got shape {values.shape}")
+    if t.size < 2 or np.any(np.diff(t) <= 0):
+        raise ValueError("t: needs at least two strictly increasing times")
+
+
+# ----------------------------------------------------------------------------- order tracking
+@dataclass(frozen=True)
+class OrderTrack:
+    """One order of one signal against one keyphasor: a value per window of revolutions."""
+
+    order: float               # n of nX [-]
+    revolutions: int           # revolutions per window [-]
+    time: np.ndarray           # window centre (in angle) [s]
+    speed: np.ndarray          # mean speed over the window, 2 pi N / window duration [rad/s]
+    amplitude: np.ndarray      # [signal unit] peak (m peak for displacements)
+    phase_lag_deg: np.ndarray  # keyphasor convention, 0-360 [deg]
+
+    @property
+    def vector(self) -> np.ndarray:
+        """Complex ``c_n`` with ``x ~ Re(c_n exp(i n theta))`` [signal unit]."""
+        return self.amplitude * np.exp(-1j * np.radians(self.phase_lag_deg))
+
+    def to_dict(self) -> dict:
+        return {"order": self.order, "revolutions_per_window": self.revolutions,
+                "time_s": self.time.tolist(), "speed_rad_s": self.speed.tolist(),
+                "speed_rpm": rad_s_to_rpm(self.speed).tolist(), "amplitude": self.amplitude.tolist(),
+                "phase_lag_deg": self.phase_lag_deg.tolist()}
+
+
+def revolutions_per_window(orders: tuple[float, ...]) -> int:
+    """Fewest whole revolutions holding a whole number of cycles of every order."""
+    n = 1
+    for order in orders:
+        frac = Fraction(order).limit_denominator(16)
+        if order <= 0 or abs(float(frac) - order) > 1e-9:
+            raise ValueError(f"orders: {order} is not a positive ratio of small integers (e.g. 0.5, 1, 2)")
+        n = math.lcm(n, frac.denominator)
+    return n
+
+
+def track_orders(t: np.ndarray, signal: np.ndarray, keyphasor: np.ndarray,
+                 orders: tuple[float, ...] = DEFAULT_ORDERS,
+                 samples_per_rev: int = SAMPLES_PER_REV) -> dict[float, OrderTrack]:
+    """Amplitude and phase lag of each order of ``signal`` per window of revolutions.
+
+    ``keyphasor`` holds the event times [s] of the reference rotor (inside ``t``); the
+    module docstring states the method and the phase convention.
+    """
+    t, x = np.asarray(t, float), np.asarray(signal, float)
+    _check_series(t, x, "signal")
+    N = revolutions_per_window(orders)
+    if samples_per_rev < 4 * max(orders):
+        raise ValueError(f"samples_per_rev: {samples_per_rev} does not resolve order {max(orders)}")
+    events = np.asarray(keyphasor, float)
+    events = events[(events >= t[0]) & (events <= t[-1])]
+    if events.size < max(3, N + 1) or np.any(np.diff(events) <= 0):
+        raise ValueError(f"keyphasor: needs at least {max(3, N + 1)} increasing event times inside the signal")
+    # time as a smooth function of revolutions (event k at 2 pi k): follows a varying speed
+    time_of_rev = CubicSpline(np.arange(events.size, dtype=float), events)
+    x_of_t = make_interp_spline(t, x, k=3)
+    n_win = (events.size - 1) // N
+    rev = np.arange(n_win * N * samples_per_rev) / samples_per_rev
+    windows = x_of_t(np.clip(time_of_rev(rev), t[0], t[-1])).reshape(n_win, N * samples_per_rev)
+    angle = 2.0 * np.pi * np.arange(N * samples_per_rev) / samples_per_rev
+    starts = np.arange(n_win) * N
+    centre = time_of_rev(starts + 0.5 * N)
+    speed = 2.0 * np.pi * N / (events[starts + N] - events[starts])
+    out = {}
+    for order in orders:
+        c = 2.0 / (N * samples_per_rev) * windows @ np.exp(-1j * order * angle)
+        out[float(order)] = OrderTrack(order=float(order), revolutions=N, time=centre, speed=speed,
+                                       amplitude=np.abs(c), phase_lag_deg=phase_lag_deg(c))
+    return out
