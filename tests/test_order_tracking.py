@@ -78,7 +78,8 @@ def test_linear_chirp_amplitude_and_phase_per_revolution():
     theta = w0 * t + 0.5 * accel * t**2
     amplitude = 10e-6 + growth * t
     x = amplitude * np.cos(theta - np.radians(75.0)) + 2e-6 * np.cos(2 * theta - np.radians(310.0))
-    tracks = ot.track_orders(t, x, ot.keyphasor_from_angle(t, theta), orders=(1.0, 2.0))
+    events = ot.keyphasor_from_angle(t, theta)
+    tracks = ot.track_orders(t, x, events, orders=(1.0, 2.0))
     one = tracks[1.0]
     assert one.revolutions == 1
     leak = 0.5 * growth / one.speed                   # a / 2 [m]
@@ -86,9 +87,10 @@ def test_linear_chirp_amplitude_and_phase_per_revolution():
     assert np.all(np.abs(one.amplitude - expected) <= 1.01 * leak)
     assert np.all(_phase_error(one.phase_lag_deg, 75.0) <= 1.01 * np.degrees(np.arctan(leak / expected)))
     assert np.all(np.abs(tracks[2.0].amplitude - 2e-6) <= 1.01 * 2 * leak)
-    # mean speed over a revolution = speed at its centre time for a linear ramp (to the
-    # second-order term accel^2 T^2 / (24 w) < 1e-3 rad/s)
-    np.testing.assert_allclose(one.speed, w0 + accel * one.time, atol=1e-3)
+    # the mean speed over a revolution is, for a linear ramp, the speed half-way in time
+    # between its events (exact; 1e-3 rad/s covers the interpolated event instants)
+    mid = 0.5 * (events[:-1] + events[1:])[:one.speed.size]
+    np.testing.assert_allclose(one.speed, w0 + accel * mid, atol=1e-3)
 
 
 def test_keyphasor_from_a_ramped_speed_channel():
