@@ -1,0 +1,110 @@
+"""Linear unbalance response: the steady forced response of the linearised model (Bode data).
+
+The model is linearised as for the modes and the Campbell diagram
+(:func:`sim_core.linear.linearize`: structure plus the ball bearings linearised at the
+static load, or at ``bearings.balls.linearization_deflection`` without gravity; see
+``docs/model.md``).  Along ``omega_H = eta omega_L`` each imbalance ``m e`` (phase ``beta``)
+of rotor r turning at ``omega_r`` loads its disc with the force of the time integration
+(eq. 33's imbalance term, ``docs/model.md``)::
+
+    F_x + i F_y = m e omega_r^2 exp(i (omega_r t + beta)),  i.e.  F = m e omega_r^2 e^{i beta} (e_x - i e_y)
+    x(t) = Re(X exp(i omega_r t)),   (K - omega_r^2 M + i omega_r (C + omega_L G_L + omega_H G_H)) X = F
+
+so the LP imbalance gives the LP-synchronous response (1X of the LP keyphasor) and the HP
+imbalance the HP-synchronous one (1X of the HP keyphasor); a run-up's probe signal is their
+sum.  ROSS's ``run_unbalance_response`` solves the same equation for one rotor.
+
+Phase is the keyphasor convention of :mod:`sim_core.order_tracking`: the lag in degrees,
+0-360, from the keyphasor event of the exciting rotor (the instant its phase-0 imbalance
+points along +x) to the next positive peak of the probe's synchronous response; a
+counter-rotating rotor (negative speed) is read in its own sense of rotation.  It is what
+order tracking of a steady simulated run reports.  Amplitudes are m peak.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from .linear import linearize
+from .model import RotorModel
+from .order_tracking import phase_lag_deg
+
+_SHAFT_NODE = re.compile(r"_node\d+$")
+
+
+def probe_stations(model: RotorModel) -> list[str]:
+    """Every named station but the plain shaft nodes (for the paper system: the discs,
+    bearing rings, pedestals and casings, the stations of a result's channels)."""
+    return [name for name in model.structure.stations if not _SHAFT_NODE.search(name)]
+
+
+@dataclass(frozen=True)
+class UnbalanceResponse:
+    eta: float                          # omega_H / omega_L [-]
+    omega_L: np.ndarray                 # [rad/s]
+    channels: list[str]                 # probe channels '{station}.{x|y}'
+    response: dict[str, np.ndarray]     # exciting rotor -> complex X [speed, channel] [m]
+
+    @property
+    def omega_H(self) -> np.ndarray:
+        return self.eta * self.omega_L
+
+    def speed(self, rotor: str) -> np.ndarray:
+        """Speed of the exciting rotor [rad/s]."""
+        return self.omega_L if rotor == "LP" else self.omega_H
+
+    def amplitude(self, rotor: str) -> np.ndarray:
+        """[speed, channel] amplitude of the response to ``rotor``'s imbalance [m peak]."""
+        return np.abs(self.response[rotor])
+
+    def phase_lag_deg(self, rotor: str) -> np.ndarray:
+        """[speed, channel] phase lag against ``rotor``'s keyphasor [deg, 0-360)."""
+        X = self.response[rotor]
+        forward = self.speed(rotor)[:, None] >= 0.0
+        # x = Re(X e^{i w t}); against the rotation angle |w| t the coefficient is X, or
+        # conj(X) when the rotor turns in the negative sense
+        return phase_lag_deg(np.where(forward, X, np.conj(X)))
+
+
+def unbalance_response(model: RotorModel, omega_L: np.ndarray, eta: float,
+                       stations: Sequence[str] | None = None) -> UnbalanceResponse:
+    """Steady response to each rotor's imbalances along ``omega_H = eta omega_L``.
+
+    ``omega_L`` [rad/s] are the LP speeds; ``stations`` the probe stations (default
+    :func:`probe_stations`), each read in x and y.
+    """
+    names = list(probe_stations(model) if stations is None else stations)
+    unknown = [n for n in names if n not in model.structure.stations]
+    if unknown:
+        raise ValueError(f"stations: unknown station(s) {', '.join(unknown)}")
+    st = model.structure.stations
+    channels = [f"{n}.{d}" for n in names for d in ("x", "y")]
+    rows = np.array([getattr(st[n], d) for n in names for d in ("x", "y")], dtype=int)
+    omega_L = np.asarray(omega_L, dtype=float)
+    lin = linearize(model)
+    rotors = sorted({imb.rotor for imb in model.imbalances})
+    unit_force = {}
+    for rotor in rotors:
+        F = np.zeros(lin.M.shape[0], complex)
+        for imb in model.imbalances:
+            if imb.rotor == rotor:
+                amp = imb.mass_eccentricity * np.exp(1j * imb.phase)
+                F[imb.disc.x] += amp
+                F[imb.disc.y] += -1j * amp
+        unit_force[rotor] = F                # times omega_r^2
+    response = {rotor: np.zeros((omega_L.size, rows.size), complex) for rotor in rotors}
+    for i, wL in enumerate(omega_L):
+        speeds = {"LP": wL, "HP": eta * wL}
+        D = lin.velocity_matrix(speeds)
+        for rotor in rotors:
+            w = speeds[rotor]
+            if w == 0.0:
+                continue
+            X = sla.solve(lin.K - w * w * lin.M + 1j * w * D, w * w * unit_force[rotor])
+            response[rotor][i] = X[rows]
+    return UnbalanceResponse(eta=float(eta), omega_L=omega_L, channels=channels, response=response)
