@@ -17,14 +17,14 @@ from sim_core.unbalance import probe_stations, unbalance_response
 
 # ---------------------------------------------------------------- ROSS comparison rotor
 #: bearing damping added to the ROSS comparison rotor so that the response is finite at the
-#: criticals (damping ratio of mode 1 ~ 2 %) [N s/m]
+#: criticals [N s/m]
 C_BEARING = 800.0
 UNBALANCE = 1e-4                        # m e [kg m]
 UNBALANCE_PHASE = 0.7                   # [rad]
 PROBE_NODES = (2, DISC_NODE, 8)
 SPEEDS = np.linspace(50.0, 1500.0, 59)  # [rad/s], through the first two criticals (316, ~1200)
 # Same elements, same bearing law, same force and the same complex solve as in ROSS: they
-# agree to round-off (measured ~1e-10); 1e-6 is far above solver noise and far below any
+# agree to round-off (measured 1e-11 in amplitude, 1e-9 deg in phase); 1e-6 is far above solver noise and far below any
 # modelling difference.  Phase to 1e-4 deg, for the same reason.
 AMPLITUDE_RTOL, PHASE_DEG = 1e-6, 1e-4
 
@@ -106,8 +106,9 @@ def forward_critical(paper_model):
 def test_paper_peak_sits_at_the_forward_critical(paper_model, forward_critical):
     """The LP imbalance response at the LP turbine disc peaks at the Campbell diagram's
     first forward 1X_L critical.  Tolerance 1 %: the Campbell crossing is a linear
-    interpolation on a 10 rad/s grid, the Bode grid is 0.5 rad/s, and the damped peak of a
-    mode with ~1 % damping sits within 0.01 % of its natural frequency."""
+    interpolation on a 10 rad/s grid, the Bode grid is 0.5 rad/s, and the damped peak of
+    that mode (2.2 % damping, modal analysis at the operating point) sits within 0.1 % of
+    its natural frequency."""
     speeds = np.arange(150.0, 400.0, 0.5)
     response = unbalance_response(paper_model, speeds, ETA, stations=["LP_turbine_disc"])
     amplitude = response.amplitude("LP")[:, 0]
