@@ -19,7 +19,7 @@ from dualrotor.settings import Settings, get_settings
 from dualrotor.store import get_store
 
 from .errors import BodyLimitMiddleware, install_handlers
-from .routes import api_router
+from .routes import api_router, unbalance
 
 #: the dashboard, served at ``/`` when it has an index.html
 FRONTEND_DIR = pathlib.Path(__file__).resolve().parent.parent / "frontend"
@@ -76,6 +76,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     app.state.settings = settings
     install_handlers(app)
     app.include_router(api_router())
+    app.include_router(unbalance.router)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:       # off by default; the outermost layer, so that errors carry the headers too

@@ -80,6 +80,39 @@ def cmd_campbell(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_unbalance_response(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from sim_core.model import build_model
+    from sim_core.scenario import ScenarioError
+    from sim_core.unbalance import speed_ratio, unbalance_response
+
+    if not 0.0 <= args.min_speed < args.max_speed:
+        raise ScenarioError([("--min-speed", f"must be >= 0 and below --max-speed ({args.max_speed:g} rad/s)")])
+    if args.points < 2:
+        raise ScenarioError([("--points", "must be >= 2")])
+    model = build_model(_scenario_from_args(args))
+    try:
+        eta = speed_ratio(model)
+    except ValueError as exc:
+        raise ScenarioError([tuple(str(exc).split(": ", 1))]) from None
+    result = unbalance_response(model, np.linspace(args.min_speed, args.max_speed, args.points), eta)
+    if args.json:
+        _print_json(result.to_dict())
+        return 0
+    print(f"linear unbalance response along omega_H = {eta:g} omega_L, omega_L = "
+          f"{args.min_speed:g}..{args.max_speed:g} rad/s ({args.points} points); 1X of each rotor's imbalance")
+    print(f"{'channel':<22} {'rotor':<5} {'peak [um pk-pk]':>15} {'[m peak]':>10} {'at omega_L [rad/s]':>18} "
+          f"{'[rpm]':>8} {'phase [deg]':>11}")
+    for series in result.to_dict()["series"]:
+        k = int(np.argmax(series["amplitude_m_peak"]))
+        w = result.omega_L[k]
+        print(f"{series['channel']:<22} {series['rotor']:<5} {series['amplitude_um_pk_pk'][k]:>15.3f} "
+              f"{series['amplitude_m_peak'][k]:>10.3e} {w:>18.1f} {w * 60 / (2 * np.pi):>8.0f} "
+              f"{series['phase_lag_deg'][k]:>11.1f}")
+    return 0
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -162,6 +195,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n-modes", type=int, default=10)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_campbell)
+
+    p = sub.add_parser("unbalance-response",
+                       help="linear unbalance response (Bode data) along omega_H = eta omega_L")
+    _add_scenario_options(p)
+    p.add_argument("--min-speed", type=float, default=10.0, help="lowest omega_L [rad/s]")
+    p.add_argument("--max-speed", type=float, default=600.0, help="highest omega_L [rad/s]")
+    p.add_argument("--points", type=int, default=120, help="speed points [-]")
+    p.add_argument("--json", action="store_true",
+                   help="every channel's amplitude (m peak, um pk-pk) and phase lag (deg) against speed")
+    p.set_defaults(func=cmd_unbalance_response)
 
     p = sub.add_parser("simulate", help="time simulation of a scenario")
     _add_scenario_options(p)

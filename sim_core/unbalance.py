@@ -32,7 +32,7 @@ import scipy.linalg as sla
 
 from .linear import linearize
 from .model import RotorModel
-from .order_tracking import phase_lag_deg
+from .order_tracking import m_peak_to_um_pk_pk, phase_lag_deg, rad_s_to_rpm
 
 _SHAFT_NODE = re.compile(r"_node\d+$")
 
@@ -70,6 +70,35 @@ class UnbalanceResponse:
         # conj(X) when the rotor turns in the negative sense
         return phase_lag_deg(np.where(forward, X, np.conj(X)))
 
+    def to_dict(self) -> dict:
+        """The Bode data: speeds, then one series per channel and exciting rotor."""
+        series = []
+        for rotor in self.response:
+            amplitude, phase = self.amplitude(rotor), self.phase_lag_deg(rotor)
+            for j, channel in enumerate(self.channels):
+                series.append({"channel": channel, "rotor": rotor, "order": 1,
+                               "amplitude_m_peak": amplitude[:, j].tolist(),
+                               "amplitude_um_pk_pk": m_peak_to_um_pk_pk(amplitude[:, j]).tolist(),
+                               "phase_lag_deg": phase[:, j].tolist()})
+        return {"eta": self.eta, "omega_L_rad_s": self.omega_L.tolist(), "omega_H_rad_s": self.omega_H.tolist(),
+                "omega_L_rpm": rad_s_to_rpm(self.omega_L).tolist(),
+                "omega_H_rpm": rad_s_to_rpm(self.omega_H).tolist(),
+                "phase_convention": PHASE_CONVENTION, "series": series}
+
+
+#: the phase convention, as answers state it
+PHASE_CONVENTION = ("phase lag [deg, 0-360) from the exciting rotor's keyphasor event (its phase-0 "
+                    "imbalance along +x) to the next positive peak of the synchronous (1X) response, "
+                    "in that rotor's sense of rotation (as Bently Nevada ADRE / System 1)")
+
+
+def speed_ratio(model: RotorModel) -> float:
+    """eta = omega_H / omega_L of the model's operating point [-]."""
+    omega_L = model.speeds.get("LP", 0.0)
+    if omega_L == 0.0:
+        raise ValueError("operating.omega_L: must be non-zero: it sets eta = omega_H / omega_L of the sweep")
+    return model.speeds.get("HP", 0.0) / omega_L
+
 
 def unbalance_response(model: RotorModel, omega_L: np.ndarray, eta: float,
                        stations: Sequence[str] | None = None) -> UnbalanceResponse:
@@ -87,7 +116,7 @@ def unbalance_response(model: RotorModel, omega_L: np.ndarray, eta: float,
     rows = np.array([getattr(st[n], d) for n in names for d in ("x", "y")], dtype=int)
     omega_L = np.asarray(omega_L, dtype=float)
     lin = linearize(model)
-    rotors = sorted({imb.rotor for imb in model.imbalances})
+    rotors = list(dict.fromkeys(imb.rotor for imb in model.imbalances))   # LP, then HP
     unit_force = {}
     for rotor in rotors:
         F = np.zeros(lin.M.shape[0], complex)

@@ -16,13 +16,13 @@ and a CSV text that parses.  :data:`REFUSED_BEYOND_SCHEMA` lists these operation
 reasons.  Each such 422 still has to match its documented schema.  (The answer-size limits,
 DUALROTOR_MAX_CHANNEL_POINTS and DUALROTOR_MAX_CAMPBELL_SPEEDS, are in the document itself.)
 
-One phase runs once instead of five times: the coverage phase (the boundary and the
+One phase runs once instead of six times: the coverage phase (the boundary and the
 type-violating values of every field, enumerated) runs on ``POST /simulations`` only.  The
-other four scenario operations (sweeps, studies, modes, campbell) embed the very same
-Scenario schema component, whose enumeration costs ~1500 requests per operation (a minute
-or more for the four on this shared machine); they still get the examples and the fuzzing
-phases (valid and invalid requests), and test_api_validation checks their own fields'
-bounds explicitly.
+other five scenario operations (sweeps, studies, modes, campbell, unbalance-response) embed
+the very same Scenario schema component, whose enumeration costs ~1500 requests per operation
+(a minute or more for the five on this shared machine); they still get the examples and the
+fuzzing phases (valid and invalid requests), and test_api_validation (test_unbalance_interfaces
+for unbalance-response) checks their own fields' bounds explicitly.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ TOKEN = "schema-test-token-5f1c"
 LIMITS = {"DUALROTOR_MAX_SWEEP_POINTS": "20", "DUALROTOR_MAX_STUDY_ITEMS": "20", "DUALROTOR_MAX_LINEAR_ELEMENTS": "36",
           "DUALROTOR_MAX_CAMPBELL_SPEEDS": "40", "DUALROTOR_MAX_CHANNEL_POINTS": "5000"}
 SCENARIO_OPERATIONS = ("/api/v1/simulations", "/api/v1/sweeps", "/api/v1/studies", "/api/v1/modes",
-                       "/api/v1/campbell")
+                       "/api/v1/campbell", "/api/v1/unbalance-response")
 #: operations whose valid-by-schema requests may still be refused with 422, and why
 REFUSED_BEYOND_SCHEMA = {
     **{f"POST {path}": "scenario rules and limits beyond the JSON Schema (see above)" for path in SCENARIO_OPERATIONS},
