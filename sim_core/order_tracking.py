@@ -5,11 +5,12 @@ them) read a machine through keyphasor-referenced vectors.  This module computes
 sampled signals, at steady or varying speed.
 
 Keyphasor
-    One event per revolution of a rotor: when its rotation angle, counted in its own sense
-    of rotation from the angle at t = 0, passes a whole number of turns
+    One event per revolution of a rotor: when its rotation angle (0 at the keyphasor mark),
+    counted in its own sense of rotation, passes a whole number of turns
     (:func:`keyphasor_from_angle`, :func:`keyphasor_from_speed`), or the rising edges of a
     once-per-turn pulse channel (:func:`keyphasor_from_pulses`).  For a simulated rotor the
-    event is the instant its imbalance (of phase 0) points along +x.
+    event is the instant its imbalance (of phase 0) points along +x
+    (:func:`steady_keyphasor` for a constant-speed result).
 
 Order tracking (:func:`track_orders`)
     The rotation angle between events is the cubic interpolation of (event time, 2 pi k),
@@ -22,6 +23,12 @@ Order tracking (:func:`track_orders`)
     tracked order then fits a whole number of cycles and none leaks into another (a 0.5X
     component would swing a one-revolution 1X by its own amplitude).  An amplitude that
     changes along the window leaks into the order by at most half its change per radian.
+    A line that is not an order of this rotor (the other rotor's 1X in a dual-rotor engine,
+    at ``r = |omega_other / omega|`` orders) leaks into order n by
+    ``|sinc((r - n) N)|``: 94 % for r = 1.2 and N = 1.  Pass ``revolutions`` (a longer
+    window, N with ``(r - n) N`` whole: 5 for r = 1.2, or large) to read one rotor's orders
+    under the other's lines; a steady dual-rotor run needs it, a run-up trades it against
+    speed resolution.
 
 Phase convention (as in ADRE / System 1)
     **phase lag** = the angle, in degrees of the filtered order's own cycle, from the
@@ -79,16 +86,17 @@ def phase_lag_deg(coefficient: np.ndarray | complex) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- keyphasor
 def keyphasor_from_angle(t: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Event times [s] where the rotation travelled a whole number of turns since ``t[0]``.
+    """Event times [s] where the rotation angle passes a whole number of turns.
 
-    ``angle`` [rad] is the rotation angle at ``t`` (either sign: the rotor's own sense of
-    rotation counts), monotonic; crossing instants are linear interpolations between
-    samples.  The first event is ``t[0]``.
+    ``angle`` [rad] is the rotor's rotation angle at ``t``, 0 at its keyphasor mark,
+    monotonic, of either sign (a counter-rotating rotor counts in its own sense); crossing
+    instants are linear interpolations between samples, and ``t[0]`` is an event when the
+    angle there is a whole number of turns.
     """
     t, angle = np.asarray(t, float), np.asarray(angle, float)
     _check_series(t, angle, "angle")
-    travelled = np.abs(angle - angle[0])      # counter-rotation: the travelled angle counts
-    turns = travelled / (2.0 * np.pi)
+    sense = -1.0 if angle[-1] < angle[0] else 1.0
+    turns = sense * angle / (2.0 * np.pi)
     whole = np.floor(turns)
     crossing = np.flatnonzero(np.diff(whole) > 0)
     if np.any(np.diff(whole)[crossing] > 1):
@@ -96,21 +104,37 @@ def keyphasor_from_angle(t: np.ndarray, angle: np.ndarray) -> np.ndarray:
     target = whole[crossing + 1]
     s = (target - turns[crossing]) / (turns[crossing + 1] - turns[crossing])
     events = t[crossing] + s * (t[crossing + 1] - t[crossing])
-    return np.concatenate([[t[0]], events])
+    return np.concatenate([[t[0]], events]) if turns[0] == whole[0] else events
 
 
-def rotation_angle(t: np.ndarray, speed: np.ndarray | float) -> np.ndarray:
-    """Rotation angle [rad] from ``t[0]`` of a speed [rad/s] (a constant or one value per
-    sample; trapezoidal integration, exact for a speed linear between samples)."""
+def rotation_angle(t: np.ndarray, speed: np.ndarray | float, angle0: float = 0.0) -> np.ndarray:
+    """Rotation angle [rad] of a speed [rad/s] (a constant or one value per sample), from
+    ``angle0`` at ``t[0]`` (trapezoidal integration, exact for a speed linear between samples)."""
     t = np.asarray(t, float)
     w = np.broadcast_to(np.asarray(speed, float), t.shape)
-    return np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
+    return angle0 + np.concatenate([[0.0], np.cumsum(0.5 * (w[1:] + w[:-1]) * np.diff(t))])
 
 
-def keyphasor_from_speed(t: np.ndarray, speed: np.ndarray | float) -> np.ndarray:
+def keyphasor_from_speed(t: np.ndarray, speed: np.ndarray | float, angle0: float = 0.0) -> np.ndarray:
     """Keyphasor event times [s] of a rotor turning at ``speed`` [rad/s] (constant or per
-    sample), with the first event at ``t[0]``."""
-    return keyphasor_from_angle(t, rotation_angle(t, speed))
+    sample) whose rotation angle at ``t[0]`` is ``angle0`` [rad] (0: an event at ``t[0]``)."""
+    return keyphasor_from_angle(t, rotation_angle(t, speed, angle0))
+
+
+def steady_keyphasor(result, rotor: str) -> np.ndarray:
+    """Keyphasor event times [s] of rotor ``'L'`` or ``'H'`` of a constant-speed
+    :class:`~sim_core.result.SimulationResult`: its angle is ``omega t`` from the start of
+    the simulation (t = 0, before the discarded transient), as its imbalance force's is."""
+    profile = result.scenario["operating"].get("profile") or {"kind": "constant"}
+    if profile.get("kind", "constant") != "constant":
+        raise ValueError(f"rotor: the result's speed profile is '{profile['kind']}', not constant; "
+                         "take the keyphasor from its keyphasor or speed channel")
+    omega = {"L": result.omega_L, "H": result.omega_H}.get(rotor)
+    if omega is None:
+        raise ValueError(f"rotor: expected 'L' or 'H', got {rotor!r}")
+    if omega == 0.0:
+        raise ValueError(f"rotor: the {rotor} rotor does not turn; it has no keyphasor")
+    return keyphasor_from_speed(result.t, omega, angle0=omega * float(result.t[0]))
 
 
 def keyphasor_from_pulses(t: np.ndarray, pulse: np.ndarray, threshold: float | None = None) -> np.ndarray:
@@ -174,15 +198,21 @@ def revolutions_per_window(orders: tuple[float, ...]) -> int:
 
 def track_orders(t: np.ndarray, signal: np.ndarray, keyphasor: np.ndarray,
                  orders: tuple[float, ...] = DEFAULT_ORDERS,
-                 samples_per_rev: int = SAMPLES_PER_REV) -> dict[float, OrderTrack]:
+                 samples_per_rev: int = SAMPLES_PER_REV, revolutions: int | None = None) -> dict[float, OrderTrack]:
     """Amplitude and phase lag of each order of ``signal`` per window of revolutions.
 
     ``keyphasor`` holds the event times [s] of the reference rotor (inside ``t``); the
-    module docstring states the method and the phase convention.
+    module docstring states the method and the phase convention.  ``revolutions`` (default
+    the fewest, :func:`revolutions_per_window`; else a multiple of it) is the window length.
     """
     t, x = np.asarray(t, float), np.asarray(signal, float)
     _check_series(t, x, "signal")
     N = revolutions_per_window(orders)
+    if revolutions is not None:
+        if revolutions < 1 or revolutions % N:
+            raise ValueError(f"revolutions: {revolutions} is not a positive multiple of {N}, "
+                             f"the fewest revolutions holding whole cycles of orders {orders}")
+        N = revolutions
     if samples_per_rev < 4 * max(orders):
         raise ValueError(f"samples_per_rev: {samples_per_rev} does not resolve order {max(orders)}")
     events = np.asarray(keyphasor, float)

@@ -157,3 +157,74 @@ def test_too_few_events_is_refused():
     t = np.arange(0.0, 0.02, 1.0 / FS)
     with pytest.raises(ValueError, match="keyphasor"):
         ot.track_orders(t, np.cos(OMEGA * t), ot.keyphasor_from_speed(t, OMEGA))
+
+
+def test_other_rotor_line_leaks_unless_the_window_is_long_enough():
+    """A dual-rotor probe: LP 1X (8 um, 40 deg) under the HP 1X at 1.2 orders of the LP
+    speed (20 um).  In one revolution the HP line leaks |sinc(0.2)| = 94 % of itself into the
+    LP 1X; over 5 revolutions (0.2 x 5 = 1 whole cycle apart) it is orthogonal and the LP 1X
+    is exact (tolerances of the steady test)."""
+    t = np.arange(0.0, 1.0, 1.0 / FS)
+    theta = OMEGA * t
+    x = 8e-6 * np.cos(theta - np.radians(40.0)) + 20e-6 * np.cos(1.2 * theta - np.radians(75.0))
+    events = ot.keyphasor_from_speed(t, OMEGA)
+    short = ot.track_orders(t, x, events, orders=(1.0,))[1.0]
+    assert np.abs(short.amplitude - 8e-6).max() > 8e-6          # one revolution: swamped
+    long = ot.track_orders(t, x, events, orders=(1.0,), revolutions=5)[1.0]
+    assert long.revolutions == 5
+    np.testing.assert_allclose(long.amplitude, 8e-6, rtol=STEADY_RTOL)
+    assert _phase_error(long.phase_lag_deg, 40.0).max() < STEADY_DEG
+
+
+def test_revolutions_must_hold_whole_cycles_of_every_order():
+    t = np.arange(0.0, 0.5, 1.0 / FS)
+    with pytest.raises(ValueError, match="revolutions: 3 is not a positive multiple of 2"):
+        ot.track_orders(t, np.cos(OMEGA * t), ot.keyphasor_from_speed(t, OMEGA), revolutions=3)
+
+
+def test_keyphasor_of_an_angle_that_does_not_start_at_the_mark():
+    """Angle 1 rad at t[0]: the first event is where the angle reaches 2 pi, not t[0]; a
+    counter-rotating angle (-1 rad, decreasing) reaches -2 pi at the same instant."""
+    t = np.arange(0.0, 0.2, 1.0 / FS)
+    first = (2 * np.pi - 1.0) / OMEGA
+    for sign in (1.0, -1.0):
+        events = ot.keyphasor_from_speed(t, sign * OMEGA, angle0=sign * 1.0)
+        np.testing.assert_allclose(events[:3], first + 2 * np.pi / OMEGA * np.arange(3), atol=1e-9)
+
+
+def _steady_result(t0: float, omega_L: float, omega_H: float, channels: dict, profile: dict | None = None):
+    from sim_core.result import SimulationResult
+
+    operating = {"omega_L": omega_L, "omega_H": omega_H}
+    if profile is not None:
+        operating["profile"] = profile
+    t = t0 + np.arange(0.0, 0.5, 1.0 / FS)
+    return SimulationResult(t=t, channels={k: f(t) for k, f in channels.items()},
+                            scenario={"operating": operating, "simulation": {"sample_rate": FS}})
+
+
+def test_steady_keyphasor_counts_the_angle_from_the_simulation_start():
+    """A stored result starts after the discarded transient (here t = 0.3 s); its rotors'
+    angles are omega t from t = 0, as the imbalance force's.  A response delayed by 60 deg
+    of rotation, cos(omega (t - tau)) with |omega| tau = 60 deg, then reads a 60 deg lag
+    against either rotor, the HP one counter-rotating."""
+    def delayed(omega):
+        return lambda t: 5e-6 * np.cos(omega * (t - np.radians(60.0) / abs(omega)))
+
+    result = _steady_result(0.3, OMEGA, -1.5 * OMEGA, {"LP_turbine_disc.x": delayed(OMEGA),
+                                                        "HP_turbine_disc.x": delayed(-1.5 * OMEGA)})
+    for rotor, channel in (("L", "LP_turbine_disc.x"), ("H", "HP_turbine_disc.x")):
+        events = ot.steady_keyphasor(result, rotor)
+        assert events[0] > result.t[0]
+        one = ot.track_orders(result.t, result.channels[channel], events, orders=(1.0,))[1.0]
+        assert _phase_error(one.phase_lag_deg, 60.0).max() < STEADY_DEG
+
+
+@pytest.mark.parametrize(("rotor", "profile", "message"), [
+    ("L", {"kind": "ramp"}, "not constant"),
+    ("X", None, "expected 'L' or 'H'"),
+])
+def test_steady_keyphasor_refuses_what_it_cannot_know(rotor, profile, message):
+    result = _steady_result(0.0, OMEGA, 1.2 * OMEGA, {}, profile)
+    with pytest.raises(ValueError, match=message):
+        ot.steady_keyphasor(result, rotor)
