@@ -34,8 +34,8 @@ Phase convention (as in ADRE / System 1)
     **phase lag** = the angle, in degrees of the filtered order's own cycle, from the
     keyphasor event to the next positive peak of that order: ``phase = -arg(c_n)`` wrapped to
     [0, 360).  A response that lags further behind the imbalance (as through a critical)
-    has a *larger* phase lag.  For 0.5X the reference is the window's first event (every
-    other keyphasor event from the first one).
+    has a *larger* phase lag.  For 0.5X the reference is the window's first event (windows
+    hold an even number of revolutions, so every other event from the first one).
 
 Units
     Amplitudes are in the signal's unit, peak (m peak for displacement channels);
@@ -56,6 +56,7 @@ from scipy.interpolate import CubicSpline, make_interp_spline
 DEFAULT_ORDERS = (1.0, 2.0, 0.5)
 #: angle samples per revolution of the resampled signal (resolves orders up to 16X) [-]
 SAMPLES_PER_REV = 64
+#: one mil (a thousandth of an inch) [m]
 M_PER_MIL = 25.4e-6
 
 
