@@ -92,10 +92,7 @@ def cmd_unbalance_response(args: argparse.Namespace) -> int:
     if args.points < 2:
         raise ScenarioError([("--points", "must be >= 2")])
     model = build_model(_scenario_from_args(args))
-    try:
-        eta = speed_ratio(model)
-    except ValueError as exc:
-        raise ScenarioError([tuple(str(exc).split(": ", 1))]) from None
+    eta = speed_ratio(model)
     result = unbalance_response(model, np.linspace(args.min_speed, args.max_speed, args.points), eta)
     if args.json:
         _print_json(result.to_dict())

@@ -33,6 +33,7 @@ import scipy.linalg as sla
 from .linear import linearize
 from .model import RotorModel
 from .order_tracking import m_peak_to_um_pk_pk, phase_lag_deg, rad_s_to_rpm
+from .scenario import ScenarioError
 
 _SHAFT_NODE = re.compile(r"_node\d+$")
 
@@ -92,11 +93,15 @@ PHASE_CONVENTION = ("phase lag [deg, 0-360) from the exciting rotor's keyphasor 
                     "in that rotor's sense of rotation (as Bently Nevada ADRE / System 1)")
 
 
+#: why a sweep needs a turning LP rotor at the operating point
+OMEGA_L_ZERO = "must be non-zero: it sets eta = omega_H / omega_L of the sweep"
+
+
 def speed_ratio(model: RotorModel) -> float:
     """eta = omega_H / omega_L of the model's operating point [-]."""
     omega_L = model.speeds.get("LP", 0.0)
     if omega_L == 0.0:
-        raise ValueError("operating.omega_L: must be non-zero: it sets eta = omega_H / omega_L of the sweep")
+        raise ScenarioError([("operating.omega_L", OMEGA_L_ZERO)])
     return model.speeds.get("HP", 0.0) / omega_L
 
 

@@ -10,7 +10,7 @@ import numpy as np
 from fastapi import APIRouter, Body, Depends, Request
 from pydantic import BaseModel, Field
 
-from sim_core.unbalance import PHASE_CONVENTION, speed_ratio, unbalance_response
+from sim_core.unbalance import OMEGA_L_ZERO, PHASE_CONVENTION, speed_ratio, unbalance_response
 
 from .. import examples as ex
 from ..auth import require_token
@@ -86,8 +86,7 @@ def unbalance(request: Request, body: Annotated[UnbalanceRequest, Body(openapi_e
     if scenario.operating.omega_L == 0.0:
         path = ("body", "overrides", "operating.omega_L") if body.preset is not None else \
             ("body", "scenario", "operating", "omega_L")
-        raise validation_error([(path, "must be non-zero: it sets eta = omega_H / omega_L of the sweep",
-                                 "value_error")])
+        raise validation_error([(path, OMEGA_L_ZERO, "value_error")])
     speeds = np.linspace(body.min_speed, body.max_speed, body.points)
     return _analyse("unbalance response", scenario, lambda model: unbalance_response(
         model, speeds, speed_ratio(model), stations=body.stations))
