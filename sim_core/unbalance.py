@@ -30,7 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .linear import linearize
+from .blas import single_threaded
+from .linear import LinearizedSystem, linearize
 from .model import RotorModel
 from .order_tracking import m_peak_to_um_pk_pk, phase_lag_deg, rad_s_to_rpm
 from .scenario import ScenarioError
@@ -120,7 +121,15 @@ def unbalance_response(model: RotorModel, omega_L: np.ndarray, eta: float,
     channels = [f"{n}.{d}" for n in names for d in ("x", "y")]
     rows = np.array([getattr(st[n], d) for n in names for d in ("x", "y")], dtype=int)
     omega_L = np.asarray(omega_L, dtype=float)
-    lin = linearize(model)
+    with single_threaded():      # 160-DOF solves: BLAS threads cost 7x here (sim_core.blas)
+        lin = linearize(model)
+        response = _solve(model, lin, omega_L, eta, rows)
+    return UnbalanceResponse(eta=float(eta), omega_L=omega_L, channels=channels, response=response)
+
+
+def _solve(model: RotorModel, lin: LinearizedSystem, omega_L: np.ndarray, eta: float,
+           rows: np.ndarray) -> dict[str, np.ndarray]:
+    """Complex amplitudes X[speed, row] of each rotor's imbalance response."""
     rotors = list(dict.fromkeys(imb.rotor for imb in model.imbalances))   # LP, then HP
     unit_force = {}
     for rotor in rotors:
@@ -141,4 +150,4 @@ def unbalance_response(model: RotorModel, omega_L: np.ndarray, eta: float,
                 continue
             X = sla.solve(lin.K - w * w * lin.M + 1j * w * D, w * w * unit_force[rotor])
             response[rotor][i] = X[rows]
-    return UnbalanceResponse(eta=float(eta), omega_L=omega_L, channels=channels, response=response)
+    return response
