@@ -94,12 +94,14 @@ HEALTH = {"status": "ok", "version": "0.1.0", "deployment": "redis", "auth": Fal
           "database": {"status": "ok", "detail": None, "latency_ms": 1.2},
           "broker": {"status": "ok", "detail": "redis", "latency_ms": 0.8},
           "workers": {"status": "ok", "detail": None, "latency_ms": 1003.1, "count": 1,
-                      "names": ["celery@host"], "method": "celery ping"}}
+                      "processes": 2, "names": ["celery@host"], "method": "celery stats"}}
 
 PRESET_LIST = {"items": [{"name": "rub", "description": "blade-casing rub enabled on both turbine discs, gaps 0.02 mm",
                           "overrides": {"faults.rub.enabled": True, "faults.rub.gap_L": 2e-5,
                                         "faults.rub.gap_H": 2e-5}}]}
 PRESET = {**PRESET_LIST["items"][0], "scenario": preset_dict("rub")}
+STATION_LIST = {"items": [{"name": "LP_turbine_disc", "kind": "disc",
+                           "channels": ["LP_turbine_disc.x", "LP_turbine_disc.y"]}]}
 
 RESULT = {"id": JOB_ID, "status": "succeeded", "size_bytes": 197423,
           "summary": {"scenario": "rub",

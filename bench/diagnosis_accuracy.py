@@ -33,7 +33,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sim_core import diagnosis as dg  # noqa: E402
-from sim_core import measurement as ms  # noqa: E402
+from sim_core import diagnosis_driver as driver  # noqa: E402
+from services import ingest as ms  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.simulate import simulate  # noqa: E402
 
@@ -72,10 +73,10 @@ def holdout_csv(family: str, params: dict[str, float], e: tuple[float, float], d
                                   reported_speeds=STATED)
 
 
-def parse_upload(text: str, speed_columns: bool) -> ms.Measurement:
+def parse_upload(text: str, speed_columns: bool) -> ms.MeasuredRecord:
     if speed_columns:
-        return ms.parse_csv(text.encode())
-    return ms.parse_csv(text.encode(), omega_L=STATED[0], omega_H=STATED[1])
+        return ms.read_csv(text.encode())
+    return ms.read_csv(text.encode(), omega_L=STATED[0], omega_H=STATED[1])
 
 
 def draw_case(family: str, grid: dict, rng: np.random.Generator) -> dict[str, float]:
@@ -119,7 +120,7 @@ def main() -> None:
                         help="full: discs, bearing-3 pedestal, inner casing; discs: the turbine discs only")
     args = parser.parse_args()
     grid = dg.parse_grid(TEST_GRID if args.grid == "test" else None)
-    runner = dg.cached_runner()
+    runner = driver.cached_runner()
     rng = np.random.default_rng(args.seed)
     families = args.families.split(",")
     confusion = {f: dict.fromkeys(dg.FAMILIES, 0) for f in families}
@@ -135,7 +136,7 @@ def main() -> None:
             measurement = parse_upload(holdout_csv(family, params, e, drift, offset, seed=int(rng.integers(1 << 30)),
                                                    speed_columns=speed_columns, sensors=SENSOR_SETS[args.sensors]),
                                        speed_columns)
-            result = dg.diagnose(measurement.fingerprint(), grid, runner)
+            result = driver.diagnose(measurement.fingerprint(), grid, runner)
             got = result["family"]
             confusion[family][got] += 1
             ok_sev = got == family and within_neighbours(result, params)

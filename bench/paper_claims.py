@@ -1,10 +1,10 @@
-"""Run each claim of the paper (MODEL_NOTES list) on the presets; write docs/validation.md tables.
+"""Run each claim of the paper (docs/model.md section 16.7) on the presets; write docs/validation.md tables.
 
     python bench/paper_claims.py            # all claims, ~3 minutes on one core
     python bench/paper_claims.py --quick    # coarser speed sweeps
 
 Every number in docs/validation.md's generated section comes from this script.  Single runs
-are chaotic (MODEL_NOTES): the tables report steady-window statistics.
+are chaotic (docs/model.md section 16.5): the tables report steady-window statistics.
 """
 
 from __future__ import annotations
@@ -15,10 +15,14 @@ import sys
 
 import numpy as np
 
-from sim_core.presets import build_scenario
-from sim_core.signatures import envelope_period, rub_indicators
-from sim_core.signatures import line_amplitude_lsq as line
-from sim_core.simulate import simulate
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+
+from signal_helpers import envelope_period  # noqa: E402  (shared with the tests)
+from signal_helpers import line_amplitude_lsq as line  # noqa: E402
+
+from sim_core.presets import build_scenario  # noqa: E402
+from sim_core.signatures import rub_indicators  # noqa: E402
+from sim_core.simulate import simulate  # noqa: E402
 
 STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3}
 

@@ -4,9 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import sys
 from typing import Any
 
+from sim_core.blas import one_blas_thread
+
+# before numpy and scipy load their BLAS: the analyses are small dense eigenproblems, where
+# a thread pool per core is several times slower than one thread (38 s against 3 s for the
+# default Campbell diagram on a shared 2-core machine)
+one_blas_thread()
 
 
 def _scenario_from_args(args: argparse.Namespace):
@@ -67,11 +75,12 @@ def cmd_modes(args: argparse.Namespace) -> int:
 def cmd_campbell(args: argparse.Namespace) -> int:
     from sim_core.linear import campbell
     from sim_core.model import build_model
+    from sim_core.json_safe import jsonable
 
     result = campbell(build_model(_scenario_from_args(args)), eta=args.eta, max_speed=args.max_speed,
                       n_speeds=args.n_speeds, n_modes=args.n_modes)
     if args.json:
-        _print_json(json.loads(json.dumps(result.to_dict()).replace("NaN", "null")))
+        _print_json(jsonable(result.to_dict()))
         return 0
     print(f"eta = {result.eta:g}; critical speeds (1X crossings):")
     for c in result.critical_speeds:
@@ -124,12 +133,19 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
         result = simulate(scenario, progress)
     if args.out:
-        result.save_npz(args.out)
+        try:
+            result.save_npz(args.out)
+        except OSError as exc:
+            print(f"error: --out: cannot write {args.out}: {exc.strerror or exc}", file=sys.stderr)
+            return 2
+        # with --json stdout carries the JSON alone
+        print(f"wrote {os.path.abspath(args.out)} (t and {len(result.channels)} channels, "
+              f"{result.t.size} samples)", file=sys.stderr if args.json else sys.stdout)
     if args.json:
         out = result.summary()
         out["fingerprint"] = _fingerprint(result)
         _print_json(out)
-    elif not args.out:
+    else:
         s = result.summary()
         for rotor, facts in s["rub"].items():
             print(f"{rotor}: peak force {facts['peak_force_N']:.3g} N, contact fraction "
@@ -158,14 +174,14 @@ def cmd_signature(args: argparse.Namespace) -> int:
 
 def cmd_serve(args: argparse.Namespace) -> int:
     from .service import serve
-    from .settings import get_settings
+    from services.settings import get_settings
 
     return serve(get_settings(), args.host, args.port, not args.no_worker, args.concurrency)
 
 
 def cmd_worker(args: argparse.Namespace) -> int:
     from .service import run_worker
-    from .settings import get_settings
+    from services.settings import get_settings
 
     return run_worker(get_settings(), args.concurrency, args.queues, args.loglevel)
 
@@ -247,14 +263,17 @@ def main(argv: list[str] | None = None) -> int:
     from sim_core.scenario import ScenarioError
     from sim_core.simulate import SimulationDiverged
 
+    from services.settings import SettingsError
+    from services.store import StoreError
+
     from .service import ServiceError
-    from .settings import SettingsError
-    from .store import StoreError
 
     args = build_parser().parse_args(argv)
     try:
         _check_positive(args)
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()          # a reader that left fails here, not in the exit's flush
+        return status
     except ScenarioError as exc:
         for path, message in exc.errors:
             print(f"error: {path}: {message}", file=sys.stderr)
@@ -265,6 +284,11 @@ def main(argv: list[str] | None = None) -> int:
     except (SettingsError, ServiceError, StoreError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        # the reader left (`dualrotor modes --json | head`): stop quietly, as a command killed
+        # by SIGPIPE does; stdout goes to /dev/null so that the exit's flush cannot fail again
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 128 + signal.SIGPIPE
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 """Celery tasks: ``simulate`` (one job), ``sweep`` (fan a sweep out into jobs), ``study``
-(fan a study out on the batch queue).  Tasks take ids; everything else is in the store.
+(fan a study out on the batch queue), ``diagnose`` (advance a diagnosis).  Tasks take ids;
+everything else is in the store, and what they do is in :mod:`services` and :mod:`sim_core`.
 
 A simulation that fails validation, diverges or hits the soft time limit ends ``failed`` with
 its message and is not retried (it would fail again); a transient store or broker error is
@@ -14,24 +15,19 @@ import time
 import traceback
 
 from celery.exceptions import SoftTimeLimitExceeded
-from kombu.exceptions import OperationalError as BrokerError
-from redis.exceptions import ConnectionError as RedisConnectionError
-from sqlalchemy.exc import DBAPIError, OperationalError
 
-from dualrotor.settings import get_settings
-from dualrotor.store import Store, Study, Sweep, get_store
+from services.diagnosis import POLL_S, advance, refresh_for_job
+from services.dispatch import BATCH
+from services.settings import get_settings
+from services.store import Store, Study, Sweep, get_store
+from services.submission import check_limits, expand_study, expand_sweep
 from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
 from sim_core.simulate import SimulationDiverged, simulate as run_simulation
 
-from .celery_app import app
-from .submit import check_limits, expand_study, expand_sweep
+from .celery_app import RETRY, TRANSIENT, app
 
 log = logging.getLogger(__name__)
-
-TRANSIENT = (OperationalError, DBAPIError, BrokerError, RedisConnectionError, ConnectionError)
-RETRY = {"autoretry_for": TRANSIENT, "retry_backoff": 2, "retry_backoff_max": 120, "retry_jitter": True,
-         "max_retries": 10}
 
 
 class JobTakenOver(RuntimeError):
@@ -56,11 +52,22 @@ def _not_claimed(store: Store, job_id: str, task_id: str, stale_after: float) ->
 
 @app.task(bind=True, name="dualrotor.simulate", **RETRY)
 def simulate(self, job_id: str) -> str:
-    """Run one job; returns its final status (or why it was skipped)."""
+    """Run one job; returns its final status (or why it was skipped).  A job that ended
+    refreshes the ranking of the diagnoses whose library holds it."""
+    status = _run_job(self, job_id)
+    if status in ("succeeded", "failed"):
+        try:
+            refresh_for_job(get_store(), job_id)
+        except Exception:  # bookkeeping only: the diagnosis' follow-up task refreshes it too
+            log.exception("job %s: refreshing its diagnoses failed", job_id)
+    return status
+
+
+def _run_job(task, job_id: str) -> str:
     settings = get_settings()
     store = get_store()
-    task_id = self.request.id
-    job = store.claim(job_id, task_id, _worker_name(self), settings.stale_after)
+    task_id = task.request.id
+    job = store.claim(job_id, task_id, _worker_name(task), settings.stale_after)
     if job is None:
         return _not_claimed(store, job_id, task_id, settings.stale_after)
     last = [time.monotonic()]
@@ -125,3 +132,21 @@ def study(self, study_id: str) -> None:
         store.set_error(Study, study_id, str(exc))
     except LookupError:
         pass
+
+
+@app.task(bind=True, name="dualrotor.diagnose", **RETRY)
+def diagnose(self, diagnosis_id: str) -> str:
+    """Advance a diagnosis; while a calibration run or the library is going, look again in
+    POLL_S seconds."""
+    store = get_store()
+    try:
+        stage = advance(store, diagnosis_id)
+    except LookupError:
+        return "missing"
+    except ScenarioError as exc:
+        d = store.get_diagnosis(diagnosis_id)
+        store.update_diagnosis(diagnosis_id, d.version, state=dict(d.state, stage="failed"), error=str(exc))
+        return "failed"
+    if stage == "waiting":
+        self.apply_async(args=(diagnosis_id,), countdown=POLL_S, queue=BATCH)
+    return stage
