@@ -10,7 +10,7 @@ import json
 import httpx
 import numpy as np
 import pytest
-from services import ApiServer, embedded_env
+from deployments import ApiServer, embedded_env
 
 from dualrotor.cli import main
 from sim_core.model import build_model
