@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 
 from sim_core.linear import campbell  # noqa: E402
 from sim_core.model import build_model  # noqa: E402
-from sim_core.order_tracking import m_peak_to_um_pk_pk, rad_s_to_rpm  # noqa: E402
+from sim_core.signatures.order_tracking import m_peak_to_um_pk_pk, rad_s_to_rpm  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.unbalance import speed_ratio, unbalance_response  # noqa: E402
 

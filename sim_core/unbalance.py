@@ -14,7 +14,7 @@ so the LP imbalance gives the LP-synchronous response (1X of the LP keyphasor) a
 imbalance the HP-synchronous one (1X of the HP keyphasor); a run-up's probe signal is their
 sum.  ROSS's ``run_unbalance_response`` solves the same equation for one rotor.
 
-Phase is the keyphasor convention of :mod:`sim_core.order_tracking`: the lag in degrees,
+Phase is the keyphasor convention of :mod:`sim_core.signatures.order_tracking`: the lag in degrees,
 0-360, from the keyphasor event of the exciting rotor (the instant its phase-0 imbalance
 points along +x) to the next positive peak of the probe's synchronous response; a
 counter-rotating rotor (negative speed) is read in its own sense of rotation.  It is what
@@ -33,7 +33,7 @@ import scipy.linalg as sla
 from .blas import single_threaded
 from .linear import LinearizedSystem, linearize
 from .model import RotorModel
-from .order_tracking import m_peak_to_um_pk_pk, phase_lag_deg, rad_s_to_rpm
+from .signatures.order_tracking import m_peak_to_um_pk_pk, phase_lag_deg, rad_s_to_rpm
 from .scenario import ScenarioError
 
 _SHAFT_NODE = re.compile(r"_node\d+$")

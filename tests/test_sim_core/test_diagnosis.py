@@ -366,7 +366,7 @@ def test_ranking_names_the_families_still_without_a_finished_simulation():
     """After 1 of 4 hypotheses the first family is only the first computed: the ranking says
     which families of the library wait, and none once each has a finished simulation."""
     t, ch = sine_record()
-    fp = ms.parse_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH).fingerprint()
+    fp = ms.read_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH).fingerprint()
     library = [dg.Hypothesis("healthy"), dg.Hypothesis("rub", (("gap", 2e-5),)),
                dg.Hypothesis("rub", (("gap", 3e-5),)), dg.Hypothesis("loose", (("k_p1_ratio", 0.0), ("delta_1", 5e-5)))]
     grid = dg.parse_grid(None)

@@ -1,4 +1,4 @@
-"""sim_core.order_tracking on synthetic signals with known amplitude and phase.
+"""sim_core.signatures.order_tracking on synthetic signals with known amplitude and phase.
 
 Signals are sampled at 10 kHz like the simulation's default; the rotor turns at 200-500
 rad/s (32-80 Hz, 125-310 samples per revolution).  Tolerances are stated with their reason.
@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sim_core import order_tracking as ot
+from sim_core.signatures import order_tracking as ot
 
 FS = 10_000.0                       # [Hz]
 OMEGA = 300.0                       # [rad/s]

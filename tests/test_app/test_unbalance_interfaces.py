@@ -14,7 +14,7 @@ from deployments import ApiServer, embedded_env
 
 from dualrotor.cli import main
 from sim_core.model import build_model
-from sim_core.order_tracking import m_peak_to_um_pk_pk, rad_s_to_rpm
+from sim_core.signatures.order_tracking import m_peak_to_um_pk_pk, rad_s_to_rpm
 from sim_core.presets import build_scenario
 from sim_core.unbalance import unbalance_response
 

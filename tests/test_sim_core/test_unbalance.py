@@ -8,7 +8,7 @@ import pytest
 from test_ross_comparison import (DISC_GEOMETRY, DISC_NODE, E, K_BEARING, N_ELEMENTS, POISSON, RHO,
                                   SHAFT_LENGTH, R_SHAFT, _import_ross, r_SHAFT)
 
-from sim_core import order_tracking as ot
+from sim_core.signatures import order_tracking as ot
 from sim_core.elements import rigid_disc
 from sim_core.linear import campbell
 from sim_core.model import Imbalance, ModelBuilder, RotorModel, build_model
