@@ -61,7 +61,7 @@ def _limits_of_invalid(data: dict[str, Any] | None, settings: Settings) -> list[
 def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body",)) -> Scenario:
     """The validated scenario of a request (preset or scenario, then overrides), within the
     service limits; errors are 422 at the request's paths (under ``base``), all in one answer."""
-    overrides = dict(source.overrides)
+    overrides = source.scenario_overrides
     data = None
     try:
         if source.preset is None and not overrides:

@@ -90,6 +90,8 @@ def _json_safe(value: Any) -> Any:
         return [_json_safe(v) for v in value]
     if value is None or isinstance(value, (str, int, float, bool)):
         return value
+    if isinstance(value, (bytes, bytearray)):     # never a bytes repr in an answer
+        return f"<{len(value)} bytes>"
     return str(value)
 
 
@@ -103,6 +105,21 @@ def _validation_errors(exc: RequestValidationError) -> list[dict[str, Any]]:
             item["ctx"] = _json_safe(e["ctx"])
         out.append(item)
     return out
+
+
+def _body_not_json(exc: RequestValidationError) -> bool:
+    """FastAPI hands a JSON route the raw bytes of a body whose Content-Type is not JSON
+    (or absent): such a body was never read as JSON, whatever it holds."""
+    return any(tuple(e.get("loc", ())) == ("body",) and isinstance(e.get("input"), (bytes, bytearray))
+               for e in exc.errors())
+
+
+def _unsupported_body(request: Request) -> JSONResponse:
+    kind = request.headers.get("content-type")
+    given = f"Content-Type '{kind[:100]}'" if kind else "no Content-Type"
+    return JSONResponse({"detail": f"the body must be JSON sent with 'Content-Type: application/json' "
+                                   f"(this request has {given})"},
+                        status_code=415, headers={"Accept-Post": "application/json"})
 
 
 # ------------------------------------------------------------------ handlers
@@ -134,7 +151,9 @@ def install_handlers(app: FastAPI) -> None:
         return JSONResponse({"detail": exc.detail}, status_code=exc.status_code, headers=headers)
 
     @app.exception_handler(RequestValidationError)
-    async def _invalid(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    async def _invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+        if _body_not_json(exc):
+            return _unsupported_body(request)
         return JSONResponse({"detail": _validation_errors(exc)}, status_code=422)
 
     async def _unavailable(_request: Request, exc: Exception) -> JSONResponse:

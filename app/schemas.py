@@ -14,6 +14,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import Path as FastApiPath
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, field_validator, model_validator
+from pydantic_core import PydanticCustomError
 
 from sim_core.presets import preset_names
 from sim_core.scenario import Scenario
@@ -62,18 +63,45 @@ class ScenarioSource(RequestModel):
         """JSON types as the schema states them: no 0 for false, no "1.5" for 1.5."""
         return Scenario.model_validate(value, strict=True) if isinstance(value, dict) else handler(value)
 
-    @model_validator(mode="after")
-    def _one_source(self) -> "ScenarioSource":
-        if (self.scenario is None) == (self.preset is None):
-            raise ValueError("give exactly one of 'scenario' or 'preset'")
-        return self
+    @model_validator(mode="before")
+    @classmethod
+    def _one_source(cls, data: Any) -> Any:
+        """Before the fields, so that a scenario given with a preset (or neither) is named as
+        such at the body, not as the scenario's own missing fields."""
+        if isinstance(data, dict) and (data.get("scenario") is None) == (data.get("preset") is None):
+            raise PydanticCustomError("one_source", "give exactly one of preset and scenario")
+        return data
 
     @property
     def source(self) -> Literal["preset", "scenario"]:
         return "preset" if self.preset is not None else "scenario"
 
+    @property
+    def scenario_overrides(self) -> dict[str, Any]:
+        """Every dotted-path change the request makes to its preset or scenario."""
+        return dict(self.overrides)
 
-class SimulationRequest(ScenarioSource):
+
+class NamedSimulation(ScenarioSource):
+    """A simulation with an optional top-level ``name``: the scenario's ``name`` (as the
+    override ``name`` would set it), stored as the job's name and returned with it."""
+
+    name: Annotated[str, StringConstraints(min_length=1, max_length=200)] | None = Field(
+        None, description="free label of the simulation: sets the scenario's `name` (which is part of the "
+                          "scenario, so two names are two jobs)")
+
+    @model_validator(mode="after")
+    def _name_once(self) -> "NamedSimulation":
+        if self.name is not None and "name" in self.overrides:
+            raise PydanticCustomError("name_twice", "give the name once: as 'name' or as overrides.name")
+        return self
+
+    @property
+    def scenario_overrides(self) -> dict[str, Any]:
+        return {**self.overrides, "name": self.name} if self.name is not None else dict(self.overrides)
+
+
+class SimulationRequest(NamedSimulation):
     queue: Queue = Field("interactive", description="'interactive' (people waiting) or 'batch' (overnight)")
 
 
@@ -98,7 +126,7 @@ class SweepRequest(ScenarioSource, _SweepFields):
     queue: Queue = Field("interactive", description="queue of the sweep's simulations")
 
 
-class StudySimulation(ScenarioSource):
+class StudySimulation(NamedSimulation):
     kind: Literal["simulation"]
 
 

@@ -202,9 +202,56 @@ def test_malformed_json_is_422(client, body):
 
 def test_missing_and_non_json_bodies(client):
     assert error_at(post_raw(client, "/simulations", b""), ["body"])["type"] == "missing"
-    assert errors(post_raw(client, "/simulations", b'{"preset": "paper"}', "text/plain"))
     for body in (b"[]", b"null", b"42", b'"paper"'):
         assert errors(post_raw(client, "/simulations", body))
+
+
+@pytest.mark.parametrize("content_type", [None, "text/plain", "application/x-www-form-urlencoded"])
+@pytest.mark.parametrize("path", ["/simulations", "/sweeps", "/studies", "/modes"])
+def test_a_body_not_sent_as_json_is_415_without_bytes(client, path, content_type):
+    """A JSON body without its Content-Type (curl -d sends a form's) is named as such,
+    whatever it holds, and the answer never echoes the body as a Python bytes repr."""
+    headers = {"content-type": content_type} if content_type else {}
+    r = client.post(path, content=b'{"preset": "paper"}', headers=headers)
+    assert r.status_code == 415, r.text
+    assert "Content-Type: application/json" in r.json()["detail"]
+    assert (content_type or "no Content-Type") in r.json()["detail"]
+    assert "b'" not in r.text and r.headers["content-type"] == "application/json"
+
+
+@pytest.mark.parametrize("path", ["/simulations", "/sweeps", "/modes", "/campbell"])
+def test_preset_and_scenario_together_or_neither_named_at_the_body(client, path):
+    scenario = client.get("/presets/paper").json()["scenario"]
+    extra = {"axes": [{"path": "operating.omega_L", "values": [150]}]} if path == "/sweeps" else {}
+    for body in ({"preset": "paper", "scenario": scenario}, {"preset": "paper", "scenario": {"name": "x"}},
+                 {}, {"overrides": {"operating.omega_L": 250}}):
+        detail = errors(client.post(path, json={**body, **extra}))
+        assert [(e["loc"], e["msg"]) for e in detail] == [(["body"], "give exactly one of preset and scenario")]
+    r = client.post("/studies", json={"name": "s", "items": [{"kind": "simulation", "preset": "paper",
+                                                              "scenario": {"name": "x"}}]})
+    assert [e["msg"] for e in errors(r)] == ["give exactly one of preset and scenario"]
+    assert error_at(r, ["body", "items", 0, "simulation"])["type"] == "one_source"
+
+
+def test_a_simulation_takes_a_top_level_name(client):
+    """As sweeps and studies do: stored as the job's name, returned, and the scenario's name."""
+    r = client.post("/simulations", json={"preset": "paper", "name": "first probe run", "overrides": SHORT})
+    assert r.status_code == 202, r.text
+    job = r.json()
+    assert job["name"] == "first probe run" and job["scenario"]["name"] == "first probe run"
+    stored = client.get(f"/simulations/{job['id']}").json()
+    assert stored["name"] == "first probe run"
+    assert job["id"] in [j["id"] for j in client.get("/simulations").json()["items"]
+                         if j["name"] == "first probe run"]
+    scenario = client.get("/presets/paper").json()["scenario"]
+    r = client.post("/simulations", json={"scenario": scenario, "name": "from a full scenario", "overrides": SHORT})
+    assert r.json()["name"] == "from a full scenario"
+    r = client.post("/simulations", json={"preset": "paper", "name": "a", "overrides": {"name": "b"}})
+    assert error_at(r, ["body"])["msg"] == "give the name once: as 'name' or as overrides.name"
+    assert error_at(client.post("/simulations", json={"preset": "paper", "name": ""}), ["body", "name"])
+    r = client.post("/studies", json={"name": "named items", "items": [
+        {"kind": "simulation", "preset": "paper", "name": "study run", "overrides": SHORT}]})
+    assert r.status_code == 202, r.text
 
 
 @pytest.mark.parametrize("literal", ["NaN", "Infinity", "-Infinity"])

@@ -34,8 +34,12 @@ UNAVAILABLE = {503: _r(Unavailable, "The database or the broker is not reachable
 NOT_FOUND = {404: _r(Error, "Unknown id", ex.NOT_FOUND)}
 NOT_READY = {409: _r(NotReady, "The simulation has not succeeded (yet): its status is given", ex.NOT_READY)}
 TOO_LARGE = {413: _r(Error, "Request body over DUALROTOR_MAX_BODY_BYTES", ex.TOO_LARGE)}
+UNSUPPORTED_BODY = {415: _r(Error, "The body of an operation taking JSON was sent without "
+                              "'Content-Type: application/json'",
+                              {"detail": "the body must be JSON sent with 'Content-Type: application/json' "
+                                         "(this request has Content-Type 'text/plain')"})}
 BAD_REQUEST = {400: _r(Error, "Malformed request (e.g. an invalid Content-Length)",
                        {"detail": "invalid Content-Length header"})}
 
 #: every route under the token check
-COMMON = {**UNAUTHORIZED, **UNAVAILABLE, **BAD_REQUEST, **TOO_LARGE}
+COMMON = {**UNAUTHORIZED, **UNAVAILABLE, **BAD_REQUEST, **TOO_LARGE, **UNSUPPORTED_BODY}
