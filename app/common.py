@@ -6,6 +6,7 @@ from __future__ import annotations
 import datetime as dt
 from typing import Annotated, Any, Callable
 
+import numpy as np
 from fastapi import Depends, Query, Request
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
@@ -141,6 +142,13 @@ def result_or_409(st: Store, job_id: str, with_arrays: bool = True) -> tuple[Job
 def load_result(row: Result, channels: list[str] | None = None) -> SimulationResult:
     """The stored result with only the listed channels read (all when None)."""
     return SimulationResult.from_npz(row.npz, channels)
+
+
+def channel_span(row: Result, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """Samples ``start .. stop - 1`` of one stored channel (``t`` included): the one read of
+    the streamed downloads, which ask for a block of one channel at a time."""
+    result = load_result(row, [] if name == "t" else [name])
+    return (result.t if name == "t" else result.channels[name])[start:stop]
 
 
 # ------------------------------------------------------------------ conversions

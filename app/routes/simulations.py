@@ -8,13 +8,15 @@ import numpy as np
 from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
+from services import ingest
 from services.store import FINAL
 from services.submission import submit_simulation
+from sim_core.resampling import RateChange
 from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, channel_points, job_or_404, job_out, jsonable,
-                      load_result, result_or_409, scenario_from, settings_of)
+from ..common import (API, Limit, Offset, StatusFilter, StoreDep, channel_points, channel_span, job_or_404, job_out,
+                      jsonable, load_result, result_or_409, scenario_from, settings_of)
 from ..errors import validation_error
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
                        JobList, OrbitOut, ResultOut, SimulationRequest, SpectrumOut, Station, SubmittedJob)
@@ -73,14 +75,14 @@ def get_result(st: StoreDep, job_id: JobId) -> dict:
                      "fingerprint": fingerprint})
 
 
-def _channel_names(names: str | None) -> list[str]:
+def _channel_names(names: str | None, param: str = "names") -> list[str]:
     """The channels asked for (exactly CHANNEL_LIST_PATTERN, with a readable refusal)."""
     if names is None:
         return list(CHANNELS)
     wanted = names.split(",")
     unknown = [repr(n) for n in wanted if n not in CHANNELS]
     if unknown:
-        raise validation_error([(("query", "names"), f"unknown channel(s) {', '.join(unknown)}; "
+        raise validation_error([(("query", param), f"unknown channel(s) {', '.join(unknown)}; "
                                  f"known: {', '.join(CHANNELS)}", "value_error")])
     return list(dict.fromkeys(wanted))
 
@@ -140,30 +142,94 @@ def get_orbit(st: StoreDep, request: Request, job_id: JobId,
     return orbit_answer(job_id, load_result(row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
 
 
-def _csv_rows(t: np.ndarray, columns: list[np.ndarray], names: list[str], chunk: int = 5000):
-    yield ",".join(["t", *names]) + "\n"
-    table = np.column_stack([t, *columns])
-    for start in range(0, table.shape[0], chunk):
-        yield "".join(",".join(map(repr, row)) + "\n" for row in table[start:start + chunk].tolist())
+#: the query options of a CSV download (an NPZ download is the stored file)
+CSV_OPTIONS = ("channels", "sample_rate", "t_start", "t_end")
 
 
-@router.get("/{job_id}/download", summary="Download the whole result", response_class=Response,
-            responses={200: {"description": "NPZ (numpy) or CSV file of t and every channel",
+def _csv_columns(names: str | None) -> list[str]:
+    if names is None:
+        return list(ingest.PROBE_CHANNELS)
+    return list(CHANNELS) if names == "all" else _channel_names(names, "channels")
+
+
+def _rate_change(stored_rate: float, sample_rate: float | None, scenario: dict) -> RateChange:
+    if sample_rate is None:
+        operating = scenario["operating"]
+        sample_rate = ingest.default_csv_rate(stored_rate, operating["omega_L"], operating["omega_H"])
+    try:
+        return RateChange.between(stored_rate, sample_rate)
+    except ValueError as exc:
+        raise validation_error([(("query", "sample_rate"), str(exc), "value_error")]) from None
+
+
+def _window(t: np.ndarray, t_start: float | None, t_end: float | None) -> tuple[int, int]:
+    """[start, stop) of the stored samples within t_start .. t_end (both included)."""
+    start = 0 if t_start is None else int(np.searchsorted(t, t_start, side="left"))
+    stop = t.size if t_end is None else int(np.searchsorted(t, t_end, side="right"))
+    if stop - start < 2:
+        param = "t_end" if t_end is not None and (t_start is None or t_end <= t_start) else "t_start"
+        raise validation_error([(("query", param), f"the window {t_start if t_start is not None else t[0]:g} .. "
+                                 f"{t_end if t_end is not None else t[-1]:g} s holds {max(stop - start, 0)} "
+                                 f"samples; the result runs from {t[0]:g} to {t[-1]:g} s", "value_error")])
+    return start, stop
+
+
+TimeQuery = Annotated[float | None, Query(ge=0.0, le=1e6, allow_inf_nan=False,
+                                          description="CSV: window on the result's time axis [s]")]
+
+
+@router.get("/{job_id}/download", summary="Download a result (NPZ, or CSV with units)", response_class=Response,
+            responses={200: {"description": "NPZ (numpy) file of the stored result, or CSV of the chosen "
+                                            "channels, rate and window (units in the header)",
                              "content": {"application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
                                          "text/csv": {"schema": {"type": "string"},
-                                                      "example": "t,LP_compressor_disc.x,...\n0.3,1.2e-05,...\n"}}},
+                                                      "example": "t [s],LP_turbine_disc.x [m],...,omega_L [rad/s],"
+                                                                 "omega_H [rad/s]\n0.3,1.2e-05,...,200.0,240.0\n"}}},
                        **RESULT_ERRORS})
-def download(st: StoreDep, job_id: JobId,
-             format: Annotated[Literal["npz", "csv"], Query(description="file format")] = "npz") -> Response:
+def download(st: StoreDep, request: Request, job_id: JobId,
+             format: Annotated[Literal["npz", "csv"], Query(description="file format")] = "npz",
+             channels: Annotated[str | None, Query(
+                 max_length=2000, json_schema_extra={"pattern": f"^(?:all|{CHANNEL_LIST_PATTERN[1:-1]})$"},
+                 description="CSV: comma-separated channel names, or `all` (default: the probe channels, "
+                             + ", ".join(ingest.PROBE_CHANNELS) + ")",
+                 examples=["LP_turbine_disc.x,LP_turbine_disc.y"])] = None,
+             sample_rate: Annotated[float | None, Query(
+                 gt=0.0, le=1e6, allow_inf_nan=False,
+                 description="CSV: rate of the file, at most the stored rate, as p/q x the stored rate "
+                             "(integers p <= q <= 1000); anti-alias filtered (default: the stored rate divided "
+                             "by the largest integer keeping it >= 2000 Hz and >= 10 x the 2X line of the faster "
+                             "shaft) [Hz]")] = None,
+             t_start: TimeQuery = None, t_end: TimeQuery = None) -> Response:
     """`npz`: the stored file (`t`, every channel, `scenario` and `info` as JSON strings;
-    `SimulationResult.from_npz` reads it).  `csv`: a header `t,<channels>` then one row per
-    sample, exact floats, SI units (channel units: `.x`/`.y` m, `.force` N, `.contacts` -)."""
-    _, row = result_or_409(st, job_id)
+    `SimulationResult.from_npz` reads it); the CSV options are refused with it.
+
+    `csv`: the measurement reader's format, so that `POST /api/v1/measurements` takes the file
+    as it is.  A header of `name [unit]` cells (`t [s]`, `LP_turbine_disc.x [m]`,
+    `rub_L.force [N]`, `rub_L.contacts [-]`), then the constant speeds `omega_L [rad/s]`,
+    `omega_H [rad/s]`; one row per sample, floats written exactly.  The defaults (the probe
+    channels at about 2 kHz) keep a default-length run (0.7 s kept) near 0.4 MB, within the
+    upload limit.  `sample_rate` below the stored rate is reached by a linear-phase FIR
+    anti-alias filter (Kaiser window): flat within 1e-4 up to 0.8 x the new Nyquist frequency,
+    at least 80 dB down from the new Nyquist frequency on; no delay; the record's ends are
+    continued by odd reflection.  `t_start`/`t_end` keep the samples between them (on the
+    result's time axis, which starts at `simulation.discard`).  The file is streamed in
+    blocks of 65,536 rows."""
+    job, row = result_or_409(st, job_id)
     if format == "npz":
+        given = [name for name in CSV_OPTIONS if name in request.query_params]
+        if given:
+            raise validation_error([(("query", name), "applies to format=csv only (the NPZ download is the stored "
+                                     "file)", "value_error") for name in given])
         return Response(row.npz, media_type="application/octet-stream",
                         headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.npz"'})
-    result = load_result(row)
-    names = list(result.channels)
-    return StreamingResponse(_csv_rows(result.t, [result.channels[n] for n in names], names),
-                             media_type="text/csv; charset=utf-8",
+    columns = _csv_columns(channels)
+    stored_rate = float(job.scenario["simulation"]["sample_rate"])
+    change = _rate_change(stored_rate, sample_rate, job.scenario)
+    t = channel_span(row, "t")
+    start, stop = _window(t, t_start, t_end)
+    operating = job.scenario["operating"]
+    speeds = {"omega_L": operating["omega_L"], "omega_H": operating["omega_H"]}
+    text = ingest.result_csv(lambda name, a, b: channel_span(row, name, a, b), t.size, stored_rate, columns, speeds,
+                             change, start, stop)
+    return StreamingResponse(text, media_type="text/csv; charset=utf-8",
                              headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.csv"'})

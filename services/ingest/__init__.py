@@ -60,10 +60,11 @@ from __future__ import annotations
 from .read_arrays import read_arrays, read_npz
 from .read_csv import read_csv
 from .records import Limits, MeasuredRecord, MeasurementError, MeasurementTooLarge, Options
-from .writing import synthetic_recording, to_csv
+from .writing import PROBE_CHANNELS, default_csv_rate, result_csv, synthetic_recording, to_csv
 
-__all__ = ["Limits", "MeasuredRecord", "MeasurementError", "MeasurementTooLarge", "Options", "read_arrays",
-           "read_csv", "read_file", "read_npz", "synthetic_recording", "to_csv"]
+__all__ = ["Limits", "MeasuredRecord", "MeasurementError", "MeasurementTooLarge", "Options", "PROBE_CHANNELS",
+           "default_csv_rate", "read_arrays", "read_csv", "read_file", "read_npz", "result_csv",
+           "synthetic_recording", "to_csv"]
 
 
 def read_file(data: bytes, filename: str | None = None, **options) -> MeasuredRecord:

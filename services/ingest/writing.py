@@ -1,16 +1,68 @@
-"""Measurement files written from a simulation: CSV in the readers' format, and recordings
-with sensor noise (the examples, the benchmarks and the tests use them)."""
+"""Measurement files written from a simulation: CSV in the readers' format (a stored result
+streamed block by block, for the API's download; a result in memory), and recordings with
+sensor noise (the examples, the benchmarks and the tests use them)."""
 
 from __future__ import annotations
 
 import io
-from typing import Mapping, Sequence
+import math
+from typing import Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
-from sim_core.result import SimulationResult
+from sim_core.resampling import RateChange
+from sim_core.result import SimulationResult, channel_unit
+from sim_core.signatures import ORBIT_DISCS, SPECTRAL_CHANNELS
 
 from .records import DISPLACEMENT_UNITS, SPEED_UNITS, unit_key
+
+#: the channels a CSV download holds by default: those the fingerprint's spectra and orbits
+#: read (both axes of the turbine discs, x of the pedestals and casings), all model channels
+#: the measurement reader accepts
+PROBE_CHANNELS = tuple(dict.fromkeys([*(f"{disc}.{axis}" for disc, _ in ORBIT_DISCS for axis in "xy"),
+                                      *SPECTRAL_CHANNELS]))
+#: a CSV download's default rate is the stored rate divided by the largest integer that keeps it
+#: at least this [Hz] ...
+CSV_RATE = 2000.0
+#: ... and at least this many times the 2X line of the faster shaft (the reader wants 5) [-]
+CSV_RATE_PER_2X = 10.0
+#: output rows per streamed block (bounded memory: a block of every column at a time) [-]
+CSV_BLOCK_ROWS = 2 ** 16
+
+
+def default_csv_rate(stored_rate: float, omega_L: float, omega_H: float) -> float:
+    """The rate of a CSV download without ``sample_rate`` [Hz]: the stored rate divided by the
+    largest integer that keeps it at least :data:`CSV_RATE` and :data:`CSV_RATE_PER_2X` x the
+    2X line of the faster shaft, so that the default file of a default-length run fits the
+    upload limit and is accepted back as a measurement."""
+    floor = max(CSV_RATE, CSV_RATE_PER_2X * 2.0 * max(abs(omega_L), abs(omega_H)) / (2.0 * math.pi))
+    return stored_rate / max(1, math.floor(stored_rate / floor))
+
+
+def result_csv(read: Callable[[str, int, int], np.ndarray], n: int, sample_rate: float, channels: Sequence[str],
+               speeds: Mapping[str, float], change: RateChange, start: int = 0, stop: int | None = None,
+               block_rows: int = CSV_BLOCK_ROWS) -> Iterator[str]:
+    """A stored result as CSV in the CSV reader's format, one block of rows at a time.
+
+    ``read(name, a, b)`` gives samples ``a .. b - 1`` of channel ``name`` (``t`` included) of
+    the ``n`` stored at ``sample_rate`` [Hz].  The file holds samples ``start .. stop - 1``
+    at the rate ``change`` makes: a header ``t [s]``, ``{channel} [{unit}]`` (SI: m, N, -)
+    and ``{speed} [rad/s]`` for each of ``speeds`` (constant columns: the reader's speed
+    channels), then one row per sample, floats written exactly (shortest repr).
+    """
+    stop = n if stop is None else stop
+    count = change.output_count(stop - start)
+    header = ["t [s]", *(f"{name} [{channel_unit(name)}]" for name in channels), *(f"{k} [rad/s]" for k in speeds)]
+    yield ",".join(header) + "\n"
+    step = max(change.up, block_rows - block_rows % change.up)
+    t0 = float(read("t", start, start + 1)[0])
+    interval = change.down / (change.up * sample_rate)
+    for k0 in range(0, count, step):
+        k1 = min(k0 + step, count)
+        t = read("t", start + k0, start + k1) if change.identity else t0 + np.arange(k0, k1) * interval
+        columns = [t, *(change.block(lambda a, b, name=name: read(name, a, b), n, start, k0, k1) for name in channels),
+                   *(np.full(k1 - k0, float(w)) for w in speeds.values())]
+        yield "".join(",".join(map(repr, row)) + "\n" for row in np.column_stack(columns).tolist())
 
 
 def to_csv(t: np.ndarray, channels: Mapping[str, np.ndarray], unit: str = "um",
