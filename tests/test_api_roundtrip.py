@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from deployments import ROOT, ApiServer, Worker, wait_until
 
-from sim_core.result import SimulationResult
+from services import ingest
+from sim_core.result import SimulationResult, channel_unit
 from sim_core.signatures import FINGERPRINT_KEYS, STATIONS
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
@@ -28,6 +29,70 @@ SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.samp
 def live(module_service_env):
     worker = Worker(module_service_env, "api-rt", concurrency=2).wait_ready()
     api = ApiServer(module_service_env).wait_ready()
+    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=30)
+    try:
+        yield client, module_service_env
+    finally:
+        client.close()
+        api.stop()
+        worker.stop()
+
+
+def finished(client: httpx.Client, url: str, timeout: float = 120.0, status: str = "succeeded") -> dict:
+    def done():
+        body = client.get(url).json()
+        return body if body["status"] in ("succeeded", "failed") else None
+    body = wait_until(done, timeout, interval=0.3, what=url)
+    assert body["status"] == status, body
+    return body
+
+
+REQUEST = {"preset": "paper", "overrides": SHORT}
+SPEEDS = [150, 200, 250]
+
+
+@pytest.fixture(scope="module")
+def submitted(live):
+    """The first submission of REQUEST and the same request again at once."""
+    client, _ = live
+    return client.post("/simulations", json=REQUEST), client.post("/simulations", json=REQUEST)
+
+
+@pytest.fixture(scope="module")
+def job(live, submitted) -> dict:
+    """The finished job of REQUEST."""
+    client, _ = live
+    return finished(client, f"/simulations/{submitted[0].json()['id']}")
+
+
+@pytest.fixture(scope="module")
+def stored(live, job) -> SimulationResult:
+    """The job's result, downloaded as npz."""
+    client, _ = live
+    npz = client.get(f"/simulations/{job['id']}/download", params={"format": "npz"})
+    assert npz.status_code == 200 and "attachment" in npz.headers["content-disposition"]
+    return SimulationResult.from_npz(npz.content)
+
+
+@pytest.fixture(scope="module")
+def sweeps(live) -> dict:
+    """A finished 3-point rub sweep along omega_L and the id of a 2 x 2 map sent with it."""
+    client, _ = live
+    r = client.post("/sweeps", json={"name": "rt speed", "preset": "rub", "overrides": SHORT,
+                                     "axes": [{"path": "operating.omega_L", "values": SPEEDS}]})
+    assert r.status_code == 202, r.text
+    r2 = client.post("/sweeps", json={"name": "rt map", "preset": "rub", "overrides": SHORT,
+                                      "axes": [{"path": "operating.omega_L", "values": [150, 200]},
+                                               {"path": "faults.rub.gap_L", "values": [1e-5, 2e-5]}]})
+    assert r2.status_code == 202, r2.text
+    return {"sweep": finished(client, f"/sweeps/{r.json()['id']}"), "map_id": r2.json()["id"]}
+
+
+def test_health_counts_the_worker(live):
+    client, senv = live
+    health = wait_until(lambda: (h := client.get("/health").json())["workers"]["processes"] == 2 and h, 30,
+                        what="a worker's two pool processes in /health")
+    assert health["workers"]["count"] == 1 and len(health["workers"]["names"]) == 1, health["workers"]
     assert health["status"] == "ok", health
     assert health["deployment"] == ("embedded" if senv.kind == "embedded" else "redis")
     assert all(health[p]["status"] == "ok" for p in ("api", "database", "broker", "workers"))
@@ -60,17 +125,95 @@ def test_result_fingerprint_with_units(live, job):
 
 
 def test_downloads_read_back(live, job, stored):
+    """Every channel at the stored rate: the stored floats exactly, units in the header."""
     client, _ = live
     assert stored.t.size == 1000 and stored.scenario["simulation"]["sample_rate"] == 5000
-    text = client.get(f"/simulations/{job['id']}/download", params={"format": "csv"})
+    text = client.get(f"/simulations/{job['id']}/download", params={"format": "csv", "channels": "all",
+                                                                    "sample_rate": 5000})
     assert text.headers["content-type"].startswith("text/csv")
     rows = list(csv.reader(io.StringIO(text.text)))
-    assert rows[0] == ["t", *stored.channels]
+    assert rows[0] == ["t [s]", *(f"{n} [{channel_unit(n)}]" for n in stored.channels), "omega_L [rad/s]",
+                       "omega_H [rad/s]"]
     table = np.array(rows[1:], dtype=float)
-    assert table.shape == (stored.t.size, 1 + len(stored.channels))
+    assert table.shape == (stored.t.size, 3 + len(stored.channels))
     np.testing.assert_array_equal(table[:, 0], stored.t)
     for k, name in enumerate(stored.channels, start=1):
         np.testing.assert_array_equal(table[:, k], stored.channels[name])
+    assert np.all(table[:, -2] == 200.0) and np.all(table[:, -1] == 240.0)
+
+
+def test_csv_download_options(live, job, stored):
+    """Chosen channels, a lower rate and a time window; options refused with their query path."""
+    client, _ = live
+    url = f"/simulations/{job['id']}/download"
+    r = client.get(url, params={"format": "csv", "channels": "LP_turbine_disc.x,rub_L.force", "sample_rate": 1000,
+                                "t_start": 0.15, "t_end": 0.25})
+    assert r.status_code == 200, r.text
+    rows = list(csv.reader(io.StringIO(r.text)))
+    assert rows[0] == ["t [s]", "LP_turbine_disc.x [m]", "rub_L.force [N]", "omega_L [rad/s]", "omega_H [rad/s]"]
+    start, stop = np.searchsorted(stored.t, 0.15), np.searchsorted(stored.t, 0.25, side="right")
+    table = np.array(rows[1:], dtype=float)
+    assert table.shape[0] == -(-(stop - start) // 5) and table[0, 0] == stored.t[start]
+    np.testing.assert_allclose(np.diff(table[:, 0]), 1e-3, rtol=1e-9)
+    # the 1X lines (32, 38 Hz) are far inside the 400 Hz passband: the 1 kHz samples are the
+    # stored ones within the filter's ripple and the disc's small content above 400 Hz
+    x = stored.channels["LP_turbine_disc.x"]
+    np.testing.assert_allclose(table[:, 1], x[start:stop:5], rtol=0, atol=0.01 * np.abs(x).max())
+    default = list(csv.reader(io.StringIO(client.get(url, params={"format": "csv"}).text)))
+    assert default[0][1:-2] == [f"{c} [m]" for c in ingest.PROBE_CHANNELS] and len(default) == 1 + 1000 // 2
+    for params, loc in (({"sample_rate": 6000}, "sample_rate"), ({"sample_rate": 5000 / math.pi}, "sample_rate"),
+                        ({"channels": "LP_turbine_disc.z"}, "channels"), ({"t_start": 5}, "t_start"),
+                        ({"t_start": 0.2, "t_end": 0.15}, "t_end")):
+        refused = client.get(url, params={"format": "csv", **params})
+        assert refused.status_code == 422 and refused.json()["detail"][0]["loc"] == ["query", loc], refused.text
+    refused = client.get(url, params={"format": "npz", "sample_rate": 1000})
+    assert refused.status_code == 422 and "format=csv only" in refused.json()["detail"][0]["msg"]
+
+
+def resampling_tolerance(key: str, simulated: dict) -> tuple[float, float]:
+    """(rtol, atol) of a fingerprint key between a result and its default CSV download read
+    back (2 kHz out of 10 kHz), as measured on the paper run and why:
+
+    * a mean over a window that is not a whole number of periods moves with the sampling grid
+      by up to amplitude x interval / duration: atol 1e-3 x the channel's RMS (2e-4 seen);
+    * a peak (max_abs, crest factor) is read between the coarser samples (the 38 Hz 1X is
+      sampled every 0.12 rad) and loses what the anti-alias filter removes above 800 Hz (the
+      bearing lines of the pedestals): 5 % (4.6 % seen on bearing3_pedestal.x);
+    * the beat depth comes from an envelope filtered at the new rate: 3 % (1.3 % seen);
+    * spectral lines, orbits, RMS, kurtosis and ratios use the same duration, the filter is
+      flat within 1e-4 below 800 Hz: 0.5 % (0.13 % seen).
+    """
+    if key.endswith(".mean"):
+        return 0.0, 1e-3 * simulated[key.removesuffix(".mean") + ".rms"]
+    if key.endswith((".max_abs", ".crest_factor")):
+        return 0.05, 0.0
+    if key.endswith(".beat_depth"):
+        return 0.03, 0.0
+    return 5e-3, 0.0
+
+
+def test_default_csv_download_uploads_as_a_measurement(live):
+    """A default-length run downloaded with the default options is accepted as is by POST
+    /measurements, and its fingerprint is the result's within the resampling error."""
+    client, _ = live
+    r = client.post("/simulations", json={"preset": "paper"})
+    job = finished(client, r.headers["location"].removeprefix("/api/v1"), timeout=300)
+    text = client.get(f"/simulations/{job['id']}/download", params={"format": "csv"}).content
+    assert len(text) < 1_000_000            # the default DUALROTOR_MAX_BODY_BYTES
+    upload = client.post("/measurements", content=text, headers={"content-type": "text/csv"})
+    assert upload.status_code == 201, upload.text
+    measured = {k: v["value"] for k, v in upload.json()["fingerprint"].items()}
+    simulated = {k: v["value"] for k, v in client.get(f"/simulations/{job['id']}/result").json()["fingerprint"].items()}
+    compared = [k for k, v in measured.items() if v is not None]
+    assert len(compared) >= 120 and measured["window_duration"] == simulated["window_duration"]
+    for key in compared:
+        if isinstance(simulated[key], str):
+            assert measured[key] == simulated[key], key
+        else:
+            rtol, atol = resampling_tolerance(key, simulated)
+            assert measured[key] == pytest.approx(simulated[key], rel=rtol, abs=atol), key
+    missing = {k for k, v in measured.items() if v is None and simulated[k] is not None}
+    assert all(k.startswith("rub_") or ".".join(k.split(".")[:2]) not in ingest.PROBE_CHANNELS for k in missing)
 
 
 def test_channels_raw_or_min_max(live, job, stored):

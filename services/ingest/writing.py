@@ -59,7 +59,8 @@ def result_csv(read: Callable[[str, int, int], np.ndarray], n: int, sample_rate:
     interval = change.down / (change.up * sample_rate)
     for k0 in range(0, count, step):
         k1 = min(k0 + step, count)
-        t = read("t", start + k0, start + k1) if change.identity else t0 + np.arange(k0, k1) * interval
+        # computed times to the picosecond: 0.2916, not 0.29159999999999997
+        t = read("t", start + k0, start + k1) if change.identity else np.round(t0 + np.arange(k0, k1) * interval, 12)
         columns = [t, *(change.block(lambda a, b, name=name: read(name, a, b), n, start, k0, k1) for name in channels),
                    *(np.full(k1 - k0, float(w)) for w in speeds.values())]
         yield "".join(",".join(map(repr, row)) + "\n" for row in np.column_stack(columns).tolist())
