@@ -40,7 +40,8 @@ def answer(example: Any, description: str = "Successful Response") -> dict[str, 
 SIMULATION_REQUEST = examples(
     preset=("Rub preset at 250 rad/s with a 0.01 mm LP gap",
             {"preset": "rub", "overrides": {"operating.omega_L": 250, "faults.rub.gap_L": 1e-5}}),
-    short=("Healthy rotor, a short run (0.2 s kept at 5 kHz)", {"preset": "paper", "overrides": SHORT}),
+    short=("Healthy rotor, a short run (0.2 s kept at 5 kHz), named",
+           {"preset": "paper", "name": "healthy, short", "overrides": SHORT}),
     scenario=("A full scenario (any field of the format)", {"scenario": _scenario()}),
 )
 

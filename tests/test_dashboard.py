@@ -227,7 +227,7 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
         page.click("#download-csv")
     assert info.value.suggested_filename == f"dualrotor-{job_id}.csv"
     header = read_download(info.value).splitlines()[0].split(",")
-    assert header[0] == "t" and "LP_turbine_disc.x" in header and "rub_H.force" in header
+    assert header[0] == "t [s]" and "LP_turbine_disc.x [m]" in header and header[-1] == "omega_H [rad/s]"
 
 
 def test_validation_errors_are_shown_next_to_their_field(tab, server):

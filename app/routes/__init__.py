@@ -4,6 +4,7 @@ sits behind the bearer-token check (:mod:`app.auth`)."""
 from __future__ import annotations
 
 from fastapi import APIRouter, Depends, Request
+from fastapi.routing import APIRoute
 
 from .. import examples as ex
 from ..auth import require_token
@@ -11,7 +12,7 @@ from ..common import API, settings_of
 from ..health import health
 from ..schemas import HealthOut
 from . import analysis, diagnoses, measurements, presets, simulations, stations, studies, sweeps
-from .responses import BAD_REQUEST, COMMON, TOO_LARGE
+from .responses import BAD_REQUEST, COMMON, TOO_LARGE, UNSUPPORTED_BODY
 
 
 def api_router() -> APIRouter:
@@ -26,6 +27,9 @@ def api_router() -> APIRouter:
 
     protected = APIRouter(dependencies=[Depends(require_token)], responses=COMMON)
     for module in (presets, stations, simulations, sweeps, studies, analysis, measurements, diagnoses):
+        for route in module.router.routes:      # the operations whose body FastAPI reads as JSON
+            if isinstance(route, APIRoute) and route.body_field is not None:
+                route.responses.update(UNSUPPORTED_BODY)
         protected.include_router(module.router)
     api.include_router(protected)
     return api

@@ -42,4 +42,4 @@ BAD_REQUEST = {400: _r(Error, "Malformed request (e.g. an invalid Content-Length
                        {"detail": "invalid Content-Length header"})}
 
 #: every route under the token check
-COMMON = {**UNAUTHORIZED, **UNAVAILABLE, **BAD_REQUEST, **TOO_LARGE, **UNSUPPORTED_BODY}
+COMMON = {**UNAUTHORIZED, **UNAVAILABLE, **BAD_REQUEST, **TOO_LARGE}

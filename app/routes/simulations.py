@@ -207,8 +207,10 @@ def download(st: StoreDep, request: Request, job_id: JobId,
     as it is.  A header of `name [unit]` cells (`t [s]`, `LP_turbine_disc.x [m]`,
     `rub_L.force [N]`, `rub_L.contacts [-]`), then the constant speeds `omega_L [rad/s]`,
     `omega_H [rad/s]`; one row per sample, floats written exactly.  The defaults (the probe
-    channels at about 2 kHz) keep a default-length run (0.7 s kept) near 0.4 MB, within the
-    upload limit.  `sample_rate` below the stored rate is reached by a linear-phase FIR
+    channels at about 2 kHz) keep a default-length run (0.7 s kept) at about 0.32 MB, within
+    the upload's DUALROTOR_MAX_BODY_BYTES (1 MB by default); for longer runs choose fewer
+    channels, a lower rate or a window.  The reader refuses the rub channels (not probe
+    channels): upload a file holding them with `channel_map` mapping them to null.  `sample_rate` below the stored rate is reached by a linear-phase FIR
     anti-alias filter (Kaiser window): flat within 1e-4 up to 0.8 x the new Nyquist frequency,
     at least 80 dB down from the new Nyquist frequency on; no delay; the record's ends are
     continued by odd reflection.  `t_start`/`t_end` keep the samples between them (on the
