@@ -146,9 +146,10 @@ def load_result(row: Result, channels: list[str] | None = None) -> SimulationRes
 
 def channel_span(row: Result, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
     """Samples ``start .. stop - 1`` of one stored channel (``t`` included): the one read of
-    the streamed downloads, which ask for a block of one channel at a time."""
+    the streamed downloads, which ask for a block of one channel at a time (a copy, so that
+    the decoded channel is freed at once)."""
     result = load_result(row, [] if name == "t" else [name])
-    return (result.t if name == "t" else result.channels[name])[start:stop]
+    return (result.t if name == "t" else result.channels[name])[start:stop].copy()
 
 
 # ------------------------------------------------------------------ conversions

@@ -26,8 +26,10 @@ PROBE_CHANNELS = tuple(dict.fromkeys([*(f"{disc}.{axis}" for disc, _ in ORBIT_DI
 CSV_RATE = 2000.0
 #: ... and at least this many times the 2X line of the faster shaft (the reader wants 5) [-]
 CSV_RATE_PER_2X = 10.0
-#: output rows per streamed block (bounded memory: a block of every column at a time) [-]
+#: output rows per block read and resampled (a block of every column is held at a time) [-]
 CSV_BLOCK_ROWS = 2 ** 16
+#: rows per piece of text sent (Python floats and strings cost ~10 x the array) [-]
+CSV_TEXT_ROWS = 2 ** 12
 
 
 def default_csv_rate(stored_rate: float, omega_L: float, omega_H: float) -> float:
@@ -63,7 +65,9 @@ def result_csv(read: Callable[[str, int, int], np.ndarray], n: int, sample_rate:
         t = read("t", start + k0, start + k1) if change.identity else np.round(t0 + np.arange(k0, k1) * interval, 12)
         columns = [t, *(change.block(lambda a, b, name=name: read(name, a, b), n, start, k0, k1) for name in channels),
                    *(np.full(k1 - k0, float(w)) for w in speeds.values())]
-        yield "".join(",".join(map(repr, row)) + "\n" for row in np.column_stack(columns).tolist())
+        table = np.column_stack(columns)
+        for row0 in range(0, table.shape[0], CSV_TEXT_ROWS):
+            yield "".join(",".join(map(repr, row)) + "\n" for row in table[row0:row0 + CSV_TEXT_ROWS].tolist())
 
 
 def to_csv(t: np.ndarray, channels: Mapping[str, np.ndarray], unit: str = "um",
