@@ -21,7 +21,7 @@ from services.store import get_store
 
 from .docs_pages import mount_api_docs
 from .errors import BodyLimitMiddleware, install_handlers
-from .routes import api_router
+from .routes import api_router, unbalance
 
 #: the dashboard, served at ``/`` when it has an index.html
 FRONTEND_DIR = pathlib.Path(__file__).resolve().parent.parent / "frontend"
@@ -74,6 +74,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     app.state.settings = settings
     install_handlers(app)
     app.include_router(api_router())
+    app.include_router(unbalance.router)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:       # off by default; the outermost layer, so that errors carry the headers too

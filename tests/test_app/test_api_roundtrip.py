@@ -90,6 +90,7 @@ def sweeps(live) -> dict:
 
 def test_health_counts_the_worker(live):
     client, senv = live
+    # every part answers, and the worker is counted with its two pool processes
     health = wait_until(lambda: (h := client.get("/health").json())["workers"]["processes"] == 2 and h, 30,
                         what="a worker's two pool processes in /health")
     assert health["workers"]["count"] == 1 and len(health["workers"]["names"]) == 1, health["workers"]
