@@ -6,6 +6,7 @@ from __future__ import annotations
 import datetime as dt
 from typing import Annotated, Any, Callable
 
+import numpy as np
 from fastapi import Depends, Query, Request
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
@@ -61,7 +62,7 @@ def _limits_of_invalid(data: dict[str, Any] | None, settings: Settings) -> list[
 def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body",)) -> Scenario:
     """The validated scenario of a request (preset or scenario, then overrides), within the
     service limits; errors are 422 at the request's paths (under ``base``), all in one answer."""
-    overrides = dict(source.overrides)
+    overrides = source.scenario_overrides
     data = None
     try:
         if source.preset is None and not overrides:
@@ -141,6 +142,14 @@ def result_or_409(st: Store, job_id: str, with_arrays: bool = True) -> tuple[Job
 def load_result(row: Result, channels: list[str] | None = None) -> SimulationResult:
     """The stored result with only the listed channels read (all when None)."""
     return SimulationResult.from_npz(row.npz, channels)
+
+
+def channel_span(row: Result, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """Samples ``start .. stop - 1`` of one stored channel (``t`` included): the one read of
+    the streamed downloads, which ask for a block of one channel at a time (a copy, so that
+    the decoded channel is freed at once)."""
+    result = load_result(row, [] if name == "t" else [name])
+    return (result.t if name == "t" else result.channels[name])[start:stop].copy()
 
 
 # ------------------------------------------------------------------ conversions
