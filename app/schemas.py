@@ -489,3 +489,20 @@ class CompareOut(BaseModel):
 
 class ErrorOut(BaseModel):
     detail: Any
+
+
+class TableColumn(BaseModel):
+    name: str = Field(..., description="column name: a dotted scenario path for a parameter, a fingerprint key")
+    unit: str = Field(..., description="SI unit ('-' when none)")
+    description: str
+    type: Literal["text", "number", "integer", "boolean", "text_list"]
+
+
+class TableOut(BaseModel):
+    id: str
+    kind: Literal["study", "sweep"]
+    columns: list[TableColumn]
+    total: int = Field(..., description="rows in the whole table")
+    limit: int
+    offset: int
+    rows: list[dict[str, Any]] = Field(..., description="column name -> value (null when none)")

@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
@@ -325,6 +326,27 @@ def parse_scenario(data: dict[str, Any], overrides: dict[str, Any] | None = None
         return Scenario.model_validate(data, strict=True)
     except ValidationError as exc:
         raise ScenarioError(error_list(exc)) from None
+
+
+def parameter_unit(path: str) -> str:
+    """The unit of the scenario value at a dotted path (``"-"`` for a flag, a choice or a
+    label); ScenarioError if the path names no value."""
+    model: type[BaseModel] = Scenario
+    parts = path.split(".")
+    for i, part in enumerate(parts):
+        info = model.model_fields.get(part)
+        if info is None:
+            raise ScenarioError([(path, f"unknown key '{part}' at '{'.'.join(parts[:i]) or '<root>'}'")])
+        if i < len(parts) - 1:
+            if not (isinstance(info.annotation, type) and issubclass(info.annotation, BaseModel)):
+                raise ScenarioError([(path, f"'{'.'.join(parts[:i + 1])}' is a value, not an object")])
+            model = info.annotation
+    extra = info.json_schema_extra
+    if isinstance(extra, dict) and "unit" in extra:
+        return str(extra["unit"])
+    # an optional number documents its unit at the end of its description only
+    found = re.search(r"\[([^\[\]]+)\]$", info.description or "")
+    return found.group(1) if found else "-"
 
 
 def parse_value(text: str) -> Any:

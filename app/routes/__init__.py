@@ -10,7 +10,7 @@ from ..auth import require_token
 from ..common import API, settings_of
 from ..health import health
 from ..schemas import HealthOut
-from . import analysis, diagnoses, measurements, presets, simulations, stations, studies, sweeps
+from . import analysis, diagnoses, measurements, presets, simulations, stations, studies, sweeps, tables
 from .responses import BAD_REQUEST, COMMON, TOO_LARGE
 
 
@@ -25,7 +25,7 @@ def api_router() -> APIRouter:
         return health(settings_of(request))
 
     protected = APIRouter(dependencies=[Depends(require_token)], responses=COMMON)
-    for module in (presets, stations, simulations, sweeps, studies, analysis, measurements, diagnoses):
+    for module in (presets, stations, simulations, sweeps, studies, tables, analysis, measurements, diagnoses):
         protected.include_router(module.router)
     api.include_router(protected)
     return api

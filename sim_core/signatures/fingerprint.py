@@ -71,6 +71,10 @@ def _fingerprint_keys() -> dict[str, tuple[str, str]]:
 #: every fingerprint key -> (unit, description); :func:`fingerprint` returns exactly these keys
 FINGERPRINT_KEYS: dict[str, tuple[str, str]] = _fingerprint_keys()
 
+#: the keys whose values are text (labels, classes, whirl directions); the others are numbers
+FINGERPRINT_TEXT_KEYS: frozenset[str] = frozenset(
+    key for key in FINGERPRINT_KEYS if key.endswith((".dominant_label", ".class", ".whirl")))
+
 
 def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | None = None) -> dict[str, Any]:
     """One flat, JSON-safe dict of signatures with exactly the keys of FINGERPRINT_KEYS.
