@@ -496,6 +496,9 @@ class TableColumn(BaseModel):
     unit: str = Field(..., description="SI unit ('-' when none)")
     description: str
     type: Literal["text", "number", "integer", "boolean", "text_list"]
+    group: Literal["point", "parameter", "fingerprint"] = Field(
+        ..., description="point: ids, status, warnings, fault family; parameter: a swept scenario value; "
+                         "fingerprint: a signature of the result")
 
 
 class TableOut(BaseModel):

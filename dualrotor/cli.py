@@ -156,6 +156,36 @@ def cmd_worker(args: argparse.Namespace) -> int:
     return run_worker(get_settings(), args.concurrency, args.queues, args.loglevel)
 
 
+def cmd_table(args: argparse.Namespace) -> int:
+    from .download import DownloadError, download_table
+
+    try:
+        download_table(args.kind, args.id, args.format, args.out, args.url, args.token, args.quiet)
+    except DownloadError as exc:
+        print(f"error: {exc.parameter}: {exc}", file=sys.stderr)
+        return 2
+    if args.out:
+        print(f"wrote {os.path.abspath(args.out)}", file=sys.stderr)
+    return 0
+
+
+def _add_table_command(sub, kind: str) -> None:
+    group = sub.add_parser(kind, help=f"a {kind} on a running service")
+    p = group.add_subparsers(dest="action", required=True).add_parser(
+        "table", help=f"download the table of the {kind}'s points: ids, status, warnings, swept parameters, "
+                      "fingerprint values, with units")
+    p.add_argument("id", metavar="ID", help=f"{kind} id")
+    p.add_argument("--format", choices=("csv", "json", "parquet"), default="csv",
+                   help="csv (headers `name [unit]`, default), json (columns with units, rows) or parquet "
+                        "(units in the field metadata)")
+    p.add_argument("--out", metavar="FILE", help="write here (default: stdout)")
+    p.add_argument("--url", default=os.environ.get("DUALROTOR_URL", "http://127.0.0.1:8000"),
+                   help="the service (default $DUALROTOR_URL, else http://127.0.0.1:8000)")
+    p.add_argument("--token", help="bearer token, when the service sets DUALROTOR_API_TOKENS")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_table, kind=kind)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dualrotor", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -204,6 +234,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("signature", help="print the fingerprint of a saved result")
     p.add_argument("file", metavar="FILE.npz")
     p.set_defaults(func=cmd_signature)
+
+    _add_table_command(sub, "study")
+    _add_table_command(sub, "sweep")
     return parser
 
 

@@ -40,6 +40,7 @@ class Column:
     unit: str
     description: str
     kind: str          # TEXT, NUMBER, INTEGER, BOOLEAN or TEXT_LIST (the warnings)
+    group: str = "point"       # point (ids, status), parameter or fingerprint
 
     @property
     def header(self) -> str:
@@ -47,7 +48,8 @@ class Column:
         return f"{self.name} [{self.unit}]"
 
     def to_dict(self) -> dict[str, str]:
-        return {"name": self.name, "unit": self.unit, "description": self.description, "type": self.kind}
+        return {"name": self.name, "unit": self.unit, "description": self.description, "type": self.kind,
+                "group": self.group}
 
 
 def _value(scenario: dict[str, Any], path: str) -> Any:
@@ -136,7 +138,7 @@ class Table:
             Column("warnings", "-", "warnings of the result (a list; joined by '; ' in CSV)", TEXT_LIST),
             Column("fault_family", "-", FAMILY_DESCRIPTION, TEXT),
             *parameters,
-            *(Column(key, unit, description, TEXT if key in FINGERPRINT_TEXT_KEYS else NUMBER)
+            *(Column(key, unit, description, TEXT if key in FINGERPRINT_TEXT_KEYS else NUMBER, "fingerprint")
               for key, (unit, description) in FINGERPRINT_KEYS.items()),
         ]
 
@@ -199,7 +201,7 @@ class Table:
 
 
 def _parameter_columns(paths: list[str], values: dict[str, list[Any]]) -> list[Column]:
-    return [Column(path, parameter_unit(path), "swept scenario parameter", _kind(values.get(path, [])))
+    return [Column(path, parameter_unit(path), "swept scenario parameter", _kind(values.get(path, [])), "parameter")
             for path in paths]
 
 

@@ -16,16 +16,15 @@ import pytest
 from deployments import create_postgres_database, drop_postgres_database
 from fastapi.testclient import TestClient
 from sqlalchemy import insert, update
+from table_helpers import GAPS, make_study, synthetic_fingerprint
 
 from app import common
 from app.main import create_app
 from services import dataset
 from services.settings import Settings
-from services.store import SUCCEEDED, Job, Result, Store, StudyJob, Sweep, SweepPoint
+from services.store import SUCCEEDED, Job, Result, Store, Sweep, SweepPoint
 from sim_core.presets import preset_dict
-from sim_core.signatures.fingerprint import FINGERPRINT_KEYS, FINGERPRINT_TEXT_KEYS
-
-GAPS = [1e-5, 2e-5, 3e-5]
+from sim_core.signatures.fingerprint import FINGERPRINT_KEYS
 
 
 @pytest.fixture(scope="module", params=["sqlite", "postgresql"])
@@ -51,41 +50,9 @@ def client(store, tmp_path_factory):
         yield c
 
 
-def synthetic_fingerprint(seed: float) -> dict:
-    """Every fingerprint key: a number derived from the seed, or a label for the text keys."""
-    return {key: (f"label{seed:g}" if key in FINGERPRINT_TEXT_KEYS else seed * (i + 1))
-            for i, key in enumerate(FINGERPRINT_KEYS)}
-
-
-def add_job(store: Store, scenario: dict, fingerprint: dict | None, warnings: list | None = None) -> str:
-    job_id = uuid.uuid4().hex
-    with store.session() as s:
-        s.execute(insert(Job).values(id=job_id, scenario_hash=job_id, name="t", scenario=scenario, queue="batch",
-                                     status=SUCCEEDED if fingerprint else "queued"))
-        if fingerprint:
-            s.execute(insert(Result).values(job_id=job_id, npz=b"", fingerprint=fingerprint, size_bytes=0,
-                                            summary={} if warnings is None else {"warnings": warnings}))
-    return job_id
-
-
 @pytest.fixture(scope="module")
 def study(store):
-    """Two simulations (healthy at omega_H = 240 rad/s, rub at 250 rad/s; the second not run
-    yet) and a sweep of the HP rub gap over three points."""
-    paper = preset_dict("paper")
-    healthy = {**paper, "operating": {**paper["operating"], "omega_H": 240.0}}
-    rubbing = {**paper, "operating": {**paper["operating"], "omega_H": 250.0},
-               "faults": {**paper["faults"], "rub": {**paper["faults"]["rub"], "enabled": True}}}
-    items = [{"kind": "simulation", "scenario": healthy}, {"kind": "simulation", "scenario": rubbing},
-             {"kind": "sweep", "name": "gaps", "base": rubbing, "axes": [{"path": "faults.rub.gap_H", "values": GAPS}]}]
-    row = store.add_study("table study", {"items": items}, 5)
-    jobs = [add_job(store, healthy, synthetic_fingerprint(1.0), ["short_window"]), add_job(store, rubbing, None)]
-    store.add_study_jobs(row.id, [(0, jobs[0]), (1, jobs[1])])
-    sweep = store.add_sweep("gaps", rubbing, items[2]["axes"], "batch", study_id=row.id, study_index=2)
-    points = [add_job(store, rubbing, synthetic_fingerprint(10.0 + i),
-                      [{"code": "few_revolutions", "message": "under 5 revolutions"}]) for i in range(3)]
-    store.add_sweep_points(sweep.id, [(i, [g], j) for i, (g, j) in enumerate(zip(GAPS, points))])
-    return {"id": row.id, "sweep": sweep.id, "jobs": jobs + points}
+    return make_study(store)
 
 
 def test_json_rows_columns_and_units(client, study):
@@ -194,27 +161,32 @@ def big_sweep(store: Store, n1: int, n2: int) -> Sweep:
     return sweep
 
 
-def peak_bytes(chunks) -> tuple[int, int]:
-    """(peak traced memory while the chunks are made and dropped, bytes made)."""
-    tracemalloc.start()
-    tracemalloc.reset_peak()
-    size = sum(len(c) for c in chunks)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
-    return peak, size
+def peak_bytes(chunks, path) -> tuple[int, bytes]:
+    """(peak traced memory while the chunks are made and written to ``path``, the bytes made)."""
+    with open(path, "wb") as fh:
+        tracemalloc.start()
+        tracemalloc.reset_peak()
+        for chunk in chunks:
+            fh.write(chunk)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    return peak, path.read_bytes()
 
 
 @pytest.mark.parametrize("writer", [dataset.csv_chunks, dataset.parquet_chunks])
 def test_memory_does_not_grow_with_the_rows(tmp_path, writer):
     """10x the rows (300 -> 3,000 in batches of 50: 6 -> 60 batches) must not raise the
     peak by more than 30 %: what is held is one batch and the writer's state, whatever the
-    table's length (a writer that kept the rows would grow ~10x).  Small batches keep the
-    traced run short (the service's are 20x larger, the bound the same); the batching is the
-    same SQL on both databases, so SQLite alone."""
+    table's length (a writer that kept the rows would grow ~10x).  Parquet's footer, written
+    last, has an entry per row group and column, so its size (held twice: written, then
+    taken out) is allowed on top.  Small batches keep the traced run short (the service's are
+    20x larger, the bound the same); the batching is the same SQL on both databases, so
+    SQLite alone."""
     store = Store(f"sqlite:///{tmp_path}/big.db")
     store.create_schema()
     small, large = big_sweep(store, 10, 30), big_sweep(store, 30, 100)
-    peak_small, size_small = peak_bytes(writer(dataset.sweep_table(store, small, batch=50)))
-    peak_large, size_large = peak_bytes(writer(dataset.sweep_table(store, large, batch=50)))
-    assert size_large > 8 * size_small
-    assert peak_large < 1.3 * peak_small, (peak_small, peak_large)
+    peak_small, data_small = peak_bytes(writer(dataset.sweep_table(store, small, batch=50)), tmp_path / "small")
+    peak_large, data_large = peak_bytes(writer(dataset.sweep_table(store, large, batch=50)), tmp_path / "large")
+    assert len(data_large) > 8 * len(data_small)
+    footer = pq.ParquetFile(io.BytesIO(data_large)).metadata.serialized_size if writer is dataset.parquet_chunks else 0
+    assert peak_large < 1.3 * peak_small + 2 * footer, (peak_small, peak_large, footer)

@@ -1,7 +1,9 @@
-// Study view: a batch of simulations and sweeps with its progress; links to each part.
+// Study view: a batch of simulations and sweeps with its progress, the table and scatter of
+// its points, and links to each part.
 
 import {api} from '../api.js';
-import {card, empty, fmtTime, h, loading, progressBar, setProgress, shortId, show, statusBadge} from '../dom.js';
+import {pointsView} from './points.js';
+import {FINAL, card, empty, fmtTime, h, loading, progressBar, setProgress, shortId, show, statusBadge} from '../dom.js';
 
 export async function studyView(root, {args: [id]}, ctx) {
   show(root, loading('Loading the study…'));
@@ -11,10 +13,14 @@ export async function studyView(root, {args: [id]}, ctx) {
   const counts = h('p', {class: 'hint'});
   const sweeps = h('div');
   const jobs = h('div', {class: 'point-grid'});
+  const points = h('div', {id: 'study-points'});
   show(root, h('section', {class: 'card'},
     h('div', {class: 'job-title'}, h('h1', {}, study.name), h('span', {class: 'mono hint'}, study.id), status),
     h('p', {class: 'hint'}, `created ${fmtTime(study.created_at)}`), bar, counts),
-  card('Sweeps', sweeps), card('Simulations', jobs));
+  points, card('Sweeps', sweeps), card('Simulations', jobs));
+  // the table is read once now and once more when the study ends (each read pages through it)
+  let tableFinal = FINAL.has(study.status);
+  pointsView(points, 'study', id, ctx);
   ctx.poll(async () => {
     const s = await api(`/studies/${id}`, {signal: ctx.signal});
     show(status, statusBadge(s.status));
@@ -26,6 +32,10 @@ export async function studyView(root, {args: [id]}, ctx) {
       : empty('No sweep in this study.'));
     show(jobs, s.jobs.length ? s.jobs.map((j) => h('a', {class: 'chip mono', href: `#/result/${j}`}, shortId(j)))
       : empty('No simulation yet.'));
-    return s.status !== 'succeeded' && s.status !== 'failed';
+    if (!tableFinal && FINAL.has(s.status)) {
+      tableFinal = true;
+      pointsView(points, 'study', id, ctx);
+    }
+    return !FINAL.has(s.status);
   }, 2000);
 }

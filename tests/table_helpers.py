@@ -1,0 +1,50 @@
+"""A small study written straight into a store (no simulation is needed to read a table):
+two simulations and a three-point sweep, with synthetic fingerprints."""
+
+from __future__ import annotations
+
+import uuid
+
+from sqlalchemy import insert
+
+from services.store import SUCCEEDED, Job, Result, Store
+from sim_core.presets import preset_dict
+from sim_core.signatures.fingerprint import FINGERPRINT_KEYS, FINGERPRINT_TEXT_KEYS
+
+GAPS = [1e-5, 2e-5, 3e-5]
+
+
+def synthetic_fingerprint(seed: float) -> dict:
+    """Every fingerprint key: a number derived from the seed, or a label for the text keys."""
+    return {key: (f"label{seed:g}" if key in FINGERPRINT_TEXT_KEYS else seed * (i + 1))
+            for i, key in enumerate(FINGERPRINT_KEYS)}
+
+
+def add_job(store: Store, scenario: dict, fingerprint: dict | None, warnings: list | None = None) -> str:
+    job_id = uuid.uuid4().hex
+    with store.session() as s:
+        s.execute(insert(Job).values(id=job_id, scenario_hash=job_id, name="t", scenario=scenario, queue="batch",
+                                     status=SUCCEEDED if fingerprint else "queued"))
+        if fingerprint:
+            s.execute(insert(Result).values(job_id=job_id, npz=b"", fingerprint=fingerprint, size_bytes=0,
+                                            summary={} if warnings is None else {"warnings": warnings}))
+    return job_id
+
+
+def make_study(store: Store) -> dict:
+    """Two simulations (healthy at omega_H = 240 rad/s, rub at 250 rad/s; the second not run
+    yet) and a sweep of the HP rub gap over three points."""
+    paper = preset_dict("paper")
+    healthy = {**paper, "operating": {**paper["operating"], "omega_H": 240.0}}
+    rubbing = {**paper, "operating": {**paper["operating"], "omega_H": 250.0},
+               "faults": {**paper["faults"], "rub": {**paper["faults"]["rub"], "enabled": True}}}
+    items = [{"kind": "simulation", "scenario": healthy}, {"kind": "simulation", "scenario": rubbing},
+             {"kind": "sweep", "name": "gaps", "base": rubbing, "axes": [{"path": "faults.rub.gap_H", "values": GAPS}]}]
+    row = store.add_study("table study", {"items": items}, 5)
+    jobs = [add_job(store, healthy, synthetic_fingerprint(1.0), ["short_window"]), add_job(store, rubbing, None)]
+    store.add_study_jobs(row.id, [(0, jobs[0]), (1, jobs[1])])
+    sweep = store.add_sweep("gaps", rubbing, items[2]["axes"], "batch", study_id=row.id, study_index=2)
+    points = [add_job(store, rubbing, synthetic_fingerprint(10.0 + i),
+                      [{"code": "few_revolutions", "message": "under 5 revolutions"}]) for i in range(3)]
+    store.add_sweep_points(sweep.id, [(i, [g], j) for i, (g, j) in enumerate(zip(GAPS, points))])
+    return {"id": row.id, "sweep": sweep.id, "jobs": jobs + points}
