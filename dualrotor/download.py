@@ -16,6 +16,7 @@ from typing import IO, Any, Iterator
 import httpx
 
 PAGE = 1000
+RESOURCES = {"study": "studies", "sweep": "sweeps"}
 
 
 class DownloadError(Exception):
@@ -106,7 +107,7 @@ def download_table(kind: str, table_id: str, fmt: str, out: str | None, url: str
     if out is None and fmt == "parquet" and sys.stdout.isatty():
         raise DownloadError("--out", "parquet is binary: give --out FILE or redirect stdout")
     headers = {"Authorization": f"Bearer {token}"} if token else {}
-    path = f"/api/v1/{kind}s/{table_id}/table"
+    path = f"/api/v1/{RESOURCES[kind]}/{table_id}/table"
     try:
         with httpx.Client(base_url=url.rstrip("/"), headers=headers, timeout=httpx.Timeout(60.0)) as client:
             if fmt == "json":

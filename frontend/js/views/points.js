@@ -1,4 +1,4 @@
-// The points of a study (or sweep) as a table and a scatter, from GET /{kind}s/{id}/table:
+// The points of a study (or sweep) as a table and a scatter, from GET /studies/{id}/table (or /sweeps/…):
 // the rows are loaded page by page (1,000 each, up to MAX_ROWS), then sorted, filtered and
 // paged here; the scatter draws any feature against any parameter (or feature), coloured by
 // fault family or rub class; a click on a point opens its result.  The whole table downloads
@@ -10,6 +10,7 @@ import {COLORS, RUB_COLORS, axis, draw, plotCard, setStatus} from '../plots.js';
 import {downloadLink} from './common.js';
 
 const PAGE = 1000;
+const RESOURCES = {study: 'studies', sweep: 'sweeps'};
 const MAX_ROWS = 20000;
 const ROWS_PER_PAGE = 25;
 const FIXED = ['item', 'point', 'job_id', 'status', 'warnings', 'fault_family'];
@@ -21,7 +22,7 @@ const label = (c) => `${c.name} [${c.unit}]`;
 const numeric = (c) => c.type === 'number' || c.type === 'integer';
 
 async function loadRows(kind, id, signal, onProgress) {
-  const path = `/${kind}s/${id}/table`;
+  const path = `/${RESOURCES[kind]}/${id}/table`;
   const first = await api(`${path}?format=json&limit=${PAGE}`, {signal});
   const rows = [...first.rows];
   const wanted = Math.min(first.total, MAX_ROWS);
@@ -168,8 +169,8 @@ export async function pointsView(root, kind, id, ctx) {
   for (const s of [xSelect, ySelect, colorSelect]) s.addEventListener('change', drawScatter);
 
   const downloads = h('div', {class: 'actions'},
-    downloadLink(`/${kind}s/${id}/table?format=csv`, `${kind}-${id}.csv`, 'Download CSV', {id: 'table-csv'}),
-    downloadLink(`/${kind}s/${id}/table?format=parquet`, `${kind}-${id}.parquet`, 'Download Parquet',
+    downloadLink(`/${RESOURCES[kind]}/${id}/table?format=csv`, `${kind}-${id}.csv`, 'Download CSV', {id: 'table-csv'}),
+    downloadLink(`/${RESOURCES[kind]}/${id}/table?format=parquet`, `${kind}-${id}.parquet`, 'Download Parquet',
       {id: 'table-parquet'}));
   show(root,
     card('Points', status, h('div', {class: 'plot-controls'}, field('filter', filterInput),
