@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import uuid
 
+from deployments import ApiServer, embedded_env
 from sqlalchemy import insert
 
+from services.settings import Settings
 from services.store import SUCCEEDED, Job, Result, Store
 from sim_core.presets import preset_dict
 from sim_core.signatures.fingerprint import FINGERPRINT_KEYS, FINGERPRINT_TEXT_KEYS
@@ -48,3 +50,17 @@ def make_study(store: Store) -> dict:
                       [{"code": "few_revolutions", "message": "under 5 revolutions"}]) for i in range(3)]
     store.add_sweep_points(sweep.id, [(i, [g], j) for i, (g, j) in enumerate(zip(GAPS, points))])
     return {"id": row.id, "sweep": sweep.id, "jobs": jobs + points}
+
+
+def served_study(data_root):
+    """A live API (embedded deployment, no worker) whose store holds :func:`make_study`;
+    yields (base URL, the study's ids)."""
+    senv = embedded_env(data_root)
+    senv.data_dir.mkdir(parents=True)
+    store = Store(Settings(data_dir=senv.data_dir).store_url)
+    store.create_schema()
+    study = make_study(store)
+    store.engine.dispose()
+    api = ApiServer(senv).wait_ready()
+    yield api.url, study
+    api.stop_checked(forbidden=("internal error",))

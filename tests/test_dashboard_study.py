@@ -7,38 +7,16 @@ point opening its result, and the CSV and Parquet downloads."""
 from __future__ import annotations
 
 import io
-import os
 
 import pyarrow.parquet as pq
 import pytest
-from deployments import ROOT, ApiServer, embedded_env
-from table_helpers import GAPS, make_study
-
-from services.settings import Settings
-from services.store import Store
-
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
-
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-        "--no-first-run", "--disable-sync"]
-ARTIFACTS = ROOT / "tests" / "artifacts"
-
-pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
-                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
+from table_helpers import GAPS, served_study
+from test_dashboard import ARGS, ARTIFACTS, CHROMIUM, pytestmark, sync_api  # noqa: F401 (pytestmark applies here)
 
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
-    senv = embedded_env(tmp_path_factory.mktemp("dashboard-study"))
-    senv.data_dir.mkdir(parents=True)
-    store = Store(Settings(data_dir=senv.data_dir).store_url)
-    store.create_schema()
-    study = make_study(store)
-    store.engine.dispose()
-    api = ApiServer(senv).wait_ready()
-    yield api.url, study
-    api.stop_checked(forbidden=("internal error",))
+    yield from served_study(tmp_path_factory.mktemp("dashboard-study"))
 
 
 def scatter(page) -> dict:

@@ -9,25 +9,14 @@ import json
 
 import pyarrow.parquet as pq
 import pytest
-from deployments import ApiServer, embedded_env
-from table_helpers import GAPS, make_study
+from table_helpers import GAPS, served_study
 
 from dualrotor.cli import main
-from services.settings import Settings
-from services.store import Store
 
 
 @pytest.fixture(scope="module")
 def served(tmp_path_factory):
-    senv = embedded_env(tmp_path_factory.mktemp("table-cli"))
-    senv.data_dir.mkdir(parents=True)
-    store = Store(Settings(data_dir=senv.data_dir).store_url)
-    store.create_schema()
-    study = make_study(store)
-    store.engine.dispose()
-    api = ApiServer(senv).wait_ready()
-    yield api.url, study
-    api.stop_checked()
+    yield from served_study(tmp_path_factory.mktemp("table-cli"))
 
 
 @pytest.mark.parametrize("fmt", ["csv", "json", "parquet"])
