@@ -76,6 +76,12 @@ def fault_family(looseness: Any, rub: Any) -> str:
             (True, True): "loose_rub"}[(bool(looseness), bool(rub))]
 
 
+def _warning_list(stored: Any) -> list[Any]:
+    if stored is None:
+        return []
+    return list(stored) if isinstance(stored, list) else [stored]
+
+
 def _kind(values: Iterable[Any]) -> str:
     present = [v for v in values if v is not None]
     if present and all(isinstance(v, bool) for v in present):
@@ -98,8 +104,8 @@ class _Source:
     def query(self, columns: list[Any]):
         if self.sweep is not None:
             return (select(SweepPoint.index.label("at"), SweepPoint.values.label("axis_values"), *columns)
-                    .join(Job, Job.id == SweepPoint.job_id).outerjoin(Result, Result.job_id == Job.id).where(SweepPoint.sweep_id == self.sweep.id)
-                    .order_by(SweepPoint.index)), SweepPoint.index
+                    .join(Job, Job.id == SweepPoint.job_id).outerjoin(Result, Result.job_id == Job.id)
+                    .where(SweepPoint.sweep_id == self.sweep.id).order_by(SweepPoint.index)), SweepPoint.index
         return (select(StudyJob.index.label("at"), *columns).join(Job, Job.id == StudyJob.job_id)
                 .outerjoin(Result, Result.job_id == Job.id).where(StudyJob.study_id == self.study_id)
                 .order_by(StudyJob.index)), StudyJob.index
@@ -192,7 +198,7 @@ class Table:
                            sweep_id=source.sweep.id if source.sweep else None)
             fingerprint = r.fingerprint or {}
             row.update(point=r.at if source.sweep else None, job_id=r.id, status=r.status, error=r.error,
-                       warnings=list(r.warnings or []),
+                       warnings=_warning_list(r.warnings),
                        fault_family=fault_family(at("faults.looseness.enabled"), at("faults.rub.enabled")))
             row.update((c.name, at(c.name)) for c in self.parameters)
             row.update((key, fingerprint.get(key)) for key in FINGERPRINT_KEYS)

@@ -39,7 +39,9 @@ async function loadRows(kind, id, signal, onProgress) {
 function cell(column, row) {
   const v = row[column.name];
   if (column.name === 'job_id') return h('td', {class: 'mono'}, h('a', {href: `#/result/${v}`}, shortId(v)));
-  if (column.name === 'warnings') return h('td', {}, (v || []).map((w) => (typeof w === 'object' ? w.code : w)).join('; '));
+  if (column.name === 'warnings') {
+    return h('td', {}, (v || []).map((w) => (typeof w === 'object' ? w.code : w)).join('; '));
+  }
   if (column.name === 'status') return h('td', {'data-status': v}, v);
   return h('td', {class: numeric(column) ? 'num' : ''}, fmt(v));
 }
