@@ -7,11 +7,22 @@ point opening its result, and the CSV and Parquet downloads."""
 from __future__ import annotations
 
 import io
+import os
 
 import pyarrow.parquet as pq
 import pytest
+from deployments import ROOT
 from table_helpers import GAPS, served_study
-from test_dashboard import ARGS, ARTIFACTS, CHROMIUM, pytestmark, sync_api  # noqa: F401 (pytestmark applies here)
+
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
+        "--no-first-run", "--disable-sync"]
+ARTIFACTS = ROOT / "tests" / "artifacts"
+
+pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
+                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
 
 
 @pytest.fixture(scope="module")
