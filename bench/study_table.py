@@ -17,6 +17,15 @@ point).  Printed:
 Usage: ``python bench/study_table.py [--points 2000] [--duration 0.06] [--storage fingerprint]
 [--concurrency 2] [--redis redis://127.0.0.1:6379/13]`` (PostgreSQL on 127.0.0.1:5432, trust
 auth, as on the CI machine).
+
+Measured 2026-12-16 on the shared 2-core machine under heavy load (load average 12-19 from
+other jobs), before the storage policy existed (arrays kept in PostgreSQL), with
+``python bench/study_table.py --redis redis://127.0.0.1:6383/13``: 2,000 points (40 x 50),
+0.06 s at 5 kHz, all succeeded in 1418 s (1.4 points/s); database growth 140.8 MB = 70.4 kB
+per point; table json (2 pages) 4.6 s / 19.6 MB, csv 4.2 s / 8.1 MB, parquet 1.9 s / 3.4 MB;
+API resident memory above its level before each download: +24.5, +41.7 and +0.0 MB (the
+allocator keeps what the earlier downloads freed; the bound on the rows held is the
+tracemalloc test in tests/test_app/test_study_table.py).
 """
 
 from __future__ import annotations
