@@ -517,3 +517,23 @@ class CompareOut(BaseModel):
 
 class ErrorOut(BaseModel):
     detail: Any
+
+
+class TableColumn(BaseModel):
+    name: str = Field(..., description="column name: a dotted scenario path for a parameter, a fingerprint key")
+    unit: str = Field(..., description="SI unit ('-' when none)")
+    description: str
+    type: Literal["text", "number", "integer", "boolean", "text_list"]
+    group: Literal["point", "parameter", "fingerprint"] = Field(
+        ..., description="point: ids, status, warnings, fault family; parameter: a swept scenario value; "
+                         "fingerprint: a signature of the result")
+
+
+class TableOut(BaseModel):
+    id: str
+    kind: Literal["study", "sweep"]
+    columns: list[TableColumn]
+    total: int = Field(..., description="rows in the whole table")
+    limit: int
+    offset: int
+    rows: list[dict[str, Any]] = Field(..., description="column name -> value (null when none)")

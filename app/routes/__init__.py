@@ -11,7 +11,7 @@ from ..auth import require_token
 from ..common import API, settings_of
 from ..health import health
 from ..schemas import HealthOut
-from . import analysis, diagnoses, measurements, presets, simulations, stations, studies, sweeps
+from . import analysis, diagnoses, measurements, presets, simulations, stations, studies, sweeps, tables, unbalance
 from .responses import BAD_REQUEST, COMMON, TOO_LARGE, UNSUPPORTED_BODY
 
 
@@ -26,7 +26,7 @@ def api_router() -> APIRouter:
         return health(settings_of(request))
 
     protected = APIRouter(dependencies=[Depends(require_token)], responses=COMMON)
-    for module in (presets, stations, simulations, sweeps, studies, analysis, measurements, diagnoses):
+    for module in (presets, stations, simulations, sweeps, studies, tables, analysis, unbalance, measurements, diagnoses):
         for route in module.router.routes:      # the operations whose body FastAPI reads as JSON
             if isinstance(route, APIRoute) and route.body_field is not None:
                 route.responses.update(UNSUPPORTED_BODY)

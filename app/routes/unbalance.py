@@ -7,20 +7,18 @@ from __future__ import annotations
 from typing import Annotated
 
 import numpy as np
-from fastapi import APIRouter, Body, Depends, Request
+from fastapi import APIRouter, Body, Request
 from pydantic import BaseModel, Field
 
 from sim_core.unbalance import OMEGA_L_ZERO, PHASE_CONVENTION, speed_ratio, unbalance_response
 
 from .. import examples as ex
-from ..auth import require_token
-from ..common import API, settings_of
+from ..common import settings_of
 from ..errors import validation_error
 from ..schemas import ScenarioSource, Station
 from .analysis import _analyse, _scenario
-from .responses import COMMON
 
-router = APIRouter(prefix=API, tags=["analysis"], dependencies=[Depends(require_token)], responses=COMMON)
+router = APIRouter(tags=["analysis"])
 
 #: speed points of one answer (each is two 160-DOF complex solves for the paper rotor)
 MAX_POINTS = 1000
