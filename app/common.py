@@ -6,10 +6,13 @@ from __future__ import annotations
 import datetime as dt
 from typing import Annotated, Any, Callable
 
-from fastapi import Depends, Query, Request
+from fastapi import Depends, Query, Request, Response
 from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 
+from services.artifacts import get_artifacts
+from services.results import ArraysNotStored, read_result, storage_errors
+from services.retention import InUse
 from services.settings import Settings
 from services.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
@@ -19,7 +22,7 @@ from sim_core.json_safe import jsonable
 from services.submission import limit_errors, sweep_scenarios, sweep_size
 
 from .errors import ApiError, Loc, not_found, scenario_error, validation_error
-from .schemas import Axis, ScenarioSource, Status
+from .schemas import Axis, ScenarioSource, Status, storage_policy
 
 API = "/api/v1"
 
@@ -124,23 +127,57 @@ def job_or_404(st: Store, job_id: str) -> Job:
     return job
 
 
-def result_or_409(st: Store, job_id: str, with_arrays: bool = True) -> tuple[Job, Result]:
-    """The result of a finished job: 404 for an unknown id, 409 (with the status) while the job
-    is not done or when it failed."""
+def result_or_409(st: Store, job_id: str) -> tuple[Job, Result]:
+    """The result row (no arrays) of a finished job: 404 for an unknown id, 409 (with the
+    status) while the job is not done or when it failed."""
     job = job_or_404(st, job_id)
     if job.status != SUCCEEDED:
         raise ApiError(409, f"simulation {job_id} is {job.status}; its result is not available",
                        status=job.status, progress=job.progress, error=job.error)
-    row = st.get_result(job_id, with_arrays=with_arrays)
+    row = st.get_result(job_id, with_arrays=False)
     if row is None:             # succeeded but the result row is missing: not the client's fault
         raise ApiError(409, f"simulation {job_id} has no stored result", status=job.status,
                        progress=job.progress, error=job.error)
     return job, row
 
 
-def load_result(row: Result, channels: list[str] | None = None) -> SimulationResult:
-    """The stored result with only the listed channels read (all when None)."""
-    return SimulationResult.from_npz(row.npz, channels)
+def load_result(st: Store, job: Job, row: Result, channels: list[str] | None = None) -> SimulationResult:
+    """The stored result with only the listed channels read (all when None); 409 naming the
+    recomputation when its storage policy kept no arrays."""
+    try:
+        return read_result(st, get_artifacts(), job, row, channels)
+    except ArraysNotStored as exc:
+        raise ApiError(409, f"{exc}; POST {API}/simulations/{job.id}/arrays recomputes its arrays from its "
+                            "scenario", storage=row.artifacts["storage"],
+                       recompute=f"{API}/simulations/{job.id}/arrays") from None
+
+
+def storage_of(value: Any, scenarios: list[Scenario]) -> dict[str, Any]:
+    """The request's storage policy, checked against each scenario it applies to (422 at
+    ``storage.sample_rate`` / ``storage.window`` when a run cannot give what it asks)."""
+    policy = storage_policy(value)
+    errors: dict[str, str] = {}
+    for scenario in scenarios:
+        errors.update(storage_errors(policy, scenario.simulation.model_dump(mode="json")))
+    if errors:
+        raise validation_error([(("body", *path.split(".")), msg, "value_error") for path, msg in errors.items()])
+    return policy
+
+
+def deleted(kind: str, key: str, delete: Callable[..., int | None]) -> Response:
+    """204 once ``delete(store, artifacts, key)`` removed the row (None: 404; held: 409)."""
+    try:
+        if delete(get_store(), get_artifacts(), key) is None:
+            raise not_found(kind, key)
+    except InUse as exc:
+        raise ApiError(409, str(exc)) from None
+    return Response(status_code=204)
+
+
+#: the answers of a DELETE
+DELETE_RESPONSES = {204: {"description": "Deleted with its results and stored arrays"},
+                    404: {"description": "No such id"},
+                    409: {"description": "Held by a sweep, study or diagnosis, or running"}}
 
 
 # ------------------------------------------------------------------ conversions
@@ -153,7 +190,8 @@ def job_links(job_id: str) -> dict[str, str]:
     base = f"{API}/simulations/{job_id}"
     return {"self": base, "result": f"{base}/result", "channels": f"{base}/channels",
             "spectrum": f"{base}/spectrum", "full_spectrum": f"{base}/full-spectrum", "orbit": f"{base}/orbit",
-            "download_npz": f"{base}/download?format=npz", "download_csv": f"{base}/download?format=csv"}
+            "download_npz": f"{base}/download?format=npz", "download_csv": f"{base}/download?format=csv",
+            "arrays": f"{base}/arrays"}
 
 
 def job_out(job: Job, detail: bool = False) -> dict[str, Any]:

@@ -73,8 +73,50 @@ class ScenarioSource(RequestModel):
         return "preset" if self.preset is not None else "scenario"
 
 
+class StorageSpec(RequestModel):
+    """What a result keeps besides its fingerprint and summary (``services.results``)."""
+
+    policy: Literal["full", "decimated", "fingerprint"] = Field(
+        ..., description="'full': every array at the scenario's rate; 'decimated': at `sample_rate`, within "
+                         "`window`; 'fingerprint': no arrays (recomputed on demand: POST .../arrays)")
+    sample_rate: float | None = Field(None, gt=0, le=1e7, description="decimated: rate kept [Hz], at most the "
+                                      "scenario's simulation.sample_rate; the kept rate is that rate divided by "
+                                      "the whole number floor(scenario rate / sample_rate)")
+    window: tuple[float, float] | None = Field(None, description="decimated: [t_start, t_end] of simulated time "
+                                               "kept [s], within [simulation.discard, simulation.duration]")
+
+    @model_validator(mode="after")
+    def _options_of_policy(self) -> "StorageSpec":
+        if self.policy == "decimated" and self.sample_rate is None:
+            raise ValueError("storage 'decimated' needs 'sample_rate' [Hz]")
+        if self.policy != "decimated" and (self.sample_rate is not None or self.window is not None):
+            raise ValueError(f"storage {self.policy!r} takes no 'sample_rate' or 'window' (only 'decimated' does)")
+        if self.window is not None and not self.window[0] < self.window[1]:
+            raise ValueError("storage 'window' must be [t_start, t_end] with t_start < t_end")
+        return self
+
+    def as_policy(self) -> dict[str, Any]:
+        return self.model_dump(mode="json", exclude_none=True)
+
+
+StorageField = Annotated[Literal["full", "fingerprint"] | StorageSpec, Field(
+    description="what the results keep: 'full', 'fingerprint', or {\"policy\": \"decimated\", \"sample_rate\": Hz, "
+                "\"window\": [t_start, t_end]}; outside the scenario, so it does not change the result's hash; "
+                "an already submitted scenario keeps the storage of its first submission")]
+
+
+def storage_policy(value: str | StorageSpec) -> dict[str, Any]:
+    """The policy as the services take it."""
+    return {"policy": value} if isinstance(value, str) else value.as_policy()
+
+
 class SimulationRequest(ScenarioSource):
     queue: Queue = Field("interactive", description="'interactive' (people waiting) or 'batch' (overnight)")
+    storage: StorageField = "full"
+
+
+class RecomputeRequest(RequestModel):
+    storage: StorageField = "full"
 
 
 class Axis(RequestModel):
@@ -96,6 +138,7 @@ class _SweepFields(RequestModel):
 class SweepRequest(ScenarioSource, _SweepFields):
     name: Annotated[str, StringConstraints(max_length=200)] = Field("sweep", description="free label")
     queue: Queue = Field("interactive", description="queue of the sweep's simulations")
+    storage: StorageField = "full"
 
 
 class StudySimulation(ScenarioSource):
@@ -114,6 +157,9 @@ class StudyRequest(RequestModel):
     name: Annotated[str, StringConstraints(min_length=1, max_length=200)] = Field(..., description="free label")
     items: list[StudyItem] = Field(..., min_length=1,
                                    description="simulations and sweeps; all run on the batch queue")
+    storage: StorageField = Field("fingerprint", description="what its results keep (default 'fingerprint': "
+                                  "a study is read as a table of features; any point's arrays are recomputed on "
+                                  "demand, POST /api/v1/simulations/{id}/arrays)")
 
 
 class ModesRequest(ScenarioSource):
@@ -247,7 +293,10 @@ class ResultSummary(BaseModel):
 class ResultOut(BaseModel):
     id: str
     status: Status
-    size_bytes: int = Field(..., description="size of the stored NPZ [bytes]")
+    size_bytes: int = Field(..., description="size of the stored arrays [bytes]")
+    storage: dict[str, Any] = Field(..., description="what the result keeps: its policy ('full', 'decimated' with "
+                                    "the kept sample_rate [Hz] and window [s], 'fingerprint') and whether its "
+                                    "arrays are stored (`arrays`)")
     summary: ResultSummary
     fingerprint: dict[str, FingerprintValue]
 

@@ -156,6 +156,55 @@ def cmd_worker(args: argparse.Namespace) -> int:
     return run_worker(get_settings(), args.concurrency, args.queues, args.loglevel)
 
 
+def _store_and_artifacts():
+    from services.artifacts import get_artifacts
+    from services.store import get_store
+
+    store = get_store()
+    store.create_schema()
+    return store, get_artifacts()
+
+
+def cmd_delete(args: argparse.Namespace) -> int:
+    from services import retention
+
+    delete = {"simulation": retention.delete_simulation, "sweep": retention.delete_sweep,
+              "study": retention.delete_study}[args.kind]
+    try:
+        n = delete(*_store_and_artifacts(), args.id)
+    except retention.InUse as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    if n is None:
+        print(f"error: id: no {args.kind} {args.id!r}", file=sys.stderr)
+        return 2
+    print(f"deleted {args.kind} {args.id} and {n} simulation(s) with their results and arrays")
+    return 0
+
+
+def _size(n: int | None) -> str:
+    return "?" if n is None else f"{n / 1e6:.2f} MB"
+
+
+def cmd_store_stats(args: argparse.Namespace) -> int:
+    from services.retention import store_stats
+
+    stats = store_stats(*_store_and_artifacts())
+    if args.json:
+        _print_json(stats)
+        return 0
+    db = stats["database"]
+    print(f"database {db['url']}: {_size(db['bytes'])}")
+    for name, t in db["tables"].items():
+        print(f"  {name:16} {t['rows']:>9} rows  {_size(t['bytes']):>12}")
+    print("results by storage policy:")
+    for policy, p in stats["results_by_storage"].items():
+        print(f"  {policy:16} {p['results']:>9} results  arrays {_size(p['array_bytes']):>12}")
+    a = stats["artifacts"]
+    print(f"artifact store ({a['kind']}): {a['objects']} objects, {_size(a['bytes'])}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="dualrotor", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -201,6 +250,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--loglevel", default="INFO")
     p.set_defaults(func=cmd_worker)
 
+    p = sub.add_parser("delete", help="delete a simulation, sweep or study with its results and arrays")
+    p.add_argument("kind", choices=("simulation", "sweep", "study"))
+    p.add_argument("id")
+    p.set_defaults(func=cmd_delete)
+
+    p = sub.add_parser("store", help="the store: `store stats` prints what uses the space")
+    store_sub = p.add_subparsers(dest="store_command", required=True)
+    q = store_sub.add_parser("stats", help="rows and bytes per table, arrays per storage policy, artifact store")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_store_stats)
+
     p = sub.add_parser("signature", help="print the fingerprint of a saved result")
     p.add_argument("file", metavar="FILE.npz")
     p.set_defaults(func=cmd_signature)
@@ -223,6 +283,7 @@ def main(argv: list[str] | None = None) -> int:
     from sim_core.scenario import ScenarioError
     from sim_core.simulate import SimulationDiverged
 
+    from services.artifacts import ArtifactError
     from services.settings import SettingsError
     from services.store import StoreError
 
@@ -241,7 +302,7 @@ def main(argv: list[str] | None = None) -> int:
     except SimulationDiverged as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3
-    except (SettingsError, ServiceError, StoreError) as exc:
+    except (SettingsError, ServiceError, StoreError, ArtifactError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except BrokenPipeError:

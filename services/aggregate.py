@@ -15,6 +15,8 @@ from sim_core.result import SimulationResult
 from sim_core.json_safe import jsonable
 from sim_core.signatures import ROTORS, STATIONS, impact_map, impact_vs_axis, max_displacement, waterfall
 
+from .artifacts import get_artifacts
+from .results import ArraysNotStored, read_result
 from .store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 
 
@@ -99,18 +101,28 @@ def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[
             "values": {s: jsonable(v) for s, v in md.values.items()}}
 
 
-def load_channel(store: Store, job_id: str, channel: str) -> SimulationResult:
-    """The result of a job with only ``t`` and one channel decompressed (waterfall rows)."""
-    return SimulationResult.from_npz(store.get_result(job_id).npz, [channel])
+def _with_channel(store: Store, points: list[Any], job_ids: list[str], channel: str
+                  ) -> tuple[list[Any], list[str], list[SimulationResult]]:
+    """The points whose result keeps ``channel`` (a point stored with storage=fingerprint has
+    none), with that channel read (``t`` and it only)."""
+    artifacts = get_artifacts()
+    kept = []
+    for point, job_id in zip(points, job_ids):
+        job, row = store.get_job(job_id), store.get_result(job_id, with_arrays=False)
+        try:
+            kept.append((point, job_id, read_result(store, artifacts, job, row, [channel])))
+        except (ArraysNotStored, KeyError):
+            continue
+    return [p for p, _, _ in kept], [j for _, j, _ in kept], [r for _, _, r in kept]
 
 
 def sweep_waterfall(store: Store, sweep: Sweep, channel: str, max_frequency_hz: float) -> dict[str, Any]:
-    """Amplitude spectra of ``channel`` at every finished point on one frequency grid."""
-    points, job_ids = _finished(store, sweep)
+    """Amplitude spectra of ``channel`` at every finished point that keeps its arrays, on one
+    frequency grid."""
+    points, job_ids, results = _with_channel(store, *_finished(store, sweep), channel)
     if not job_ids:
         return {"channel": channel, "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": 0,
                 "points": [], "frequency_hz": [], "amplitude": [], "unit": "m"}
-    results = [load_channel(store, j, channel) for j in job_ids]
     wf = waterfall(results, np.arange(len(results), dtype=float), channel, max_frequency_hz)
     return {"channel": channel, "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids),
             "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],

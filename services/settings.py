@@ -44,6 +44,9 @@ class Settings(BaseSettings):
     # request limits (the API names the limit in its 422)
     max_duration: float = Field(30.0, gt=0, description="longest simulated time per scenario [s]")
     max_samples: int = Field(2_000_000, gt=0, description="most samples kept per channel [-]")
+    max_result_values: int = Field(20_000_000, gt=0, description="most values of one result, samples per channel x "
+                                   "arrays (t and every channel); bounds the worker's memory and what a result can store "
+                                   "[-]")
     max_sweep_points: int = Field(2000, gt=0, description="most points in one sweep [-]")
     max_study_items: int = Field(1000, gt=0, description="most scenarios and sweep points in one study [-]")
     max_body_bytes: int = Field(1_000_000, gt=0, description="largest request body [bytes]")
@@ -54,6 +57,11 @@ class Settings(BaseSettings):
                                      "modal or Campbell analysis [-]")
     max_campbell_speeds: int = Field(200, ge=2, description="most speed points of a synchronous Campbell "
                                      "diagram [-]")
+    artifacts_url: str | None = Field(None, description="where result arrays go: s3://bucket/prefix of an "
+                                      "S3-compatible store (extra `s3`); unset = the folder artifacts/ in the data dir")
+    s3_endpoint_url: str | None = Field(None, description="endpoint of the S3-compatible store (MinIO: "
+                                        "http://minio:9000); unset = AWS. Credentials: AWS_ACCESS_KEY_ID, "
+                                        "AWS_SECRET_ACCESS_KEY")
     api_tokens: str = Field("", description="comma-separated bearer tokens; empty = no auth")
     cors_origins: str = Field("", description="comma-separated origins allowed by CORS; empty = CORS off")
 
@@ -73,6 +81,10 @@ class Settings(BaseSettings):
     @property
     def broker_url(self) -> str:
         return self.redis_url or f"sqlite:///{self.data_dir / 'broker.sqlite'}"
+
+    @property
+    def artifacts_location(self) -> str:
+        return self.artifacts_url or str(self.data_dir / "artifacts")
 
     @property
     def tokens(self) -> list[str]:

@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
 
-from sqlalchemy import create_engine, event, func, insert, select, text, union, update
+from sqlalchemy import JSON, create_engine, event, func, insert, inspect, select, text, union, update
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import DisconnectionError, IntegrityError, OperationalError, ProgrammingError
 from sqlalchemy.orm import Session, sessionmaker
@@ -103,13 +103,14 @@ class Store:
                                                expire_on_commit=False)
 
     def create_schema(self) -> None:
-        """Create missing tables and record the schema version; refuse a newer schema."""
+        """Create missing tables and columns and record the schema version; refuse a newer schema."""
         try:
             Base.metadata.create_all(self.engine)
         except (IntegrityError, ProgrammingError, OperationalError):
             # several processes starting at once (API and workers) race to create the tables;
             # the loser finds them made
             Base.metadata.create_all(self.engine)
+        self._add_missing_columns()
         with self.session() as s:
             if self.engine.dialect.name == "postgresql":
                 # the arrays arrive compressed (CompressedNpz); PostgreSQL's pglz attempt on
@@ -123,8 +124,26 @@ class Store:
                 raise StoreError(f"the database holds schema version {row.value}, newer than this "
                                  f"dualrotor ({SCHEMA_VERSION}); upgrade dualrotor")
             elif int(row.value) < SCHEMA_VERSION:
-                # 1 -> 2 changes nothing in place: older rows stay plain NPZ and are read as such
+                # 1 -> 2 changes nothing in place: older rows stay plain NPZ and are read as such;
+                # 2 -> 3 added columns (above): older results keep their NPZ, read from the row
                 row.value = str(SCHEMA_VERSION)
+
+    #: columns added after a table was first created: (table, column), created NULL for old rows
+    ADDED_COLUMNS = (("results", "artifacts"), ("jobs", "storage"), ("sweeps", "storage"))
+
+    def _add_missing_columns(self) -> None:
+        for _attempt in range(2):
+            present = {(t, c["name"]) for t in {t for t, _ in self.ADDED_COLUMNS}
+                       for c in inspect(self.engine).get_columns(t)}
+            missing = [(t, c) for t, c in self.ADDED_COLUMNS if (t, c) not in present]
+            try:
+                with self.engine.begin() as conn:
+                    for table, column in missing:
+                        kind = JSON().compile(dialect=self.engine.dialect)
+                        conn.execute(text(f"ALTER TABLE {table} ADD COLUMN {column} {kind}"))
+                return
+            except (OperationalError, ProgrammingError):
+                continue        # another process starting at the same time added it first
 
     @contextmanager
     def session(self) -> Iterator[Session]:
@@ -140,8 +159,10 @@ class Store:
             yield s
 
     # ---------------------------------------------------------------- jobs
-    def get_or_create_jobs(self, items: list[tuple[dict[str, Any], str]], queue: str) -> list[tuple[Job, bool]]:
-        """The job of each (scenario, hash), created ``queued`` where new; [(job, created)].
+    def get_or_create_jobs(self, items: list[tuple[dict[str, Any], str]], queue: str,
+                           storage: dict[str, Any] | None = None) -> list[tuple[Job, bool]]:
+        """The job of each (scenario, hash), created ``queued`` where new, keeping its result
+        under the ``storage`` policy (services.results; None = full); [(job, created)].
 
         One transaction for the lot (a sweep's points); a concurrent request that creates
         one of the jobs first makes this retry, finding it.
@@ -159,7 +180,8 @@ class Store:
                             out.append((new[h], False))
                         else:
                             new[h] = Job(id=new_id(), scenario_hash=h, name=str(scenario.get("name", ""))[:200],
-                                         scenario=scenario, status=QUEUED, queue=queue, task_id=new_id())
+                                         scenario=scenario, status=QUEUED, queue=queue, task_id=new_id(),
+                                         storage=storage)
                             out.append((new[h], True))
                     s.add_all(new.values())
                 return out
@@ -241,15 +263,17 @@ class Store:
             s.execute(update(Job).where(*cond).values(status=FAILED, error=error[:20000], finished_at=now()))
 
     def finish(self, job_id: str, task_id: str, npz: bytes, fingerprint: dict[str, Any],
-               summary: dict[str, Any], duration_s: float) -> bool:
+               summary: dict[str, Any], duration_s: float, artifacts: dict[str, Any] | None = None) -> bool:
         """Store the result once and mark the job succeeded; False if it was already stored.
+        ``artifacts``: the manifest of its arrays in the artifact store (``npz`` then empty).
 
         Plain statements, no unit of work: this runs once per task.  On PostgreSQL the INSERT
         is a data-modifying CTE of the UPDATE: one atomic statement, one round trip instead of
         four (BEGIN, INSERT, UPDATE, COMMIT); SQLite runs the two in a transaction.
         """
+        size = len(npz) + sum((artifacts or {}).get("bytes", {}).values())
         stored = insert(Result).values(job_id=job_id, npz=npz, fingerprint=fingerprint, summary=summary,
-                                       size_bytes=len(npz))
+                                       size_bytes=size, artifacts=artifacts)
         succeeded = (update(Job).values(status=SUCCEEDED, progress=1.0, finished_at=now(), duration_s=duration_s,
                                         error=None)
                      .execution_options(synchronize_session=False))
@@ -294,12 +318,19 @@ class Store:
         with self.session() as s:
             if with_arrays:
                 return s.get(Result, job_id)
-            row = s.execute(select(Result.job_id, Result.fingerprint, Result.summary, Result.size_bytes,
-                                   Result.created_at).where(Result.job_id == job_id)).first()
-            if row is None:
-                return None
-            return Result(job_id=row.job_id, npz=b"", fingerprint=row.fingerprint, summary=row.summary,
-                          size_bytes=row.size_bytes, created_at=row.created_at)
+            columns = [c for c in Result.__table__.columns if c.name != "npz"]
+            row = s.execute(select(*columns).where(Result.job_id == job_id)).first()
+            return None if row is None else Result(npz=b"", **row._asdict())
+
+    def set_job_storage(self, job_id: str, storage: dict[str, Any]) -> None:
+        with self.statement() as s:
+            s.execute(update(Job).where(Job.id == job_id).values(storage=storage))
+
+    def set_result_arrays(self, job_id: str, artifacts: dict[str, Any]) -> None:
+        """Record recomputed arrays of a stored result (their manifest)."""
+        with self.statement() as s:
+            s.execute(update(Result).where(Result.job_id == job_id)
+                      .values(artifacts=artifacts, npz=b"", size_bytes=sum(artifacts["bytes"].values())))
 
     def fingerprints(self, job_ids: list[str]) -> dict[str, dict[str, Any]]:
         with self.session() as s:
@@ -308,13 +339,14 @@ class Store:
 
     # ---------------------------------------------------------------- sweeps and studies
     def add_sweep(self, name: str, base: dict[str, Any], axes: list[dict[str, Any]], queue: str,
-                  study_id: str | None = None, study_index: int | None = None) -> Sweep:
+                  study_id: str | None = None, study_index: int | None = None,
+                  storage: dict[str, Any] | None = None) -> Sweep:
         n = 1
         for axis in axes:
             n *= len(axis["values"])
         with self.session() as s:
             sweep = Sweep(id=new_id(), name=name[:200], base=base, axes=axes, n_points=n, queue=queue,
-                          study_id=study_id, study_index=study_index)
+                          study_id=study_id, study_index=study_index, storage=storage)
             s.add(sweep)
         return sweep
 

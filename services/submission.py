@@ -14,11 +14,15 @@ from typing import Any
 
 from sim_core import code_version
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, parse_scenario
+from sim_core.stations import OUTPUT_STATIONS
 
 from . import dispatch
 from .dispatch import BATCH, INTERACTIVE
 from .settings import Settings
 from .store import QUEUED, Job, Store, Study, Sweep
+
+#: arrays of one result: ``t``, x and y of every output station, force and contacts per rotor
+RESULT_ARRAYS = 1 + 2 * len(OUTPUT_STATIONS) + 4
 
 
 def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario") -> list[tuple[str, str]]:
@@ -33,6 +37,12 @@ def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario
         errors.append((f"{prefix}.simulation.sample_rate",
                        f"keeps {samples:.0f} samples per channel; must be <= {settings.max_samples} "
                        f"(limit DUALROTOR_MAX_SAMPLES; lower sample_rate or duration - discard)"))
+    elif samples * RESULT_ARRAYS > settings.max_result_values:
+        # the worker holds every array of the run at once, whatever the storage policy keeps
+        errors.append((f"{prefix}.simulation.sample_rate",
+                       f"keeps {samples:.0f} samples x {RESULT_ARRAYS} arrays = {samples * RESULT_ARRAYS:.0f} "
+                       f"values; must be <= {settings.max_result_values} (limit DUALROTOR_MAX_RESULT_VALUES; "
+                       "lower sample_rate or duration - discard)"))
     return errors
 
 
@@ -42,20 +52,23 @@ def check_limits(scenario: Scenario, settings: Settings, prefix: str = "scenario
         raise ScenarioError(errors)
 
 
-def submit_simulation(store: Store, scenario: Scenario, queue: str = INTERACTIVE) -> tuple[Job, bool]:
-    """The job computing ``scenario``: an existing one (any status) or a new queued one.
+def submit_simulation(store: Store, scenario: Scenario, queue: str = INTERACTIVE,
+                      storage: dict[str, Any] | None = None) -> tuple[Job, bool]:
+    """The job computing ``scenario``: an existing one (any status, keeping its storage
+    policy) or a new queued one keeping its result under ``storage`` (services.results).
 
     A job still waiting on the batch queue is sent again on the interactive queue when
     someone asks for it interactively (the first delivery to arrive runs it).
     """
-    return submit_simulations(store, [scenario], queue)[0]
+    return submit_simulations(store, [scenario], queue, storage)[0]
 
 
-def submit_simulations(store: Store, scenarios: list[Scenario], queue: str = INTERACTIVE) -> list[tuple[Job, bool]]:
+def submit_simulations(store: Store, scenarios: list[Scenario], queue: str = INTERACTIVE,
+                       storage: dict[str, Any] | None = None) -> list[tuple[Job, bool]]:
     """:func:`submit_simulation` of many scenarios with one store transaction."""
     version = code_version()
     jobs = store.get_or_create_jobs([(sc.model_dump(mode="json"), sc.content_hash(version)) for sc in scenarios],
-                                    queue)
+                                    queue, storage)
     sent: list[str] = []
     try:
         for job, created in jobs:
@@ -111,9 +124,9 @@ def sweep_scenarios(base: dict[str, Any], axes: list[dict[str, Any]],
 
 
 def submit_sweep(store: Store, name: str, base: Scenario, axes: list[dict[str, Any]],
-                 queue: str = INTERACTIVE) -> Sweep:
+                 queue: str = INTERACTIVE, storage: dict[str, Any] | None = None) -> Sweep:
     """Record a sweep and queue the ``sweep`` task that creates one job per point."""
-    sweep = store.add_sweep(name, base.model_dump(mode="json"), axes, queue)
+    sweep = store.add_sweep(name, base.model_dump(mode="json"), axes, queue, storage=storage)
     dispatch.send("sweep", sweep.id, queue)
     return sweep
 
@@ -122,19 +135,20 @@ def expand_sweep(store: Store, sweep_id: str) -> int:
     """Create (or find) the job of every point and queue the new ones; idempotent."""
     sweep = store.require(Sweep, sweep_id)
     points = sweep_scenarios(sweep.base, sweep.axes)
-    jobs = submit_simulations(store, [scenario for _, scenario in points], sweep.queue)
+    jobs = submit_simulations(store, [scenario for _, scenario in points], sweep.queue, sweep.storage)
     store.add_sweep_points(sweep_id, [(index, values, job.id)
                                       for index, ((values, _), (job, _)) in enumerate(zip(points, jobs))])
     return len(points)
 
 
 # ------------------------------------------------------------------------------ studies
-def submit_study(store: Store, name: str, items: list[dict[str, Any]]) -> Study:
+def submit_study(store: Store, name: str, items: list[dict[str, Any]], storage: dict[str, Any] | None = None
+                 ) -> Study:
     """Record a study (items already validated: ``{"kind": "simulation", "scenario": {...}}``
-    or ``{"kind": "sweep", "name": ..., "base": {...}, "axes": [...]}``) and queue its
-    expansion on the batch queue."""
+    or ``{"kind": "sweep", "name": ..., "base": {...}, "axes": [...]}``), whose results keep
+    ``storage`` (None: full), and queue its expansion on the batch queue."""
     n_items = sum(1 if it["kind"] == "simulation" else sweep_size(it["axes"]) for it in items)
-    study = store.add_study(name, {"items": items}, n_items)
+    study = store.add_study(name, {"items": items, "storage": storage}, n_items)
     dispatch.send("study", study.id, BATCH)
     return study
 
@@ -146,7 +160,8 @@ def expand_study(store: Store, study_id: str) -> None:
     items = list(enumerate(study.spec["items"]))
     simulations = [(index, parse_scenario(item["scenario"])) for index, item in items
                    if item["kind"] == "simulation"]
-    jobs = submit_simulations(store, [sc for _, sc in simulations], BATCH)
+    storage = study.spec.get("storage")
+    jobs = submit_simulations(store, [sc for _, sc in simulations], BATCH, storage)
     store.add_study_jobs(study_id, [(index, job.id) for (index, _), (job, _) in zip(simulations, jobs)])
     # a redelivered study task finds the sweeps it already made
     made = {sw.study_index: sw for sw in store.list_sweeps(limit=len(items) + 1, study_id=study_id)[0]}
@@ -154,6 +169,6 @@ def expand_study(store: Store, study_id: str) -> None:
         if item["kind"] == "sweep":
             sweep = made.get(index) or store.add_sweep(
                 item.get("name") or f"{study.name} #{index}", parse_scenario(item["base"]).model_dump(mode="json"),
-                item["axes"], BATCH, study_id=study_id, study_index=index)
+                item["axes"], BATCH, study_id=study_id, study_index=index, storage=storage)
             expand_sweep(store, sweep.id)
     store.mark_study_expanded(study_id)

@@ -16,8 +16,10 @@ from sqlalchemy import JSON, Float, ForeignKey, Integer, LargeBinary, String, Te
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 
-#: 2: array columns Blosc-compressed (version 1 rows, plain NPZ, are still read)
-SCHEMA_VERSION = 2
+#: 2: array columns Blosc-compressed (version 1 rows, plain NPZ, are still read);
+#: 3: result arrays in the artifact store (``results.artifacts`` lists them; ``results.npz`` is
+#: empty), a storage policy per job (``jobs.storage``); older results keep their NPZ and are read from it
+SCHEMA_VERSION = 3
 
 QUEUED, RUNNING, SUCCEEDED, FAILED = "queued", "running", "succeeded", "failed"
 FINAL = (SUCCEEDED, FAILED)
@@ -55,10 +57,11 @@ class CompressedNpz(TypeDecorator):
     cache_ok = True
 
     def process_bind_param(self, value: bytes | None, dialect) -> bytes | None:
-        return None if value is None else bytes(NPZ_CODEC.encode(value))
+        # empty: a result whose arrays are in the artifact store
+        return value if not value else bytes(NPZ_CODEC.encode(value))
 
     def process_result_value(self, value: bytes | None, dialect) -> bytes | None:
-        if value is None or bytes(value[:4]) == _ZIP_MAGIC:
+        if not value or bytes(value[:4]) == _ZIP_MAGIC:
             return value
         return bytes(NPZ_CODEC.decode(value))
 
@@ -94,6 +97,7 @@ class Sweep(Base):
     axes: Mapped[list[Any]]                            # [{"path": ..., "values": [...]}, ...]
     n_points: Mapped[int] = mapped_column(Integer)
     queue: Mapped[str] = mapped_column(String(32))
+    storage: Mapped[dict[str, Any] | None] = mapped_column(JSON)   # policy of its points' results
     expanded: Mapped[bool] = mapped_column(default=False)
     error: Mapped[str | None] = mapped_column(Text)
     created_at: Mapped[dt.datetime] = mapped_column(default=now, index=True)
@@ -119,16 +123,20 @@ class Job(Base):
     heartbeat_at: Mapped[dt.datetime | None]
     finished_at: Mapped[dt.datetime | None]
     duration_s: Mapped[float | None] = mapped_column(Float)        # wall time of the simulation
+    storage: Mapped[dict[str, Any] | None] = mapped_column(JSON)   # what its result keeps (services.results)
 
 
 class Result(Base):
     __tablename__ = "results"
     job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"), primary_key=True)
-    npz: Mapped[bytes] = mapped_column(CompressedNpz)
+    npz: Mapped[bytes] = mapped_column(CompressedNpz)   # empty since schema 3 (arrays: artifact store)
     fingerprint: Mapped[dict[str, Any]]
     summary: Mapped[dict[str, Any]]
-    size_bytes: Mapped[int] = mapped_column(Integer)
+    size_bytes: Mapped[int] = mapped_column(Integer)   # of its arrays, wherever they are
     created_at: Mapped[dt.datetime] = mapped_column(default=now)
+    #: the arrays in the artifact store: policy, kept rate, bytes per array (services.results);
+    #: None for a result stored before schema version 3
+    artifacts: Mapped[dict[str, Any] | None] = mapped_column(JSON)
 
 
 class SweepPoint(Base):

@@ -16,10 +16,12 @@ import traceback
 
 from celery.exceptions import SoftTimeLimitExceeded
 
+from services.artifacts import get_artifacts
 from services.diagnosis import POLL_S, advance, refresh_for_job
 from services.dispatch import BATCH
 from services.settings import get_settings
 from services.store import Store, Study, Sweep, get_store
+from services.results import replace_arrays, save_result
 from services.submission import check_limits, expand_study, expand_sweep
 from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
@@ -85,8 +87,7 @@ def _run_job(task, job_id: str) -> str:
         t0 = time.perf_counter()
         result = run_simulation(scenario, progress)
         duration = time.perf_counter() - t0
-        store.finish(job_id, task_id, result.to_npz_bytes(compressed=False), fingerprint(result), result.summary(),
-                     duration)
+        save_result(store, get_artifacts(), job, task_id, result, fingerprint(result), result.summary(), duration)
     except JobTakenOver:
         return "skipped: taken over"
     except ScenarioError as exc:
@@ -150,3 +151,20 @@ def diagnose(self, diagnosis_id: str) -> str:
     if stage == "waiting":
         self.apply_async(args=(diagnosis_id,), countdown=POLL_S, queue=BATCH)
     return stage
+
+
+@app.task(bind=True, name="dualrotor.recompute_arrays", **RETRY)
+def recompute_arrays(self, job_id: str) -> str:
+    """Run a stored result's scenario again and keep its arrays under the job's (new) storage
+    policy; the fingerprint stays as stored (the run is reproducible)."""
+    store = get_store()
+    job = store.get_job(job_id)
+    if job is None or store.get_result(job_id, with_arrays=False) is None:
+        return "missing"
+    try:
+        result = run_simulation(parse_scenario(job.scenario))
+    except (ScenarioError, SimulationDiverged) as exc:  # it ran before: the code changed since
+        log.error("job %s: recomputing its arrays failed: %s", job_id, exc)
+        return "failed"
+    replace_arrays(store, get_artifacts(), job, result)
+    return "stored"

@@ -8,16 +8,21 @@ import numpy as np
 from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
+from services import dispatch
+from services.results import arrays_stored
+from services.retention import delete_simulation
 from services.store import FINAL
 from services.submission import submit_simulation
+from sim_core.scenario import parse_scenario
 from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, channel_points, job_or_404, job_out, jsonable,
-                      load_result, result_or_409, scenario_from, settings_of)
+from ..common import (API, DELETE_RESPONSES, Limit, Offset, StatusFilter, StoreDep, channel_points, deleted, job_or_404, job_out, jsonable,
+                      job_links, load_result, result_or_409, scenario_from, settings_of, storage_of)
 from ..errors import validation_error
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
-                       JobList, OrbitOut, ResultOut, SimulationRequest, SpectrumOut, Station, SubmittedJob)
+                       JobList, OrbitOut, RecomputeRequest, ResultOut, SimulationRequest, SpectrumOut, Station,
+                       SubmittedJob)
 from .answers import (SERIES_POINTS, SPECTRUM_POINTS, FilterQuery, MaxFrequency, MaxPoints, Window, WindowQuery,
                       channels_answer, full_spectrum_answer, orbit_answer, spectrum_answer)
 from .responses import NOT_FOUND, NOT_READY
@@ -39,7 +44,7 @@ def submit(st: StoreDep, request: Request, response: Response,
     `Location` is the job's URL; poll it until `status` is `succeeded` or `failed`."""
 
     scenario = scenario_from(body, settings_of(request))
-    job, created = submit_simulation(st, scenario, body.queue)
+    job, created = submit_simulation(st, scenario, body.queue, storage_of(body.storage, [scenario]))
     response.headers["Location"] = f"{API}/simulations/{job.id}"
     if not created and job.status in FINAL:
         response.status_code = 200
@@ -66,11 +71,13 @@ def get_simulation(st: StoreDep, job_id: JobId) -> dict:
 def get_result(st: StoreDep, job_id: JobId) -> dict:
     """Peak and RMS of every channel, rub facts, run facts, and the fingerprint: every
     signature with its unit and meaning."""
-    job, row = result_or_409(st, job_id, with_arrays=False)
+    job, row = result_or_409(st, job_id)
     fingerprint = {key: {"value": row.fingerprint.get(key), "unit": unit, "description": description}
                    for key, (unit, description) in FINGERPRINT_KEYS.items()}
+    kept = {"policy": "full"} if row.artifacts is None else \
+        {**row.artifacts["storage"], "kept_sample_rate": row.artifacts["sample_rate"]}
     return jsonable({"id": job.id, "status": job.status, "size_bytes": row.size_bytes, "summary": row.summary,
-                     "fingerprint": fingerprint})
+                     "fingerprint": fingerprint, "storage": {**kept, "arrays": arrays_stored(row)}})
 
 
 def _channel_names(names: str | None) -> list[str]:
@@ -97,8 +104,8 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     so that every peak survives; `t` is shared by all channels returned."""
     channels = _channel_names(names)
     max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
-    _, row = result_or_409(st, job_id)
-    return channels_answer(job_id, load_result(row, channels), max_points)
+    job, row = result_or_409(st, job_id)
+    return channels_answer(job_id, load_result(st, job, row, channels), max_points)
 
 
 @router.get("/{job_id}/spectrum", response_model=SpectrumOut, summary="Amplitude spectrum with labelled peaks",
@@ -110,8 +117,8 @@ def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
     """Single-sided peak-amplitude spectrum of one channel; its peaks are labelled with the
     speed combinations (`1X_L`, `X_H-X_L`, ...) and bearing lines they match."""
     max_points = channel_points(max_points, settings_of(request), SPECTRUM_POINTS)
-    _, row = result_or_409(st, job_id)
-    return spectrum_answer(job_id, load_result(row, [channel]), channel, window, max_frequency_hz, max_points)
+    job, row = result_or_409(st, job_id)
+    return spectrum_answer(job_id, load_result(st, job, row, [channel]), channel, window, max_frequency_hz, max_points)
 
 
 @router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, summary="Full (two-sided) spectrum",
@@ -123,8 +130,8 @@ def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
     """Spectrum of `x + i y` of one station: positive frequencies whirl forward, negative
     backward; `forward_share`/`backward_share` split the non-DC energy."""
     max_points = channel_points(max_points, settings_of(request), SPECTRUM_POINTS)
-    _, row = result_or_409(st, job_id)
-    result = load_result(row, [f"{station}.x", f"{station}.y"])
+    job, row = result_or_409(st, job_id)
+    result = load_result(st, job, row, [f"{station}.x", f"{station}.y"])
     return full_spectrum_answer(job_id, result, station, window, max_frequency_hz, max_points)
 
 
@@ -136,8 +143,8 @@ def get_orbit(st: StoreDep, request: Request, job_id: JobId,
     """The (x, y) orbit of a station, raw or filtered to one rotor's 1X, with its shape:
     semi-axes, inclination, whirl direction.  The latest `max_points` samples are returned."""
     max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
-    _, row = result_or_409(st, job_id)
-    return orbit_answer(job_id, load_result(row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
+    job, row = result_or_409(st, job_id)
+    return orbit_answer(job_id, load_result(st, job, row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
 
 
 def _csv_rows(t: np.ndarray, columns: list[np.ndarray], names: list[str], chunk: int = 5000):
@@ -158,12 +165,35 @@ def download(st: StoreDep, job_id: JobId,
     """`npz`: the stored file (`t`, every channel, `scenario` and `info` as JSON strings;
     `SimulationResult.from_npz` reads it).  `csv`: a header `t,<channels>` then one row per
     sample, exact floats, SI units (channel units: `.x`/`.y` m, `.force` N, `.contacts` -)."""
-    _, row = result_or_409(st, job_id)
+    job, row = result_or_409(st, job_id)
+    result = load_result(st, job, row)
     if format == "npz":
-        return Response(row.npz, media_type="application/octet-stream",
+        return Response(result.to_npz_bytes(compressed=False), media_type="application/octet-stream",
                         headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.npz"'})
-    result = load_result(row)
     names = list(result.channels)
     return StreamingResponse(_csv_rows(result.t, [result.channels[n] for n in names], names),
                              media_type="text/csv; charset=utf-8",
                              headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.csv"'})
+
+
+@router.post("/{job_id}/arrays", status_code=202, summary="Recompute a result's arrays",
+             responses={202: ex.answer({"id": ex.JOB_ID, "storage": {"policy": "full"}, "links": {}},
+                                       "Recomputation queued"), **RESULT_ERRORS})
+def recompute_arrays(st: StoreDep, job_id: JobId,
+                     body: Annotated[RecomputeRequest | None, Body()] = None) -> dict:
+    """Run a stored result's scenario again (runs are reproducible) and keep its arrays under
+    `storage` (default `full`): for a result stored with `storage=fingerprint` (or decimated)
+    whose arrays are wanted.  The channels answer once the batch job has stored them."""
+    job, _ = result_or_409(st, job_id)
+    storage = storage_of((body or RecomputeRequest()).storage, [parse_scenario(job.scenario)])
+    st.set_job_storage(job_id, storage)
+    dispatch.send("recompute_arrays", job_id, dispatch.BATCH)
+    return {"id": job_id, "storage": storage, "links": job_links(job_id)}
+
+
+@router.delete("/{job_id}", status_code=204, summary="Delete a simulation", response_class=Response,
+               responses=DELETE_RESPONSES)
+def delete(job_id: JobId) -> Response:
+    """Delete a simulation with its result and stored arrays.  A sweep's or study's point is
+    deleted with its sweep or study; a running one once it has finished."""
+    return deleted("simulation", job_id, delete_simulation)

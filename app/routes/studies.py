@@ -7,13 +7,15 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Request, Response
 
 from services.settings import Settings
+from sim_core.scenario import Scenario
 from services.store import Study
 from services import aggregate
+from services.retention import delete_study
 from services.submission import submit_study
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, checked_sweep, page_by_status, scenario_from,
-                      settings_of, study_out)
+from ..common import (API, DELETE_RESPONSES, Limit, Offset, StatusFilter, StoreDep, checked_sweep, deleted,
+                      page_by_status, scenario_from, settings_of, storage_of, study_out)
 from ..errors import not_found, validation_error
 from ..schemas import StudyId, StudyList, StudyOut, StudyRequest, StudySweep
 from .responses import NOT_FOUND
@@ -21,12 +23,13 @@ from .responses import NOT_FOUND
 router = APIRouter(prefix="/studies", tags=["studies"])
 
 
-def _items(body: StudyRequest, settings: Settings) -> tuple[list[dict[str, Any]], int]:
-    """Validated items as the worker takes them, and how many simulations they make."""
-    items, n = [], 0
+def _items(body: StudyRequest, settings: Settings) -> tuple[list[dict[str, Any]], list[Scenario]]:
+    """Validated items as the worker takes them, and their scenarios (sweeps: the base)."""
+    items, n, scenarios = [], 0, []
     for i, item in enumerate(body.items):
         loc = ("body", "items", i)
         scenario = scenario_from(item, settings, loc)
+        scenarios.append(scenario)
         if isinstance(item, StudySweep):
             axes, points = checked_sweep(scenario, item.axes, settings, loc)
             n += points
@@ -39,7 +42,7 @@ def _items(body: StudyRequest, settings: Settings) -> tuple[list[dict[str, Any]]
             raise validation_error([(("body", "items"), f"{n} simulations or more; must be <= "
                                      f"{settings.max_study_items} (limit DUALROTOR_MAX_STUDY_ITEMS)",
                                      "limit_exceeded")])
-    return items, n
+    return items, scenarios
 
 
 @router.post("", status_code=202, response_model=StudyOut, summary="Submit a study",
@@ -50,8 +53,8 @@ def submit(st: StoreDep, request: Request, response: Response,
     """Validate every item (each scenario and sweep point within the service limits, all of
     them together within DUALROTOR_MAX_STUDY_ITEMS), record the study and queue it on the
     batch queue, where interactive work goes first."""
-    items, _ = _items(body, settings_of(request))
-    study = submit_study(st, body.name, items)
+    items, scenarios = _items(body, settings_of(request))
+    study = submit_study(st, body.name, items, storage_of(body.storage, scenarios))
     response.headers["Location"] = f"{API}/studies/{study.id}"
     return study_out(aggregate.study_state(st, study), with_jobs=True)
 
@@ -79,3 +82,11 @@ def get_study(st: StoreDep, study_id: StudyId) -> dict:
     if study is None:
         raise not_found("study", study_id)
     return study_out(aggregate.study_state(st, study), with_jobs=True)
+
+
+@router.delete("/{study_id}", status_code=204, summary="Delete a study", response_class=Response,
+               responses=DELETE_RESPONSES)
+def delete(study_id: StudyId) -> Response:
+    """Delete a study, its sweeps and the simulations (results, stored arrays) that nothing
+    else holds; running ones stay as plain simulations.  A diagnosis' library is not deleted."""
+    return deleted("study", study_id, delete_study)

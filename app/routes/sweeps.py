@@ -9,11 +9,12 @@ from fastapi import APIRouter, Body, Query, Request, Response
 
 from services.store import Store, Sweep
 from services import aggregate
+from services.retention import delete_sweep
 from services.submission import submit_sweep
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, checked_sweep, jsonable, page_by_status, scenario_from,
-                      settings_of, sweep_out)
+from ..common import (API, DELETE_RESPONSES, Limit, Offset, StatusFilter, StoreDep, checked_sweep, deleted, jsonable,
+                      page_by_status, scenario_from, settings_of, storage_of, sweep_out)
 from ..errors import not_found
 from ..schemas import (Channel, ImpactMapOut, MaxDisplacementOut, SweepId, SweepList, SweepOut, SweepRequest,
                        WaterfallOut)
@@ -39,7 +40,7 @@ def submit(st: StoreDep, request: Request, response: Response,
     settings = settings_of(request)
     base = scenario_from(body, settings)
     axes, _ = checked_sweep(base, body.axes, settings, ("body",))
-    sweep = submit_sweep(st, body.name, base, axes, body.queue)
+    sweep = submit_sweep(st, body.name, base, axes, body.queue, storage_of(body.storage, [base]))
     response.headers["Location"] = f"{API}/sweeps/{sweep.id}"
     return sweep_out(aggregate.sweep_state(st, sweep), with_points=True)
 
@@ -98,3 +99,12 @@ def max_displacement(st: StoreDep, sweep_id: SweepId,
     """Max |x| (or |y|) of every station at every finished point [m]."""
     sweep = _sweep_or_404(st, sweep_id)
     return jsonable({"id": sweep.id, **aggregate.max_displacements(st, sweep, direction)})
+
+
+@router.delete("/{sweep_id}", status_code=204, summary="Delete a sweep", response_class=Response,
+               responses=DELETE_RESPONSES)
+def delete(sweep_id: SweepId) -> Response:
+    """Delete a sweep, its points, and the simulations (results, stored arrays) that no other
+    sweep or study holds; a running point stays as a plain simulation.  A study's sweep is
+    deleted with its study."""
+    return deleted("sweep", sweep_id, delete_sweep)
