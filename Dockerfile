@@ -30,14 +30,14 @@ WORKDIR /src
 
 # dependencies first, from pyproject.toml alone, so that a code change does not reinstall them
 COPY pyproject.toml README.md ./
-RUN python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; print(*p['dependencies'], *p['optional-dependencies']['postgres'], sep=chr(10))" > /tmp/requirements.txt \
+RUN python -c "import tomllib; p = tomllib.load(open('pyproject.toml', 'rb'))['project']; print(*p['dependencies'], *p['optional-dependencies']['postgres'], *p['optional-dependencies']['s3'], sep=chr(10))" > /tmp/requirements.txt \
  && pip install -r /tmp/requirements.txt \
  && rm /tmp/requirements.txt
 
 # the package itself (non-editable); the source tree is removed afterwards so that
 # `python -m celery` (which puts the working directory on sys.path) imports the installed copy
 COPY . .
-RUN pip install ".[postgres]" \
+RUN pip install ".[postgres,s3]" \
  && cd / && rm -rf /src \
  && mkdir -p /data/numba && chown -R dualrotor:dualrotor /data
 

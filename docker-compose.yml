@@ -15,6 +15,14 @@
 #   DUALROTOR_CORS_ORIGINS         comma-separated origins allowed by CORS; empty = CORS off
 #   POSTGRES_PASSWORD              database password (default dualrotor; URL-safe characters only,
 #                                  it is also part of DATABASE_URL below)
+#   MINIO_ROOT_USER / MINIO_ROOT_PASSWORD
+#                                  credentials of the MinIO artifact store (defaults dualrotor /
+#                                  dualrotor-secret; the password needs at least 8 characters)
+#
+# Result arrays go to MinIO (an S3-compatible store; any other, AWS S3 included, works the same
+# with DUALROTOR_ARTIFACTS_URL, DUALROTOR_S3_ENDPOINT_URL and AWS_* set); PostgreSQL keeps the
+# metadata and fingerprints.  `docker compose exec api dualrotor store stats` shows what uses
+# the space.
 
 name: dualrotor
 
@@ -30,6 +38,11 @@ x-dualrotor-environment: &dualrotor-environment
   DUALROTOR_VISIBILITY_TIMEOUT: ${DUALROTOR_VISIBILITY_TIMEOUT:-7200}
   DUALROTOR_API_TOKENS: ${DUALROTOR_API_TOKENS:-}
   DUALROTOR_CORS_ORIGINS: ${DUALROTOR_CORS_ORIGINS:-}
+  DUALROTOR_ARTIFACTS_URL: s3://dualrotor/arrays
+  DUALROTOR_S3_ENDPOINT_URL: http://minio:9000
+  AWS_ACCESS_KEY_ID: ${MINIO_ROOT_USER:-dualrotor}
+  AWS_SECRET_ACCESS_KEY: ${MINIO_ROOT_PASSWORD:-dualrotor-secret}
+  AWS_DEFAULT_REGION: us-east-1
 
 # shared by api and worker: one image, built from this directory
 x-dualrotor-service: &dualrotor-service
@@ -44,6 +57,8 @@ x-dualrotor-service: &dualrotor-service
       condition: service_healthy
     postgres:
       condition: service_healthy
+    minio-bucket:
+      condition: service_completed_successfully
   init: true
   restart: unless-stopped
 
@@ -76,6 +91,33 @@ services:
       retries: 5
       start_period: 20s
     restart: unless-stopped
+
+  minio:
+    image: minio/minio:latest
+    command: ["server", "/data", "--console-address", ":9001"]
+    environment:
+      MINIO_ROOT_USER: ${MINIO_ROOT_USER:-dualrotor}
+      MINIO_ROOT_PASSWORD: ${MINIO_ROOT_PASSWORD:-dualrotor-secret}
+    volumes:
+      - minio-data:/data
+    healthcheck:
+      test: ["CMD", "mc", "ready", "local"]
+      interval: 10s
+      timeout: 5s
+      retries: 5
+      start_period: 10s
+    restart: unless-stopped
+
+  # creates the bucket once (an existing bucket is kept), then exits
+  minio-bucket:
+    image: minio/mc:latest
+    depends_on:
+      minio:
+        condition: service_healthy
+    environment:
+      MC_HOST_store: http://${MINIO_ROOT_USER:-dualrotor}:${MINIO_ROOT_PASSWORD:-dualrotor-secret}@minio:9000
+    command: ["mb", "--ignore-existing", "store/dualrotor"]
+    restart: "no"
 
   api:
     <<: *dualrotor-service
@@ -110,4 +152,5 @@ services:
 volumes:
   redis-data:
   postgres-data:
+  minio-data:
   dualrotor-data:

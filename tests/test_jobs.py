@@ -22,6 +22,8 @@ from sim_core.presets import build_scenario
 from services import dispatch
 from services.aggregate import impact, study_state, sweep_state
 from services.recovery import recover
+from services.artifacts import get_artifacts
+from services.results import read_result
 from services.submission import submit_simulation, submit_study, submit_sweep
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 4000.0}
@@ -62,10 +64,12 @@ def test_simulation_is_computed_stored_and_deduplicated(deployment):
     assert done.progress == 1.0 and done.attempts == 1 and done.worker.startswith("w1@")
     assert done.started_at >= done.created_at and done.finished_at >= done.started_at
     assert done.duration_s > 0
-    row = deployment.store.get_result(job.id)
-    from sim_core.result import SimulationResult
-
-    result = SimulationResult.from_npz(row.npz)
+    row = deployment.store.get_result(job.id, with_arrays=False)
+    # the arrays are objects of the artifact store (a folder in the data dir), not in the row
+    artifacts = get_artifacts(deployment.settings.artifacts_location)
+    assert row.artifacts["storage"] == {"policy": "full"} and deployment.store.get_result(job.id).npz == b""
+    assert artifacts.usage()[1] == row.size_bytes > 0
+    result = read_result(deployment.store, artifacts, done, row)
     assert result.t.size == round((0.3 - 0.1) * 4000)
     assert result.scenario == scenario.model_dump(mode="json")        # reproducible from the store
     assert row.fingerprint["omega_L"] == scenario.operating.omega_L
