@@ -4,6 +4,8 @@ that answer 404/409, and the conversion of store rows to response dicts."""
 from __future__ import annotations
 
 import datetime as dt
+import threading
+from collections.abc import Iterator
 from typing import Annotated, Any, Callable
 
 from fastapi import Depends, Query, Request, Response
@@ -40,6 +42,25 @@ StoreDep = Annotated[Store, Depends(store)]
 StatusFilter = Annotated[Status | None, Query(description="only items with this status", examples=["succeeded"])]
 Limit = Annotated[int, Query(ge=1, le=200, description="page size")]
 Offset = Annotated[int, Query(ge=0, le=10**9, description="items skipped (newest first)")]
+
+
+_array_slots: dict[int, threading.BoundedSemaphore] = {}
+_array_slots_lock = threading.Lock()
+
+
+def array_slot(request: Request) -> Iterator[None]:
+    """Hold one of DUALROTOR_MAX_ARRAY_ANSWERS slots while an answer is computed from stored
+    arrays: one answer's memory is bounded by the limits (one channel of at most
+    DUALROTOR_MAX_SAMPLES samples and its FFT), and this bounds how many run at once."""
+    limit = settings_of(request).max_array_answers
+    with _array_slots_lock:
+        slots = _array_slots.setdefault(limit, threading.BoundedSemaphore(limit))
+    with slots:
+        yield
+
+
+#: a route that computes from stored arrays waits for a slot (see array_slot)
+ArraySlot = Depends(array_slot)
 
 
 # ------------------------------------------------------------------ scenarios

@@ -6,7 +6,7 @@ deployment in a temporary data dir, submits the largest scenario the limits acce
 samples x arrays = DUALROTOR_MAX_RESULT_VALUES), then prints:
 
 - the worker's pool process: resident memory when idle, and its peak (VmHWM) over the run;
-- the API: its peak above idle for one ``GET .../channels`` of every channel, and for four
+- the API: its peak above idle (after a warm-up run read through every answer) for one ``GET .../channels`` of every channel, and for four
   concurrent ``GET .../spectrum`` of different channels (the peak is reset between the two,
   by writing 5 to /proc/PID/clear_refs; Linux only).
 
@@ -95,7 +95,13 @@ def main() -> int:
 
         wait(up, 120, "API up")
         pool = wait(lambda: children(worker.pid), 120, "worker pool process")[0]
-        time.sleep(5)                    # kernels loaded (or compiled) at the pool's start
+        # warm-up: a small run read through every answer, so that "idle" is a warm API and
+        # worker (numba kernels loaded, imports done), not a cold one
+        small = {"preset": "loose_rub", "overrides": {"simulation.duration": 0.1, "simulation.discard": 0.0}}
+        warm = client.post("/simulations", json=small).json()["id"]
+        wait(lambda: client.get(f"/simulations/{warm}").json()["status"] == "succeeded", 600, "the warm-up run")
+        for answer in ("channels", "spectrum", "full-spectrum", "orbit"):
+            assert client.get(f"/simulations/{warm}/{answer}").status_code == 200, answer
         worker_idle = status_kb(pool, "VmRSS")
         body = {"preset": "loose_rub", "overrides": {"simulation.duration": args.duration,
                                                      "simulation.discard": 0.0, "simulation.sample_rate": rate}}

@@ -20,6 +20,7 @@ The fingerprint and summary are always computed from the full-rate run, whatever
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -137,8 +138,27 @@ def read_result(store: Store, artifacts: ArtifactStore, job: Job, row: Result, c
     scenario = dict(job.scenario)
     # answers read the rate of the arrays from the scenario: a decimated result's is lower
     scenario["simulation"] = {**scenario["simulation"], "sample_rate": manifest["sample_rate"]}
-    return SimulationResult(t=t[lo:hi], channels={n: decode_array(artifacts.get(job.id, n))[lo:hi] for n in names},
+    return SimulationResult(t=t[lo:hi], channels=StoredChannels(artifacts, job.id, names, lo, hi),
                             scenario=scenario, info={**manifest.get("info", {}), "storage": manifest["storage"]})
+
+
+class StoredChannels(Mapping):
+    """A result's channels, each read and decoded when it is looked up and not kept: an answer
+    that goes through the channels one at a time holds one channel at a time."""
+
+    def __init__(self, artifacts: ArtifactStore, result_id: str, names: list[str], lo: int, hi: int):
+        self.artifacts, self.result_id, self.names, self.lo, self.hi = artifacts, result_id, names, lo, hi
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name not in self.names:
+            raise KeyError(name)
+        return decode_array(self.artifacts.get(self.result_id, name))[self.lo:self.hi]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.names)
+
+    def __len__(self) -> int:
+        return len(self.names)
 
 
 def _window_slice(t: np.ndarray, window: tuple[float, float] | None) -> tuple[int, int]:

@@ -52,6 +52,9 @@ class Settings(BaseSettings):
     max_body_bytes: int = Field(1_000_000, gt=0, description="largest request body [bytes]")
     max_channel_points: int = Field(20_000, ge=10, description="most points per channel in one API answer "
                                     "(time series, spectra, orbits) [-]")
+    max_array_answers: int = Field(2, ge=1, le=64, description="answers computed from stored arrays at once per "
+                                   "API process (channels, spectra, orbits, downloads); more wait their turn, so "
+                                   "the API's memory is bounded by this times one answer's [-]")
     max_compare_ids: int = Field(50, ge=2, description="most results compared side by side [-]")
     max_linear_elements: int = Field(100, ge=2, description="most shaft elements (LP + HP) of a synchronous "
                                      "modal or Campbell analysis [-]")

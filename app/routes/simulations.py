@@ -17,7 +17,7 @@ from sim_core.scenario import parse_scenario
 from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
-from ..common import (API, DELETE_RESPONSES, Limit, Offset, StatusFilter, StoreDep, channel_points, deleted, job_or_404, job_out, jsonable,
+from ..common import (API, DELETE_RESPONSES, ArraySlot, Limit, Offset, StatusFilter, StoreDep, channel_points, deleted, job_or_404, job_out, jsonable,
                       job_links, load_result, result_or_409, scenario_from, settings_of, storage_of)
 from ..errors import validation_error
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
@@ -92,7 +92,7 @@ def _channel_names(names: str | None) -> list[str]:
     return list(dict.fromkeys(wanted))
 
 
-@router.get("/{job_id}/channels", response_model=ChannelsOut, summary="Time series",
+@router.get("/{job_id}/channels", response_model=ChannelsOut, dependencies=[ArraySlot], summary="Time series",
             responses={200: ex.answer(ex.CHANNELS), **RESULT_ERRORS})
 def get_channels(st: StoreDep, request: Request, job_id: JobId,
                  names: Annotated[str | None, Query(
@@ -108,7 +108,7 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     return channels_answer(job_id, load_result(st, job, row, channels), max_points)
 
 
-@router.get("/{job_id}/spectrum", response_model=SpectrumOut, summary="Amplitude spectrum with labelled peaks",
+@router.get("/{job_id}/spectrum", response_model=SpectrumOut, dependencies=[ArraySlot], summary="Amplitude spectrum with labelled peaks",
             responses={200: ex.answer(ex.SPECTRUM), **RESULT_ERRORS})
 def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
                  channel: Annotated[Channel, Query(description="channel name")] = "LP_turbine_disc.x",
@@ -121,7 +121,7 @@ def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
     return spectrum_answer(job_id, load_result(st, job, row, [channel]), channel, window, max_frequency_hz, max_points)
 
 
-@router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, summary="Full (two-sided) spectrum",
+@router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, dependencies=[ArraySlot], summary="Full (two-sided) spectrum",
             responses={200: ex.answer(ex.FULL_SPECTRUM), **RESULT_ERRORS})
 def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
                       station: Annotated[Station, Query(description="station of the orbit x + i y")] = STATION,
@@ -135,7 +135,7 @@ def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
     return full_spectrum_answer(job_id, result, station, window, max_frequency_hz, max_points)
 
 
-@router.get("/{job_id}/orbit", response_model=OrbitOut, summary="Orbit of a station",
+@router.get("/{job_id}/orbit", response_model=OrbitOut, dependencies=[ArraySlot], summary="Orbit of a station",
             responses={200: ex.answer(ex.ORBIT), **RESULT_ERRORS})
 def get_orbit(st: StoreDep, request: Request, job_id: JobId,
               station: Annotated[Station, Query(description="station")] = STATION,
@@ -155,6 +155,7 @@ def _csv_rows(t: np.ndarray, columns: list[np.ndarray], names: list[str], chunk:
 
 
 @router.get("/{job_id}/download", summary="Download the whole result", response_class=Response,
+            dependencies=[ArraySlot],
             responses={200: {"description": "NPZ (numpy) or CSV file of t and every channel",
                              "content": {"application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
                                          "text/csv": {"schema": {"type": "string"},
