@@ -82,8 +82,20 @@ class StorageSpec(RequestModel):
     sample_rate: float | None = Field(None, gt=0, le=1e7, description="decimated: rate kept [Hz], at most the "
                                       "scenario's simulation.sample_rate; the kept rate is that rate divided by "
                                       "the whole number floor(scenario rate / sample_rate)")
-    window: tuple[float, float] | None = Field(None, description="decimated: [t_start, t_end] of simulated time "
-                                               "kept [s], within [simulation.discard, simulation.duration]")
+    window: list[float] | None = Field(None, min_length=2, max_length=2,
+                                       description="decimated: [t_start, t_end] of simulated time kept [s], within "
+                                                   "[simulation.discard, simulation.duration]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _plain_name(cls, value: Any) -> Any:
+        """``"full"`` and ``"fingerprint"`` (no options) may be given as the bare name."""
+        if isinstance(value, str):
+            if value not in ("full", "fingerprint"):
+                raise ValueError(f"{value!r}: must be 'full', 'fingerprint' or an object "
+                                 "{\"policy\": \"decimated\", \"sample_rate\": ..., \"window\": [...]}")
+            return {"policy": value}
+        return value
 
     @model_validator(mode="after")
     def _options_of_policy(self) -> "StorageSpec":
@@ -99,7 +111,7 @@ class StorageSpec(RequestModel):
         return self.model_dump(mode="json", exclude_none=True)
 
 
-StorageField = Annotated[Literal["full", "fingerprint"] | StorageSpec, Field(
+StorageField = Annotated[StorageSpec, Field(
     description="what the results keep: 'full', 'fingerprint', or {\"policy\": \"decimated\", \"sample_rate\": Hz, "
                 "\"window\": [t_start, t_end]}; outside the scenario, so it does not change the result's hash; "
                 "an already submitted scenario keeps the storage of its first submission")]

@@ -139,7 +139,7 @@ def test_a_study_keeps_fingerprints_by_default_and_is_deleted_with_its_points(li
     ({"policy": "decimated", "sample_rate": 9000}, ["body", "storage", "sample_rate"], "simulation.sample_rate"),
     ({"policy": "decimated", "sample_rate": 100, "window": [0.0, 0.2]}, ["body", "storage", "window"], "[0.1, 0.3]"),
     ({"policy": "full", "sample_rate": 100}, ["body", "storage"], "takes no"),
-    ("everything", ["body", "storage"], "'full' or 'fingerprint'"),
+    ("everything", ["body", "storage"], "must be 'full', 'fingerprint' or an object"),
 ])
 def test_bad_storage_is_a_422_naming_the_field(live, storage, loc, text):
     client, _ = live
