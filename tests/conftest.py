@@ -12,7 +12,9 @@ import pytest
 # of its own, never the user's
 os.environ.setdefault("DUALROTOR_DATA_DIR", tempfile.mkdtemp(prefix="dualrotor-tests-"))
 
-from deployments import drop_postgres_database, embedded_env, redis_postgres_env  # noqa: E402
+from deployments import (create_postgres_database, drop_postgres_database, embedded_env, free_port,  # noqa: E402
+                         redis_postgres_env)
+from services.store import Store  # noqa: E402
 
 
 DEPLOYMENTS = ["embedded", "redis+postgres"]
@@ -44,3 +46,30 @@ def redis_postgres(tmp_path):
     senv, db_name = redis_postgres_env(tmp_path)
     yield senv
     drop_postgres_database(db_name)
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def store(request, tmp_path):
+    """A store on SQLite and on a fresh PostgreSQL database, schema created."""
+    if request.param == "sqlite":
+        url, name = f"sqlite:///{tmp_path / 'store.sqlite'}", None
+    else:
+        url, name = create_postgres_database()
+    st = Store(url)
+    st.create_schema()
+    yield st
+    st.engine.dispose()
+    if name:
+        drop_postgres_database(name)
+
+
+@pytest.fixture(scope="module")
+def s3_server():
+    """A real S3-protocol server (moto's) on a loopback port; its URL."""
+    from moto.server import ThreadedMotoServer
+
+    port = free_port()
+    server = ThreadedMotoServer(ip_address="127.0.0.1", port=port)
+    server.start()
+    yield f"http://127.0.0.1:{port}"
+    server.stop()

@@ -12,20 +12,9 @@ import sys
 
 import httpx
 import pytest
-from deployments import ROOT, ApiServer, Worker, free_port, wait_until
+from deployments import ROOT, ApiServer, Worker, wait_until
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
-
-
-@pytest.fixture(scope="module")
-def s3_server():
-    from moto.server import ThreadedMotoServer
-
-    port = free_port()
-    server = ThreadedMotoServer(ip_address="127.0.0.1", port=port)
-    server.start()
-    yield f"http://127.0.0.1:{port}"
-    server.stop()
 
 
 @pytest.fixture(scope="module")

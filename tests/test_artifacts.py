@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from deployments import create_postgres_database, drop_postgres_database, free_port
 from services.artifacts import DirectoryArtifacts, S3Artifacts, decode_array, encode_array
 from services.results import ArraysNotStored, kept_arrays, read_result, save_result, storage_errors
 from services.retention import InUse, delete_simulation, delete_study, delete_sweep, store_stats
@@ -16,31 +15,6 @@ from sqlalchemy import select, text, update
 
 RATE = 8000.0
 LINE_HZ = 50.0      # a line well below the Nyquist rate of every decimation below
-
-
-@pytest.fixture(params=["sqlite", "postgresql"])
-def store(request, tmp_path):
-    if request.param == "sqlite":
-        url, name = f"sqlite:///{tmp_path / 'store.sqlite'}", None
-    else:
-        url, name = create_postgres_database()
-    st = Store(url)
-    st.create_schema()
-    yield st
-    st.engine.dispose()
-    if name:
-        drop_postgres_database(name)
-
-
-@pytest.fixture(scope="module")
-def s3_server():
-    from moto.server import ThreadedMotoServer
-
-    port = free_port()
-    server = ThreadedMotoServer(ip_address="127.0.0.1", port=port)
-    server.start()
-    yield f"http://127.0.0.1:{port}"
-    server.stop()
 
 
 @pytest.fixture
@@ -255,3 +229,19 @@ def test_embedded_broker_deletes_delivered_messages(tmp_path):
         queue.close()
     rows = sqlite3.connect(tmp_path / "broker.sqlite").execute("SELECT COUNT(*) FROM kombu_message").fetchone()[0]
     assert rows == 0
+
+
+def test_result_values_limit_names_its_setting_and_the_field():
+    from services.settings import Settings
+    from services.submission import RESULT_ARRAYS, limit_errors
+    from sim_core.presets import preset_dict
+    from sim_core.scenario import parse_scenario
+
+    settings = Settings(max_result_values=29 * 100_000)
+    data = preset_dict("paper")
+    data["simulation"].update(duration=1.1, discard=0.1, sample_rate=100_001.0)
+    [(path, message)] = limit_errors(parse_scenario(data), settings)
+    assert path == "scenario.simulation.sample_rate" and "DUALROTOR_MAX_RESULT_VALUES" in message
+    assert f"x {RESULT_ARRAYS} arrays" in message and RESULT_ARRAYS == 29
+    data["simulation"]["sample_rate"] = 100_000.0
+    assert limit_errors(parse_scenario(data), settings) == []

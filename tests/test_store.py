@@ -15,20 +15,6 @@ from sim_core.result import SimulationResult
 from sqlalchemy import select, update
 
 
-@pytest.fixture(params=["sqlite", "postgresql"])
-def store(request, tmp_path):
-    if request.param == "sqlite":
-        url, name = f"sqlite:///{tmp_path / 'store.sqlite'}", None
-    else:
-        url, name = create_postgres_database()
-    st = Store(url)
-    st.create_schema()
-    yield st
-    st.engine.dispose()
-    if name:
-        drop_postgres_database(name)
-
-
 def add_job(store: Store, status: str = QUEUED, **values) -> str:
     job_id = new_id()
     with store.session() as s:
