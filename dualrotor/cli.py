@@ -189,7 +189,13 @@ def _size(n: int | None) -> str:
 def cmd_store_stats(args: argparse.Namespace) -> int:
     from services.retention import store_stats
 
+    from services.settings import get_settings
+
     stats = store_stats(*_store_and_artifacts())
+    settings = get_settings()
+    if settings.embedded:       # the embedded broker's file holds only the messages waiting
+        broker = settings.data_dir / "broker.sqlite"
+        stats["broker"] = {"file": str(broker), "bytes": broker.stat().st_size if broker.exists() else 0}
     if args.json:
         _print_json(stats)
         return 0
@@ -202,6 +208,8 @@ def cmd_store_stats(args: argparse.Namespace) -> int:
         print(f"  {policy:16} {p['results']:>9} results  arrays {_size(p['array_bytes']):>12}")
     a = stats["artifacts"]
     print(f"artifact store ({a['kind']}): {a['objects']} objects, {_size(a['bytes'])}")
+    if "broker" in stats:
+        print(f"embedded broker {stats['broker']['file']}: {_size(stats['broker']['bytes'])}")
     return 0
 
 
