@@ -12,7 +12,9 @@ but only scenario keys exist), and the deployment's limits (DUALROTOR_MAX_*), wh
 settings, not schema bounds.  The same holds for ``GET /compare``: the number of ids
 (DUALROTOR_MAX_COMPARE_IDS) cannot be bounded in the schema of a comma-separated string.
 The measurement upload (diagnosis routes) has such a rule too: exactly one of its two forms,
-and a CSV text that parses.  :data:`REFUSED_BEYOND_SCHEMA` lists these operations with their
+and a CSV text that parses; and so has a storage policy (``POST .../arrays``, and the
+``storage`` field of the scenario operations): its options belong to ``decimated`` only and
+must fit the run.  :data:`REFUSED_BEYOND_SCHEMA` lists these operations with their
 reasons.  Each such 422 still has to match its documented schema.  (The answer-size limits,
 DUALROTOR_MAX_CHANNEL_POINTS and DUALROTOR_MAX_CAMPBELL_SPEEDS, are in the document itself.)
 
@@ -45,6 +47,8 @@ REFUSED_BEYOND_SCHEMA = {
     **{f"POST {path}": "scenario rules and limits beyond the JSON Schema (see above)" for path in SCENARIO_OPERATIONS},
     "GET /api/v1/compare": "DUALROTOR_MAX_COMPARE_IDS ids at most, in a comma-separated string",
     "POST /api/v1/measurements": "exactly one of 'csv' or 't' with 'channels', and the CSV text must parse",
+    "POST /api/v1/simulations/{job_id}/arrays": "the storage policy's options: 'sample_rate' and 'window' only "
+                                                "with 'decimated', t_start < t_end, both within the stored run",
 }
 
 ALLOW_422 = {"positive_data_acceptance": {"expected-statuses": ["2xx", "401", "404", "409", "422"]}}
