@@ -8,18 +8,23 @@ import numpy as np
 from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
-from services import ingest
+from services import dispatch, ingest
+from services.results import arrays_stored
+from services.retention import delete_simulation
 from services.store import FINAL
 from services.submission import submit_simulation
 from sim_core.resampling import RateChange
+from sim_core.scenario import parse_scenario
 from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
-from ..common import (API, Limit, Offset, StatusFilter, StoreDep, channel_points, channel_span, job_or_404, job_out,
-                      jsonable, load_result, result_or_409, scenario_from, settings_of)
+from ..common import (API, DELETE_RESPONSES, ArraySlot, Limit, Offset, StatusFilter, StoreDep, channel_points,
+                      channel_span, deleted, job_links, job_or_404, job_out, jsonable, load_result, result_or_409,
+                      scenario_from, settings_of, storage_of)
 from ..errors import validation_error
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
-                       JobList, OrbitOut, ResultOut, SimulationRequest, SpectrumOut, Station, SubmittedJob)
+                       JobList, OrbitOut, RecomputeRequest, ResultOut, SimulationRequest, SpectrumOut, Station,
+                       SubmittedJob)
 from .answers import (SERIES_POINTS, SPECTRUM_POINTS, FilterQuery, MaxFrequency, MaxPoints, Window, WindowQuery,
                       channels_answer, full_spectrum_answer, orbit_answer, spectrum_answer)
 from .responses import NOT_FOUND, NOT_READY
@@ -41,7 +46,7 @@ def submit(st: StoreDep, request: Request, response: Response,
     `Location` is the job's URL; poll it until `status` is `succeeded` or `failed`."""
 
     scenario = scenario_from(body, settings_of(request))
-    job, created = submit_simulation(st, scenario, body.queue)
+    job, created = submit_simulation(st, scenario, body.queue, storage_of(body.storage, [scenario]))
     response.headers["Location"] = f"{API}/simulations/{job.id}"
     if not created and job.status in FINAL:
         response.status_code = 200
@@ -68,11 +73,13 @@ def get_simulation(st: StoreDep, job_id: JobId) -> dict:
 def get_result(st: StoreDep, job_id: JobId) -> dict:
     """Peak and RMS of every channel, rub facts, run facts, and the fingerprint: every
     signature with its unit and meaning."""
-    job, row = result_or_409(st, job_id, with_arrays=False)
+    job, row = result_or_409(st, job_id)
     fingerprint = {key: {"value": row.fingerprint.get(key), "unit": unit, "description": description}
                    for key, (unit, description) in FINGERPRINT_KEYS.items()}
+    kept = {"policy": "full"} if row.artifacts is None else \
+        {**row.artifacts["storage"], "kept_sample_rate": row.artifacts["sample_rate"]}
     return jsonable({"id": job.id, "status": job.status, "size_bytes": row.size_bytes, "summary": row.summary,
-                     "fingerprint": fingerprint})
+                     "fingerprint": fingerprint, "storage": {**kept, "arrays": arrays_stored(row)}})
 
 
 def _channel_names(names: str | None, param: str = "names") -> list[str]:
@@ -87,7 +94,7 @@ def _channel_names(names: str | None, param: str = "names") -> list[str]:
     return list(dict.fromkeys(wanted))
 
 
-@router.get("/{job_id}/channels", response_model=ChannelsOut, summary="Time series",
+@router.get("/{job_id}/channels", response_model=ChannelsOut, dependencies=[ArraySlot], summary="Time series",
             responses={200: ex.answer(ex.CHANNELS), **RESULT_ERRORS})
 def get_channels(st: StoreDep, request: Request, job_id: JobId,
                  names: Annotated[str | None, Query(
@@ -99,11 +106,11 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     so that every peak survives; `t` is shared by all channels returned."""
     channels = _channel_names(names)
     max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
-    _, row = result_or_409(st, job_id)
-    return channels_answer(job_id, load_result(row, channels), max_points)
+    job, row = result_or_409(st, job_id)
+    return channels_answer(job_id, load_result(st, job, row, channels), max_points)
 
 
-@router.get("/{job_id}/spectrum", response_model=SpectrumOut, summary="Amplitude spectrum with labelled peaks",
+@router.get("/{job_id}/spectrum", response_model=SpectrumOut, dependencies=[ArraySlot], summary="Amplitude spectrum with labelled peaks",
             responses={200: ex.answer(ex.SPECTRUM), **RESULT_ERRORS})
 def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
                  channel: Annotated[Channel, Query(description="channel name")] = "LP_turbine_disc.x",
@@ -112,11 +119,11 @@ def get_spectrum(st: StoreDep, request: Request, job_id: JobId,
     """Single-sided peak-amplitude spectrum of one channel; its peaks are labelled with the
     speed combinations (`1X_L`, `X_H-X_L`, ...) and bearing lines they match."""
     max_points = channel_points(max_points, settings_of(request), SPECTRUM_POINTS)
-    _, row = result_or_409(st, job_id)
-    return spectrum_answer(job_id, load_result(row, [channel]), channel, window, max_frequency_hz, max_points)
+    job, row = result_or_409(st, job_id)
+    return spectrum_answer(job_id, load_result(st, job, row, [channel]), channel, window, max_frequency_hz, max_points)
 
 
-@router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, summary="Full (two-sided) spectrum",
+@router.get("/{job_id}/full-spectrum", response_model=FullSpectrumOut, dependencies=[ArraySlot], summary="Full (two-sided) spectrum",
             responses={200: ex.answer(ex.FULL_SPECTRUM), **RESULT_ERRORS})
 def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
                       station: Annotated[Station, Query(description="station of the orbit x + i y")] = STATION,
@@ -125,12 +132,12 @@ def get_full_spectrum(st: StoreDep, request: Request, job_id: JobId,
     """Spectrum of `x + i y` of one station: positive frequencies whirl forward, negative
     backward; `forward_share`/`backward_share` split the non-DC energy."""
     max_points = channel_points(max_points, settings_of(request), SPECTRUM_POINTS)
-    _, row = result_or_409(st, job_id)
-    result = load_result(row, [f"{station}.x", f"{station}.y"])
+    job, row = result_or_409(st, job_id)
+    result = load_result(st, job, row, [f"{station}.x", f"{station}.y"])
     return full_spectrum_answer(job_id, result, station, window, max_frequency_hz, max_points)
 
 
-@router.get("/{job_id}/orbit", response_model=OrbitOut, summary="Orbit of a station",
+@router.get("/{job_id}/orbit", response_model=OrbitOut, dependencies=[ArraySlot], summary="Orbit of a station",
             responses={200: ex.answer(ex.ORBIT), **RESULT_ERRORS})
 def get_orbit(st: StoreDep, request: Request, job_id: JobId,
               station: Annotated[Station, Query(description="station")] = STATION,
@@ -138,8 +145,8 @@ def get_orbit(st: StoreDep, request: Request, job_id: JobId,
     """The (x, y) orbit of a station, raw or filtered to one rotor's 1X, with its shape:
     semi-axes, inclination, whirl direction.  The latest `max_points` samples are returned."""
     max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
-    _, row = result_or_409(st, job_id)
-    return orbit_answer(job_id, load_result(row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
+    job, row = result_or_409(st, job_id)
+    return orbit_answer(job_id, load_result(st, job, row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
 
 
 #: the query options of a CSV download (an NPZ download is the stored file)
@@ -179,6 +186,7 @@ TimeQuery = Annotated[float | None, Query(ge=0.0, le=1e6, allow_inf_nan=False,
 
 
 @router.get("/{job_id}/download", summary="Download a result (NPZ, or CSV with units)", response_class=Response,
+            dependencies=[ArraySlot],
             responses={200: {"description": "NPZ (numpy) file of the stored result, or CSV of the chosen "
                                             "channels, rate and window (units in the header)",
                              "content": {"application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
@@ -222,16 +230,39 @@ def download(st: StoreDep, request: Request, job_id: JobId,
         if given:
             raise validation_error([(("query", name), "applies to format=csv only (the NPZ download is the stored "
                                      "file)", "value_error") for name in given])
-        return Response(row.npz, media_type="application/octet-stream",
+        return Response(load_result(st, job, row).to_npz_bytes(compressed=False), media_type="application/octet-stream",
                         headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.npz"'})
     columns = _csv_columns(channels)
     stored_rate = float(job.scenario["simulation"]["sample_rate"])
     change = _rate_change(stored_rate, sample_rate, job.scenario)
-    t = channel_span(row, "t")
+    t = channel_span(st, job, row, "t")
     start, stop = _window(t, t_start, t_end)
     operating = job.scenario["operating"]
     speeds = {"omega_L": operating["omega_L"], "omega_H": operating["omega_H"]}
-    text = ingest.result_csv(lambda name, a, b: channel_span(row, name, a, b), t.size, stored_rate, columns, speeds,
+    text = ingest.result_csv(lambda name, a, b: channel_span(st, job, row, name, a, b), t.size, stored_rate, columns, speeds,
                              change, start, stop)
     return StreamingResponse(text, media_type="text/csv; charset=utf-8",
                              headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.csv"'})
+
+
+@router.post("/{job_id}/arrays", status_code=202, summary="Recompute a result's arrays",
+             responses={202: ex.answer({"id": ex.JOB_ID, "storage": {"policy": "full"}, "links": {}},
+                                       "Recomputation queued"), **RESULT_ERRORS})
+def recompute_arrays(st: StoreDep, job_id: JobId,
+                     body: Annotated[RecomputeRequest | None, Body()] = None) -> dict:
+    """Run a stored result's scenario again (runs are reproducible) and keep its arrays under
+    `storage` (default `full`): for a result stored with `storage=fingerprint` (or decimated)
+    whose arrays are wanted.  The channels answer once the batch job has stored them."""
+    job, _ = result_or_409(st, job_id)
+    storage = storage_of((body or RecomputeRequest()).storage, [parse_scenario(job.scenario)])
+    st.set_job_storage(job_id, storage)
+    dispatch.send("recompute_arrays", job_id, dispatch.BATCH)
+    return {"id": job_id, "storage": storage, "links": job_links(job_id)}
+
+
+@router.delete("/{job_id}", status_code=204, summary="Delete a simulation", response_class=Response,
+               responses=DELETE_RESPONSES)
+def delete(job_id: JobId) -> Response:
+    """Delete a simulation with its result and stored arrays.  A sweep's or study's point is
+    deleted with its sweep or study; a running one once it has finished."""
+    return deleted("simulation", job_id, delete_simulation)
