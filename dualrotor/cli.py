@@ -92,16 +92,20 @@ def cmd_campbell(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from sim_core.simulate import simulate
+    from services.settings import get_settings
+    from services.submission import check_steps
+    from sim_core.simulate import prepare, run
 
     scenario = _scenario_from_args(args)
+    prep = prepare(scenario)
+    check_steps(prep.steps_per_sample, scenario, get_settings(), prefix="")
     with tqdm(total=100, unit="%", desc="simulating", file=sys.stderr, disable=args.quiet,
               bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}") as bar:
         def progress(share: float) -> None:
             bar.n = round(100 * share)
             bar.refresh()
 
-        result = simulate(scenario, progress)
+        result = run(prep, progress)
     if args.out:
         try:
             result.save_npz(args.out)

@@ -37,13 +37,19 @@ class Settings(BaseSettings):
     task_soft_time_limit: float = Field(3300.0, gt=0, description="soft time limit of one task [s]")
     visibility_timeout: float = Field(7200.0, gt=0,
                                       description="Redis redelivers an unacknowledged task after this [s]")
-    stale_after: float = Field(60.0, gt=0,
-                               description="a running job without a heartbeat for this long is re-queued [s]")
-    recovery_interval: float = Field(30.0, gt=0, description="how often the API looks for stale jobs [s]")
+    stale_after: float = Field(15.0, gt=0,
+                               description="a running job without a heartbeat for this long is re-queued "
+                               "(a live run writes one every DUALROTOR_PROGRESS_INTERVAL) [s]")
+    recovery_interval: float = Field(5.0, gt=0, description="how often the API looks for stale jobs [s]")
+    requeue_after: float = Field(60.0, gt=0,
+                                 description="a job queued this long while no job runs is sent again "
+                                 "(its message was lost) [s]")
     progress_interval: float = Field(1.0, gt=0, le=2.0, description="progress written at most this often [s]")
     # request limits (the API names the limit in its 422)
     max_duration: float = Field(30.0, gt=0, description="longest simulated time per scenario [s]")
     max_samples: int = Field(2_000_000, gt=0, description="most samples kept per channel [-]")
+    max_steps: int = Field(10_000_000, gt=0, description="most RK4 steps of one simulation, "
+                           "duration x sample_rate x steps per sample (~4 min of one core) [-]")
     max_sweep_points: int = Field(2000, gt=0, description="most points in one sweep [-]")
     max_study_items: int = Field(1000, gt=0, description="most scenarios and sweep points in one study [-]")
     max_body_bytes: int = Field(1_000_000, gt=0, description="largest request body [bytes]")
@@ -61,6 +67,9 @@ class Settings(BaseSettings):
     def _limits_in_order(self) -> "Settings":
         if self.task_soft_time_limit >= self.task_time_limit:
             raise ValueError("DUALROTOR_TASK_SOFT_TIME_LIMIT must be below DUALROTOR_TASK_TIME_LIMIT")
+        if self.stale_after <= 3 * self.progress_interval:
+            raise ValueError("DUALROTOR_STALE_AFTER must exceed 3 x DUALROTOR_PROGRESS_INTERVAL "
+                             "(else live jobs are taken for dead ones)")
         if self.visibility_timeout <= self.task_time_limit:
             raise ValueError("DUALROTOR_VISIBILITY_TIMEOUT must exceed DUALROTOR_TASK_TIME_LIMIT "
                              "(else Redis redelivers running jobs)")

@@ -32,8 +32,9 @@ DIVERGENCE_BOUND = 5e-3
 #: RK4's stability limit on the imaginary axis, |h lambda| <= 2 sqrt(2)
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
 RUB_CHANNELS = ("rub_L", "rub_H")
-#: progress is reported (and divergence checked) after chunks of this much simulated time [s]
-CHUNK_SECONDS = 0.02
+#: progress is reported (and the caller may stop the run) after chunks of at most this many RK4
+#: steps: ~0.1 s of wall time, whatever the step, so heartbeats and time limits keep working [-]
+CHUNK_STEPS = 2048
 
 METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; blade contact "
           "onsets located inside the step by linear interpolation")
@@ -238,13 +239,26 @@ def _prepare(scenario: Scenario) -> PreparedRun:
 ProgressCallback = Callable[[float], None]
 
 
+def planned_steps(duration: float, sample_rate: float, steps_per_sample: int) -> int:
+    """RK4 steps of a run: whole output samples of ``steps_per_sample`` steps each."""
+    return int(round(duration * sample_rate)) * steps_per_sample
+
+
+def explicit_steps_per_sample(sample_rate: float, step: float) -> int:
+    """Steps per output sample for a fixed ``simulation.step`` (as :func:`prepare` shortens it)."""
+    return max(1, math.ceil(1.0 / (sample_rate * step) - 1e-9))
+
+
 def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> SimulationResult:
-    """Integrate a prepared run; ``progress(share of simulated time done)`` between chunks."""
+    """Integrate a prepared run; ``progress(share of simulated time done)`` between chunks of
+    at most :data:`CHUNK_STEPS` steps (an exception it raises stops the run there)."""
     sim = prep.scenario.simulation
     fs = sim.sample_rate
     n_total = int(round(sim.duration * fs))
     n_discard = int(round(sim.discard * fs))
-    chunk = max(1, int(round(CHUNK_SECONDS * fs)))
+    spp = prep.steps_per_sample
+    chunk = max(1, CHUNK_STEPS // spp)        # whole samples per chunk
+    sub_steps = min(spp, CHUNK_STEPS)         # a sample longer than a chunk runs in pieces of this
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
     s = prep.s0.copy()
@@ -254,19 +268,32 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     stored = np.zeros((n_total - n_discard, n_out + 2 * n_rub))
     scratch = np.zeros((chunk, n_out + 2 * n_rub))
     wall0 = time.perf_counter()
+
+    def advance_checked(t0: float, count: int, steps: int, buf: np.ndarray, sample: int) -> None:
+        status, k, idx = advance(s, t0, prep.step, count, steps, prep.lin, prep.el, rub_onset, rub_contact,
+                                 prep.R, DIVERGENCE_BOUND, prep.bound_idx, buf)
+        if status != STATUS_OK:
+            reason = ("non-finite state" if status == STATUS_NONFINITE
+                      else f"displacement beyond {DIVERGENCE_BOUND} m")
+            raise SimulationDiverged((sample + k + 1) / fs, prep.coordinate_names[idx % prep.lin.A.shape[0]],
+                                     reason)
+
     done = 0
     while done < n_total:
         # chunks end at the discard instant, so each one is either all discarded or all kept
         end = n_discard if done < n_discard else n_total
         count = min(chunk, end - done)
         buf = scratch[:count] if done < n_discard else stored[done - n_discard:done - n_discard + count]
-        status, k, idx = advance(s, done / fs, prep.step, count, prep.steps_per_sample, prep.lin, prep.el,
-                                 rub_onset, rub_contact, prep.R, DIVERGENCE_BOUND, prep.bound_idx, buf)
-        if status != STATUS_OK:
-            reason = ("non-finite state" if status == STATUS_NONFINITE
-                      else f"displacement beyond {DIVERGENCE_BOUND} m")
-            raise SimulationDiverged((done + k + 1) / fs, prep.coordinate_names[idx % prep.lin.A.shape[0]],
-                                     reason)
+        if spp <= CHUNK_STEPS:
+            advance_checked(done / fs, count, spp, buf, done)
+        else:
+            # one sample in pieces: the leading pieces write a scratch row, the last the sample
+            for first in range(0, spp - sub_steps, sub_steps):
+                advance_checked(done / fs + first * prep.step, 1, sub_steps, scratch[:1], done)
+                if progress is not None:
+                    progress((done + first / spp) / n_total)
+            rest = spp - (spp - 1) // sub_steps * sub_steps
+            advance_checked(done / fs + (spp - rest) * prep.step, 1, rest, buf, done)
         done += count
         if progress is not None:
             progress(done / n_total)

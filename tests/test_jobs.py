@@ -200,7 +200,7 @@ def test_killed_pool_process_is_requeued_at_once(redis_deployment):
 def test_embedded_broker_job_of_a_killed_worker_is_recovered_from_the_store(tmp_path, monkeypatch):
     from deployments import embedded_env
 
-    d = Deployment(embedded_env(tmp_path), monkeypatch, DUALROTOR_STALE_AFTER="2")
+    d = Deployment(embedded_env(tmp_path), monkeypatch, DUALROTOR_STALE_AFTER="2", DUALROTOR_PROGRESS_INTERVAL="0.5")
     try:
         a = d.worker("a")
         job, _ = submit_simulation(d.store, long_running())

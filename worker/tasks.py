@@ -4,13 +4,17 @@ everything else is in the store, and what they do is in :mod:`services` and :mod
 
 A simulation that fails validation, diverges or hits the soft time limit ends ``failed`` with
 its message and is not retried (it would fail again); a transient store or broker error is
-retried with exponential backoff.
+retried with exponential backoff.  While a job runs, a thread writes its heartbeat and progress
+every ``DUALROTOR_PROGRESS_INTERVAL`` (model set-up and result storage included), and the run
+checks the soft time limit between chunks of steps, so a live job is never taken for a dead
+one and a long one stops at its limit.
 """
 
 from __future__ import annotations
 
 import logging
 import os
+import threading
 import time
 import traceback
 
@@ -20,10 +24,10 @@ from services.diagnosis import POLL_S, advance, refresh_for_job
 from services.dispatch import BATCH
 from services.settings import get_settings
 from services.store import Store, Study, Sweep, get_store
-from services.submission import check_limits, expand_study, expand_sweep
+from services.submission import check_limits, check_steps, expand_study, expand_sweep
 from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
-from sim_core.simulate import SimulationDiverged, simulate as run_simulation
+from sim_core.simulate import SimulationDiverged, prepare, run
 
 from .celery_app import RETRY, TRANSIENT, app
 
@@ -63,6 +67,43 @@ def simulate(self, job_id: str) -> str:
     return status
 
 
+class Heartbeat(threading.Thread):
+    """Writes the job's heartbeat and its latest progress share every ``interval`` seconds
+    while the task works on it; :meth:`check` (between chunks) raises when the store gave
+    the job to another delivery or the soft time limit has passed."""
+
+    def __init__(self, store: Store, job_id: str, task_id: str, interval: float, soft_limit_s: float):
+        super().__init__(daemon=True, name=f"heartbeat-{job_id}")
+        self.store, self.job_id, self.task_id, self.interval = store, job_id, task_id, interval
+        self.deadline = time.monotonic() + soft_limit_s
+        self.share = 0.0
+        self.taken_over = False
+        self.stopped = threading.Event()
+
+    def run(self) -> None:
+        while not self.stopped.wait(self.interval):
+            try:
+                if not self.store.heartbeat(self.job_id, self.task_id, self.share):
+                    self.taken_over = True
+                    return
+            except Exception:  # a store outage: the next beat tries again
+                log.warning("job %s: heartbeat not written", self.job_id, exc_info=True)
+
+    def check(self, share: float) -> None:
+        self.share = share
+        if self.taken_over:
+            raise JobTakenOver(self.job_id)
+        if time.monotonic() > self.deadline:
+            raise SoftTimeLimitExceeded()
+
+    def __enter__(self) -> "Heartbeat":
+        self.start()
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.stopped.set()
+
+
 def _run_job(task, job_id: str) -> str:
     settings = get_settings()
     store = get_store()
@@ -70,23 +111,17 @@ def _run_job(task, job_id: str) -> str:
     job = store.claim(job_id, task_id, _worker_name(task), settings.stale_after)
     if job is None:
         return _not_claimed(store, job_id, task_id, settings.stale_after)
-    last = [time.monotonic()]
-
-    def progress(share: float) -> None:
-        t = time.monotonic()
-        if t - last[0] >= settings.progress_interval:
-            last[0] = t
-            if not store.heartbeat(job_id, task_id, share):
-                raise JobTakenOver(job_id)
-
     try:
-        scenario = parse_scenario(job.scenario)
-        check_limits(scenario, settings)
-        t0 = time.perf_counter()
-        result = run_simulation(scenario, progress)
-        duration = time.perf_counter() - t0
-        store.finish(job_id, task_id, result.to_npz_bytes(compressed=False), fingerprint(result), result.summary(),
-                     duration)
+        with Heartbeat(store, job_id, task_id, settings.progress_interval, settings.task_soft_time_limit) as beat:
+            scenario = parse_scenario(job.scenario)
+            check_limits(scenario, settings)
+            t0 = time.perf_counter()
+            prep = prepare(scenario)
+            check_steps(prep.steps_per_sample, scenario, settings)
+            result = run(prep, beat.check)
+            duration = time.perf_counter() - t0
+            store.finish(job_id, task_id, result.to_npz_bytes(compressed=False), fingerprint(result),
+                         result.summary(), duration)
     except JobTakenOver:
         return "skipped: taken over"
     except ScenarioError as exc:
