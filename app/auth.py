@@ -1,5 +1,6 @@
 """Bearer tokens: when ``DUALROTOR_API_TOKENS`` is set, every ``/api`` route but the health
-check needs ``Authorization: Bearer <token>``; each configured token is compared in constant
+check needs ``Authorization: Bearer <token>`` (the health check then tells others its status
+only); each configured token is compared in constant
 time (``hmac.compare_digest``), all of them, so the answer's timing tells nothing."""
 
 from __future__ import annotations
@@ -24,6 +25,14 @@ def token_valid(presented: str, tokens: list[str]) -> bool:
     for token in tokens:
         valid |= hmac.compare_digest(given, token.encode())
     return valid
+
+
+def may_see_details(request: Request) -> bool:
+    """Whether the request may read the deployment's details: no tokens are set, or it
+    carries a valid one (the open health route answers others with its status only)."""
+    tokens = request.app.state.settings.tokens
+    scheme, _, presented = request.headers.get("authorization", "").partition(" ")
+    return not tokens or (scheme.lower() == "bearer" and token_valid(presented.strip(), tokens))
 
 
 def require_token(request: Request,

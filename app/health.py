@@ -1,10 +1,14 @@
 """Health of the parts of a deployment: the database, the broker and the workers.
 
-The checks run side by side in daemon threads with one deadline (:data:`DEADLINE_S`); a part
-that has not answered by then reads ``timeout``, so the health route always answers within
-about that time, even when a host does not answer at all.  A check still hanging from an
-earlier call is waited for again rather than started twice, so a dead host costs one thread
-per part, and daemon threads never hold up the server's exit.
+A background thread (:class:`HealthMonitor`) checks every :data:`REFRESH_S` seconds and the
+route answers from its latest look, so a health call never waits on the database, the broker
+or a Celery broadcast, however often it is made (before the first look has ended, the first
+calls wait for it, at most :data:`DEADLINE_S`).  The checks of one look run side by side in
+daemon threads with one deadline (:data:`DEADLINE_S`); a part that has not answered by then
+reads ``timeout``.  A check still hanging from an earlier look is waited for again rather than
+started twice, so a dead host costs one thread per part, and daemon threads never hold up the
+server's exit.  Without a valid token (when tokens are set) the answer is the overall status
+only: worker names and the deployment are not for anyone who can reach the port.
 
 Workers: with Redis they are counted by a Celery broadcast (``stats``, which also gives
 each worker's pool).  The embedded broker (kombu's SQLAlchemy transport) cannot broadcast,
@@ -25,11 +29,14 @@ from typing import Any, Callable
 
 from sqlalchemy import text
 
+from services import supervision
 from services.settings import Settings
 from services.store import get_store
 
-#: seconds the health route waits for all checks together
+#: seconds one look waits for all checks together
 DEADLINE_S = 1.8
+#: seconds between two looks of the background monitor
+REFRESH_S = 3.0
 #: seconds a Celery ping collects replies
 PING_TIMEOUT_S = 0.8
 
@@ -148,7 +155,8 @@ def _start(name: str, check: Callable[[], dict[str, Any]]) -> tuple[threading.Th
         return thread, outcome
 
 
-def health(settings: Settings) -> dict[str, Any]:
+def look(settings: Settings) -> dict[str, Any]:
+    """One look at every part (at most :data:`DEADLINE_S`)."""
     checks = {"database": check_database, "broker": lambda: check_broker(settings),
               "workers": lambda: check_workers(settings)}
     started = {name: _start(name, check) for name, check in checks.items()}
@@ -159,11 +167,69 @@ def health(settings: Settings) -> dict[str, Any]:
         parts[name] = dict(outcome) if not thread.is_alive() else {
             "status": "timeout", "detail": f"no answer within {DEADLINE_S} s", "latency_ms": DEADLINE_S * 1000}
     parts["workers"].setdefault("method", "celery stats" if settings.redis_url else "process table")
+    supervised = supervision.snapshot()
+    if supervised is not None:
+        parts["workers"]["supervisor"] = supervised
     if parts["broker"]["status"] != "ok" and parts["workers"]["status"] != "ok":
         parts["workers"]["status"] = "unknown"
     ok = all(p["status"] == "ok" for p in parts.values())
+    return {"status": "ok" if ok else "degraded", "version": _version(), "deployment": _deployment(settings),
+            "auth": bool(settings.tokens), "api": {"status": "ok"}, **parts}
+
+
+class HealthMonitor(threading.Thread):
+    """Looks at the deployment every :data:`REFRESH_S` seconds; :meth:`latest` is its last look."""
+
+    def __init__(self, settings: Settings):
+        super().__init__(daemon=True, name="health-monitor")
+        self.settings = settings
+        self.stopped = threading.Event()
+        self.first = threading.Event()
+        self._latest: dict[str, Any] | None = None
+        self._at = 0.0
+
+    def run(self) -> None:
+        while True:
+            result = look(self.settings)
+            self._latest, self._at = result, time.monotonic()
+            self.first.set()
+            if self.stopped.wait(REFRESH_S):
+                return
+
+    def latest(self) -> dict[str, Any]:
+        self.first.wait(DEADLINE_S + 0.5)
+        if self._latest is None:
+            return {"status": "degraded", "version": _version(), "deployment": _deployment(self.settings),
+                    "auth": bool(self.settings.tokens), "api": {"status": "ok"},
+                    **{part: {"status": "unknown", "detail": "not checked yet"}
+                       for part in ("database", "broker", "workers")},
+                    "checked_s_ago": None}
+        return dict(self._latest, checked_s_ago=round(time.monotonic() - self._at, 1))
+
+
+def _version() -> str:
     from sim_core import VERSION
 
-    return {"status": "ok" if ok else "degraded", "version": VERSION,
-            "deployment": "redis" if settings.redis_url else "embedded", "auth": bool(settings.tokens),
-            "api": {"status": "ok"}, **parts}
+    return VERSION
+
+
+def _deployment(settings: Settings) -> str:
+    return "redis" if settings.redis_url else "embedded"
+
+
+def brief(answer: dict[str, Any]) -> dict[str, Any]:
+    """What a caller without a token learns: the overall status, and that a token is needed."""
+    return {"status": answer["status"], "auth": answer["auth"]}
+
+
+_monitor_lock = threading.Lock()
+
+
+def monitor_of(app) -> HealthMonitor:
+    """The app's monitor, started at the first use (the app's start starts it too)."""
+    with _monitor_lock:
+        monitor = getattr(app.state, "health_monitor", None)
+        if monitor is None:
+            monitor = app.state.health_monitor = HealthMonitor(app.state.settings)
+            monitor.start()
+        return monitor

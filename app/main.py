@@ -20,6 +20,7 @@ from services.settings import Settings, get_settings
 from services.store import get_store
 
 from .docs_pages import mount_api_docs
+from .health import monitor_of
 from .errors import BodyLimitMiddleware, install_handlers
 from .routes import api_router
 
@@ -53,7 +54,8 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     settings = settings or get_settings()
 
     @asynccontextmanager
-    async def lifespan(_app: FastAPI):
+    async def lifespan(app: FastAPI):
+        monitor = monitor_of(app)
         store = get_store()
         store.create_schema()
         try:
@@ -68,6 +70,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
         thread.start()
         yield
         stop.set()
+        monitor.stopped.set()
 
     app = FastAPI(title="dualrotor", version=__import__("sim_core").VERSION, lifespan=lifespan,
                   description=DESCRIPTION, docs_url=None, redoc_url=None)

@@ -141,16 +141,35 @@ class HealthPart(BaseModel):
     latency_ms: float | None = Field(None, description="time the check took [ms]")
 
 
+class WorkerSupervisionOut(BaseModel):
+    pid: int | None = Field(None, description="the worker's main process")
+    running: bool
+    restarts: int = Field(..., description="times the worker was started again after it died")
+    last_exit_code: int | None = Field(None, description="exit code of the last death (negative: the signal)")
+    last_exit_s_ago: float | None = Field(None, description="time since that death [s]")
+    next_start_in_s: float | None = Field(None, description="backoff before the next start [s]")
+
+
 class WorkersPart(HealthPart):
     count: int | None = Field(None, description="workers found (None when unknown)")
     processes: int | None = Field(None, description="pool processes of those workers, each running one task at "
                                   "a time (None when unknown)")
     names: list[str] = []
     method: str = Field(..., description="how workers were counted")
+    supervisor: WorkerSupervisionOut | None = Field(None, description="the worker `dualrotor serve` started and "
+                                                    "restarts when it dies (absent with --no-worker)")
+
+
+class HealthBrief(BaseModel):
+    """The health answer to a request without a valid token, when the server sets tokens."""
+
+    status: Literal["ok", "degraded"]
+    auth: bool = Field(..., description="whether bearer tokens are required (a valid one shows the details)")
 
 
 class HealthOut(BaseModel):
     status: Literal["ok", "degraded"]
+    checked_s_ago: float | None = Field(None, description="age of the background check answered [s]")
     version: str
     deployment: Literal["embedded", "redis"]
     auth: bool = Field(..., description="whether bearer tokens are required")

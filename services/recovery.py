@@ -44,3 +44,14 @@ def recover(store: Store, settings: Settings, at_start: bool = False) -> int:
         dispatch.send("simulate", job.id, job.queue, store.requeue(job.id))
         store.mark_sent([job.id])
     return len(jobs)
+
+
+def release_node(store: Store, node: str) -> int:
+    """Queue again the jobs running on worker ``node`` (a worker of that name has just
+    started, so its predecessor is dead); returns how many."""
+    jobs = store.running_on(node)
+    for job in jobs:
+        log.warning("job %s: its worker %s was restarted; re-queued", job.id, job.worker)
+        dispatch.send("simulate", job.id, job.queue, store.requeue(job.id))
+    store.mark_sent([job.id for job in jobs])
+    return len(jobs)

@@ -282,6 +282,12 @@ class Store:
         with self.session() as s:
             return list(s.scalars(select(Job).where(Job.status == RUNNING, Job.heartbeat_at < stale)))
 
+    def running_on(self, node: str) -> list[Job]:
+        """Running jobs claimed by pool processes of the worker named ``node``."""
+        with self.session() as s:
+            return list(s.scalars(select(Job).where(Job.status == RUNNING, Job.worker.startswith(f"{node}/",
+                                                                                               autoescape=True))))
+
     def list_jobs(self, status: str | None = None, limit: int = 50, offset: int = 0) -> tuple[list[Job], int]:
         cond = [] if status is None else [Job.status == status]
         with self.session() as s:

@@ -52,8 +52,8 @@ def test_every_route_but_health_needs_a_token(secured):
     assert len(calls) >= 24 and ("GET", "/api/v1/health", None) in calls     # the document lists every route
     for method, path, body in calls:
         r = httpx.request(method, secured.url + path, json=body, timeout=30)
-        if path == "/api/v1/health":
-            assert r.status_code == 200 and r.json()["auth"] is True
+        if path == "/api/v1/health":      # open, but without a token it tells its status only
+            assert r.status_code == 200 and set(r.json()) == {"status", "auth"} and r.json()["auth"] is True
             continue
         assert r.status_code == 401, (method, path, r.text)
         assert r.headers["www-authenticate"].startswith("Bearer")

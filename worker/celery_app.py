@@ -8,6 +8,7 @@ thread and builds the app; the API and the services never import it.
 from __future__ import annotations
 
 import os
+import signal
 
 from sim_core.blas import one_blas_thread
 
@@ -24,6 +25,8 @@ from sqlalchemy.exc import DBAPIError, OperationalError  # noqa: E402
 
 from services.dispatch import make_app  # noqa: E402
 
+from .lifeline import die_with_parent, supervisor_pid, watch_supervisor  # noqa: E402
+
 #: store or broker errors that pass: a task meeting one is retried with exponential backoff
 TRANSIENT = (OperationalError, DBAPIError, BrokerError, RedisConnectionError, ConnectionError)
 RETRY = {"autoretry_for": TRANSIENT, "retry_backoff": 2, "retry_backoff_max": 120, "retry_jitter": True,
@@ -38,12 +41,29 @@ def _warm_kernels(**_kwargs) -> None:
     processes are forked from it and inherit them, so no task pays for compilation."""
     from sim_core.simulate import warm_up
 
+    watch_supervisor()
     warm_up()
+
+
+@signals.worker_ready.connect
+def _take_over_predecessor(sender, **_kwargs) -> None:
+    """A worker restarted by ``serve`` has its predecessor's name: the jobs running under that
+    name died with it and are queued again now, not after the stale-heartbeat delay."""
+    if supervisor_pid() is None:
+        return
+    from services.recovery import release_node
+    from services.store import get_store
+
+    release_node(get_store(), sender.hostname)
 
 
 @signals.worker_process_init.connect
 def _fresh_connections(**_kwargs) -> None:
-    """A forked pool process opens its own database connections (see store.get_store)."""
+    """A forked pool process dies with its main process (no orphan keeps running, and beating
+    for, a job the store should give to another worker) and opens its own database
+    connections (see store.get_store)."""
     from services.store import get_store
+
+    die_with_parent(signal.SIGKILL)
 
     get_store().engine.dispose(close=False)

@@ -113,7 +113,9 @@ async function health() {
     el.textContent = `${hl.status === 'ok' ? 'API ok' : 'degraded'} · ${processes ?? '?'} worker` +
       ` process${processes === 1 ? '' : 'es'}`;
     el.className = `health health-${hl.status}`;
-    el.title = `database ${hl.database.status}, broker ${hl.broker.status}, workers ${hl.workers.status}` +
+    // without a token a server that sets tokens tells its status only
+    el.title = hl.workers === undefined ? 'details need an API token' :
+      `database ${hl.database.status}, broker ${hl.broker.status}, workers ${hl.workers.status}` +
       ` (${hl.workers.count ?? '?'} worker node${hl.workers.count === 1 ? '' : 's'})` +
       ` (${hl.deployment}, version ${hl.version}${hl.auth ? ', token required' : ''})`;
   } catch (e) {
