@@ -34,6 +34,7 @@ from sim_core.signatures import FINGERPRINT_KEYS, SPECTRAL_CHANNELS
 
 from ..common import API, Limit, Offset, StoreDep, channel_points, jsonable, settings_of, utc
 from ..errors import ApiError, not_found, validation_error
+from ..storable import MESSAGE, TYPE, unstorable
 from ..schemas import ChannelsOut, FullSpectrumOut, OrbitOut, SpectrumOut
 from ..schemas_diagnosis import MeasurementId, MeasurementJson, MeasurementList, MeasurementOptions, MeasurementOut
 from .answers import (SERIES_POINTS, SPECTRUM_POINTS, FilterQuery, MaxFrequency, MaxPoints, Window, WindowQuery,
@@ -53,6 +54,9 @@ UPLOAD = {413: {"description": "The upload exceeds a size limit (bytes, rows, co
 def _options(raw: dict[str, str], where: str) -> MeasurementOptions:
     """Form fields or query parameters (strings) as validated options."""
     unknown = sorted(set(raw) - set(OPTION_FIELDS))
+    unkept = [((where, k), MESSAGE, TYPE) for k, text in raw.items() if k in OPTION_FIELDS and unstorable(text)]
+    if unkept:
+        raise validation_error(unkept)
     if unknown:
         raise validation_error([((where, k), f"unknown field (known: file, {', '.join(OPTION_FIELDS)})",
                                  "extra_forbidden") for k in unknown])
