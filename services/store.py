@@ -195,6 +195,12 @@ class Store:
             return list(s.scalars(select(Job).where(Job.status == QUEUED, Job.sent_at.is_(None),
                                                     Job.queued_at < before)))
 
+    def queued_before(self, older_than: float) -> list[Job]:
+        """Jobs queued (or last sent again) more than ``older_than`` seconds ago."""
+        before = now() - dt.timedelta(seconds=older_than)
+        with self.session() as s:
+            return list(s.scalars(select(Job).where(Job.status == QUEUED, Job.queued_at < before)))
+
     @staticmethod
     def _claimable(task_id: str, stale_after: float):
         """Queued, or running for a delivery thought dead (stale heartbeat) or for this one."""

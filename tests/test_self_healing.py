@@ -1,0 +1,123 @@
+"""Self-healing queues (issue 18, finding 3): a job whose message the broker lost is sent
+again from the store's record: while no job runs, after ``DUALROTOR_REQUEUE_AFTER`` (both
+deployments), and at once when a Redis broker's data was reset (its marker key gone); the
+claim keeps every job run and stored once.  Real API, worker, Redis and PostgreSQL
+processes (a private redis-server for the wipe)."""
+
+from __future__ import annotations
+
+import sqlite3
+import subprocess
+import time
+
+import httpx
+import pytest
+import redis
+
+from deployments import ApiServer, Deployment, ServiceEnv, create_postgres_database, drop_postgres_database, \
+    free_port, wait_until
+from services.store import SUCCEEDED
+
+SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 2000.0}
+
+
+def drop_queued_messages(senv: ServiceEnv) -> int:
+    """Lose the broker's queued messages, as a broker that forgot them would."""
+    if senv.kind == "embedded":
+        conn = sqlite3.connect(senv.data_dir / "broker.sqlite")
+        with conn:
+            n = conn.execute("DELETE FROM kombu_message").rowcount
+        conn.close()
+        return n
+    client = redis.Redis.from_url(senv.variables["REDIS_URL"])
+    n = client.delete("interactive", "batch")
+    client.close()
+    return n
+
+
+def test_a_job_whose_message_was_lost_runs_once_when_workers_are_idle(service_env, monkeypatch):
+    d = Deployment(service_env, monkeypatch, DUALROTOR_REQUEUE_AFTER="3", DUALROTOR_RECOVERY_INTERVAL="1")
+    api = ApiServer(service_env, **d.extra_env).wait_ready()
+    try:
+        r = httpx.post(f"{api.url}/api/v1/simulations", json={"preset": "paper", "overrides": SHORT}, timeout=30)
+        job_id = r.json()["id"]
+        assert drop_queued_messages(service_env) >= 1
+        d.worker("w")
+        t0 = time.monotonic()
+        done = d.wait_final(job_id, timeout=90)
+        assert done.status == SUCCEEDED and done.attempts == 1 and d.n_results(job_id) == 1
+        assert "while none runs: sending them again" in api.log()
+        print(f"\nlost message recovered in {time.monotonic() - t0:.1f} s ({service_env.kind})")
+    finally:
+        api.stop_checked()
+        d.close()
+
+
+class PrivateRedis:
+    """A redis-server of the test's own (no persistence), to kill and start empty again."""
+
+    def __init__(self, tmp):
+        self.port, self.dir = free_port(), tmp
+        self.proc = None
+        self.start()
+
+    def start(self) -> None:
+        self.proc = subprocess.Popen(["redis-server", "--port", str(self.port), "--bind", "127.0.0.1",
+                                      "--save", "", "--appendonly", "no", "--dir", str(self.dir)],
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        client = redis.Redis(port=self.port)
+        wait_until(lambda: _pings(client), 20, what="redis up")
+        client.close()
+
+    def kill(self) -> None:
+        self.proc.kill()
+        self.proc.wait(10)
+
+
+def _pings(client) -> bool:
+    try:
+        return client.ping()
+    except redis.ConnectionError:
+        return False
+
+
+@pytest.fixture
+def wiped_broker_env(tmp_path):
+    broker = PrivateRedis(tmp_path)
+    url, name = create_postgres_database()
+    yield ServiceEnv("redis+postgres", tmp_path / "data", {"REDIS_URL": f"redis://127.0.0.1:{broker.port}/0",
+                                                           "DATABASE_URL": url}), broker
+    broker.kill()
+    drop_postgres_database(name)
+
+
+def test_a_wiped_redis_strands_no_sweep_point(wiped_broker_env, monkeypatch):
+    """12 sweep points; Redis killed and started empty while most are queued: the next
+    recovery round sees the marker gone and sends them again; each point stored once.  The
+    idle bound is an hour here, so only the marker can recover them."""
+    senv, broker = wiped_broker_env
+    d = Deployment(senv, monkeypatch, DUALROTOR_REQUEUE_AFTER="3600", DUALROTOR_RECOVERY_INTERVAL="2")
+    api = ApiServer(senv, **d.extra_env).wait_ready()
+    try:
+        d.worker("w")
+        r = httpx.post(f"{api.url}/api/v1/sweeps", json={
+            "preset": "paper", "overrides": SHORT,
+            "axes": [{"path": "operating.omega_L", "values": [200.0 + 5 * i for i in range(12)]}]}, timeout=30)
+        sweep_id = r.json()["id"]
+
+        def points():
+            return httpx.get(f"{api.url}/api/v1/sweeps/{sweep_id}", timeout=30).json()["counts"]
+
+        wait_until(lambda: points()[SUCCEEDED] >= 1, 120, what="the first point")
+        broker.kill()
+        broker.start()                         # empty: its queue and the marker are gone
+        t0 = time.monotonic()
+        wait_until(lambda: points()[SUCCEEDED] == 12, 180, what="every point after the wipe")
+        print(f"\nwiped broker: 12 points done {time.monotonic() - t0:.1f} s after Redis came back")
+        job_ids = [p["job_id"] for p in httpx.get(f"{api.url}/api/v1/sweeps/{sweep_id}", timeout=30)
+                   .json()["points"]]
+        assert len(set(job_ids)) == 12 and all(d.n_results(j) == 1 for j in job_ids)
+        assert "the broker's data was reset" in api.log()
+    finally:
+        api.stop_checked(forbidden=("internal error", "Traceback (most recent call last):\n  File \"/"))
+        d.close()
