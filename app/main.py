@@ -21,6 +21,7 @@ from services.store import get_store
 
 from .docs_pages import mount_api_docs
 from .health import monitor_of
+from .security_headers import SecurityHeadersMiddleware
 from .storable import StorableTextMiddleware
 from .errors import BodyLimitMiddleware, install_handlers
 from .routes import api_router
@@ -80,6 +81,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     app.include_router(api_router())
     app.add_middleware(StorableTextMiddleware)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(SecurityHeadersMiddleware)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:       # off by default; the outermost layer, so that errors carry the headers too
         app.add_middleware(CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST"],
