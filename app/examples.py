@@ -200,3 +200,19 @@ INVALID = {"detail": [{"loc": ["body", "overrides", "operating.omega_L"],
 UNAUTHORIZED = {"detail": "this server needs 'Authorization: Bearer <token>'"}
 TOO_LARGE = {"detail": "request body over 1000000 bytes (limit DUALROTOR_MAX_BODY_BYTES)"}
 UNAVAILABLE = {"detail": "the database is not reachable; try again later", "part": "database"}
+
+
+def _measured_csv(n: int = 1024, rate: float = 1000.0, omega_L: float = 200.0, omega_H: float = 240.0) -> str:
+    """A CSV upload the server accepts: ``n`` samples of both speeds and an HP disc probe pair
+    whirling at 1X_H with 12 um: the checks' least, 1024 samples and 20 LP revolutions."""
+    import math
+
+    rows = ["t [s],omega_L [rad/s],omega_H [rad/s],HP_turbine_disc.x [um],HP_turbine_disc.y [um]"]
+    for i in range(n):
+        t = i / rate
+        rows.append(f"{t:.4f},{omega_L:g},{omega_H:g},{12 * math.cos(omega_H * t):.3f},"
+                    f"{12 * math.sin(omega_H * t):.3f}")
+    return "\n".join(rows) + "\n"
+
+
+MEASURED_CSV = _measured_csv()

@@ -47,10 +47,14 @@ class RequestModel(BaseModel):
 
 
 class ScenarioSource(RequestModel):
-    """Exactly one of ``scenario`` or ``preset``, plus optional ``overrides``."""
+    """At most one of ``scenario`` or ``preset`` (neither: the preset ``paper``, as the
+    command line), plus optional ``overrides``."""
+
+    model_config = ConfigDict(json_schema_extra={"not": {"required": ["scenario", "preset"]}})
 
     scenario: Scenario | None = Field(None, description="a full scenario (GET /api/v1/presets/{name} gives one)")
-    preset: PresetName | None = Field(None, description="start from this preset (GET /api/v1/presets)")
+    preset: PresetName | None = Field(None, description="start from this preset (GET /api/v1/presets); "
+                                      "'paper' when neither this nor scenario is given")
     overrides: dict[DottedPath, Any] = Field(
         default_factory=dict, max_length=500,
         description="dotted scenario paths and their values, e.g. {\"operating.omega_L\": 250}; "
@@ -64,8 +68,10 @@ class ScenarioSource(RequestModel):
 
     @model_validator(mode="after")
     def _one_source(self) -> "ScenarioSource":
-        if (self.scenario is None) == (self.preset is None):
-            raise ValueError("give exactly one of 'scenario' or 'preset'")
+        if self.scenario is not None and self.preset is not None:
+            raise ValueError("give one of 'scenario' or 'preset', not both")
+        if self.scenario is None and self.preset is None:
+            self.preset = "paper"
         return self
 
     @property

@@ -292,8 +292,8 @@ def test_unknown_preset_and_bad_override_paths(client):
     assert "not an object" in error_at(r, ["body", "overrides", "operating.omega_L.x"])["msg"]
     r = client.post("/simulations", json={"preset": "paper", "overrides": {"../etc": 1}})
     assert error_at(r, ["body", "overrides", "../etc", "[key]"])["type"] == "string_pattern_mismatch"
-    for body in ({"preset": "paper", "scenario": client.get("/presets/paper").json()["scenario"]}, {}):
-        assert "exactly one of" in errors(client.post("/simulations", json=body))[0]["msg"]
+    both = {"preset": "paper", "scenario": client.get("/presets/paper").json()["scenario"]}
+    assert "not both" in errors(client.post("/simulations", json=both))[0]["msg"]
 
 
 # ---------------------------------------------------------------------------- ids and states

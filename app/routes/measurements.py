@@ -32,6 +32,7 @@ from services.measurements import record_of, store_measurement
 from services.store import Measurement
 from sim_core.signatures import FINGERPRINT_KEYS, SPECTRAL_CHANNELS
 
+from .. import examples as ex
 from ..common import API, Limit, Offset, StoreDep, channel_points, jsonable, settings_of, utc
 from ..errors import ApiError, not_found, validation_error
 from ..storable import MESSAGE, TYPE, unstorable
@@ -212,10 +213,10 @@ def spectral_channel(row: Measurement, default: str) -> str:
                  "multipart/form-data": {"schema": {"type": "object", "properties": {
                      "file": {"type": "string", "format": "binary"}, **{k: {"type": "string"} for k in OPTION_FIELDS}},
                      "required": ["file"]}},
-                 "text/csv": {"schema": {"type": "string"}, "example": "t [s],HP_turbine_disc.x [um],"
-                                                                       "HP_turbine_disc.y [um]\n0.0,12.1,-3.4\n"},
+                 "text/csv": {"schema": {"type": "string"}, "example": ex.MEASURED_CSV},
                  "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
-                 "application/json": {"schema": MeasurementJson.model_json_schema()}}}})
+                 "application/json": {"schema": MeasurementJson.model_json_schema(),
+                                      "example": {"name": "HP probes, bench run 3", "csv": ex.MEASURED_CSV}}}}})
 async def upload(request: Request, response: Response, st: StoreDep) -> dict:
     """Parse and validate probe data (CSV or NPZ, or JSON arrays), cut the longest
     constant-speed segment when speed channels are given, compute its fingerprint (the
