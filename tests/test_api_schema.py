@@ -1,5 +1,6 @@
 """Schemathesis against the live server's own OpenAPI document: every operation, examples
-and generated requests (valid and invalid), bounded so it fits CI.  Checked: no 5xx, every
+and generated requests (valid and invalid), bounded so it fits CI, on both deployments (the
+embedded SQLite store and PostgreSQL, which refuses text SQLite takes).  Checked: no 5xx, every
 status, content type, header and body as documented, invalid requests refused, and the
 bearer token enforced (the server runs with DUALROTOR_API_TOKENS set).
 
@@ -31,7 +32,7 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, settings
 from schemathesis.config import SchemathesisConfig
-from deployments import ApiServer, embedded_env
+from deployments import ApiServer
 
 TOKEN = "schema-test-token-5f1c"
 #: small synchronous analyses (the paper rotor has 34 shaft elements), so that the many valid
@@ -51,9 +52,8 @@ ALLOW_422 = {"positive_data_acceptance": {"expected-statuses": ["2xx", "401", "4
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    api = ApiServer(embedded_env(tmp_path_factory.mktemp("api-schema")), DUALROTOR_API_TOKENS=TOKEN,
-                    **LIMITS).wait_ready()
+def server(module_service_env):
+    api = ApiServer(module_service_env, DUALROTOR_API_TOKENS=TOKEN, **LIMITS).wait_ready()
     yield api
     api.stop_checked()
 
