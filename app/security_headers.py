@@ -28,20 +28,20 @@ class SecurityHeadersMiddleware:
         self.app = app
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http":
-            await self.app(scope, receive, send)
-            return
+        await self.app(scope, receive, _hardened(send) if scope["type"] == "http" else send)
 
-        async def send_hardened(message: Message) -> None:
-            if message["type"] == "http.response.start":
-                headers = MutableHeaders(scope=message)
-                policy = headers.get("content-security-policy")
-                if policy is None:
-                    headers["Content-Security-Policy"] = CONTENT_SECURITY_POLICY
-                elif "frame-ancestors" not in policy:
-                    headers["Content-Security-Policy"] = f"{policy}; frame-ancestors 'none'"
-                for name, value in HEADERS.items():
-                    headers.setdefault(name, value)
-            await send(message)
 
-        await self.app(scope, receive, send_hardened)
+def _hardened(send: Send) -> Send:
+    async def send_hardened(message: Message) -> None:
+        if message["type"] == "http.response.start":
+            headers = MutableHeaders(scope=message)
+            policy = headers.get("content-security-policy")
+            if policy is None:
+                headers["Content-Security-Policy"] = CONTENT_SECURITY_POLICY
+            elif "frame-ancestors" not in policy:
+                headers["Content-Security-Policy"] = f"{policy}; frame-ancestors 'none'"
+            for name, value in HEADERS.items():
+                headers.setdefault(name, value)
+        await send(message)
+
+    return send_hardened

@@ -17,6 +17,8 @@ from urllib.parse import parse_qsl
 from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
+from .errors import replaying
+
 MESSAGE = "holds a NUL character or an unpaired surrogate, which cannot be stored"
 TYPE = "string_unstorable"
 
@@ -87,13 +89,4 @@ class StorableTextMiddleware:
         if bad:
             await _error(bad)(scope, receive, send)
             return
-        delivered = False
-
-        async def replay():
-            nonlocal delivered
-            if not delivered:
-                delivered = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()
-
-        await self.app(scope, replay, send)
+        await self.app(scope, replaying(body, receive), send)
