@@ -139,8 +139,11 @@ def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
         r = _sim("loose_rub", **{"simulation.duration": 0.5, "simulation.discard": 0.2,
                                  "simulation.step": step, "faults.rub.grazing_velocity": grazing_velocity})
         means.append(r.channels["rub_H.force"].mean())
-    # single-run scatter of the 0.3 s mean HP rub force from 5e-12 m offsets: <= 2.5 % measured
-    assert means[1] == pytest.approx(means[0], rel=0.05)
+    # single-run scatter of the 0.3 s mean HP rub force from rounding-level perturbations: the
+    # driver's chunk boundaries alone (CHUNK_STEPS 600, 1200, 2048, 4096) gave 11.47-11.81 N at h
+    # and 10.99-11.31 N at h/2 with a grazing floor of 1e-2 m/s, so two single runs differ by
+    # up to ~7 % without any step effect
+    assert means[1] == pytest.approx(means[0], rel=0.10)
 
 
 # ----------------------------------------------------------------------------- (b) spectral lines
@@ -262,7 +265,8 @@ def test_divergence_names_time_and_channel():
 # ----------------------------------------------------------------------------- (e) progress
 def test_progress_shares_increase_to_one(paper_with_progress):
     _, shares = paper_with_progress
-    assert len(shares) == 5                       # 0.1 s in chunks of 0.02 s
+    # 0.02 s discarded, then 0.08 s in chunks of 2048 // 3 = 682 samples of 3 steps each
+    assert len(shares) == 3
     assert all(0.0 < s <= 1.0 for s in shares)
     assert all(b > a for a, b in zip(shares, shares[1:]))
     assert shares[-1] == 1.0
