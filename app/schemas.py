@@ -68,7 +68,7 @@ class ScenarioSource(RequestModel):
 
     @model_validator(mode="after")
     def _one_source(self) -> "ScenarioSource":
-        if self.scenario is not None and self.preset is not None:
+        if {"scenario", "preset"} <= self.model_fields_set:       # as the schema's "not": even as null
             raise ValueError("give one of 'scenario' or 'preset', not both")
         if self.scenario is None and self.preset is None:
             self.preset = "paper"
