@@ -45,9 +45,10 @@ def deployment(service_env, monkeypatch):
 
 @pytest.fixture
 def redis_deployment(redis_postgres, monkeypatch):
-    # short limits so a lost task comes back within the test: Redis redelivers after 16 s
-    d = Deployment(redis_postgres, monkeypatch, DUALROTOR_TASK_TIME_LIMIT="15", DUALROTOR_TASK_SOFT_TIME_LIMIT="14",
-                   DUALROTOR_VISIBILITY_TIMEOUT="16")
+    # short limits so a lost task comes back within the test: Redis redelivers after 26 s; the
+    # soft limit now stops a run, and a 4-6 s job took over 14 s on the loaded 2-core machine
+    d = Deployment(redis_postgres, monkeypatch, DUALROTOR_TASK_TIME_LIMIT="25", DUALROTOR_TASK_SOFT_TIME_LIMIT="24",
+                   DUALROTOR_VISIBILITY_TIMEOUT="26")
     yield d
     d.close()
 
@@ -177,7 +178,7 @@ def test_kill_9_worker_mid_simulation_redelivers_to_another_worker(redis_deploym
     a.kill9()
     assert d.job(job.id).status == RUNNING            # nobody knows yet
     d.worker("b")
-    done = d.wait_final(job.id, timeout=90)
+    done = d.wait_final(job.id, timeout=120)
     assert done.status == SUCCEEDED, done.error
     assert done.worker.startswith("b@") and done.attempts == 2
     assert d.n_results(job.id) == 1
