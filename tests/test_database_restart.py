@@ -1,4 +1,4 @@
-"""A PostgreSQL restart mid-sweep (issue 18): a private cluster (initdb and pg_ctl on a free
+"""A PostgreSQL restart mid-sweep: a private cluster (initdb and pg_ctl on a free
 port in a temporary folder) stopped at once (``-m immediate``: a crash, no clean shutdown)
 while a sweep runs, started again a few seconds later: the worker's store errors are retried,
 the API answers 503 meanwhile, and every point ends stored exactly once.  Real API, worker,

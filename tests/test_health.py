@@ -1,4 +1,4 @@
-"""Health that cannot be used against the service (issue 18, finding 5): the route answers
+"""Health that cannot be used against the service: the route answers
 from a background check (never waiting on a Celery broadcast), so a flood of health calls
 leaves other requests' latency alone; without a token, when tokens are set, it tells the
 status only.  Real API and worker processes on both deployments."""

@@ -1,4 +1,4 @@
-"""Schema and behaviour agree (issue 18, finding 8): every request example of the OpenAPI
+"""Schema and behaviour agree: every request example of the OpenAPI
 document is a request the server accepts (the diagnosis example with the id of the uploaded
 example measurement), and ``{}``, which the simulations schema allows, is the preset
 ``paper``.  A real API process on both deployments."""

@@ -1,4 +1,4 @@
-"""Browser hardening (issue 18, finding 9): every page and asset the app serves carries the
+"""Browser hardening: every page and asset the app serves carries the
 content security policy (frame-ancestors 'none'), X-Frame-Options, nosniff and the referrer
 policy; the documentation pages keep their own policy, with frame-ancestors.  A real API
 process on both deployments (the dashboard under this policy: tests/test_dashboard.py)."""

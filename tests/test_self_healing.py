@@ -1,4 +1,4 @@
-"""Self-healing queues (issue 18, finding 3): a job whose message the broker lost is sent
+"""Self-healing queues: a job whose message the broker lost is sent
 again from the store's record: while no job runs, after ``DUALROTOR_REQUEUE_AFTER`` (both
 deployments), and at once when a Redis broker's data was reset (its marker key gone); the
 claim keeps every job run and stored once.  Real API, worker, Redis and PostgreSQL

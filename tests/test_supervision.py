@@ -1,4 +1,4 @@
-"""Supervision (issue 18, findings 6 and 7): ``serve`` starts its worker again when it dies
+"""Supervision: ``serve`` starts its worker again when it dies
 (backoff, a log line, the health route's ``workers.supervisor``), the restarted worker takes
 its predecessor's jobs back at once, the counts never show more jobs running than the
 concurrency, and the worker ends with ``serve`` however ``serve`` ends.  Real processes on

@@ -1,4 +1,4 @@
-"""No 500 from input (issue 18, finding 4): text PostgreSQL cannot store (NUL, unpaired
+"""No 500 from input: text PostgreSQL cannot store (NUL, unpaired
 surrogates) is refused alike on both stores, a 404 in a path and a 422 at its location in a
 query or a body, and the server keeps the connection.  Real API processes on both
 deployments."""

@@ -1,4 +1,4 @@
-"""Work bounded by design (issue 18, finding 2): the number of RK4 steps is a service limit
+"""Work bounded by design: the number of RK4 steps is a service limit
 (``DUALROTOR_MAX_STEPS``, a 422 naming ``simulation.step``, CLI exit 2); the driver loop runs
 in chunks of at most ``CHUNK_STEPS`` steps, so a running job writes its heartbeat by wall
 time, the soft time limit stops it between chunks, and a live job is never run twice.
