@@ -20,6 +20,9 @@ from services.settings import Settings, get_settings
 from services.store import get_store
 
 from .docs_pages import mount_api_docs
+from .health import monitor_of
+from .security_headers import SecurityHeadersMiddleware
+from .storable import StorableTextMiddleware
 from .errors import BodyLimitMiddleware, install_handlers
 from .routes import api_router
 
@@ -53,7 +56,8 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     settings = settings or get_settings()
 
     @asynccontextmanager
-    async def lifespan(_app: FastAPI):
+    async def lifespan(app: FastAPI):
+        monitor = monitor_of(app)
         store = get_store()
         store.create_schema()
         try:
@@ -68,13 +72,16 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
         thread.start()
         yield
         stop.set()
+        monitor.stopped.set()
 
     app = FastAPI(title="dualrotor", version=__import__("sim_core").VERSION, lifespan=lifespan,
                   description=DESCRIPTION, docs_url=None, redoc_url=None)
     app.state.settings = settings
     install_handlers(app)
     app.include_router(api_router())
+    app.add_middleware(StorableTextMiddleware)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
+    app.add_middleware(SecurityHeadersMiddleware)
     origins = [o.strip() for o in settings.cors_origins.split(",") if o.strip()]
     if origins:       # off by default; the outermost layer, so that errors carry the headers too
         app.add_middleware(CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST"],

@@ -48,10 +48,14 @@ class RequestModel(BaseModel):
 
 
 class ScenarioSource(RequestModel):
-    """Exactly one of ``scenario`` or ``preset``, plus optional ``overrides``."""
+    """At most one of ``scenario`` or ``preset`` (neither: the preset ``paper``, as the
+    command line), plus optional ``overrides``."""
+
+    model_config = ConfigDict(json_schema_extra={"not": {"required": ["scenario", "preset"]}})
 
     scenario: Scenario | None = Field(None, description="a full scenario (GET /api/v1/presets/{name} gives one)")
-    preset: PresetName | None = Field(None, description="start from this preset (GET /api/v1/presets)")
+    preset: PresetName | None = Field(None, description="start from this preset (GET /api/v1/presets); "
+                                      "'paper' when neither this nor scenario is given")
     overrides: dict[DottedPath, Any] = Field(
         default_factory=dict, max_length=500,
         description="dotted scenario paths and their values, e.g. {\"operating.omega_L\": 250}; "
@@ -66,10 +70,14 @@ class ScenarioSource(RequestModel):
     @model_validator(mode="before")
     @classmethod
     def _one_source(cls, data: Any) -> Any:
-        """Before the fields, so that a scenario given with a preset (or neither) is named as
-        such at the body, not as the scenario's own missing fields."""
-        if isinstance(data, dict) and (data.get("scenario") is None) == (data.get("preset") is None):
-            raise PydanticCustomError("one_source", "give exactly one of preset and scenario")
+        """Before the fields, so that a scenario given with a preset is named as such at the
+        body, not as the scenario's own missing fields; as the schema's "not": both keys are
+        refused even as null, and neither means the preset ``paper``, as the command line."""
+        if isinstance(data, dict):
+            if {"scenario", "preset"} <= data.keys():
+                raise PydanticCustomError("one_source", "give exactly one of preset and scenario, not both")
+            if data.get("scenario") is None and data.get("preset") is None:
+                data = {**data, "preset": "paper"}
         return data
 
     @property
@@ -227,16 +235,35 @@ class HealthPart(BaseModel):
     latency_ms: float | None = Field(None, description="time the check took [ms]")
 
 
+class WorkerSupervisionOut(BaseModel):
+    pid: int | None = Field(None, description="the worker's main process")
+    running: bool
+    restarts: int = Field(..., description="times the worker was started again after it died")
+    last_exit_code: int | None = Field(None, description="exit code of the last death (negative: the signal)")
+    last_exit_s_ago: float | None = Field(None, description="time since that death [s]")
+    next_start_in_s: float | None = Field(None, description="backoff before the next start [s]")
+
+
 class WorkersPart(HealthPart):
     count: int | None = Field(None, description="workers found (None when unknown)")
     processes: int | None = Field(None, description="pool processes of those workers, each running one task at "
                                   "a time (None when unknown)")
     names: list[str] = []
     method: str = Field(..., description="how workers were counted")
+    supervisor: WorkerSupervisionOut | None = Field(None, description="the worker `dualrotor serve` started and "
+                                                    "restarts when it dies (absent with --no-worker)")
+
+
+class HealthBrief(BaseModel):
+    """The health answer to a request without a valid token, when the server sets tokens."""
+
+    status: Literal["ok", "degraded"]
+    auth: bool = Field(..., description="whether bearer tokens are required (a valid one shows the details)")
 
 
 class HealthOut(BaseModel):
     status: Literal["ok", "degraded"]
+    checked_s_ago: float | None = Field(None, description="age of the background check answered [s]")
     version: str
     deployment: Literal["embedded", "redis"]
     auth: bool = Field(..., description="whether bearer tokens are required")

@@ -217,6 +217,12 @@ class Store:
             return list(s.scalars(select(Job).where(Job.status == QUEUED, Job.sent_at.is_(None),
                                                     Job.queued_at < before)))
 
+    def queued_before(self, older_than: float) -> list[Job]:
+        """Jobs queued (or last sent again) more than ``older_than`` seconds ago."""
+        before = now() - dt.timedelta(seconds=older_than)
+        with self.session() as s:
+            return list(s.scalars(select(Job).where(Job.status == QUEUED, Job.queued_at < before)))
+
     @staticmethod
     def _claimable(task_id: str, stale_after: float):
         """Queued, or running for a delivery thought dead (stale heartbeat) or for this one."""
@@ -305,6 +311,12 @@ class Store:
         stale = now() - dt.timedelta(seconds=stale_after)
         with self.session() as s:
             return list(s.scalars(select(Job).where(Job.status == RUNNING, Job.heartbeat_at < stale)))
+
+    def running_on(self, node: str) -> list[Job]:
+        """Running jobs claimed by pool processes of the worker named ``node``."""
+        with self.session() as s:
+            return list(s.scalars(select(Job).where(Job.status == RUNNING, Job.worker.startswith(f"{node}/",
+                                                                                               autoescape=True))))
 
     def list_jobs(self, status: str | None = None, limit: int = 50, offset: int = 0) -> tuple[list[Job], int]:
         cond = [] if status is None else [Job.status == status]

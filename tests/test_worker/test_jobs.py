@@ -47,9 +47,10 @@ def deployment(service_env, monkeypatch):
 
 @pytest.fixture
 def redis_deployment(redis_postgres, monkeypatch):
-    # short limits so a lost task comes back within the test: Redis redelivers after 16 s
-    d = Deployment(redis_postgres, monkeypatch, DUALROTOR_TASK_TIME_LIMIT="15", DUALROTOR_TASK_SOFT_TIME_LIMIT="14",
-                   DUALROTOR_VISIBILITY_TIMEOUT="16")
+    # short limits so a lost task comes back within the test: Redis redelivers after 26 s; the
+    # soft limit now stops a run, and a 4-6 s job took over 14 s on the loaded 2-core machine
+    d = Deployment(redis_postgres, monkeypatch, DUALROTOR_TASK_TIME_LIMIT="25", DUALROTOR_TASK_SOFT_TIME_LIMIT="24",
+                   DUALROTOR_VISIBILITY_TIMEOUT="26")
     yield d
     d.close()
 
@@ -181,7 +182,7 @@ def test_kill_9_worker_mid_simulation_redelivers_to_another_worker(redis_deploym
     a.kill9()
     assert d.job(job.id).status == RUNNING            # nobody knows yet
     d.worker("b")
-    done = d.wait_final(job.id, timeout=90)
+    done = d.wait_final(job.id, timeout=120)
     assert done.status == SUCCEEDED, done.error
     assert done.worker.startswith("b@") and done.attempts == 2
     assert d.n_results(job.id) == 1
@@ -204,7 +205,7 @@ def test_killed_pool_process_is_requeued_at_once(redis_deployment):
 def test_embedded_broker_job_of_a_killed_worker_is_recovered_from_the_store(tmp_path, monkeypatch):
     from deployments import embedded_env
 
-    d = Deployment(embedded_env(tmp_path), monkeypatch, DUALROTOR_STALE_AFTER="2")
+    d = Deployment(embedded_env(tmp_path), monkeypatch, DUALROTOR_STALE_AFTER="2", DUALROTOR_PROGRESS_INTERVAL="0.5")
     try:
         a = d.worker("a")
         job, _ = submit_simulation(d.store, long_running())
