@@ -24,7 +24,10 @@ def request_examples(document: dict) -> list[tuple[str, str, str, object]]:
     for path, operations in document["paths"].items():
         for method, operation in operations.items():
             for kind, content in (operation.get("requestBody") or {}).get("content", {}).items():
-                assert method == "post" and "{" not in path, (method, path)
+                assert method == "post", (method, path)
+                if "{" in path:     # acts on a stored id (POST .../arrays): no example, none to send
+                    assert "example" not in content and not content.get("examples"), path
+                    continue
                 if "example" in content:
                     out.append((path, kind, "example", content["example"]))
                 for name, example in (content.get("examples") or {}).items():

@@ -219,17 +219,22 @@ def test_a_body_not_sent_as_json_is_415_without_bytes(client, path, content_type
     assert "b'" not in r.text and r.headers["content-type"] == "application/json"
 
 
+MSG = "give exactly one of preset and scenario, not both"
+
+
 @pytest.mark.parametrize("path", ["/simulations", "/sweeps", "/modes", "/campbell"])
-def test_preset_and_scenario_together_or_neither_named_at_the_body(client, path):
+def test_preset_and_scenario_together_named_at_the_body(client, path):
+    """Both: one error at the body (not the partial scenario's missing fields); neither: the
+    preset paper, as on the command line (the schema says only "not both")."""
     scenario = client.get("/presets/paper").json()["scenario"]
     extra = {"axes": [{"path": "operating.omega_L", "values": [150]}]} if path == "/sweeps" else {}
     for body in ({"preset": "paper", "scenario": scenario}, {"preset": "paper", "scenario": {"name": "x"}},
-                 {}, {"overrides": {"operating.omega_L": 250}}):
+                 {"preset": None, "scenario": None}):
         detail = errors(client.post(path, json={**body, **extra}))
-        assert [(e["loc"], e["msg"]) for e in detail] == [(["body"], "give exactly one of preset and scenario")]
+        assert [(e["loc"], e["msg"]) for e in detail] == [(["body"], MSG)]
     r = client.post("/studies", json={"name": "s", "items": [{"kind": "simulation", "preset": "paper",
                                                               "scenario": {"name": "x"}}]})
-    assert [e["msg"] for e in errors(r)] == ["give exactly one of preset and scenario"]
+    assert [e["msg"] for e in errors(r)] == [MSG]
     assert error_at(r, ["body", "items", 0, "simulation"])["type"] == "one_source"
 
 
