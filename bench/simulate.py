@@ -53,6 +53,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 if ROOT not in sys.path:
     sys.path.insert(0, ROOT)
 
+from sim_core.forces import RUB_N  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.reference import numpy_state_derivative, numpy_update_contacts  # noqa: E402
 from sim_core.simulate import prepare, run  # noqa: E402
@@ -212,7 +213,7 @@ def bench_rk4(duration: float) -> dict:
     result = run(prep)
     return {"duration_s": duration, "prepare_s": t1 - t0, "wall_s": result.info["wall_time_s"],
             "wall_per_simulated_s": result.info["wall_per_simulated_s"], "step_s": prep.step,
-            "steps": result.info["steps"], "coordinates": prep.lin.A.shape[0],
+            "steps": result.info["steps"], "coordinates": prep.n_coordinates,
             "highest_linearized_frequency_hz": prep.info["highest_linearized_frequency_hz"]}
 
 
@@ -221,7 +222,7 @@ def solve_ivp_reference(prep, window: float, rtol: float = 1e-6, atol: float = 1
     from scipy.integrate import solve_ivp
 
     n_rub = prep.el.rub_dof.shape[0]
-    width = max([int(p[1]) for p in prep.el.rub_par] + [1])
+    width = max([int(p[RUB_N]) for p in prep.el.rub_par] + [1])
     onset = np.zeros((max(n_rub, 1), width))
     contact = np.zeros((max(n_rub, 1), width), dtype=np.bool_)
     last = {}
@@ -244,7 +245,7 @@ def solve_ivp_reference(prep, window: float, rtol: float = 1e-6, atol: float = 1
     wall = time.perf_counter() - t0
     if not sol.success:
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
-    n = prep.lin.A.shape[0]
+    n = prep.n_coordinates
     x = prep.R[prep.channel_names.index(CHANNEL)] @ sol.y[:n]
     return {"wall_s": wall, "nfev": int(sol.nfev), "x": x, "t": sol.t}
 

@@ -1,18 +1,40 @@
-"""Fixed-step classical RK4 (as the paper, Section 3.2) compiled with numba.
+"""Fixed-step classical RK4 (as the paper, Section 3.2) compiled with numba, for one run or
+an ensemble of runs integrated together.
 
-The state is ``s = [p, p']`` of a linear system with nonlinear forces on a few coordinates::
+The state of member ``m`` is ``S[m] = [p, p']`` of a linear system with nonlinear forces on
+a few coordinates::
 
     p'' = B f(s, t) - A s + a_const,    A = M^-1 [K | D],  B = M^-1 (force columns)
 
 ``f`` gathers the ball bearings, loose pedestals, blade rub and imbalance forces on the
-boundary coordinates (physical DOFs; see :mod:`sim_core.reduction`).  Blade contacts keep
-history: at the end of each step a blade that started to penetrate has its onset instant
-located inside the step by linear interpolation of its penetration, and the approach
-velocity at that instant is recorded for eqs. 27-28.
+boundary coordinates (physical DOFs; see :mod:`sim_core.reduction`).
 
-Everything in the loop is typed arrays packed in two named tuples (``LinearPart`` and
-``ForceElements``); the driver in :mod:`sim_core.simulate` calls :func:`advance` in
-chunks so progress can be reported between chunks at no cost inside the loop.
+Cost per step (the integrator is what every sweep point pays for):
+
+- the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
+  transposed, so each column is contiguous and the update vectorises: 4.5x faster than
+  row dot products, whose strict summation order does not);
+- every rotating angle (bearing cages, first blades, imbalances) is carried as
+  ``(cos, sin)`` and advanced by a fixed rotation per half step, re-evaluated exactly once
+  per output sample, so force evaluations call no trigonometric function;
+- balls and blades are only visited when the relative displacement exceeds the clearance
+  or gap (no ball or blade can touch otherwise).
+
+Non-smooth events:
+
+- a loose pedestal's damping force jumps where its deformation crosses an edge of the dead
+  zone ``[0, delta_1]`` (eqs. 21-22); RK4 stepping across the jump loses its order (the
+  default step moved the loose pedestal's 1X line by 17 % under halving).  A step whose
+  end lies in another branch than its start is redone in two parts that meet at the
+  crossing, located by the root of the cubic Hermite interpolant of the deformation
+  (:func:`_first_crossing`);
+- blade contacts keep history: at the end of each step a blade that started to penetrate
+  has its onset instant located inside the step by linear interpolation of its
+  penetration, and the approach velocity at that instant is recorded for eqs. 27-28.
+
+Inputs are named records (namedtuples of arrays, columns named in :mod:`sim_core.forces`);
+the driver in :mod:`sim_core.simulate` calls :func:`advance` in chunks so progress can be
+reported between chunks at no cost inside the loop.
 """
 
 from __future__ import annotations
@@ -22,27 +44,95 @@ from collections import namedtuple
 
 import numpy as np
 
-from .forces import ball_bearing_force, blade_penetration, blade_rub_force, looseness_force
+from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB_OFFY, RUB_SIN_PITCH,
+                     RUB_VGRAZE, ball_bearing_force_rotated, blade_penetration, blade_rub_force_rotated,
+                     looseness_branch, looseness_force_in_branch)
 from .jit import kernel
 
-LinearPart = namedtuple("LinearPart", ["A", "B", "a_const"])
+#: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n)
+LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const"])
 ForceElements = namedtuple("ForceElements", [
-    "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: cage, N, r0, Cb
-    "loose_dof", "loose_col", "loose_par",         # (nl,2) ped_x cas_x; par: k_p1 c_p1 k_p2 c_p2 delta_1
-    "rub_dof", "rub_col", "rub_par",               # (nr,4) disc_x disc_y cas_x cas_y; par: see RUB_*
-    "imb_col", "imb_par",                          # (ni,2) x y; par: omega, m e, phase
+    "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: BEARING_*
+    "loose_dof", "loose_col", "loose_par",         # (nl,2) ped_x cas_x; par: LOOSE_*
+    "rub_dof", "rub_col", "rub_par",               # (nr,4) disc_x disc_y cas_x cas_y; par: RUB_*
+    "imb_col", "imb_par",                          # (ni,2) x y; par: IMB_*
+    "angle_par",                                   # (nb + nr + ni, 2): ANGLE_* of cages, blade 0, imbalances
 ])
+#: contact history of each member: blade onset velocity [m/s] and flag (members, rubs, blades);
+#: the branch each loose pedestal is held in next to a located crossing, -1 = from its
+#: deformation (members, loose pedestals)
+ContactState = namedtuple("ContactState", ["onset", "touching", "loose_branch"])
+#: ``n_samples`` output samples of ``steps_per_sample`` steps of ``step`` [s] from ``t0`` [s]
+Schedule = namedtuple("Schedule", ["t0", "step", "n_samples", "steps_per_sample"])
+#: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
+#: ``bound_idx`` coordinates against ``bound`` [m]
+Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
+_Work = namedtuple("_Work", ["f", "rub_out", "k1", "k2", "k3", "k4", "tmp"])
 
-# columns of rub_par
-RUB_OMEGA, RUB_N, RUB_GAP, RUB_K, RUB_MU, RUB_E, RUB_TIP, RUB_VGRAZE, RUB_OFFX, RUB_OFFY = range(10)
+# columns of imb_par and angle_par
+IMB_ME = 0
+ANGLE_SPEED, ANGLE_PHASE = range(2)
 
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
+#: a step is split at most this often at dead-zone crossings (two members or two edges)
+MAX_SPLITS = 6
+#: shortest first part of a split step, as a share of the step
+MIN_SPLIT_SHARE = 1e-9
+
+
+def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray) -> LinearPart:
+    """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces) and ``a_const`` (n)."""
+    return LinearPart(np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T),
+                      np.ascontiguousarray(a_const, float))
+
+
+def contact_state(members: int, el: ForceElements) -> ContactState:
+    """No blade in contact, no loose pedestal held: the state at the start of a run."""
+    n_rub = el.rub_dof.shape[0]
+    width = max([int(p[RUB_N]) for p in el.rub_par] + [1])
+    return ContactState(np.zeros((members, max(n_rub, 1), width)),
+                        np.zeros((members, max(n_rub, 1), width), dtype=np.bool_),
+                        np.full((members, max(el.loose_dof.shape[0], 1)), -1, dtype=np.int64))
+
+
+def angle_parameters(bearing_speeds, rub_speeds, imbalance_speeds, imbalance_phases) -> np.ndarray:
+    """``angle_par`` rows in kernel order: bearing cages, first blades, imbalances."""
+    speeds = np.concatenate([bearing_speeds, rub_speeds, imbalance_speeds]).astype(float)
+    phases = np.concatenate([np.zeros(len(bearing_speeds) + len(rub_speeds)), imbalance_phases]).astype(float)
+    return np.ascontiguousarray(np.column_stack([speeds, phases]).reshape(-1, 2))
 
 
 @kernel
-def _rub_relative(s, n, el, r):
-    dof = el.rub_dof[r]
-    par = el.rub_par[r]
+def angle_phases(el, t, ph):
+    """``ph[a] = (cos, sin)`` of every rotating angle at time t (exact)."""
+    for a in range(el.angle_par.shape[0]):
+        angle = el.angle_par[a, ANGLE_SPEED] * t + el.angle_par[a, ANGLE_PHASE]
+        ph[a, 0] = math.cos(angle)
+        ph[a, 1] = math.sin(angle)
+
+
+@kernel
+def _rotate(ph, rot, out):
+    for a in range(ph.shape[0]):
+        c, s = ph[a, 0], ph[a, 1]
+        out[a, 0] = c * rot[a, 0] - s * rot[a, 1]
+        out[a, 1] = s * rot[a, 0] + c * rot[a, 1]
+
+
+@kernel
+def _exact_stage_phases(el, t, h, ph3):
+    angle_phases(el, t, ph3[0])
+    angle_phases(el, t + 0.5 * h, ph3[1])
+    angle_phases(el, t + h, ph3[2])
+
+
+@kernel
+def _member(contacts, m):
+    return ContactState(contacts.onset[m], contacts.touching[m], contacts.loose_branch[m])
+
+
+@kernel
+def _rub_relative(s, n, dof, par):
     dx = s[dof[0]] - s[dof[2]] - par[RUB_OFFX]
     dy = s[dof[1]] - s[dof[3]] - par[RUB_OFFY]
     vx = s[n + dof[0]] - s[n + dof[2]]
@@ -51,15 +141,17 @@ def _rub_relative(s, n, el, r):
 
 
 @kernel
-def nonlinear_forces(t, s, n, el, rub_onset, rub_contact, f, rub_out):
-    """Fill ``f`` (force columns) at time t and state s; ``rub_out[r] = (|N|, contacts)``."""
+def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
+    """Fill ``f`` (force columns) of one member at state s and angle phases ``ph``;
+    ``rub_out[r] = (|N|, contacts)``; ``contacts``: that member's :data:`ContactState` rows."""
     f[:] = 0.0
-    for b in range(el.bearing_dof.shape[0]):
+    nb = el.bearing_dof.shape[0]
+    nr = el.rub_dof.shape[0]
+    for b in range(nb):
         dof = el.bearing_dof[b]
         col = el.bearing_col[b]
-        par = el.bearing_par[b]
-        fx, fy = ball_bearing_force(s[dof[0]] - s[dof[2]], s[dof[1]] - s[dof[3]], par[0] * t,
-                                    int(par[1]), par[2], par[3])
+        fx, fy = ball_bearing_force_rotated(s[dof[0]] - s[dof[2]], s[dof[1]] - s[dof[3]], ph[b, 0], ph[b, 1],
+                                            el.bearing_par[b])
         f[col[0]] -= fx
         f[col[1]] -= fy
         f[col[2]] += fx
@@ -68,18 +160,19 @@ def nonlinear_forces(t, s, n, el, rub_onset, rub_contact, f, rub_out):
         dof = el.loose_dof[k]
         col = el.loose_col[k]
         par = el.loose_par[k]
-        F = looseness_force(s[dof[0]] - s[dof[1]], s[n + dof[0]] - s[n + dof[1]],
-                            par[0], par[1], par[2], par[3], par[4])
+        d = s[dof[0]] - s[dof[1]]
+        branch = contacts.loose_branch[k]
+        F = looseness_force_in_branch(d, s[n + dof[0]] - s[n + dof[1]], par,
+                                      branch if branch >= 0 else looseness_branch(d, par[LOOSE_DELTA_1]))
         f[col[0]] -= F
         f[col[1]] += F
-    for r in range(el.rub_dof.shape[0]):
+    for r in range(nr):
         col = el.rub_col[r]
         par = el.rub_par[r]
-        dx, dy, vx, vy = _rub_relative(s, n, el, r)
-        fx, fy, nx, ny, count = blade_rub_force(
-            dx, dy, vx, vy, par[RUB_OMEGA] * t, par[RUB_OMEGA], int(par[RUB_N]), par[RUB_GAP],
-            par[RUB_K], par[RUB_MU], par[RUB_E], par[RUB_TIP], par[RUB_VGRAZE],
-            rub_onset[r], rub_contact[r])
+        a = nb + r
+        fx, fy, nx, ny, count = blade_rub_force_rotated(
+            _rub_relative(s, n, el.rub_dof[r], par), ph[a, 0], ph[a, 1], el.angle_par[a, ANGLE_SPEED], par,
+            contacts.onset[r], contacts.touching[r])
         f[col[0]] += fx
         f[col[1]] += fy
         f[col[2]] -= fx
@@ -88,107 +181,264 @@ def nonlinear_forces(t, s, n, el, rub_onset, rub_contact, f, rub_out):
         rub_out[r, 1] = count
     for k in range(el.imb_col.shape[0]):
         col = el.imb_col[k]
-        w, me, phase = el.imb_par[k, 0], el.imb_par[k, 1], el.imb_par[k, 2]
-        amp = me * w * w
-        f[col[0]] += amp * math.cos(w * t + phase)
-        f[col[1]] += amp * math.sin(w * t + phase)
+        a = nb + nr + k
+        w = el.angle_par[a, ANGLE_SPEED]
+        amp = el.imb_par[k, IMB_ME] * w * w
+        f[col[0]] += amp * ph[a, 0]
+        f[col[1]] += amp * ph[a, 1]
 
 
 @kernel
-def state_derivative(t, s, lin, el, rub_onset, rub_contact, f, rub_out, ds):
-    """ds = [p', B f - A s + a_const]."""
-    n = lin.A.shape[0]
-    nonlinear_forces(t, s, n, el, rub_onset, rub_contact, f, rub_out)
-    A = lin.A
-    B = lin.B
-    for i in range(n):
-        acc = lin.a_const[i]
+def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
+    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``."""
+    n = lin.A_T.shape[1]
+    for m in range(S.shape[0]):
+        s = S[m]
+        fm = f[m]
+        nonlinear_forces(s, n, el, ph, _member(contacts, m), fm, rub_out[m])
+        # views, so the loops index from 0 (an offset index defeats vectorisation)
+        velocity = s[n:]
+        d = dS[m]
+        acc = d[n:]
+        for i in range(n):
+            d[i] = velocity[i]
+            acc[i] = lin.a_const[i]
         for j in range(2 * n):
-            acc -= A[i, j] * s[j]
-        for j in range(f.shape[0]):
-            acc += B[i, j] * f[j]
-        ds[i] = s[n + i]
-        ds[n + i] = acc
-
-
-@kernel
-def _update_contacts(t0, h, s0, s1, n, el, rub_onset, rub_contact):
-    """Blade contact bookkeeping after a step from (t0, s0) to (t0 + h, s1)."""
-    for r in range(el.rub_dof.shape[0]):
-        par = el.rub_par[r]
-        n_blades = int(par[RUB_N])
-        pitch = 2.0 * math.pi / n_blades
-        dx0, dy0, vx0, vy0 = _rub_relative(s0, n, el, r)
-        dx1, dy1, vx1, vy1 = _rub_relative(s1, n, el, r)
-        for i in range(n_blades):
-            d1, rate1 = blade_penetration(dx1, dy1, vx1, vy1, par[RUB_OMEGA] * (t0 + h) + i * pitch,
-                                          par[RUB_GAP])
-            if d1 <= 0.0:
-                rub_contact[r, i] = False
-            elif not rub_contact[r, i]:
-                d0, rate0 = blade_penetration(dx0, dy0, vx0, vy0, par[RUB_OMEGA] * t0 + i * pitch,
-                                              par[RUB_GAP])
-                share = d0 / (d0 - d1) if d0 < 0.0 else 0.0      # onset inside the step
-                rub_onset[r, i] = max(rate0 + share * (rate1 - rate0), par[RUB_VGRAZE])
-                rub_contact[r, i] = True
-
-
-@kernel
-def advance(s, t0, h, n_samples, steps_per_sample, lin, el, rub_onset, rub_contact, R,
-            bound, bound_idx, out):
-    """Integrate ``n_samples * steps_per_sample`` RK4 steps from (t0, s) in place.
-
-    After every ``steps_per_sample`` steps row k of ``out`` gets ``R @ p`` followed by
-    (|N|, contacts) of each rub.  Returns (status, sample index, coordinate index); the
-    status flags a non-finite state or a displacement of a ``bound_idx`` coordinate beyond
-    ``bound``.
-    """
-    n = lin.A.shape[0]
-    m = 2 * n
-    nf = lin.B.shape[1]
-    nr = el.rub_dof.shape[0]
-    f = np.zeros(nf)
-    rub_out = np.zeros((max(nr, 1), 2))
-    k1 = np.empty(m)
-    k2 = np.empty(m)
-    k3 = np.empty(m)
-    k4 = np.empty(m)
-    tmp = np.empty(m)
-    s_old = np.empty(m)
-    t = t0
-    n_out = R.shape[0]
-    for k in range(n_samples):
-        for _ in range(steps_per_sample):
-            s_old[:] = s
-            state_derivative(t, s, lin, el, rub_onset, rub_contact, f, rub_out, k1)
-            for i in range(m):
-                tmp[i] = s[i] + 0.5 * h * k1[i]
-            state_derivative(t + 0.5 * h, tmp, lin, el, rub_onset, rub_contact, f, rub_out, k2)
-            for i in range(m):
-                tmp[i] = s[i] + 0.5 * h * k2[i]
-            state_derivative(t + 0.5 * h, tmp, lin, el, rub_onset, rub_contact, f, rub_out, k3)
-            for i in range(m):
-                tmp[i] = s[i] + h * k3[i]
-            state_derivative(t + h, tmp, lin, el, rub_onset, rub_contact, f, rub_out, k4)
-            for i in range(m):
-                s[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            if nr > 0:
-                _update_contacts(t, h, s_old, s, n, el, rub_onset, rub_contact)
-            t += h
-        for i in range(m):
-            if not math.isfinite(s[i]):
-                return STATUS_NONFINITE, k, i
-        for i in bound_idx:
-            if abs(s[i]) > bound:
-                return STATUS_BOUND, k, i
-        for j in range(n_out):
-            acc = 0.0
+            sj = s[j]
+            column = lin.A_T[j]
             for i in range(n):
-                acc += R[j, i] * s[i]
-            out[k, j] = acc
+                acc[i] -= column[i] * sj
+        for j in range(lin.B_T.shape[0]):
+            fj = fm[j]
+            column = lin.B_T[j]
+            for i in range(n):
+                acc[i] += column[i] * fj
+
+
+@kernel
+def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
+    """``dS[m] = [p', B f - A s + a_const]`` of every member at time t; ``f[m]`` gets the
+    force columns and ``rub_out[m, r] = (|N|, contacts)``."""
+    ph = np.empty((el.angle_par.shape[0], 2))
+    angle_phases(el, t, ph)
+    _derivative(S, lin, el, ph, contacts, f, rub_out, dS)
+
+
+@kernel
+def _rk4(S, h, lin, el, ph3, contacts, work, out):
+    """One classical RK4 step of every member; ``ph3`` = angle phases at t, t + h/2, t + h."""
+    _derivative(S, lin, el, ph3[0], contacts, work.f, work.rub_out, work.k1)
+    tmp = work.tmp
+    for m in range(S.shape[0]):
+        for i in range(S.shape[1]):
+            tmp[m, i] = S[m, i] + 0.5 * h * work.k1[m, i]
+    _derivative(tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k2)
+    for m in range(S.shape[0]):
+        for i in range(S.shape[1]):
+            tmp[m, i] = S[m, i] + 0.5 * h * work.k2[m, i]
+    _derivative(tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k3)
+    for m in range(S.shape[0]):
+        for i in range(S.shape[1]):
+            tmp[m, i] = S[m, i] + h * work.k3[m, i]
+    _derivative(tmp, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k4)
+    k1, k2, k3, k4 = work.k1, work.k2, work.k3, work.k4
+    for m in range(S.shape[0]):
+        for i in range(S.shape[1]):
+            out[m, i] = S[m, i] + h / 6.0 * (k1[m, i] + 2.0 * k2[m, i] + 2.0 * k3[m, i] + k4[m, i])
+
+
+@kernel
+def _hermite_root(g0, g1, m0, m1):
+    """Root in [0, 1] of the cubic Hermite interpolant with values g0, g1 (opposite signs or
+    zero) and end slopes m0, m1 (per unit of the interval), by bisection to ~1e-9."""
+    if g0 == 0.0:
+        return 0.0
+    lo, hi = 0.0, 1.0
+    for _ in range(30):
+        x = 0.5 * (lo + hi)
+        x2 = x * x
+        x3 = x2 * x
+        g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
+        if (g > 0.0) == (g0 > 0.0):
+            lo = x
+        else:
+            hi = x
+    return 0.5 * (lo + hi)
+
+
+@kernel
+def _first_crossing(S0, S1, h, el, contacts):
+    """The first crossing of a dead-zone edge by a loose pedestal of any member inside the
+    step S0 -> S1: (share of the step in (0, 1], member, pedestal, branch before, branch
+    after); share 1.0 if none."""
+    n = S0.shape[1] // 2
+    first = (1.0, 0, 0, 0, 0)
+    for m in range(S0.shape[0]):
+        for k in range(el.loose_dof.shape[0]):
+            i, j = el.loose_dof[k, 0], el.loose_dof[k, 1]
+            delta_1 = el.loose_par[k, LOOSE_DELTA_1]
+            d0 = S0[m, i] - S0[m, j]
+            d1 = S1[m, i] - S1[m, j]
+            held = contacts.loose_branch[m, k]
+            b0 = held if held >= 0 else looseness_branch(d0, delta_1)
+            b1 = looseness_branch(d1, delta_1)
+            if b0 == b1:
+                continue
+            upward = b1 > b0
+            edge = 0.0 if (b0 == 0 or (b0 == 1 and not upward)) else delta_1
+            share = _hermite_root(d0 - edge, d1 - edge, h * (S0[m, n + i] - S0[m, n + j]),
+                                  h * (S1[m, n + i] - S1[m, n + j]))
+            if share < first[0]:
+                after = b0 + 1 if upward else b0 - 1
+                if after == 1 and delta_1 <= 0.0:                # no dead zone to stop in
+                    after = b1
+                first = (max(share, MIN_SPLIT_SHARE), m, k, b0, after)
+    return first
+
+
+@kernel
+def _release_branches(S, el, contacts):
+    """Stop holding a loose pedestal in a branch once its deformation is inside that branch."""
+    for m in range(S.shape[0]):
+        for k in range(el.loose_dof.shape[0]):
+            held = contacts.loose_branch[m, k]
+            if held >= 0:
+                d = S[m, el.loose_dof[k, 0]] - S[m, el.loose_dof[k, 1]]
+                if looseness_branch(d, el.loose_par[k, LOOSE_DELTA_1]) == held:
+                    contacts.loose_branch[m, k] = -1
+
+
+@kernel
+def update_contacts(S0, S1, el, ph0, ph1, contacts):
+    """Blade contact bookkeeping of every member after a step from S0 (angle phases ``ph0``)
+    to S1 (``ph1``)."""
+    n = S0.shape[1] // 2
+    nb = el.bearing_dof.shape[0]
+    for m in range(S0.shape[0]):
+        for r in range(el.rub_dof.shape[0]):
+            par = el.rub_par[r]
+            dof = el.rub_dof[r]
+            touching = contacts.touching[m, r]
+            onset = contacts.onset[m, r]
+            gap = par[RUB_GAP]
+            dx1, dy1, vx1, vy1 = _rub_relative(S1[m], n, dof, par)
+            n_blades = int(par[RUB_N])
+            if dx1 * dx1 + dy1 * dy1 <= gap * gap:           # no blade penetrates
+                touching[:n_blades] = False
+                continue
+            dx0, dy0, vx0, vy0 = _rub_relative(S0[m], n, dof, par)
+            a = nb + r
+            c0, s0 = ph0[a, 0], ph0[a, 1]
+            c1, s1 = ph1[a, 0], ph1[a, 1]
+            cp, sp = par[RUB_COS_PITCH], par[RUB_SIN_PITCH]
+            for i in range(n_blades):
+                d1, rate1 = blade_penetration(dx1, dy1, vx1, vy1, c1, s1, gap)
+                if d1 <= 0.0:
+                    touching[i] = False
+                elif not touching[i]:
+                    d0, rate0 = blade_penetration(dx0, dy0, vx0, vy0, c0, s0, gap)
+                    share = d0 / (d0 - d1) if d0 < 0.0 else 0.0      # onset inside the step
+                    onset[i] = max(rate0 + share * (rate1 - rate0), par[RUB_VGRAZE])
+                    touching[i] = True
+                c0, s0 = c0 * cp - s0 * sp, s0 * cp + c0 * sp
+                c1, s1 = c1 * cp - s1 * sp, s1 * cp + c1 * sp
+
+
+@kernel
+def _split_step(S, span, crossing, lin, el, contacts, work, trial):
+    """Redo the step ``span = (t, h)`` of S in parts that end at each dead-zone crossing, the
+    first given by ``crossing`` (:func:`_first_crossing`); S gets the state at t + h.
+
+    On each side of a crossing the pedestal is held in that side's branch: the part's end
+    point lies on the edge, where the deformation alone would pick either branch.
+    """
+    t, h = span
+    ph3 = np.empty((3, el.angle_par.shape[0], 2))
+    t_end = t + h
+    for _ in range(MAX_SPLITS):
+        share, m, k, before, after = crossing
+        part = share * (t_end - t)
+        contacts.loose_branch[m, k] = before
+        _exact_stage_phases(el, t, part, ph3)
+        _rk4(S, part, lin, el, ph3, contacts, work, trial)
+        update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
+        S[:] = trial
+        contacts.loose_branch[m, k] = after
+        t += part
+        _exact_stage_phases(el, t, t_end - t, ph3)
+        _rk4(S, t_end - t, lin, el, ph3, contacts, work, trial)
+        crossing = _first_crossing(S, trial, t_end - t, el, contacts)
+        if crossing[0] >= 1.0:
+            break
+    update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
+    S[:] = trial
+    _release_branches(S, el, contacts)
+
+
+@kernel
+def advance(S, schedule, lin, el, contacts, probes, out):
+    """Integrate ``n_samples * steps_per_sample`` RK4 steps of every member from (t0, S) in place.
+
+    After every ``steps_per_sample`` steps row k of ``out[m]`` gets member m's station
+    channels followed by (|N|, contacts) of each rub.  Returns (status, sample index,
+    member, coordinate index); the status flags a non-finite state or a displacement of a
+    ``bound_idx`` coordinate beyond ``bound``.
+    """
+    t0, h, n_samples, steps_per_sample = schedule
+    members, m2 = S.shape
+    n = m2 // 2
+    nf = lin.B_T.shape[0]
+    nr = el.rub_dof.shape[0]
+    nl = el.loose_dof.shape[0]
+    na = el.angle_par.shape[0]
+    work = _Work(np.zeros((members, nf)), np.zeros((members, max(nr, 1), 2)), np.empty((members, m2)),
+                 np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
+                 np.empty((members, m2)))
+    trial = np.empty((members, m2))
+    ph3 = np.empty((3, na, 2))
+    rot = np.empty((na, 2))
+    for a in range(na):
+        rot[a, 0] = math.cos(0.5 * h * el.angle_par[a, ANGLE_SPEED])
+        rot[a, 1] = math.sin(0.5 * h * el.angle_par[a, ANGLE_SPEED])
+    R_T = probes.R_T
+    n_out = R_T.shape[1]
+    t = t0
+    for k in range(n_samples):
+        angle_phases(el, t, ph3[0])                      # exact once per sample, rotated in between
+        for step in range(steps_per_sample):
+            _rotate(ph3[0], rot, ph3[1])
+            _rotate(ph3[1], rot, ph3[2])
+            _rk4(S, h, lin, el, ph3, contacts, work, trial)
+            crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
+            if crossing[0] < 1.0:
+                _split_step(S, (t, h), crossing, lin, el, contacts, work, trial)
+            else:
+                if nr > 0:
+                    update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
+                S[:] = trial
+                if nl > 0:
+                    _release_branches(S, el, contacts)
+            t = t0 + (k * steps_per_sample + step + 1) * h
+            ph3[0] = ph3[2]
+        for m in range(members):
+            for i in range(m2):
+                if not math.isfinite(S[m, i]):
+                    return STATUS_NONFINITE, k, m, i
+            for i in probes.bound_idx:
+                if abs(S[m, i]) > probes.bound:
+                    return STATUS_BOUND, k, m, i
+            row = out[m, k]
+            row[:n_out] = 0.0
+            for i in range(n):
+                pi = S[m, i]
+                if pi != 0.0:
+                    for j in range(n_out):
+                        row[j] += R_T[i, j] * pi
         if nr > 0:
-            nonlinear_forces(t, s, n, el, rub_onset, rub_contact, f, rub_out)
-            for r in range(nr):
-                out[k, n_out + 2 * r] = rub_out[r, 0]
-                out[k, n_out + 2 * r + 1] = rub_out[r, 1]
-    return STATUS_OK, n_samples, -1
+            angle_phases(el, t, ph3[0])
+            for m in range(members):
+                nonlinear_forces(S[m], n, el, ph3[0], _member(contacts, m), work.f[m], work.rub_out[m])
+                for r in range(nr):
+                    out[m, k, n_out + 2 * r] = work.rub_out[m, r, 0]
+                    out[m, k, n_out + 2 * r + 1] = work.rub_out[m, r, 1]
+    return STATUS_OK, n_samples, 0, -1

@@ -18,8 +18,9 @@ from __future__ import annotations
 import numpy as np
 
 from . import forces_numpy
-from .integrator import (RUB_E, RUB_GAP, RUB_K, RUB_MU, RUB_N, RUB_OFFX, RUB_OFFY, RUB_OMEGA,
-                         RUB_TIP, RUB_VGRAZE)
+from .forces import (BEARING_CLEARANCE, BEARING_N, BEARING_STIFFNESS, RUB_E, RUB_GAP, RUB_K, RUB_MU, RUB_N,
+                     RUB_OFFX, RUB_OFFY, RUB_TIP, RUB_VGRAZE)
+from .integrator import ANGLE_PHASE, ANGLE_SPEED, IMB_ME
 
 
 def _rub_relative(s, n, dof, par):
@@ -29,15 +30,21 @@ def _rub_relative(s, n, dof, par):
     return d[0], d[1], v[0], v[1]
 
 
+def _angles(el, t):
+    """Every rotating angle at time t (bearing cages, first blades, imbalances)."""
+    return el.angle_par[:, ANGLE_SPEED] * t + el.angle_par[:, ANGLE_PHASE]
+
+
 def numpy_forces(t, s, prep, rub_onset, rub_contact):
     """Force-column vector ``f`` (one entry per boundary DOF) at (t, s)."""
     el = prep.el
-    n = prep.lin.A.shape[0]
-    f = np.zeros(prep.lin.B.shape[1])
-    for dof, col, (cage, n_balls, clearance, stiffness) in zip(el.bearing_dof, el.bearing_col,
-                                                               el.bearing_par):
-        F = forces_numpy.ball_bearing_force(s[dof[0]] - s[dof[2]], s[dof[1]] - s[dof[3]], cage * t,
-                                            int(n_balls), clearance, stiffness)
+    n = prep.n_coordinates
+    nb, nr = el.bearing_dof.shape[0], el.rub_dof.shape[0]
+    angles = _angles(el, t)
+    f = np.zeros(prep.lin.B_T.shape[0])
+    for b, (dof, col, par) in enumerate(zip(el.bearing_dof, el.bearing_col, el.bearing_par)):
+        F = forces_numpy.ball_bearing_force(s[dof[0]] - s[dof[2]], s[dof[1]] - s[dof[3]], angles[b],
+                                            int(par[BEARING_N]), par[BEARING_CLEARANCE], par[BEARING_STIFFNESS])
         f[col[:2]] -= F                       # inner member
         f[col[2:]] += F                       # outer member
     for dof, col, par in zip(el.loose_dof, el.loose_col, el.loose_par):
@@ -47,20 +54,22 @@ def numpy_forces(t, s, prep, rub_onset, rub_contact):
     for r, (dof, col, par) in enumerate(zip(el.rub_dof, el.rub_col, el.rub_par)):
         dx, dy, vx, vy = _rub_relative(s, n, dof, par)
         fx, fy, *_ = forces_numpy.blade_rub_force(
-            dx, dy, vx, vy, par[RUB_OMEGA] * t, par[RUB_OMEGA], int(par[RUB_N]), par[RUB_GAP], par[RUB_K],
-            par[RUB_MU], par[RUB_E], par[RUB_TIP], par[RUB_VGRAZE], rub_onset[r], rub_contact[r])
+            dx, dy, vx, vy, angles[nb + r], el.angle_par[nb + r, ANGLE_SPEED], int(par[RUB_N]), par[RUB_GAP],
+            par[RUB_K], par[RUB_MU], par[RUB_E], par[RUB_TIP], par[RUB_VGRAZE], rub_onset[r], rub_contact[r])
         f[col[:2]] += (fx, fy)                # disc
         f[col[2:]] -= (fx, fy)                # casing
-    for col, (w, me, phase) in zip(el.imb_col, el.imb_par):
-        f[col] += me * w * w * np.array([np.cos(w * t + phase), np.sin(w * t + phase)])
+    for k, (col, par) in enumerate(zip(el.imb_col, el.imb_par)):
+        a = nb + nr + k
+        w = el.angle_par[a, ANGLE_SPEED]
+        f[col] += par[IMB_ME] * w * w * np.array([np.cos(angles[a]), np.sin(angles[a])])
     return f
 
 
 def numpy_state_derivative(t, s, prep, rub_onset, rub_contact):
     """``ds = [p', B f - A s + a_const]`` for the prepared run."""
     lin = prep.lin
-    n = lin.A.shape[0]
-    acc = lin.B @ numpy_forces(t, s, prep, rub_onset, rub_contact) - lin.A @ s + lin.a_const
+    n = prep.n_coordinates
+    acc = lin.B_T.T @ numpy_forces(t, s, prep, rub_onset, rub_contact) - lin.A_T.T @ s + lin.a_const
     return np.concatenate([s[n:], acc])
 
 
@@ -71,11 +80,13 @@ def numpy_update_contacts(t0, h, s0, s1, prep, rub_onset, rub_contact):
     velocity at the onset instant, located by linear interpolation of its penetration
     inside the step (floored at the grazing velocity).
     """
-    n = prep.lin.A.shape[0]
+    n = prep.n_coordinates
+    nb = prep.el.bearing_dof.shape[0]
+    first0, first1 = _angles(prep.el, t0)[nb:], _angles(prep.el, t0 + h)[nb:]
     for r, (dof, par) in enumerate(zip(prep.el.rub_dof, prep.el.rub_par)):
         n_blades = int(par[RUB_N])
-        angles0 = par[RUB_OMEGA] * t0 + 2.0 * np.pi * np.arange(n_blades) / n_blades
-        angles1 = par[RUB_OMEGA] * (t0 + h) + 2.0 * np.pi * np.arange(n_blades) / n_blades
+        angles0 = first0[r] + 2.0 * np.pi * np.arange(n_blades) / n_blades
+        angles1 = first1[r] + 2.0 * np.pi * np.arange(n_blades) / n_blades
         dx0, dy0, vx0, vy0 = _rub_relative(s0, n, dof, par)
         dx1, dy1, vx1, vy1 = _rub_relative(s1, n, dof, par)
         d0 = dx0 * np.cos(angles0) + dy0 * np.sin(angles0) - par[RUB_GAP]

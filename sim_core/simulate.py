@@ -19,7 +19,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from .blas import single_threaded
-from .integrator import STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, RUB_N, advance
+from .forces import bearing_parameters, rub_parameters
+from .integrator import (STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes, Schedule,
+                         advance, angle_parameters, contact_state, linear_part)
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import DISC_STATIONS, SUPPORT_BEARINGS, RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
@@ -37,8 +39,9 @@ RUB_CHANNELS = ("rub_L", "rub_H")
 #: progress is reported (and divergence checked) after chunks of this much simulated time [s]
 CHUNK_SECONDS = 0.02
 
-METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; blade contact "
-          "onsets located inside the step by linear interpolation")
+METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; steps split at "
+          "looseness dead-zone crossings (cubic Hermite location); blade contact onsets located "
+          "inside the step by linear interpolation")
 
 
 class SimulationDiverged(RuntimeError):
@@ -66,6 +69,10 @@ class PreparedRun:
     omega_max: float
     slowest_decay_time: float
     info: dict = field(default_factory=dict)
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.lin.A_T.shape[1]
 
 
 def _coordinate_map(red: Reduction, bnd: np.ndarray) -> dict[int, int]:
@@ -119,7 +126,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     A = Minv @ np.hstack([Kr, D])
     B = np.ascontiguousarray(Minv[:, [coord[int(d)] for d in bnd]])
     f_ext = np.zeros(s.n_dof) if model.gravity_force is None else model.gravity_force
-    lin = LinearPart(A=np.ascontiguousarray(A), B=B, a_const=Minv @ (T.T @ f_ext))
+    lin = linear_part(A, B, Minv @ (T.T @ f_ext))
 
     # static state and the linearised system (bearings, loose pedestal) in reduced coordinates
     q_static = static_equilibrium(model)
@@ -149,7 +156,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         dofs = dof_pairs((b.inner, b.outer))
         bearing_dof.append([coord[d] for d in dofs])
         bearing_col.append([col[d] for d in dofs])
-        bearing_par.append([b.cage_speed(model.speeds), b.n_balls, b.clearance, b.contact_stiffness])
+        bearing_par.append(bearing_parameters(b.n_balls, b.clearance, b.contact_stiffness))
     loose_dof, loose_col, loose_par = [], [], []
     for lp in model.looseness:
         dofs = [lp.pedestal.x, lp.casing.x]
@@ -162,23 +169,26 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         rub_dof.append([coord[d] for d in dofs])
         rub_col.append([col[d] for d in dofs])
         # gaps are measured from the static position of the disc relative to its casing
-        off_x = q_static[rub.disc.x] - q_static[rub.casing.x]
-        off_y = q_static[rub.disc.y] - q_static[rub.casing.y]
-        rub_par.append([model.speeds[rub.rotor], rub.n_blades, rub.gap, rub.stiffness, rub.friction,
-                        rub.restitution, rub.tip_radius, rub.grazing_velocity, off_x, off_y])
+        offset = (q_static[rub.disc.x] - q_static[rub.casing.x], q_static[rub.disc.y] - q_static[rub.casing.y])
+        rub_par.append(rub_parameters(rub.n_blades, rub.gap, rub.stiffness, rub.friction, rub.restitution,
+                                      rub.tip_radius, rub.grazing_velocity, offset))
     imb_col, imb_par = [], []
     for imb in model.imbalances:
         imb_col.append([col[imb.disc.x], col[imb.disc.y]])
-        imb_par.append([model.speeds[imb.rotor], imb.mass_eccentricity, imb.phase])
+        imb_par.append([imb.mass_eccentricity])
 
     def arr(rows, width, dtype):
         return np.ascontiguousarray(np.array(rows, dtype=dtype).reshape(len(rows), width))
 
+    angle_par = angle_parameters([b.cage_speed(model.speeds) for b in model.bearings],
+                                 [model.speeds[rub.rotor] for rub in model.rubs],
+                                 [model.speeds[imb.rotor] for imb in model.imbalances],
+                                 [imb.phase for imb in model.imbalances])
     el = ForceElements(
-        arr(bearing_dof, 4, np.int64), arr(bearing_col, 4, np.int64), arr(bearing_par, 4, float),
+        arr(bearing_dof, 4, np.int64), arr(bearing_col, 4, np.int64), arr(bearing_par, 5, float),
         arr(loose_dof, 2, np.int64), arr(loose_col, 2, np.int64), arr(loose_par, 5, float),
-        arr(rub_dof, 4, np.int64), arr(rub_col, 4, np.int64), arr(rub_par, 10, float),
-        arr(imb_col, 2, np.int64), arr(imb_par, 3, float))
+        arr(rub_dof, 4, np.int64), arr(rub_col, 4, np.int64), arr(rub_par, 11, float),
+        arr(imb_col, 2, np.int64), arr(imb_par, 1, float), angle_par)
 
     # initial state: static + linear steady-state imbalance response
     n = Mr.shape[0]
@@ -249,37 +259,35 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     chunk = max(1, int(round(CHUNK_SECONDS * fs)))
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
-    s = prep.s0.copy()
-    max_blades = max([int(p[RUB_N]) for p in prep.el.rub_par] + [1])
-    rub_onset = np.zeros((max(n_rub, 1), max_blades))
-    rub_contact = np.zeros((max(n_rub, 1), max_blades), dtype=np.bool_)
-    stored = np.zeros((n_total - n_discard, n_out + 2 * n_rub))
-    scratch = np.zeros((chunk, n_out + 2 * n_rub))
+    S = prep.s0.copy()[None, :]
+    contacts = contact_state(1, prep.el)
+    probes = Probes(np.ascontiguousarray(prep.R.T), DIVERGENCE_BOUND, prep.bound_idx)
+    stored = np.zeros((1, n_total - n_discard, n_out + 2 * n_rub))
+    scratch = np.zeros((1, chunk, n_out + 2 * n_rub))
     wall0 = time.perf_counter()
     done = 0
     while done < n_total:
         # chunks end at the discard instant, so each one is either all discarded or all kept
         end = n_discard if done < n_discard else n_total
         count = min(chunk, end - done)
-        buf = scratch[:count] if done < n_discard else stored[done - n_discard:done - n_discard + count]
-        status, k, idx = advance(s, done / fs, prep.step, count, prep.steps_per_sample, prep.lin, prep.el,
-                                 rub_onset, rub_contact, prep.R, DIVERGENCE_BOUND, prep.bound_idx, buf)
+        buf = scratch[:, :count] if done < n_discard else stored[:, done - n_discard:done - n_discard + count]
+        status, k, _, idx = advance(S, Schedule(done / fs, prep.step, count, prep.steps_per_sample), prep.lin,
+                                    prep.el, contacts, probes, buf)
         if status != STATUS_OK:
             reason = ("non-finite state" if status == STATUS_NONFINITE
                       else f"displacement beyond {DIVERGENCE_BOUND} m")
-            raise SimulationDiverged((done + k + 1) / fs, prep.coordinate_names[idx % prep.lin.A.shape[0]],
-                                     reason)
+            raise SimulationDiverged((done + k + 1) / fs, prep.coordinate_names[idx % prep.n_coordinates], reason)
         done += count
         if progress is not None:
             progress(done / n_total)
     wall = time.perf_counter() - wall0
     t = (np.arange(n_discard, n_total) + 1) / fs
-    channels = {name: np.ascontiguousarray(stored[:, j]) for j, name in enumerate(prep.channel_names)}
+    channels = {name: np.ascontiguousarray(stored[0, :, j]) for j, name in enumerate(prep.channel_names)}
     rotor_of = {rub.name: j for j, rub in enumerate(prep.model.rubs)}
     for name in RUB_CHANNELS:
         j = rotor_of.get(name)
         for k, suffix in enumerate(("force", "contacts")):
-            channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[:, n_out + 2 * j + k]) if j is not None
+            channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[0, :, n_out + 2 * j + k]) if j is not None
                                             else np.zeros(t.size))
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
                 wall_per_simulated_s=wall / sim.duration)

@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from sim_core import forces, forces_numpy
-from sim_core.integrator import _update_contacts, nonlinear_forces, state_derivative
+from sim_core.integrator import (IMB_ME, ContactState, ForceElements, angle_phases, nonlinear_forces, state_derivative,
+                                 update_contacts)
 from sim_core.linear import boundary_dofs
 from sim_core.model import build_model
 from sim_core.presets import build_scenario
@@ -292,7 +293,7 @@ def _coordinate(prep, dof):
 def _random_state(prep, rng, scale=3e-5):
     """A state with every kind of element engaged: bearings past the clearance, both rubs
     penetrating, the loose pedestal in a random branch."""
-    n = prep.lin.A.shape[0]
+    n = prep.n_coordinates
     s = np.concatenate([rng.normal(0.0, scale, n), rng.normal(0.0, 3e-2, n)])
     for rub in prep.model.rubs:
         # the blade nearest to the offset (within half a pitch, 22.5 deg) penetrates; the disc
@@ -319,26 +320,33 @@ def loose_rub_prep(request):
         "simulation.discard": 0.0}))
 
 
+def _members(s, onset, contact):
+    """One member's state and contact history in the kernel's ensemble layout."""
+    return s[None, :].copy(), ContactState(onset[None].copy(), contact[None].copy(), np.full((1, 1), -1, np.int64))
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_state_derivative_matches_numpy_reference(loose_rub_prep, seed):
     prep = loose_rub_prep
     rng = np.random.default_rng(seed)
-    n = prep.lin.A.shape[0]
+    n = prep.n_coordinates
     s, onset, contact = _random_state(prep, rng)
     t = rng.uniform(0.0, 2.0)
-    f = np.zeros(prep.lin.B.shape[1])
-    rub_out = np.zeros((2, 2))
-    ds = np.zeros(2 * n)
-    state_derivative(t, s, prep.lin, prep.el, onset, contact, f, rub_out, ds)
-    assert np.all(rub_out[:, 1] >= 1)               # both rubs engaged: the rub path is compared
+    S, contacts = _members(s, onset, contact)
+    f = np.zeros((1, prep.lin.B_T.shape[0]))
+    rub_out = np.zeros((1, 2, 2))
+    dS = np.zeros((1, 2 * n))
+    state_derivative(t, S, prep.lin, prep.el, contacts, f, rub_out, dS)
+    assert np.all(rub_out[0, :, 1] >= 1)            # both rubs engaged: the rub path is compared
     ref = numpy_state_derivative(t, s, prep, onset, contact)
     f_ref = numpy_forces(t, s, prep, onset, contact)
-    np.testing.assert_array_equal(ds[:n], ref[:n])  # velocities are copied
+    np.testing.assert_array_equal(dS[0, :n], ref[:n])  # velocities are copied
     # accelerations are sums of terms of both signs: compare against the size of the terms
     # (~1e-16 per term in either order), 1e-10 as asked
-    scale = np.abs(prep.lin.A) @ np.abs(s) + np.abs(prep.lin.B) @ np.abs(f_ref) + np.abs(prep.lin.a_const)
-    assert np.all(np.abs(ds[n:] - ref[n:]) <= 1e-10 * scale)
-    assert np.all(np.abs(f - f_ref) <= 1e-10 * np.abs(f_ref).max())
+    scale = (np.abs(prep.lin.A_T.T) @ np.abs(s) + np.abs(prep.lin.B_T.T) @ np.abs(f_ref)
+             + np.abs(prep.lin.a_const))
+    assert np.all(np.abs(dS[0, n:] - ref[n:]) <= 1e-10 * scale)
+    assert np.all(np.abs(f[0] - f_ref) <= 1e-10 * np.abs(f_ref).max())
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -347,16 +355,19 @@ def test_contact_bookkeeping_matches_numpy_twin(loose_rub_prep, seed):
     solve_ivp benchmark): blades that start, continue and stop touching."""
     prep = loose_rub_prep
     rng = np.random.default_rng(seed)
-    n = prep.lin.A.shape[0]
+    n = prep.n_coordinates
     s0, onset, contact = _random_state(prep, rng)
     s1 = s0 + np.concatenate([rng.normal(0.0, 1e-5, n), rng.normal(0.0, 1e-2, n)])
     t0, h = rng.uniform(0.0, 1.0), 3e-5
-    onset_nb, contact_nb = onset.copy(), contact.copy()
-    _update_contacts(t0, h, s0, s1, n, prep.el, onset_nb, contact_nb)
+    S0, contacts = _members(s0, onset, contact)
+    ph0, ph1 = (np.zeros((prep.el.angle_par.shape[0], 2)) for _ in range(2))
+    angle_phases(prep.el, t0, ph0)
+    angle_phases(prep.el, t0 + h, ph1)
+    update_contacts(S0, s1[None, :].copy(), prep.el, ph0, ph1, contacts)
     numpy_update_contacts(t0, h, s0, s1, prep, onset, contact)
-    np.testing.assert_array_equal(contact_nb, contact)
+    np.testing.assert_array_equal(contacts.touching[0], contact)
     # the same interpolation in another order: a few ulps of the approach velocity (~1e-2 m/s)
-    np.testing.assert_allclose(onset_nb, onset, rtol=1e-12, atol=1e-16)
+    np.testing.assert_allclose(contacts.onset[0], onset, rtol=1e-12, atol=1e-16)
 
 
 # ----------------------------------------------------------------------------- action and reaction
@@ -382,23 +393,30 @@ def _only(el, kind, prep):
         keep.update(bearing=slice(0, 0), loose=slice(0, 0))
     fields = {}
     for name in el._fields:
-        group = name.split("_")[0]
-        fields[name] = np.ascontiguousarray(getattr(el, name)[keep[group]])
-    return type(el)(**fields)
+        if name != "angle_par":
+            fields[name] = np.ascontiguousarray(getattr(el, name)[keep[name.split("_")[0]]])
+    # angle rows: bearings, rubs, imbalances, in that order
+    nb, nr = el.bearing_dof.shape[0], el.rub_dof.shape[0]
+    rows = np.arange(el.angle_par.shape[0])
+    groups = (rows[:nb][keep["bearing"]], rows[nb:nb + nr][keep["rub"]], rows[nb + nr:][keep["imb"]])
+    fields["angle_par"] = np.ascontiguousarray(el.angle_par[np.concatenate(groups)])
+    return ForceElements(**fields)
 
 
 @pytest.mark.parametrize("kind", ["bearings", "inter_shaft_bearing", "looseness", "rub", "all"])
 @pytest.mark.parametrize("seed", range(4))
 def test_internal_forces_sum_to_zero(balanced_prep, kind, seed):
     prep = balanced_prep
-    assert np.all(prep.el.imb_par[:, 1] == 0.0)
+    assert np.all(prep.el.imb_par[:, IMB_ME] == 0.0)
     el = _only(prep.el, kind, prep)
     rng = np.random.default_rng(seed)
     s, onset, contact = _random_state(prep, rng)
-    n = prep.lin.A.shape[0]
-    f = np.zeros(prep.lin.B.shape[1])
+    f = np.zeros(prep.lin.B_T.shape[0])
     rub_out = np.zeros((2, 2))
-    nonlinear_forces(rng.uniform(0, 2), s, n, el, onset, contact, f, rub_out)
+    ph = np.zeros((el.angle_par.shape[0], 2))
+    angle_phases(el, rng.uniform(0, 2), ph)
+    nonlinear_forces(s, prep.n_coordinates, el, ph, ContactState(onset, contact, np.full(1, -1, np.int64)), f,
+                     rub_out)
     # force column j acts on full DOF bnd[j]: group them by direction
     bnd = boundary_dofs(prep.model)
     direction = {}
