@@ -5,6 +5,16 @@ Channel names are ``{station}.{x|y}`` in metres for every station (``LP_turbine_
 ``rub_L.force`` (magnitude of the resultant normal blade force on the disc, N) and
 ``rub_L.contacts`` (blades in contact, -).  Channels are sampled at
 ``simulation.sample_rate`` after ``simulation.discard``.
+
+An ensemble run (``simulation.ensemble.size`` > 1) keeps member 1 in ``channels`` (so every
+reader of a single run reads it unchanged) and members 2.. in ``members``, the same
+channel names each.  ``warnings`` lists the validity flags of the run as
+``{"code", "message", "time_s", "channel"}`` (time and channel may be None).
+
+NPZ layout: ``t``, every channel of member 1 under its name, member k's under
+``member{k}/{name}``, and ``scenario``, ``info`` and ``warnings`` as JSON strings.  Files
+written before ensembles and warnings existed have neither and read as one member without
+warnings.
 """
 
 from __future__ import annotations
@@ -15,6 +25,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+#: NPZ key prefix of the channels of ensemble member k (k >= 2)
+MEMBER_PREFIX = "member"
+_META_KEYS = ("t", "scenario", "info", "warnings")
 
 #: unit of each channel suffix
 CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-"}
@@ -30,6 +44,20 @@ class SimulationResult:
     channels: dict[str, np.ndarray]
     scenario: dict[str, Any]                        # the validated scenario (JSON form)
     info: dict[str, Any] = field(default_factory=dict)
+    members: list[dict[str, np.ndarray]] = field(default_factory=list)   # ensemble members 2..
+    warnings: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def ensemble_size(self) -> int:
+        return 1 + len(self.members)
+
+    def member_channels(self) -> list[dict[str, np.ndarray]]:
+        """The channels of every member, member 1 first."""
+        return [self.channels] + self.members
+
+    def add_warning(self, code: str, message: str, time_s: float | None = None,
+                    channel: str | None = None) -> None:
+        self.warnings.append({"code": code, "message": message, "time_s": time_s, "channel": channel})
 
     @property
     def omega_L(self) -> float:
@@ -63,7 +91,9 @@ class SimulationResult:
         return {"scenario": self.scenario.get("name"), "channels": channels, "rub": rub,
                 "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
                 "method": info.get("method"), "transient": info.get("transient"),
-                "reduction": info.get("reduction")}
+                "reduction": info.get("reduction"), "ensemble_size": self.ensemble_size,
+                "ensemble_fingerprint": info.get("ensemble_fingerprint"), "step_check": info.get("step_check"),
+                "warnings": self.warnings}
 
     def to_npz_bytes(self, compressed: bool = True) -> bytes:
         """The NPZ file: ``t``, every channel, ``scenario`` and ``info`` (JSON strings).
@@ -74,8 +104,10 @@ class SimulationResult:
         """
         buf = io.BytesIO()
         save = np.savez_compressed if compressed else np.savez
-        save(buf, t=self.t, **self.channels, scenario=np.array(json.dumps(self.scenario)),
-             info=np.array(json.dumps(self.info)))
+        members = {f"{MEMBER_PREFIX}{k}/{name}": values for k, channels in enumerate(self.members, start=2)
+                   for name, values in channels.items()}
+        save(buf, t=self.t, **self.channels, **members, scenario=np.array(json.dumps(self.scenario)),
+             info=np.array(json.dumps(self.info)), warnings=np.array(json.dumps(self.warnings)))
         return buf.getvalue()
 
     def save_npz(self, path: str) -> None:
@@ -90,5 +122,15 @@ class SimulationResult:
             t = data["t"]
             scenario = json.loads(str(data["scenario"]))
             info = json.loads(str(data["info"])) if "info" in data else {}
-            channels = {k: data[k] for k in data.files if k not in ("t", "scenario", "info")}
-        return cls(t=t, channels=channels, scenario=scenario, info=info)
+            warnings = json.loads(str(data["warnings"])) if "warnings" in data else []
+            channels, members = {}, {}
+            for key in data.files:
+                if key in _META_KEYS:
+                    continue
+                if key.startswith(MEMBER_PREFIX) and "/" in key:
+                    member, name = key.split("/", 1)
+                    members.setdefault(int(member[len(MEMBER_PREFIX):]), {})[name] = data[key]
+                else:
+                    channels[key] = data[key]
+        return cls(t=t, channels=channels, scenario=scenario, info=info,
+                   members=[members[k] for k in sorted(members)], warnings=warnings)

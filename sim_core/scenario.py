@@ -205,6 +205,14 @@ class Reduction(_Strict):
     cutoff_hz: float = _f(3000.0, "Hz", "highest fixed-interface shaft mode kept", gt=10.0, le=1e6)
 
 
+class Ensemble(_Strict):
+    size: int = Field(1, ge=1, le=64, description=(
+        "members integrated together from perturbed initial states; every fingerprint value then "
+        "carries mean, standard deviation, min and max over the members [-]"))
+    spread: float = _f(1e-9, "m", "standard deviation of the initial-displacement perturbation of members "
+                       "2..size on every boundary coordinate (member 1 is unperturbed)", ge=0.0, le=1e-4)
+
+
 class Simulation(_Strict):
     duration: float = _f(1.0, "s", "simulated time", gt=0.0, le=600.0)
     discard: float = _f(0.3, "s", "initial time not stored (transient)", ge=0.0, le=600.0)
@@ -218,6 +226,10 @@ class Simulation(_Strict):
     initial_offset: float = _f(0.0, "m", "extra initial x-displacement of the LP turbine disc (for ensembles)",
                                ge=-1e-3, le=1e-3)
     reduction: Reduction = Reduction()
+    ensemble: Ensemble = Ensemble()
+    check_step: bool = Field(False, description=(
+        "also run the twin at half the step and report the differences of the fingerprint values; "
+        "a difference beyond 1 % adds the warning step_not_converged"))
 
 
 class Scenario(_Strict):

@@ -63,7 +63,8 @@ class PreparedRun:
     channel_names: list[str]
     coordinate_names: list[str]   # name of each checked boundary coordinate
     bound_idx: np.ndarray
-    s0: np.ndarray
+    s0: np.ndarray                # initial state of member 1
+    S0: np.ndarray                # initial states of every ensemble member (members, 2n)
     step: float
     steps_per_sample: int
     omega_max: float
@@ -217,12 +218,16 @@ def _prepare(scenario: Scenario) -> PreparedRun:
             rows.append(T[getattr(st, d)])
     full_names = {getattr(st, d): f"{st.name}.{d}" for st in s.stations.values() for d in ("x", "y")}
     bound_idx = np.array(sorted(coord.values()), dtype=np.int64)
+    s0 = np.concatenate([p0, v0])
+    S0 = np.repeat(s0[None, :], sim.ensemble.size, axis=0)
+    for k in range(1, sim.ensemble.size):        # member 1 unperturbed; fixed seeds: reproducible
+        S0[k, bound_idx] += sim.ensemble.spread * np.random.default_rng(k).standard_normal(bound_idx.size)
     inv_coord = {c: d for d, c in coord.items()}
     return PreparedRun(
         scenario=scenario, model=model, reduction=red, lin=lin, el=el,
         R=np.ascontiguousarray(np.array(rows)), channel_names=names,
         coordinate_names=[full_names.get(inv_coord.get(i, -1), f"coordinate {i}") for i in range(n)],
-        bound_idx=bound_idx, s0=np.concatenate([p0, v0]), step=step, steps_per_sample=steps_per_sample,
+        bound_idx=bound_idx, s0=s0, S0=S0, step=step, steps_per_sample=steps_per_sample,
         omega_max=omega_max, slowest_decay_time=slowest_decay,
         info={
             "method": METHOD,
@@ -238,6 +243,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
                 "highest_kept_mode_hz": red.highest_kept_hz, "lowest_dropped_mode_hz": red.lowest_dropped_hz,
             },
             "initial_state": sim.initial_state,
+            "ensemble": {"size": sim.ensemble.size, "spread_m": sim.ensemble.spread},
             "transient": {"discarded_s": sim.discard, "slowest_linear_decay_to_1pct_s": slowest_decay},
             "divergence_bound_m": DIVERGENCE_BOUND,
             "bearing_frequencies": {
@@ -251,7 +257,8 @@ ProgressCallback = Callable[[float], None]
 
 
 def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> SimulationResult:
-    """Integrate a prepared run; ``progress(share of simulated time done)`` between chunks."""
+    """Integrate a prepared run (every ensemble member in one kernel call per chunk);
+    ``progress(share of simulated time done)`` between chunks."""
     sim = prep.scenario.simulation
     fs = sim.sample_rate
     n_total = int(round(sim.duration * fs))
@@ -259,43 +266,74 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     chunk = max(1, int(round(CHUNK_SECONDS * fs)))
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
-    S = prep.s0.copy()[None, :]
-    contacts = contact_state(1, prep.el)
+    S = prep.S0.copy()
+    members = S.shape[0]
+    contacts = contact_state(members, prep.el)
     probes = Probes(np.ascontiguousarray(prep.R.T), DIVERGENCE_BOUND, prep.bound_idx)
-    stored = np.zeros((1, n_total - n_discard, n_out + 2 * n_rub))
-    scratch = np.zeros((1, chunk, n_out + 2 * n_rub))
+    stored = np.zeros((members, n_total - n_discard, n_out + 2 * n_rub))
+    # the kernel writes a contiguous buffer (one compiled signature for any ensemble size)
+    scratch = np.zeros((members, chunk, n_out + 2 * n_rub))
     wall0 = time.perf_counter()
     done = 0
     while done < n_total:
         # chunks end at the discard instant, so each one is either all discarded or all kept
         end = n_discard if done < n_discard else n_total
         count = min(chunk, end - done)
-        buf = scratch[:, :count] if done < n_discard else stored[:, done - n_discard:done - n_discard + count]
-        status, k, _, idx = advance(S, Schedule(done / fs, prep.step, count, prep.steps_per_sample), prep.lin,
-                                    prep.el, contacts, probes, buf)
+        buf = scratch if count == chunk else np.zeros((members, count, scratch.shape[2]))
+        status, k, member, idx = advance(S, Schedule(done / fs, prep.step, count, prep.steps_per_sample),
+                                         prep.lin, prep.el, contacts, probes, buf)
+        if done >= n_discard:
+            stored[:, done - n_discard:done - n_discard + count] = buf
         if status != STATUS_OK:
             reason = ("non-finite state" if status == STATUS_NONFINITE
                       else f"displacement beyond {DIVERGENCE_BOUND} m")
+            if members > 1:
+                reason += f" (ensemble member {member + 1})"
             raise SimulationDiverged((done + k + 1) / fs, prep.coordinate_names[idx % prep.n_coordinates], reason)
         done += count
         if progress is not None:
             progress(done / n_total)
     wall = time.perf_counter() - wall0
     t = (np.arange(n_discard, n_total) + 1) / fs
-    channels = {name: np.ascontiguousarray(stored[0, :, j]) for j, name in enumerate(prep.channel_names)}
     rotor_of = {rub.name: j for j, rub in enumerate(prep.model.rubs)}
-    for name in RUB_CHANNELS:
-        j = rotor_of.get(name)
-        for k, suffix in enumerate(("force", "contacts")):
-            channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[0, :, n_out + 2 * j + k]) if j is not None
-                                            else np.zeros(t.size))
+
+    def member_channels(m):
+        channels = {name: np.ascontiguousarray(stored[m, :, j]) for j, name in enumerate(prep.channel_names)}
+        for name in RUB_CHANNELS:
+            j = rotor_of.get(name)
+            for k, suffix in enumerate(("force", "contacts")):
+                channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[m, :, n_out + 2 * j + k])
+                                                if j is not None else np.zeros(t.size))
+        return channels
+
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
                 wall_per_simulated_s=wall / sim.duration)
-    return SimulationResult(t=t, channels=channels, scenario=prep.scenario.model_dump(mode="json"), info=info)
+    return SimulationResult(t=t, channels=member_channels(0), scenario=prep.scenario.model_dump(mode="json"),
+                            info=info, members=[member_channels(m) for m in range(1, members)])
 
 
 def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:
-    return run(prepare(scenario), progress)
+    """Run a scenario; with ``simulation.check_step`` also its twin at half the step (progress
+    then counts both), the differences of the fingerprint values going into the result.  An
+    ensemble's result carries ``info["ensemble_fingerprint"]`` (mean, std, min and max of every
+    fingerprint value over the members) and the ``multistable`` warning where it applies."""
+    from .ensemble import check_step, ensemble_fingerprint, flag_multistable, member_fingerprints
+
+    sim = scenario.simulation
+    prep = prepare(scenario)
+    if not sim.check_step:
+        result = run(prep, progress)
+    else:
+        result = run(prep, None if progress is None else (lambda share: progress(share / 3.0)))
+        half = scenario.model_copy(update={"simulation": sim.model_copy(
+            update={"step": prep.step / 2.0, "check_step": False})})
+        twin = run(prepare(half), None if progress is None else (lambda share: progress((1.0 + 2.0 * share) / 3.0)))
+        check_step(result, twin)
+    if sim.ensemble.size > 1:
+        fingerprints = member_fingerprints(result)
+        result.info["ensemble_fingerprint"] = ensemble_fingerprint(fingerprints)
+        flag_multistable(result, fingerprints)
+    return result
 
 
 def warm_up() -> float:

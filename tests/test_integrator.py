@@ -451,3 +451,98 @@ def test_dead_zone_crossings_keep_fourth_order():
     mean_ratio = (errors[0] / errors[-1]) ** (1.0 / 3.0)
     assert mean_ratio > 8.0, errors                           # second order would give 4
     assert errors[-1] < 1e-6
+
+
+# ----------------------------------------------------------------------------- (j) ensembles, step check, warnings
+ENSEMBLE_RUN = {"simulation.duration": 0.3, "simulation.discard": 0.1}
+
+
+@pytest.fixture(scope="module")
+def loose_ensemble():
+    return _sim("loose", **ENSEMBLE_RUN, **{"simulation.ensemble.size": 3})
+
+
+def test_ensemble_member_one_is_the_single_run(loose_ensemble):
+    """Member 1 starts unperturbed and is integrated in the same kernel call as the others.
+    Without looseness it equals the single run exactly (the same operations); with looseness
+    every member's step is split where any member crosses a dead-zone edge, so member 1
+    follows the single run only until the chaotic response separates them."""
+    common = {"simulation.duration": 0.05, "simulation.discard": 0.0}
+    single = _sim("rub", **common)
+    ensemble = _sim("rub", **common, **{"simulation.ensemble.size": 2})
+    for name, values in single.channels.items():
+        np.testing.assert_array_equal(ensemble.channels[name], values)
+    assert np.abs(ensemble.members[0]["HP_turbine_disc.x"] - single.channels["HP_turbine_disc.x"]).max() > 0.0
+    # the perturbed loose members separate (chaotic response) but stay of one size
+    x = [m["bearing3_pedestal.x"] for m in loose_ensemble.member_channels()]
+    assert np.abs(x[1] - x[0]).max() > 1e-3 * np.abs(x[0]).max()
+    assert np.std(x[1]) == pytest.approx(np.std(x[0]), rel=0.5)
+
+
+def test_ensemble_fingerprint_carries_spread(loose_ensemble):
+    from sim_core.ensemble import member_fingerprints
+
+    ef = loose_ensemble.info["ensemble_fingerprint"]
+    fps = member_fingerprints(loose_ensemble)
+    values = [fp["bearing3_pedestal.x.rms"] for fp in fps]
+    entry = ef["bearing3_pedestal.x.rms"]
+    assert entry["mean"] == pytest.approx(np.mean(values), rel=1e-12)
+    assert entry["std"] == pytest.approx(np.std(values), rel=1e-12)
+    assert entry["min"] == min(values) and entry["max"] == max(values)
+    assert entry["std"] > 0.0
+    assert ef["rub_H.class"] == {"mode": "none", "values": ["none"]}
+
+
+def test_ensemble_npz_round_trip_and_old_files(loose_ensemble):
+    back = SimulationResult.from_npz(loose_ensemble.to_npz_bytes())
+    assert back.ensemble_size == 3 and back.warnings == loose_ensemble.warnings
+    np.testing.assert_array_equal(back.members[1]["inner_casing.x"], loose_ensemble.members[1]["inner_casing.x"])
+    assert set(back.channels) == set(loose_ensemble.channels)
+    # a file written before ensembles and warnings: one member, no warnings
+    import io
+    buf = io.BytesIO()
+    np.savez(buf, t=loose_ensemble.t, **loose_ensemble.channels, scenario=np.array(json.dumps(loose_ensemble.scenario)),
+             info=np.array("{}"))
+    old = SimulationResult.from_npz(buf.getvalue())
+    assert old.ensemble_size == 1 and old.warnings == [] and set(old.channels) == set(loose_ensemble.channels)
+
+
+def test_multistable_from_rub_classes_and_two_groups():
+    from sim_core.ensemble import multistable_reasons
+    from sim_core.signatures import FINGERPRINT_KEYS
+
+    def fp(cls, rms):
+        out = dict.fromkeys(FINGERPRINT_KEYS)
+        out.update({"rub_H.class": cls, "rub_L.class": "none", "rub_H.rms_force": rms})
+        return out
+
+    assert multistable_reasons([fp("partial", 19.0), fp("partial", 19.5), fp("partial", 18.8)]) == []
+    assert "rub_H members in classes full_annular, partial" in multistable_reasons(
+        [fp("partial", 19.0), fp("full_annular", 19.2)])
+    reasons = multistable_reasons([fp("partial", 19.0), fp("partial", 19.4), fp("partial", 46.6)])
+    assert len(reasons) == 1 and reasons[0].startswith("rub_H.rms_force in two groups")
+
+
+def test_check_step_reports_differences_and_warns():
+    """check_step runs the h/2 twin; differences beyond 1 % raise step_not_converged.  At
+    1.15x the default step (0.92 of the RK4 limit) the healthy preset moves by more than 1 %."""
+    h = _default_step("paper")
+    r = _sim("paper", **{"simulation.duration": 0.2, "simulation.discard": 0.1, "simulation.sample_rate": 2000.0,
+                         "simulation.check_step": True, "simulation.step": 1.2 * h})
+    check = r.info["step_check"]
+    assert check["half_step_s"] == pytest.approx(check["step_s"] / 2)
+    assert check["max_relative"] > 0.01 and check["not_converged"]
+    codes = [w["code"] for w in r.warnings]
+    assert codes == ["step_not_converged"]
+    assert set(r.warnings[0]) == {"code", "message", "time_s", "channel"}
+    d = check["differences"]["LP_turbine_disc.x.rms"]
+    assert d["relative"] == pytest.approx(abs(d["h_half"] - d["h"]) / max(abs(d["h"]), abs(d["h_half"])))
+
+
+def test_ensemble_size_on_the_cli():
+    proc = subprocess.run(_cli() + ["simulate", *CLI_SETS, "--set", "simulation.ensemble.size=2", "--json", "--quiet"],
+                          capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["ensemble_size"] == 2
+    assert set(summary["ensemble_fingerprint"]["LP_turbine_disc.x.rms"]) == {"mean", "std", "min", "max"}

@@ -1,0 +1,159 @@
+"""Statistics over ensemble members, the step check, and the warnings they raise.
+
+An ensemble (``simulation.ensemble``) integrates members from slightly perturbed initial
+states in one kernel call.  Where the response is regular they stay together (spread 0);
+where it is chaotic they separate within a few tenths of a second and their fingerprints
+scatter: a fingerprint value is then the mean over the members with its standard
+deviation, min and max (:func:`ensemble_fingerprint`).
+
+Two warnings are raised here (``SimulationResult.warnings``):
+
+- ``multistable``: members in different rub classes, or a robust statistic (RMS rub force,
+  contact fraction, turbine-disc RMS) whose member values fall into two groups separated
+  by more than 20 % of the largest value and 4x the spread inside either group;
+- ``step_not_converged``: with ``simulation.check_step`` the run is repeated at half the step
+  and a fingerprint value moved by more than 1 % (:func:`statistic_differences`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from .result import SimulationResult
+from .signatures import FINGERPRINT_KEYS, fingerprint
+
+#: a fingerprint value moving by more than this share under step halving is not converged
+STEP_TOLERANCE = 0.01
+#: values below this share of their scale are compared on the scale (a 1e-12 m line next to a
+#: 1e-5 m orbit is rounding, not a statistic): metres against 1 % of the station's RMS,
+#: shares against 0.01, angles against 0.01 pi rad
+FLOOR_SHARE = 0.01
+#: harmonic ratios (``ratio_*``) are compared against at least this: a harmonic below 5 % of
+#: 1X is not what a looseness reading rests on, and its share moves with the step at the
+#: 1e-3 level (paper preset at h/2: 0.0069 -> 0.0065)
+RATIO_FLOOR = 0.05
+#: an ensemble-mean difference within this many combined standard errors is scatter
+SCATTER_SIGMAS = 2.0
+#: statistics tested for two groups of members (``multistable``)
+ROBUST_KEYS = ("rub_L.rms_force", "rub_H.rms_force", "rub_L.contact_fraction", "rub_H.contact_fraction",
+               "LP_turbine_disc.x.rms", "HP_turbine_disc.x.rms")
+BIMODAL_GAP_SHARE = 0.2
+BIMODAL_GAP_SPREADS = 4.0
+
+
+def member_fingerprints(result: SimulationResult) -> list[dict[str, Any]]:
+    """The fingerprint of each member, member 1 first."""
+    return [fingerprint(replace(result, channels=channels, members=[]))
+            for channels in result.member_channels()]
+
+
+def ensemble_fingerprint(fingerprints: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per key: numbers as ``{"mean", "std", "min", "max"}`` (population std; None where a
+    member has None), strings as ``{"mode", "values"}`` (most common, the distinct values)."""
+    out: dict[str, Any] = {}
+    for key in FINGERPRINT_KEYS:
+        values = [fp[key] for fp in fingerprints]
+        if any(isinstance(v, str) for v in values):
+            counts = Counter(values)
+            out[key] = {"mode": counts.most_common(1)[0][0], "values": sorted(counts)}
+        elif any(v is None for v in values):
+            out[key] = None
+        else:
+            a = np.asarray(values, dtype=float)
+            out[key] = {"mean": float(a.mean()), "std": float(a.std()), "min": float(a.min()), "max": float(a.max())}
+    return out
+
+
+def _two_groups(values: np.ndarray) -> bool:
+    v = np.sort(values)
+    if v.size < 2 or v[-1] == v[0]:
+        return False
+    gaps = np.diff(v)
+    cut = int(np.argmax(gaps)) + 1
+    spread = max(v[:cut].std(), v[cut:].std())
+    return bool(gaps[cut - 1] > BIMODAL_GAP_SHARE * np.abs(v).max() and gaps[cut - 1] > BIMODAL_GAP_SPREADS * spread)
+
+
+def multistable_reasons(fingerprints: list[dict[str, Any]]) -> list[str]:
+    """Why the members do not describe one attractor (empty if they do)."""
+    reasons = []
+    for rotor in ("L", "H"):
+        classes = sorted({fp[f"rub_{rotor}.class"] for fp in fingerprints} - {None})
+        if len(classes) > 1:
+            reasons.append(f"rub_{rotor} members in classes {', '.join(classes)}")
+    for key in ROBUST_KEYS:
+        values = [fp[key] for fp in fingerprints]
+        if all(isinstance(v, float) for v in values) and _two_groups(np.asarray(values)):
+            reasons.append(f"{key} in two groups: {', '.join(f'{v:.4g}' for v in sorted(values))}")
+    return reasons
+
+
+def flag_multistable(result: SimulationResult, fingerprints: list[dict[str, Any]]) -> None:
+    reasons = multistable_reasons(fingerprints)
+    if reasons:
+        result.add_warning("multistable", f"{result.ensemble_size} ensemble members: " + "; ".join(reasons))
+
+
+def _floor(key: str, unit: str, means: dict[str, Any]) -> float:
+    if unit == "m":
+        station = key.split(".")[0]
+        rms = [means.get(f"{station}.{d}.rms") for d in ("x", "y")]
+        return FLOOR_SHARE * max([abs(r["mean"]) for r in rms if isinstance(r, dict)] + [0.0])
+    if ".ratio_" in key:
+        return RATIO_FLOOR
+    if unit in ("-", "1/rev"):
+        return FLOOR_SHARE
+    if unit == "rad":
+        return FLOOR_SHARE * math.pi
+    return 0.0
+
+
+def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) -> dict[str, dict[str, Any]]:
+    """Relative differences of the numeric values of two ensemble fingerprints (run at h and
+    at h/2): ``{key: {"h", "h_half", "relative", "significant"}}``.
+
+    ``relative = |b - a| / max(|a|, |b|, floor)`` (floors: :data:`FLOOR_SHARE`,
+    :data:`RATIO_FLOOR`); with more than
+    one member a difference is significant only beyond :data:`SCATTER_SIGMAS` combined
+    standard errors of the two means.
+    """
+    out = {}
+    for key, (unit, _) in FINGERPRINT_KEYS.items():
+        va, vb = a.get(key), b.get(key)
+        if not (isinstance(va, dict) and isinstance(vb, dict) and "mean" in va and "mean" in vb):
+            continue
+        scale = max(abs(va["mean"]), abs(vb["mean"]), _floor(key, unit, a))
+        if scale == 0.0:
+            continue
+        diff = abs(vb["mean"] - va["mean"])
+        relative = diff / scale
+        scatter = SCATTER_SIGMAS * math.hypot(va["std"], vb["std"]) / math.sqrt(max(members - 1, 1))
+        significant = relative > STEP_TOLERANCE and (members == 1 or diff > scatter)
+        out[key] = {"h": va["mean"], "h_half": vb["mean"], "relative": relative, "significant": significant}
+    return out
+
+
+def check_step(result: SimulationResult, twin: SimulationResult) -> None:
+    """Record in ``result`` how its fingerprint moves at half the step (``info["step_check"]``)
+    and warn ``step_not_converged`` if a value moved significantly by more than 1 %."""
+    fine = ensemble_fingerprint(member_fingerprints(twin))
+    coarse = ensemble_fingerprint(member_fingerprints(result))
+    diffs = statistic_differences(coarse, fine, result.ensemble_size)
+    moved = {k: d for k, d in diffs.items() if d["significant"]}
+    worst = max(diffs, key=lambda k: diffs[k]["relative"]) if diffs else None
+    result.info["step_check"] = {
+        "step_s": result.info.get("step"), "half_step_s": twin.info.get("step"),
+        "tolerance": STEP_TOLERANCE, "members": result.ensemble_size,
+        "max_relative": diffs[worst]["relative"] if worst else 0.0, "worst_key": worst,
+        "not_converged": sorted(moved), "differences": diffs}
+    if moved:
+        top = sorted(moved, key=lambda k: -moved[k]["relative"])[:5]
+        result.add_warning("step_not_converged", (
+            f"{len(moved)} fingerprint values move by more than {100 * STEP_TOLERANCE:.0f} % at half the step "
+            f"({result.info.get('step'):.3g} s -> {twin.info.get('step'):.3g} s), largest: "
+            + ", ".join(f"{k} {100 * moved[k]['relative']:.1f} %" for k in top)))
