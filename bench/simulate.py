@@ -13,8 +13,15 @@ Printed, in one run:
    teardown is not counted.  Cold: a fresh ``NUMBA_CACHE_DIR`` (compiles every kernel);
    cached: further fresh processes on the same cache directory (the kernels' cache hits
    and misses are checked; median of 3 runs, target < 2 s).
-2. wall seconds per simulated second of loose_rub at 200/240 rad/s after warm-up, and the
-   step size.
+2. wall seconds per simulated second of the four presets (paper, loose, rub, loose_rub at
+   200/240 rad/s) at their default step, in-process after warm-up, side by side with the
+   previous integrator (commit ``BASELINE_COMMIT``, extracted from git history into a
+   temporary folder and run in a child process of its own); each figure is the best of
+   ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
+   (target <= 0.1).  Then the cost of an ensemble of ``ENSEMBLE_SIZE`` members in one run
+   against as many single runs (target <= 0.6), and the step-halving check
+   (``simulation.check_step``) of each preset: how many fingerprint values move by more than
+   1 % at half the default step, and the largest move.
 3. the same model through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12) on
    :func:`sim_core.reference.numpy_state_derivative`, over a short window scaled to one
    simulated second, and the speed ratio (target >= 50).  Blade contact bookkeeping: the
@@ -59,6 +66,13 @@ from sim_core.reference import numpy_state_derivative, numpy_update_contacts  # 
 from sim_core.simulate import prepare, run  # noqa: E402
 
 SPEED_RATIO_TARGET = 50.0
+#: the integrator before the rewrite of the kernel (column-wise linear part, rotated angles)
+BASELINE_COMMIT = "de7516d"
+PRESETS = ("paper", "loose", "rub", "loose_rub")
+SPEED_TARGET = 0.1
+SPEED_REPEATS = 3
+ENSEMBLE_SIZE = 4
+ENSEMBLE_COST_TARGET = 0.6
 LINE_TARGET = 0.02
 MEMORY_TARGET_MB = 300.0
 CHANNEL = "LP_turbine_disc.x"
@@ -111,6 +125,21 @@ print(json.dumps({"marks": marks, "run_compute_s": compute, "cpu_s": cpu,
 """
 
 
+# one child per integrator and repeat: warm-up, then each preset at its default step
+_SPEED_CHILD = """
+import json
+from sim_core.presets import build_scenario
+from sim_core.simulate import prepare, run, warm_up
+warm_up()
+out = {}
+for preset in %r:
+    prep = prepare(build_scenario(preset=preset, overrides={"simulation.duration": %r, "simulation.discard": 0.1}))
+    result = run(prep)
+    out[preset] = {"wall_per_simulated_s": result.info["wall_per_simulated_s"], "step_s": prep.step}
+print(json.dumps(out))
+"""
+
+
 _MEMORY_CHILD = """
 import json, resource, time
 from sim_core.presets import build_scenario
@@ -122,8 +151,10 @@ print(json.dumps({"maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrs
 """
 
 
-def _child(code: str, env: dict) -> dict:
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT,
+def _child(code: str, env: dict, cwd: str = ROOT) -> dict:
+    """Run ``code`` in a fresh interpreter; its last stdout line is JSON.  ``python -c`` puts the
+    working folder first on sys.path, so ``cwd`` chooses which sim_core is imported."""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=cwd,
                           check=True)
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
@@ -205,6 +236,29 @@ def print_start(c: dict) -> str:
 
 
 # ----------------------------------------------------------------------------- 2. RK4 speed
+def _baseline_tree(folder: str) -> str:
+    """The previous integrator's ``sim_core`` from git history, extracted under ``folder``."""
+    archive = subprocess.run(["git", "archive", BASELINE_COMMIT, "sim_core"], cwd=ROOT, capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
+    return folder
+
+
+def bench_speed(duration: float) -> dict:
+    """Best-of-repeats wall s per simulated s of each preset, this integrator and the previous one."""
+    best = {"new": {}, "old": {}}
+    with tempfile.TemporaryDirectory(prefix="baseline-") as folder:
+        trees = {"new": ROOT, "old": _baseline_tree(folder)}
+        for _ in range(SPEED_REPEATS):
+            for label, tree in trees.items():
+                env = dict(os.environ, PYTHONPATH=tree)
+                for preset, r in _child(_SPEED_CHILD % (PRESETS, duration), env, cwd=tree).items():
+                    old = best[label].get(preset)
+                    if old is None or r["wall_per_simulated_s"] < old["wall_per_simulated_s"]:
+                        best[label][preset] = r
+    return best
+
+
 def bench_rk4(duration: float) -> dict:
     run(prepare(_scenario("loose_rub", **{"simulation.duration": 0.02, "simulation.discard": 0.0})))  # warm-up
     t0 = time.perf_counter()
@@ -215,6 +269,33 @@ def bench_rk4(duration: float) -> dict:
             "wall_per_simulated_s": result.info["wall_per_simulated_s"], "step_s": prep.step,
             "steps": result.info["steps"], "coordinates": prep.n_coordinates,
             "highest_linearized_frequency_hz": prep.info["highest_linearized_frequency_hz"]}
+
+
+def bench_ensemble_cost(duration: float) -> dict:
+    """Wall time of one ENSEMBLE_SIZE-member run over ENSEMBLE_SIZE single runs (loose_rub)."""
+    common = {"simulation.duration": duration, "simulation.discard": 0.1}
+    single = min(run(prepare(_scenario("loose_rub", **common))).info["wall_time_s"] for _ in range(2))
+    ensemble = min(run(prepare(_scenario("loose_rub", **common, **{"simulation.ensemble.size": ENSEMBLE_SIZE})))
+                   .info["wall_time_s"] for _ in range(2))
+    return {"single_s": single, "ensemble_s": ensemble, "ratio": ensemble / (ENSEMBLE_SIZE * single)}
+
+
+def bench_step_halving(duration: float, members: int) -> dict:
+    """check_step of each preset at its default step: values moving > 1 % at h/2."""
+    from sim_core.simulate import simulate
+
+    out = {}
+    for preset in PRESETS:
+        r = simulate(_scenario(preset, **{"simulation.duration": duration, "simulation.discard": 0.3,
+                                          "simulation.check_step": True,
+                                          "simulation.ensemble.size": 1 if preset == "paper" else members}))
+        check = r.info["step_check"]
+        top = sorted(check["not_converged"], key=lambda k: -check["differences"][k]["relative"])[:3]
+        out[preset] = {"members": check["members"], "compared": len(check["differences"]),
+                       "not_converged": len(check["not_converged"]), "max_relative": check["max_relative"],
+                       "worst_key": check["worst_key"],
+                       "top": [(k, check["differences"][k]["relative"]) for k in top]}
+    return out
 
 
 # ----------------------------------------------------------------------------- 3. solve_ivp
@@ -306,7 +387,7 @@ def main(argv=None) -> int:
     q = args.quick
     cfg = {"rk4_duration": 0.4 if q else 1.0, "ivp_window": 0.005 if q else 0.02,
            "n_runs": 2 if q else 4, "line_duration": 0.4 if q else 0.6, "line_discard": 0.15 if q else 0.2,
-           "memory_duration": 2.0}
+           "memory_duration": 2.0, "halving_duration": 0.6 if q else 1.0}
     print(f"bench/simulate.py {'--quick ' if q else ''}config: {json.dumps(cfg)}", flush=True)
     verdicts = []
 
@@ -321,6 +402,33 @@ def main(argv=None) -> int:
           f"{r['wall_per_simulated_s']:.2f} wall s per simulated s (run {r['wall_s']:.2f} s, prepare "
           f"{r['prepare_s']:.2f} s), step {r['step_s']:.3e} s, {r['steps']} steps, {r['coordinates']} "
           f"coordinates, highest linearised mode {r['highest_linearized_frequency_hz']:.0f} Hz", flush=True)
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    sp = bench_speed(cfg["rk4_duration"])
+    print(f"[speed] wall s per simulated s at the default step, best of {SPEED_REPEATS} (load average before "
+          f"{load:.2f} on {os.cpu_count()} cores):", flush=True)
+    for preset in PRESETS:
+        new, old = sp["new"][preset], sp["old"][preset]
+        ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
+        print(f"[speed]   {preset:9s} this {new['wall_per_simulated_s']:.3f} | previous ({BASELINE_COMMIT}) "
+              f"{old['wall_per_simulated_s']:.3f} | x{ratio:.1f} | step {new['step_s']:.3e} s", flush=True)
+        verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed: "
+                        f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (previous integrator "
+                        f"{old['wall_per_simulated_s']:.3f}, x{ratio:.1f}; target <= {SPEED_TARGET})")
+
+    e = bench_ensemble_cost(cfg["rk4_duration"])
+    print(f"[ensemble] loose_rub {ENSEMBLE_SIZE} members in one run {e['ensemble_s']:.2f} s vs one member "
+          f"{e['single_s']:.2f} s", flush=True)
+    verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost: {ENSEMBLE_SIZE} members = "
+                    f"{e['ratio']:.2f} x {ENSEMBLE_SIZE} single runs (target <= {ENSEMBLE_COST_TARGET})")
+
+    halving = bench_step_halving(cfg["halving_duration"], cfg["n_runs"])
+    for preset, h in halving.items():
+        print(f"[halving] {preset}: {h['not_converged']} of {h['compared']} fingerprint values move > 1 % at h/2 "
+              f"({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded); largest "
+              + ", ".join(f"{k} {100 * v:.1f} %" for k, v in h["top"]), flush=True)
+        verdicts.append(f"{_verdict(h['not_converged'] == 0)} {preset} step halving: {h['not_converged']} values "
+                        f"> 1 %, largest {100 * h['max_relative']:.1f} % ({h['worst_key']})")
 
     s = bench_solve_ivp(cfg["ivp_window"], r["wall_per_simulated_s"])
     print(f"[solve_ivp] RK45 rtol 1e-6 atol 1e-12 on the numpy RHS over {s['window_s']} s: wall {s['wall_s']:.1f} s, "
