@@ -221,8 +221,11 @@ class Simulation(_Strict):
                             gt=0.0, le=1.0)
     step: float | None = Field(None, gt=0.0, le=1e-2,
                                description="fixed time step; overrides the automatic step [s]")
-    initial_state: Literal["linear_steady", "rest"] = Field(
-        "linear_steady", description="start from the linear steady-state response, or from rest")
+    initial_state: Literal["gap_limited", "linear_steady", "rest"] = Field(
+        "gap_limited", description=(
+            "start from the linear steady-state response scaled so that no turbine disc starts beyond 0.9 of "
+            "its rub gap (the default: no impact energy the operating point would not have), the unscaled "
+            "linear steady state, or rest"))
     initial_offset: float = _f(0.0, "m", "extra initial x-displacement of the LP turbine disc (for ensembles)",
                                ge=-1e-3, le=1e-3)
     reduction: Reduction = Reduction()

@@ -1,8 +1,11 @@
 """Time simulation: scenario -> model -> (reduced) linear part + force elements -> RK4 -> result.
 
 The run starts from the static equilibrium plus the linear steady-state imbalance response
-(bearings linearised), so the discarded transient only has to absorb the nonlinear
-mismatch; the slowest linear decay time is reported with the result.  The time step is a
+(bearings linearised), scaled down where that orbit would pass through a rub gap
+(``gap_limited``, the default: the unlimited linear orbit put the HP turbine disc ~5x beyond
+its gap at t = 0, and those first impacts selected the attractor), so the discarded
+transient only has to absorb the nonlinear mismatch; the slowest linear decay time is
+reported with the result.  The time step is a
 share (``simulation.step_safety``) of the RK4 stability limit ``2 sqrt(2) / |lambda|_max``
 of the linearised reduced system, then shortened so that a whole number of steps fits one
 output sample.
@@ -36,6 +39,10 @@ RK4_STABILITY = 2.0 * math.sqrt(2.0)
 OUTPUT_STATIONS = DISC_STATIONS + tuple(f"{b}_{part}" for part in ("ring", "pedestal")
                                         for b in SUPPORT_BEARINGS) + ("inner_casing", "outer_casing")
 RUB_CHANNELS = ("rub_L", "rub_H")
+#: the gap-limited start scales the linear steady orbit so that no disc comes nearer its casing
+#: than this share of the gap: it starts inside the clearance it rubs against, with no impact
+#: energy the running machine would not have
+GAP_LIMITED_SHARE = 0.9
 #: progress is reported (and divergence checked) after chunks of this much simulated time [s]
 CHUNK_SECONDS = 0.02
 
@@ -191,11 +198,14 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         arr(rub_dof, 4, np.int64), arr(rub_col, 4, np.int64), arr(rub_par, 11, float),
         arr(imb_col, 2, np.int64), arr(imb_par, 1, float), angle_par)
 
-    # initial state: static + linear steady-state imbalance response
+    # initial state: static + (gap-limited) linear steady-state imbalance response
     n = Mr.shape[0]
     p0 = p_static.copy()
     v0 = np.zeros(n)
-    if sim.initial_state == "linear_steady":
+    initial_scale = 0.0
+    if sim.initial_state in ("linear_steady", "gap_limited"):
+        orbit_p, orbit_v = np.zeros(n), np.zeros(n)
+        reach = np.zeros(len(model.rubs))     # bound on each disc's orbit radius relative to its casing
         for imb in model.imbalances:
             w = model.speeds[imb.rotor]
             if w == 0.0 or imb.mass_eccentricity == 0.0:
@@ -205,8 +215,18 @@ def _prepare(scenario: Scenario) -> PreparedRun:
             F[coord[imb.disc.x]] += amp           # Re(F e^{iwt}) = me w^2 (cos, sin)(wt + phase)
             F[coord[imb.disc.y]] += -1j * amp
             P = sla.solve(K_lin - w * w * Mr + 1j * w * D_lin, F)
-            p0 += P.real
-            v0 += (1j * w * P).real
+            orbit_p += P.real
+            orbit_v += (1j * w * P).real
+            for r, rub in enumerate(model.rubs):
+                reach[r] += math.hypot(abs(P[coord[rub.disc.x]] - P[coord[rub.casing.x]]),
+                                       abs(P[coord[rub.disc.y]] - P[coord[rub.casing.y]]))
+        initial_scale = 1.0
+        if sim.initial_state == "gap_limited":
+            for rub, r in zip(model.rubs, reach):
+                if r > 0.0:
+                    initial_scale = min(initial_scale, GAP_LIMITED_SHARE * rub.gap / r)
+        p0 += initial_scale * orbit_p
+        v0 += initial_scale * orbit_v
     lp_disc = s.stations["LP_turbine_disc"]
     p0[coord[lp_disc.x]] += sim.initial_offset
 
@@ -243,6 +263,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
                 "highest_kept_mode_hz": red.highest_kept_hz, "lowest_dropped_mode_hz": red.lowest_dropped_hz,
             },
             "initial_state": sim.initial_state,
+            "initial_orbit_scale": initial_scale,
             "ensemble": {"size": sim.ensemble.size, "spread_m": sim.ensemble.spread},
             "transient": {"discarded_s": sim.discard, "slowest_linear_decay_to_1pct_s": slowest_decay},
             "divergence_bound_m": DIVERGENCE_BOUND,
@@ -274,6 +295,7 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     # the kernel writes a contiguous buffer (one compiled signature for any ensemble size)
     scratch = np.zeros((members, chunk, n_out + 2 * n_rub))
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
     done = 0
     while done < n_total:
         # chunks end at the discard instant, so each one is either all discarded or all kept
@@ -294,6 +316,7 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
         if progress is not None:
             progress(done / n_total)
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0              # what the run cost when the cores are shared
     t = (np.arange(n_discard, n_total) + 1) / fs
     rotor_of = {rub.name: j for j, rub in enumerate(prep.model.rubs)}
 
@@ -307,7 +330,7 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
         return channels
 
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
-                wall_per_simulated_s=wall / sim.duration)
+                wall_per_simulated_s=wall / sim.duration, cpu_time_s=cpu, cpu_per_simulated_s=cpu / sim.duration)
     return SimulationResult(t=t, channels=member_channels(0), scenario=prep.scenario.model_dump(mode="json"),
                             info=info, members=[member_channels(m) for m in range(1, members)])
 

@@ -9,6 +9,7 @@ comments are from this code at its default step h = 3.33e-5 s (loose_rub, 200/24
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -126,17 +127,15 @@ def test_pointwise_agreement_with_blade_rub():
         assert _peak_relative_difference(runs[0], runs[1], ch, 0.01) <= 1e-3, ch
 
 
-@pytest.mark.parametrize("grazing_velocity", [1e-3, pytest.param(1e-2, marks=pytest.mark.xfail(strict=True, reason=(
-    "not converged at the stability-limited step, before and after the new kernel: 4-run "
-    "ensemble means of the HP rub force at h and h/2 11.58 -> 10.90 N on the previous "
-    "integrator, 11.04 -> 10.43 N on this one (spread 0.25-0.5 N); the default step per "
-    "scenario is to be chosen for accuracy")))])
+@pytest.mark.parametrize("grazing_velocity", [1e-3, 1e-2])
 def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
     """MODEL_NOTES "Integration": halving the step must leave the statistics unchanged.
 
     From the default grazing floor (1e-3 m/s) up.  Below it the statistics are not
     step-converged: at 1e-4 m/s the mean HP rub force was 8.3 N at h and 12.4 N at h/2 (the
-    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).
+    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).  From the
+    unlimited linear steady start (the HP disc ~5x beyond its gap at t = 0) the 1e-2 case was
+    not converged either (4-run means 11.04 -> 10.43 N); the default gap-limited start is.
     """
     h = _default_step("loose_rub")
     means = []
@@ -546,3 +545,51 @@ def test_ensemble_size_on_the_cli():
     summary = json.loads(proc.stdout)
     assert summary["ensemble_size"] == 2
     assert set(summary["ensemble_fingerprint"]["LP_turbine_disc.x.rms"]) == {"mean", "std", "min", "max"}
+
+
+# ----------------------------------------------------------------------------- (k) the start
+def _initial_gap_share(prep):
+    """Largest initial disc-casing distance of each rub over its gap (from the start state)."""
+    out = []
+    for rub in prep.model.rubs:
+        c = {d: prep.reduction.T[getattr(rub.disc, d)] - prep.reduction.T[getattr(rub.casing, d)] for d in "xy"}
+        n = prep.n_coordinates
+        out.append(math.hypot(c["x"] @ prep.s0[:n], c["y"] @ prep.s0[:n]) / rub.gap)
+    return out
+
+
+def test_gap_limited_start_stays_inside_the_gaps():
+    common = {"simulation.duration": 0.01, "simulation.discard": 0.0}
+    linear = prepare(build_scenario(preset="loose_rub", overrides={**common, "simulation.initial_state": "linear_steady"}))
+    limited = prepare(build_scenario(preset="loose_rub", overrides=common))
+    assert limited.info["initial_state"] == "gap_limited"
+    # the unlimited linear orbit passes through the casing (measured at 200/240 rad/s: HP disc
+    # 1.85 gaps out at t = 0, orbit radius bound 2.6 gaps; 4.6 gaps in rub at 250/250 rad/s)
+    assert max(_initial_gap_share(linear)) > 1.5
+    assert 1.0 / limited.info["initial_orbit_scale"] > 2.5
+    assert max(_initial_gap_share(limited)) <= 0.9 + 1e-9
+    assert 0.0 < limited.info["initial_orbit_scale"] < 1.0
+    # without rub the gap-limited start is the linear steady state
+    paper = prepare(build_scenario(preset="paper", overrides=common))
+    paper_linear = prepare(build_scenario(preset="paper", overrides={**common, "simulation.initial_state": "linear_steady"}))
+    assert paper.info["initial_orbit_scale"] == 1.0
+    np.testing.assert_array_equal(paper.s0, paper_linear.s0)
+
+
+def test_rub_attractor_from_default_start_matches_rest():
+    """rub at eta = 1, omega_L = 250 rad/s: the default start lands where a start from rest
+    does (measured: full annular, HP RMS force 19.2-19.3 N from both, 3-4 members each), not on
+    the partial rub the unlimited linear start selected (RMS 38-45 N), or the result says
+    multistable."""
+    common = {"operating.omega_L": 250.0, "operating.eta": 1.0, "simulation.ensemble.size": 3}
+    runs = {start: _sim("rub", **common, **{"simulation.initial_state": start}) for start in ("gap_limited", "rest")}
+    stats = {}
+    for start, r in runs.items():
+        ef = r.info["ensemble_fingerprint"]
+        stats[start] = (ef["rub_H.class"]["values"], ef["rub_H.rms_force"])
+    if any(w["code"] == "multistable" for r in runs.values() for w in r.warnings):
+        return
+    assert stats["gap_limited"][0] == stats["rest"][0]
+    a, b = stats["gap_limited"][1], stats["rest"][1]
+    spread = max(a["max"] - a["min"], b["max"] - b["min"], 0.01 * a["mean"])
+    assert abs(a["mean"] - b["mean"]) <= 2.0 * spread
