@@ -31,7 +31,7 @@ from .signatures import FINGERPRINT_KEYS, fingerprint
 STEP_TOLERANCE = 0.01
 #: values below this share of their scale are compared on the scale (a 1e-12 m line next to a
 #: 1e-5 m orbit is rounding, not a statistic): metres against 1 % of the station's RMS,
-#: shares against 0.01, angles against 0.01 pi rad
+#: shares against 0.01, orbit inclinations against 0.01 pi rad / (1 - (minor/major)^2)
 FLOOR_SHARE = 0.01
 #: harmonic ratios (``ratio_*``) are compared against at least this: a harmonic below 5 % of
 #: 1X is not what a looseness reading rests on, and its share moves with the step at the
@@ -109,7 +109,13 @@ def _floor(key: str, unit: str, means: dict[str, Any]) -> float:
     if unit in ("-", "1/rev"):
         return FLOOR_SHARE
     if unit == "rad":
-        return FLOOR_SHARE * math.pi
+        # an orbit's inclination is defined only as far as the orbit is not a circle: its
+        # sensitivity to the semi-axes grows as 1 / (1 - (minor/major)^2)
+        base = key.rsplit(".", 1)[0]
+        major, minor = means.get(f"{base}.major"), means.get(f"{base}.minor")
+        roundness = (minor["mean"] / major["mean"]) ** 2 if (isinstance(major, dict) and isinstance(minor, dict)
+                                                            and major["mean"] > 0) else 0.0
+        return FLOOR_SHARE * math.pi / max(1.0 - roundness, FLOOR_SHARE)
     return 0.0
 
 

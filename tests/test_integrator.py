@@ -593,3 +593,48 @@ def test_rub_attractor_from_default_start_matches_rest():
     a, b = stats["gap_limited"][1], stats["rest"][1]
     spread = max(a["max"] - a["min"], b["max"] - b["min"], 0.01 * a["mean"])
     assert abs(a["mean"] - b["mean"]) <= 2.0 * spread
+
+
+# ----------------------------------------------------------------------------- (l) step halving per preset family
+def _halving(preset, members, **overrides):
+    """The default-step run with its h/2 twin (simulation.check_step), 1 s, 0.3 s discarded."""
+    return _sim(preset, **{"simulation.check_step": True, "simulation.ensemble.size": members, **overrides})
+
+
+def _moved(result, keys):
+    diffs = result.info["step_check"]["differences"]
+    return {k: round(diffs[k]["relative"], 4) for k in keys if diffs[k]["significant"]}
+
+
+def test_step_halving_paper_lines_and_amplitudes():
+    """paper (regular, one member): every line amplitude, RMS and orbit axis of the fingerprint
+    moves by < 1 % at h/2 (floors: ensemble.FLOOR_SHARE).  What does move at the default
+    step (measured: bearing3_ring.x.max_abs 1.8 %, two harmonic ratios below 1 % of 1X by 0.06
+    points) is reported by the check and listed in bench/simulate.py."""
+    r = _halving("paper", 1)
+    diffs = r.info["step_check"]["differences"]
+    keys = [k for k in diffs if k.endswith(("_amp", ".rms", ".major", ".minor"))]
+    assert len(keys) > 60
+    assert _moved(r, keys) == {}
+
+
+@pytest.mark.parametrize("preset,members,keys", [
+    # the issue's looseness numbers at 200/200 rad/s: pedestal mean, 1X, 2X, inner-casing RMS
+    ("loose", 6, ["bearing3_pedestal.x.mean", "bearing3_pedestal.x.1X_H_amp", "bearing3_pedestal.x.2X_H_amp",
+                  "inner_casing.x.rms", "inner_casing.x.max_abs"]),
+    # robust rub statistics (issue 15.3): RMS force and contact fraction
+    ("rub", 3, ["rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "LP_turbine_disc.x.rms"]),
+    ("loose_rub", 4, ["rub_H.rms_force", "rub_H.contact_fraction", "bearing3_pedestal.x.mean",
+                      "HP_turbine_disc.x.rms"]),
+])
+def test_step_halving_fault_ensembles(preset, members, keys):
+    """Chaotic presets: ensemble means at h and h/2 differ by < 1 % or by less than twice
+    their combined standard error (measured for loose at 200/200 rad/s, 8 members: pedestal
+    mean 24.3 +- 1.1 -> 23.6 +- 0.7 um, 1X 5.93 +- 0.24 -> 6.23 +- 0.17 um, inner-casing p-p
+    0.202 +- 0.023 -> 0.213 +- 0.023 um; loose_rub HP RMS rub force 15.08 +- 0.05 -> 15.00
+    +- 0.07 N)."""
+    overrides = {"operating.omega_H": 200.0} if preset == "loose" else {}
+    r = _halving(preset, members, **overrides)
+    assert _moved(r, keys) == {}
+    if preset != "loose":
+        assert r.info["ensemble_fingerprint"]["rub_H.rms_force"]["mean"] > 1.0      # the rub is engaged
