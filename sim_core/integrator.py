@@ -13,7 +13,8 @@ Cost per step (the integrator is what every sweep point pays for):
 
 - the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
   transposed, so each column is contiguous and the update vectorises: 4.5x faster than
-  row dot products, whose strict summation order does not);
+  row dot products, whose strict summation order does not), four columns per pass, and
+  for two ensemble members per pass;
 - every rotating angle (bearing cages, first blades, imbalances) is carried as
   ``(cos, sin)`` and advanced by a fixed rotation per half step, re-evaluated exactly once
   per output sample, so force evaluations call no trigonometric function;
@@ -189,13 +190,57 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
 
 
 @kernel
+def _accumulate_columns(columns, values, sign, acc):
+    """``acc += sign * columns.T @ values``, four columns per pass over ``acc`` (the loads and
+    stores of ``acc``, not the multiplications, bound this loop)."""
+    n = acc.shape[0]
+    count = columns.shape[0]
+    j = 0
+    while j + 4 <= count:
+        v0, v1, v2, v3 = sign * values[j], sign * values[j + 1], sign * values[j + 2], sign * values[j + 3]
+        c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
+        for i in range(n):
+            acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
+        j += 4
+    while j < count:
+        v = sign * values[j]
+        c = columns[j]
+        for i in range(n):
+            acc[i] += c[i] * v
+        j += 1
+
+
+@kernel
+def _accumulate_columns_pair(columns, values_a, values_b, sign, acc_a, acc_b):
+    """:func:`_accumulate_columns` for two members at once: each column is loaded once."""
+    n = acc_a.shape[0]
+    count = columns.shape[0]
+    j = 0
+    while j + 2 <= count:
+        a0, a1 = sign * values_a[j], sign * values_a[j + 1]
+        b0, b1 = sign * values_b[j], sign * values_b[j + 1]
+        c0, c1 = columns[j], columns[j + 1]
+        for i in range(n):
+            x0, x1 = c0[i], c1[i]
+            acc_a[i] += x0 * a0 + x1 * a1
+            acc_b[i] += x0 * b0 + x1 * b1
+        j += 2
+    if j < count:
+        c = columns[j]
+        a0, b0 = sign * values_a[j], sign * values_b[j]
+        for i in range(n):
+            acc_a[i] += c[i] * a0
+            acc_b[i] += c[i] * b0
+
+
+@kernel
 def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
     """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``."""
     n = lin.A_T.shape[1]
-    for m in range(S.shape[0]):
+    members = S.shape[0]
+    for m in range(members):
         s = S[m]
-        fm = f[m]
-        nonlinear_forces(s, n, el, ph, _member(contacts, m), fm, rub_out[m])
+        nonlinear_forces(s, n, el, ph, _member(contacts, m), f[m], rub_out[m])
         # views, so the loops index from 0 (an offset index defeats vectorisation)
         velocity = s[n:]
         d = dS[m]
@@ -203,16 +248,17 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
         for i in range(n):
             d[i] = velocity[i]
             acc[i] = lin.a_const[i]
-        for j in range(2 * n):
-            sj = s[j]
-            column = lin.A_T[j]
-            for i in range(n):
-                acc[i] -= column[i] * sj
-        for j in range(lin.B_T.shape[0]):
-            fj = fm[j]
-            column = lin.B_T[j]
-            for i in range(n):
-                acc[i] += column[i] * fj
+    # members in pairs: the linear part's columns are loaded once for both
+    m = 0
+    while m + 2 <= members:
+        acc_a, acc_b = dS[m, n:], dS[m + 1, n:]
+        _accumulate_columns_pair(lin.A_T, S[m], S[m + 1], -1.0, acc_a, acc_b)
+        _accumulate_columns_pair(lin.B_T, f[m], f[m + 1], 1.0, acc_a, acc_b)
+        m += 2
+    if m < members:
+        acc = dS[m, n:]
+        _accumulate_columns(lin.A_T, S[m], -1.0, acc)
+        _accumulate_columns(lin.B_T, f[m], 1.0, acc)
 
 
 @kernel
@@ -225,26 +271,30 @@ def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
 
 
 @kernel
+def _stage_state(S, factor, K, out):
+    """``out = S + factor K`` row by row (1-D views vectorise)."""
+    for m in range(S.shape[0]):
+        s, k, o = S[m], K[m], out[m]
+        for i in range(s.shape[0]):
+            o[i] = s[i] + factor * k[i]
+
+
+@kernel
 def _rk4(S, h, lin, el, ph3, contacts, work, out):
     """One classical RK4 step of every member; ``ph3`` = angle phases at t, t + h/2, t + h."""
     _derivative(S, lin, el, ph3[0], contacts, work.f, work.rub_out, work.k1)
-    tmp = work.tmp
+    _stage_state(S, 0.5 * h, work.k1, work.tmp)
+    _derivative(work.tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k2)
+    _stage_state(S, 0.5 * h, work.k2, work.tmp)
+    _derivative(work.tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k3)
+    _stage_state(S, h, work.k3, work.tmp)
+    _derivative(work.tmp, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k4)
+    w = h / 6.0
     for m in range(S.shape[0]):
-        for i in range(S.shape[1]):
-            tmp[m, i] = S[m, i] + 0.5 * h * work.k1[m, i]
-    _derivative(tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k2)
-    for m in range(S.shape[0]):
-        for i in range(S.shape[1]):
-            tmp[m, i] = S[m, i] + 0.5 * h * work.k2[m, i]
-    _derivative(tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k3)
-    for m in range(S.shape[0]):
-        for i in range(S.shape[1]):
-            tmp[m, i] = S[m, i] + h * work.k3[m, i]
-    _derivative(tmp, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k4)
-    k1, k2, k3, k4 = work.k1, work.k2, work.k3, work.k4
-    for m in range(S.shape[0]):
-        for i in range(S.shape[1]):
-            out[m, i] = S[m, i] + h / 6.0 * (k1[m, i] + 2.0 * k2[m, i] + 2.0 * k3[m, i] + k4[m, i])
+        s, o = S[m], out[m]
+        k1, k2, k3, k4 = work.k1[m], work.k2[m], work.k3[m], work.k4[m]
+        for i in range(s.shape[0]):
+            o[i] = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @kernel

@@ -427,3 +427,24 @@ def test_internal_forces_sum_to_zero(balanced_prep, kind, seed):
         assert np.abs(fd).sum() > 0.0                 # the element kind is engaged
         # each element adds +F and -F to two columns: the sum cancels to rounding
         assert abs(fd.sum()) <= 1e-13 * np.abs(fd).sum()
+
+
+@pytest.mark.parametrize("members", [2, 3])
+def test_ensemble_derivative_is_each_members_derivative(loose_rub_prep, members):
+    """Members are paired in the linear part: every member's derivative equals its own
+    single-member evaluation to rounding (the pairs sum two columns at a time, a single
+    member four)."""
+    prep = loose_rub_prep
+    rng = np.random.default_rng(members)
+    n = prep.n_coordinates
+    states = [_random_state(prep, rng) for _ in range(members)]
+    S = np.array([s for s, _, _ in states])
+    contacts = ContactState(np.array([o for _, o, _ in states]), np.array([c for _, _, c in states]),
+                            np.full((members, 1), -1, np.int64))
+    f, rub_out, dS = np.zeros((members, prep.lin.B_T.shape[0])), np.zeros((members, 2, 2)), np.zeros((members, 2 * n))
+    state_derivative(0.3, S, prep.lin, prep.el, contacts, f, rub_out, dS)
+    for m, (s, onset, contact) in enumerate(states):
+        S1, c1 = _members(s, onset, contact)
+        f1, r1, d1 = np.zeros((1, f.shape[1])), np.zeros((1, 2, 2)), np.zeros((1, 2 * n))
+        state_derivative(0.3, S1, prep.lin, prep.el, c1, f1, r1, d1)
+        np.testing.assert_allclose(dS[m], d1[0], rtol=0, atol=1e-12 * np.abs(d1[0]).max())
