@@ -4,7 +4,11 @@
     python bench/paper_claims.py --quick    # coarser speed sweeps
 
 Every number in docs/validation.md's generated section comes from this script.  Single runs
-are chaotic (MODEL_NOTES): the tables report steady-window statistics.
+are chaotic (MODEL_NOTES): every run is an ensemble of ``ENSEMBLE`` members (default start,
+``simulation.ensemble``) and the tables report steady-window statistics as the members' mean
++- standard deviation.  The sweep grid (impact force versus speed) also runs each point's h/2
+twin (``simulation.check_step``) and reports how many fingerprint values move by more than
+1 % and the move of the RMS force and contact fraction.
 """
 
 from __future__ import annotations
@@ -13,6 +17,8 @@ import argparse
 import pathlib
 import sys
 
+from dataclasses import replace
+
 import numpy as np
 
 from sim_core.presets import build_scenario
@@ -20,13 +26,39 @@ from sim_core.signatures import envelope_period, rub_indicators
 from sim_core.signatures import line_amplitude_lsq as line
 from sim_core.simulate import simulate
 
-STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3}
+ENSEMBLE = 4
+STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3, "simulation.ensemble.size": ENSEMBLE}
 
 
 def sim(preset: str, **overrides):
     settings = dict(STEADY)
     settings.update(overrides)
     return simulate(build_scenario(preset, overrides=settings))
+
+
+def members(r):
+    """Each ensemble member as a result of its own."""
+    return [replace(r, channels=channels, members=[]) for channels in r.member_channels()]
+
+
+class Spread:
+    """Mean +- standard deviation over the members, printed as such."""
+
+    def __init__(self, values):
+        self.values = np.asarray(values, dtype=float)
+
+    def __str__(self) -> str:
+        mean, sd = self.values.mean(), self.values.std()
+        return f"{mean:.4g}" if sd <= 1e-12 * abs(mean) else f"{mean:.4g} +- {sd:.2g}"
+
+
+def over_members(r, fn):
+    return Spread([fn(m) for m in members(r)])
+
+
+def classes(r, rotor: str) -> str:
+    found = sorted({rub_facts(m, rotor).rub_class for m in members(r)})
+    return "/".join(found) + (" (multistable)" if any(w["code"] == "multistable" for w in r.warnings) else "")
 
 
 def table(header: list[str], rows: list[list]) -> str:
@@ -47,8 +79,8 @@ def beat_section() -> str:
     for wL, wH in ((200.0, 240.0), (300.0, 360.0), (180.0, -216.0)):
         r = sim("paper", **{"operating.omega_L": wL, "operating.omega_H": wH})
         expected = 2 * np.pi / abs(abs(wH) - abs(wL))
-        got = envelope_period(r.channels["LP_turbine_disc.x"], r.sample_rate)
-        rows.append([wL, wH, expected, got, 100 * (got / expected - 1)])
+        got = over_members(r, lambda m: envelope_period(m.channels["LP_turbine_disc.x"], m.sample_rate))
+        rows.append([wL, wH, expected, got, Spread(100 * (got.values / expected - 1))])
     return table(["omega_L [rad/s]", "omega_H [rad/s]", "2pi/abs(abs(wH)-abs(wL)) [s]",
                   "envelope period of LP_turbine_disc.x [s]", "difference [%]"], rows)
 
@@ -57,8 +89,8 @@ def eta1_section() -> str:
     rows = []
     for preset in ("paper", "loose"):
         r = sim(preset, **{"operating.eta": 1.0})
-        ic, oc = r.channels["inner_casing.x"], r.channels["outer_casing.x"]
-        rows.append([preset, np.ptp(ic), np.ptp(oc), ic.mean(), oc.mean()])
+        rows.append([preset] + [over_members(r, lambda m, ch=ch, f=f: f(m.channels[ch]))
+                                for f in (np.ptp, np.mean) for ch in ("inner_casing.x", "outer_casing.x")])
     return table(["preset (eta = 1, 200 rad/s)", "inner casing x p-p [m]", "outer casing x p-p [m]",
                   "inner casing mean [m]", "outer casing mean [m]"], rows)
 
@@ -69,10 +101,9 @@ def looseness_section() -> str:
         for preset in ("paper", "loose"):
             r = sim(preset, **{"operating.eta": 1.0, "structure.gravity.enabled": gravity})
             for ch in ("bearing3_pedestal.x", "inner_casing.x"):
-                x = r.channels[ch]
-                amps = [line(x, r.t, n * 200.0) for n in range(1, 8)]
-                rows.append([f"{preset}, gravity {'on' if gravity else 'off'}", ch, x.mean()]
-                            + amps)
+                amps = [over_members(r, lambda m, ch=ch, n=n: line(m.channels[ch], m.t, n * 200.0)) for n in range(1, 8)]
+                rows.append([f"{preset}, gravity {'on' if gravity else 'off'}", ch,
+                             over_members(r, lambda m, ch=ch: m.channels[ch].mean())] + amps)
     return table(["case", "channel", "mean [m]"] + [f"{n}X [m]" for n in range(1, 8)], rows)
 
 
@@ -86,9 +117,9 @@ def rub_lines_section() -> str:
                                                                  "faults.rub.gap_H": 1e-3}),
                                  ("both rub, gaps 20 um (Table 1)", "rub", {})):
         r = sim(preset, **base, **extra)
-        x = r.channels["LP_turbine_disc.x"]
-        lines = [line(x, r.t, w) for w in (184.0, 276.0, 92.0, 460.0, 552.0)]
-        rows.append([label] + lines + [rub_facts(r, "L").rub_class, rub_facts(r, "H").rub_class])
+        lines = [over_members(r, lambda m, w=w: line(m.channels["LP_turbine_disc.x"], m.t, w))
+                 for w in (184.0, 276.0, 92.0, 460.0, 552.0)]
+        rows.append([label] + lines + [classes(r, "L"), classes(r, "H")])
     return table(["case (184/276 rad/s)", "wL [m]", "wH [m]", "wH-wL [m]", "wL+wH [m]", "2wH [m]",
                   "LP rub", "HP rub"], rows)
 
@@ -99,22 +130,31 @@ def impact_section(speeds: np.ndarray) -> str:
         for preset in ("rub", "loose_rub"):
             for wL in speeds:
                 r = sim(preset, **{"operating.omega_L": float(wL), "operating.eta": eta,
-                                   "simulation.duration": 1.0})
-                L, H = rub_facts(r, "L"), rub_facts(r, "H")
-                rows.append([eta, preset, float(wL), L.peak_force, L.contact_fraction, L.rub_class,
-                             H.peak_force, H.contact_fraction, H.rub_class])
-    return table(["eta", "preset", "omega_L [rad/s]", "LP peak force [N]", "LP contact fraction",
-                  "LP class", "HP peak force [N]", "HP contact fraction", "HP class"], rows)
+                                   "simulation.duration": 1.0, "simulation.check_step": True})
+                check = r.info["step_check"]
+                moved = [check["differences"].get(f"rub_H.{k}", {}).get("relative", 0.0)
+                         for k in ("rms_force", "contact_fraction")]
+                row = [eta, preset, float(wL)]
+                for rotor in ("L", "H"):
+                    row += [over_members(r, lambda m, rotor=rotor: rub_facts(m, rotor).rms_force),
+                            over_members(r, lambda m, rotor=rotor: rub_facts(m, rotor).contact_fraction),
+                            classes(r, rotor)]
+                rows.append(row + [over_members(r, lambda m: rub_facts(m, "H").peak_force),
+                                   len(check["not_converged"]), f"{100 * moved[0]:.2f} / {100 * moved[1]:.2f}"])
+    return table(["eta", "preset", "omega_L [rad/s]", "LP RMS force [N]", "LP contact fraction", "LP class",
+                  "HP RMS force [N]", "HP contact fraction", "HP class", "HP peak force [N]",
+                  "values > 1 % at h/2", "HP RMS / contact fraction at h/2 [%]"], rows)
 
 
 def gap_section() -> str:
     rows = []
     for gap in (5e-5, 3.5e-5, 2.5e-5, 1e-5):
         r = sim("rub", **{"faults.rub.gap_L": gap, "faults.rub.gap_H": gap})
-        L = rub_facts(r, "L")
-        orbit = np.max(np.hypot(r.channels["LP_turbine_disc.x"], r.channels["LP_turbine_disc.y"]))
-        rows.append([gap, L.peak_force, L.rms_force, L.contact_fraction, L.contacts_per_rev, L.rub_class,
-                     orbit])
+        facts = [over_members(r, lambda m, k=k: getattr(rub_facts(m, "L"), k))
+                 for k in ("peak_force", "rms_force", "contact_fraction", "contacts_per_rev")]
+        orbit = over_members(r, lambda m: np.max(np.hypot(m.channels["LP_turbine_disc.x"],
+                                                          m.channels["LP_turbine_disc.y"])))
+        rows.append([gap] + facts + [classes(r, "L"), orbit])
     return table(["gap_L = gap_H [m]", "LP peak force [N]", "LP RMS force [N]", "contact fraction",
                   "contact onsets per rev", "class", "LP orbit max [m]"], rows)
 
@@ -124,8 +164,9 @@ def eccentricity_section() -> str:
     for e in (0.25e-5, 0.5e-5, 1e-5, 2e-5):
         for preset in ("paper", "loose"):
             r = sim(preset, **{"imbalance.e_L": e, "imbalance.e_H": e})
-            rows.append([e, preset] + [float(np.max(np.abs(r.channels[f"{s}.x"]))) for s in
-                                       ("LP_turbine_disc", "HP_turbine_disc", "inner_casing", "outer_casing")])
+            rows.append([e, preset] + [over_members(r, lambda m, s=s: float(np.max(np.abs(m.channels[f"{s}.x"]))))
+                                       for s in ("LP_turbine_disc", "HP_turbine_disc", "inner_casing",
+                                                 "outer_casing")])
     return table(["e_L = e_H [m]", "preset", "LP turbine x max [m]", "HP turbine x max [m]",
                   "inner casing x max [m]", "outer casing x max [m]"], rows)
 
