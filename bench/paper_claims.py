@@ -1,6 +1,6 @@
 """Run each claim of the paper (MODEL_NOTES list) on the presets; write docs/validation.md tables.
 
-    python bench/paper_claims.py            # all claims, ~3 minutes on one core
+    python bench/paper_claims.py            # all claims, 4-member ensembles, ~6 minutes on one core
     python bench/paper_claims.py --quick    # coarser speed sweeps
 
 Every number in docs/validation.md's generated section comes from this script.  Single runs
@@ -57,8 +57,12 @@ def over_members(r, fn):
 
 
 def classes(r, rotor: str) -> str:
-    found = sorted({rub_facts(m, rotor).rub_class for m in members(r)})
-    return "/".join(found) + (" (multistable)" if any(w["code"] == "multistable" for w in r.warnings) else "")
+    """The members' rub classes; several mean the point is multistable."""
+    return "/".join(sorted({rub_facts(m, rotor).rub_class for m in members(r)}))
+
+
+def warnings(r) -> str:
+    return ", ".join(sorted({w["code"] for w in r.warnings})) or "-"
 
 
 def table(header: list[str], rows: list[list]) -> str:
@@ -119,9 +123,9 @@ def rub_lines_section() -> str:
         r = sim(preset, **base, **extra)
         lines = [over_members(r, lambda m, w=w: line(m.channels["LP_turbine_disc.x"], m.t, w))
                  for w in (184.0, 276.0, 92.0, 460.0, 552.0)]
-        rows.append([label] + lines + [classes(r, "L"), classes(r, "H")])
+        rows.append([label] + lines + [classes(r, "L"), classes(r, "H"), warnings(r)])
     return table(["case (184/276 rad/s)", "wL [m]", "wH [m]", "wH-wL [m]", "wL+wH [m]", "2wH [m]",
-                  "LP rub", "HP rub"], rows)
+                  "LP rub", "HP rub", "warnings"], rows)
 
 
 def impact_section(speeds: np.ndarray) -> str:
@@ -140,10 +144,11 @@ def impact_section(speeds: np.ndarray) -> str:
                             over_members(r, lambda m, rotor=rotor: rub_facts(m, rotor).contact_fraction),
                             classes(r, rotor)]
                 rows.append(row + [over_members(r, lambda m: rub_facts(m, "H").peak_force),
-                                   len(check["not_converged"]), f"{100 * moved[0]:.2f} / {100 * moved[1]:.2f}"])
+                                   len(check["not_converged"]), f"{100 * moved[0]:.2f} / {100 * moved[1]:.2f}",
+                                   warnings(r)])
     return table(["eta", "preset", "omega_L [rad/s]", "LP RMS force [N]", "LP contact fraction", "LP class",
                   "HP RMS force [N]", "HP contact fraction", "HP class", "HP peak force [N]",
-                  "values > 1 % at h/2", "HP RMS / contact fraction at h/2 [%]"], rows)
+                  "values > 1 % at h/2", "HP RMS / contact fraction at h/2 [%]", "warnings"], rows)
 
 
 def gap_section() -> str:

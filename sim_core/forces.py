@@ -58,10 +58,10 @@ def bearing_parameters(n_balls: int, clearance: float, contact_stiffness: float)
     return np.array([n_balls, clearance, contact_stiffness, math.cos(pitch), math.sin(pitch)])
 
 
-@kernel
 def ball_bearing_force(dx: float, dy: float, cage_angle: float, n_balls: int,
                        clearance: float, contact_stiffness: float) -> tuple[float, float]:
-    """:func:`ball_bearing_force_rotated` at ``cage_angle``; ball ``j`` sits at
+    """:func:`ball_bearing_force_rotated` at ``cage_angle`` with scalar parameters (the form
+    the plain-numpy twin shares; called from Python); ball ``j`` sits at
     ``cage_angle + 2 pi j / n_balls``."""
     return ball_bearing_force_rotated(dx, dy, math.cos(cage_angle), math.sin(cage_angle),
                                       bearing_parameters(n_balls, clearance, contact_stiffness))
@@ -168,13 +168,12 @@ def rub_parameters(n_blades: int, gap: float, stiffness: float, friction: float,
                      offset[0], offset[1], math.cos(pitch), math.sin(pitch)])
 
 
-@kernel
 def blade_rub_force(dx: float, dy: float, vx: float, vy: float, first_blade_angle: float,
                     omega: float, n_blades: int, gap: float, stiffness: float, friction: float,
                     restitution: float, tip_radius: float, grazing_velocity: float,
                     onset_velocity, in_contact) -> tuple[float, float, float, float, int]:
     """:func:`blade_rub_force_rotated` with blade 0 at ``first_blade_angle`` and scalar
-    parameters: the form the plain-numpy twin shares."""
+    parameters: the form the plain-numpy twin shares (called from Python)."""
     par = rub_parameters(n_blades, gap, stiffness, friction, restitution, tip_radius, grazing_velocity,
                          (0.0, 0.0))
     return blade_rub_force_rotated((dx, dy, vx, vy), math.cos(first_blade_angle), math.sin(first_blade_angle),
