@@ -13,8 +13,7 @@ Cost per step (the integrator is what every sweep point pays for):
 
 - the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
   transposed, so each column is contiguous and the update vectorises: 4.5x faster than
-  row dot products, whose strict summation order does not), four columns per pass, and
-  for two ensemble members per pass;
+  row dot products, whose strict summation order does not), four columns per pass;
 - every rotating angle (bearing cages, first blades, imbalances) is carried as
   ``(cos, sin)`` and advanced by a fixed rotation per half step, re-evaluated exactly once
   per output sample, so force evaluations call no trigonometric function;
@@ -211,34 +210,10 @@ def _accumulate_columns(columns, values, sign, acc):
 
 
 @kernel
-def _accumulate_columns_pair(columns, values_a, values_b, sign, acc_a, acc_b):
-    """:func:`_accumulate_columns` for two members at once: each column is loaded once."""
-    n = acc_a.shape[0]
-    count = columns.shape[0]
-    j = 0
-    while j + 2 <= count:
-        a0, a1 = sign * values_a[j], sign * values_a[j + 1]
-        b0, b1 = sign * values_b[j], sign * values_b[j + 1]
-        c0, c1 = columns[j], columns[j + 1]
-        for i in range(n):
-            x0, x1 = c0[i], c1[i]
-            acc_a[i] += x0 * a0 + x1 * a1
-            acc_b[i] += x0 * b0 + x1 * b1
-        j += 2
-    if j < count:
-        c = columns[j]
-        a0, b0 = sign * values_a[j], sign * values_b[j]
-        for i in range(n):
-            acc_a[i] += c[i] * a0
-            acc_b[i] += c[i] * b0
-
-
-@kernel
 def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
     """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``."""
     n = lin.A_T.shape[1]
-    members = S.shape[0]
-    for m in range(members):
+    for m in range(S.shape[0]):
         s = S[m]
         nonlinear_forces(s, n, el, ph, _member(contacts, m), f[m], rub_out[m])
         # views, so the loops index from 0 (an offset index defeats vectorisation)
@@ -248,16 +223,9 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
         for i in range(n):
             d[i] = velocity[i]
             acc[i] = lin.a_const[i]
-    # members in pairs: the linear part's columns are loaded once for both
-    m = 0
-    while m + 2 <= members:
-        acc_a, acc_b = dS[m, n:], dS[m + 1, n:]
-        _accumulate_columns_pair(lin.A_T, S[m], S[m + 1], -1.0, acc_a, acc_b)
-        _accumulate_columns_pair(lin.B_T, f[m], f[m + 1], 1.0, acc_a, acc_b)
-        m += 2
-    if m < members:
-        acc = dS[m, n:]
-        _accumulate_columns(lin.A_T, S[m], -1.0, acc)
+        # members one after another: loading a column once for two or four members measured
+        # no faster (0.70 against 0.72 us per member), the loop is bound by the acc updates
+        _accumulate_columns(lin.A_T, s, -1.0, acc)
         _accumulate_columns(lin.B_T, f[m], 1.0, acc)
 
 

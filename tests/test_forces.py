@@ -431,9 +431,8 @@ def test_internal_forces_sum_to_zero(balanced_prep, kind, seed):
 
 @pytest.mark.parametrize("members", [2, 3])
 def test_ensemble_derivative_is_each_members_derivative(loose_rub_prep, members):
-    """Members are paired in the linear part: every member's derivative equals its own
-    single-member evaluation to rounding (the pairs sum two columns at a time, a single
-    member four)."""
+    """Every member's derivative in an ensemble call equals its own single-member evaluation
+    (the same sums in the same order)."""
     prep = loose_rub_prep
     rng = np.random.default_rng(members)
     n = prep.n_coordinates
@@ -447,4 +446,4 @@ def test_ensemble_derivative_is_each_members_derivative(loose_rub_prep, members)
         S1, c1 = _members(s, onset, contact)
         f1, r1, d1 = np.zeros((1, f.shape[1])), np.zeros((1, 2, 2)), np.zeros((1, 2 * n))
         state_derivative(0.3, S1, prep.lin, prep.el, c1, f1, r1, d1)
-        np.testing.assert_allclose(dS[m], d1[0], rtol=0, atol=1e-12 * np.abs(d1[0]).max())
+        np.testing.assert_array_equal(dS[m], d1[0])

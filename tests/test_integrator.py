@@ -463,15 +463,14 @@ def loose_ensemble():
 
 def test_ensemble_member_one_is_the_single_run(loose_ensemble):
     """Member 1 starts unperturbed and is integrated in the same kernel call as the others.
-    Without looseness it equals the single run to rounding (pairs of members sum the linear
-    part two columns at a time, a single member four: measured 1e-15 of the peak); with looseness
+    Without looseness it equals the single run exactly (the same operations); with looseness
     every member's step is split where any member crosses a dead-zone edge, so member 1
     follows the single run only until the chaotic response separates them."""
     common = {"simulation.duration": 0.05, "simulation.discard": 0.0}
     single = _sim("rub", **common)
     ensemble = _sim("rub", **common, **{"simulation.ensemble.size": 2})
     for name, values in single.channels.items():
-        np.testing.assert_allclose(ensemble.channels[name], values, rtol=0, atol=1e-9 * max(np.abs(values).max(), 1e-30))
+        np.testing.assert_array_equal(ensemble.channels[name], values)
     assert np.abs(ensemble.members[0]["HP_turbine_disc.x"] - single.channels["HP_turbine_disc.x"]).max() > 0.0
     # the perturbed loose members separate (chaotic response) but stay of one size
     x = [m["bearing3_pedestal.x"] for m in loose_ensemble.member_channels()]
