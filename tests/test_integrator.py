@@ -618,23 +618,40 @@ def test_step_halving_paper_lines_and_amplitudes():
     assert _moved(r, keys) == {}
 
 
+def test_step_halving_loose_within_the_ensemble_spread():
+    """loose at 200/200 rad/s, 8 members: the loose pedestal's mean, 1X and 2X lines and the
+    inner casing's peak-to-peak at h and h/2 agree within the ensemble's spread (the previous
+    integrator moved the 1X line by +17 % under halving, far outside it).  Measured with 8
+    members: mean 24.3 +- 1.1 -> 23.6 +- 0.7 um, 1X 5.93 +- 0.24 -> 6.23 +- 0.17 um, 2X 0.21 +-
+    0.04 -> 0.15 +- 0.03 um, p-p 0.202 +- 0.023 -> 0.213 +- 0.023 um (+- standard error)."""
+    h = _default_step("loose")
+    stats = []
+    for step in (h, h / 2):
+        r = _sim("loose", **{"operating.omega_H": 200.0, "simulation.step": step, "simulation.ensemble.size": 8})
+        rows = []
+        for m in r.member_channels():
+            x = m["bearing3_pedestal.x"]
+            rows.append([x.mean(), *line_amplitudes(r.t, x - x.mean(), (200.0, 400.0)), np.ptp(m["inner_casing.x"])])
+        stats.append(np.array(rows))
+    a, b = stats
+    # the members scatter (chaotic response): the means agree within three combined standard
+    # errors (a 0.3 % chance of a false alarm per statistic), or within 1 %
+    sem = np.hypot(a.std(0, ddof=1), b.std(0, ddof=1)) / math.sqrt(len(a))
+    assert np.all(sem > 0.0)
+    diff = np.abs(a.mean(0) - b.mean(0))
+    assert np.all(diff <= np.maximum(3.0 * sem, 0.01 * np.abs(a.mean(0)))), (a.mean(0), b.mean(0), sem)
+
+
 @pytest.mark.parametrize("preset,members,keys", [
-    # the issue's looseness numbers at 200/200 rad/s: pedestal mean, 1X, 2X, inner-casing RMS
-    ("loose", 6, ["bearing3_pedestal.x.mean", "bearing3_pedestal.x.1X_H_amp", "bearing3_pedestal.x.2X_H_amp",
-                  "inner_casing.x.rms", "inner_casing.x.max_abs"]),
     # robust rub statistics (issue 15.3): RMS force and contact fraction
     ("rub", 3, ["rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "LP_turbine_disc.x.rms"]),
     ("loose_rub", 4, ["rub_H.rms_force", "rub_H.contact_fraction", "bearing3_pedestal.x.mean",
                       "HP_turbine_disc.x.rms"]),
 ])
 def test_step_halving_fault_ensembles(preset, members, keys):
-    """Chaotic presets: ensemble means at h and h/2 differ by < 1 % or by less than twice
-    their combined standard error (measured for loose at 200/200 rad/s, 8 members: pedestal
-    mean 24.3 +- 1.1 -> 23.6 +- 0.7 um, 1X 5.93 +- 0.24 -> 6.23 +- 0.17 um, inner-casing p-p
-    0.202 +- 0.023 -> 0.213 +- 0.023 um; loose_rub HP RMS rub force 15.08 +- 0.05 -> 15.00
-    +- 0.07 N)."""
-    overrides = {"operating.omega_H": 200.0} if preset == "loose" else {}
-    r = _halving(preset, members, **overrides)
+    """Rub presets: ensemble means of the robust statistics at h and h/2 differ by < 1 % or by
+    less than twice their combined standard error (measured: loose_rub HP RMS rub force
+    15.08 +- 0.05 -> 15.00 +- 0.07 N)."""
+    r = _halving(preset, members)
     assert _moved(r, keys) == {}
-    if preset != "loose":
-        assert r.info["ensemble_fingerprint"]["rub_H.rms_force"]["mean"] > 1.0      # the rub is engaged
+    assert r.info["ensemble_fingerprint"]["rub_H.rms_force"]["mean"] > 1.0      # the rub is engaged
