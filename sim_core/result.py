@@ -12,9 +12,9 @@ channel names each.  ``warnings`` lists the validity flags of the run as
 ``{"code", "message", "time_s", "channel"}`` (time and channel may be None).
 
 NPZ layout: ``t``, every channel of member 1 under its name, member k's under
-``member{k}/{name}``, and ``scenario``, ``info`` and ``warnings`` as JSON strings.  Files
-written before ensembles and warnings existed have neither and read as one member without
-warnings.
+``member{k}/{name}``, and ``scenario`` and ``info`` as JSON strings, the warnings inside
+``info`` (key ``warnings``), so a single run's file has the keys it always had.  Files
+written before ensembles and warnings existed read as one member without warnings.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import numpy as np
 
 #: NPZ key prefix of the channels of ensemble member k (k >= 2)
 MEMBER_PREFIX = "member"
-_META_KEYS = ("t", "scenario", "info", "warnings")
+_META_KEYS = ("t", "scenario", "info")
 
 #: unit of each channel suffix
 CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-"}
@@ -107,7 +107,7 @@ class SimulationResult:
         members = {f"{MEMBER_PREFIX}{k}/{name}": values for k, channels in enumerate(self.members, start=2)
                    for name, values in channels.items()}
         save(buf, t=self.t, **self.channels, **members, scenario=np.array(json.dumps(self.scenario)),
-             info=np.array(json.dumps(self.info)), warnings=np.array(json.dumps(self.warnings)))
+             info=np.array(json.dumps(dict(self.info, warnings=self.warnings))))
         return buf.getvalue()
 
     def save_npz(self, path: str) -> None:
@@ -122,7 +122,7 @@ class SimulationResult:
             t = data["t"]
             scenario = json.loads(str(data["scenario"]))
             info = json.loads(str(data["info"])) if "info" in data else {}
-            warnings = json.loads(str(data["warnings"])) if "warnings" in data else []
+            warnings = info.pop("warnings", [])
             channels, members = {}, {}
             for key in data.files:
                 if key in _META_KEYS:

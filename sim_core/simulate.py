@@ -340,6 +340,8 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Si
     then counts both), the differences of the fingerprint values going into the result.  An
     ensemble's result carries ``info["ensemble_fingerprint"]`` (mean, std, min and max of every
     fingerprint value over the members) and the ``multistable`` warning where it applies."""
+    # imported here: the fingerprint pulls in scipy.signal, which prepare/run (the kernel's
+    # start-up path) do not need
     from .ensemble import check_step, ensemble_fingerprint, flag_multistable, member_fingerprints
 
     sim = scenario.simulation
