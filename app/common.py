@@ -4,21 +4,19 @@ that answer 404/409, and the conversion of store rows to response dicts."""
 from __future__ import annotations
 
 import datetime as dt
-import io
-import json
 from typing import Annotated, Any, Callable
 
-import numpy as np
 from fastapi import Depends, Query, Request
+from fastapi.exceptions import RequestValidationError
 from pydantic import ValidationError
 
-from dualrotor.settings import Settings
-from dualrotor.store import SUCCEEDED, Job, Result, Store, get_store
+from services.settings import Settings
+from services.store import SUCCEEDED, Job, Result, Store, get_store
 from sim_core.presets import preset_dict
 from sim_core.result import SimulationResult
-from sim_core.scenario import Scenario, ScenarioError, apply_overrides, error_list
-from sim_core.signatures import jsonable
-from worker.submit import limit_errors, sweep_scenarios, sweep_size
+from sim_core.scenario import Scenario, ScenarioError, Simulation, apply_overrides, parse_scenario
+from sim_core.json_safe import jsonable
+from services.submission import limit_errors, sweep_scenarios, sweep_size
 
 from .errors import ApiError, Loc, not_found, scenario_error, validation_error
 from .schemas import Axis, ScenarioSource, Status
@@ -42,29 +40,45 @@ Offset = Annotated[int, Query(ge=0, le=10**9, description="items skipped (newest
 
 
 # ------------------------------------------------------------------ scenarios
-def strict_scenario(data: dict[str, Any]) -> Scenario:
-    """Validate with JSON's types as the schema states them (``parse_scenario`` is lax:
-    it would take 0 for false and "250" for 250)."""
+def _limits(scenario: Scenario, settings: Settings) -> list[tuple[str, str]]:
+    return [(path.removeprefix("scenario."), msg) for path, msg in limit_errors(scenario, settings)]
+
+
+def _limits_of_invalid(data: dict[str, Any] | None, settings: Settings) -> list[tuple[str, str]]:
+    """The service limits of a scenario that failed validation, so that one 422 names every
+    problem: the limits read only the simulation settings, checked when each of those is
+    valid on its own (a broken cross-field rule, type "bound", leaves every value valid)."""
+    raw = (data or {}).get("simulation")
     try:
-        return Scenario.model_validate(data, strict=True)
+        simulation = Simulation.model_validate(raw, strict=True)
     except ValidationError as exc:
-        raise ScenarioError(error_list(exc)) from None
+        if any(e["type"] != "bound" for e in exc.errors()):
+            return []
+        simulation = Simulation.model_construct(**raw)
+    return _limits(Scenario.model_construct(simulation=simulation), settings)
 
 
 def scenario_from(source: ScenarioSource, settings: Settings, base: Loc = ("body",)) -> Scenario:
     """The validated scenario of a request (preset or scenario, then overrides), within the
-    service limits; errors are 422 at the request's paths (under ``base``)."""
+    service limits; errors are 422 at the request's paths (under ``base``), all in one answer."""
     overrides = dict(source.overrides)
+    data = None
     try:
         if source.preset is None and not overrides:
             scenario = source.scenario
         else:
             data = preset_dict(source.preset) if source.preset is not None else source.scenario.model_dump(mode="json")
-            scenario = strict_scenario(apply_overrides(data, overrides))
+            data = apply_overrides(data, overrides)
+            scenario = parse_scenario(data)
     except ScenarioError as exc:
-        raise scenario_error(exc, base, source.source, list(overrides)) from None
+        invalid = scenario_error(exc, base, source.source, list(overrides)).errors()
+        limits = _limits_of_invalid(data, settings)
+        if limits:
+            invalid = [*invalid, *scenario_error(ScenarioError(limits), base, source.source, list(overrides),
+                                                 typ="limit_exceeded").errors()]
+        raise RequestValidationError(invalid) from None
 
-    limits = [(path.removeprefix("scenario."), msg) for path, msg in limit_errors(scenario, settings)]
+    limits = _limits(scenario, settings)
     if limits:
         raise scenario_error(ScenarioError(limits), base, source.source, list(overrides), typ="limit_exceeded")
     return scenario
@@ -126,11 +140,7 @@ def result_or_409(st: Store, job_id: str, with_arrays: bool = True) -> tuple[Job
 
 def load_result(row: Result, channels: list[str] | None = None) -> SimulationResult:
     """The stored result with only the listed channels read (all when None)."""
-    with np.load(io.BytesIO(row.npz), allow_pickle=False) as data:
-        names = [k for k in data.files if k not in ("t", "scenario", "info")] if channels is None else channels
-        return SimulationResult(t=data["t"], channels={n: data[n] for n in names},
-                                scenario=json.loads(str(data["scenario"])),
-                                info=json.loads(str(data["info"])) if "info" in data.files else {})
+    return SimulationResult.from_npz(row.npz, channels)
 
 
 # ------------------------------------------------------------------ conversions
@@ -199,19 +209,3 @@ def channel_points(max_points: int | None, settings: Settings, default: int = 20
         raise validation_error([(("query", "max_points"), f"must be <= {settings.max_channel_points} "
                                  "(limit DUALROTOR_MAX_CHANNEL_POINTS)", "limit_exceeded")])
     return max_points
-
-
-def orbit_answer(owner_id: str, result: SimulationResult, station: str, filter: str, max_points: int) -> dict:
-    """The orbit of a station of a result or a measurement, with its shape; the latest
-    ``max_points`` samples."""
-    from sim_core.signatures import orbit
-
-    shape = orbit(result.channels[f"{station}.x"], result.channels[f"{station}.y"], result.sample_rate,
-                  filter=None if filter == "raw" else filter, omega_L=result.omega_L, omega_H=result.omega_H)
-    start = max(0, shape.x.size - max_points)
-    return jsonable({"id": owner_id, "station": station, "filter": filter, "unit": "m",
-                     "n_samples": int(shape.x.size - start), "t_start": float(result.t[start]),
-                     "x": shape.x[start:], "y": shape.y[start:], "major": shape.major, "minor": shape.minor,
-                     "inclination": shape.inclination, "whirl": shape.whirl, "whirl_vs_rotor": shape.whirl_vs_rotor,
-                     "forward_radius": shape.forward_radius, "backward_radius": shape.backward_radius,
-                     "omega": shape.omega})

@@ -15,9 +15,11 @@ from fastapi.staticfiles import StaticFiles
 from starlette.routing import Match, Mount
 from starlette.types import Scope
 
-from dualrotor.settings import Settings, get_settings
-from dualrotor.store import get_store
+from services.recovery import recover
+from services.settings import Settings, get_settings
+from services.store import get_store
 
+from .docs_pages import mount_api_docs
 from .errors import BodyLimitMiddleware, install_handlers
 from .routes import api_router
 
@@ -40,8 +42,6 @@ log = logging.getLogger(__name__)
 
 
 def _recovery_loop(settings: Settings, stop: threading.Event) -> None:
-    from worker.submit import recover
-
     while not stop.wait(settings.recovery_interval):
         try:
             recover(get_store(), settings)
@@ -54,8 +54,6 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
 
     @asynccontextmanager
     async def lifespan(_app: FastAPI):
-        from worker.submit import recover
-
         store = get_store()
         store.create_schema()
         try:
@@ -72,7 +70,7 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
         stop.set()
 
     app = FastAPI(title="dualrotor", version=__import__("sim_core").VERSION, lifespan=lifespan,
-                  description=DESCRIPTION)
+                  description=DESCRIPTION, docs_url=None, redoc_url=None)
     app.state.settings = settings
     install_handlers(app)
     app.include_router(api_router())
@@ -81,20 +79,35 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
     if origins:       # off by default; the outermost layer, so that errors carry the headers too
         app.add_middleware(CORSMiddleware, allow_origins=origins, allow_methods=["GET", "POST"],
                            allow_headers=["Authorization", "Content-Type"], expose_headers=["Location"])
+    mount_api_docs(app)
     mount_frontend(app, frontend_dir)
     document_limits(app, settings)
     return app
 
 
 def document_limits(app: FastAPI, settings: Settings) -> None:
-    """Put the deployment's answer-size limits into the OpenAPI document as bounds, so that
-    the document tells exactly which ``max_points`` and ``n_speeds`` this server takes."""
+    """Put the deployment's limits into the OpenAPI document as bounds, so that the document
+    (and the dashboard's forms, which read their bounds from it) tells exactly which
+    ``max_points``, ``n_speeds`` and simulated duration this server takes; the samples limit,
+    a product of three fields, is stated in the sample rate's description."""
     generate = app.openapi
 
     def integer_bound(schema: dict, maximum: int) -> None:
         for option in schema.get("anyOf", [schema]):
             if option.get("type") == "integer":
                 option["maximum"] = min(option.get("maximum", maximum), maximum)
+
+    def with_limit(field: dict, text: str) -> None:
+        """``text`` added to the description before its trailing ``[unit]``."""
+        description, unit = field["description"].rsplit(" [", 1)
+        field["description"] = f"{description}; {text} [{unit}"
+
+    def simulation_limits(simulation: dict) -> None:
+        duration, rate = simulation["properties"]["duration"], simulation["properties"]["sample_rate"]
+        duration["maximum"] = min(duration["maximum"], settings.max_duration)
+        with_limit(duration, f"at most {settings.max_duration:g} s on this server (DUALROTOR_MAX_DURATION)")
+        with_limit(rate, f"this server keeps at most {settings.max_samples:,} samples per channel, "
+                         "(duration - discard) x sample_rate (DUALROTOR_MAX_SAMPLES)")
 
     def openapi() -> dict:
         if app.openapi_schema is None:
@@ -107,6 +120,7 @@ def document_limits(app: FastAPI, settings: Settings) -> None:
             for name, model in document["components"]["schemas"].items():
                 if name.startswith("CampbellRequest"):
                     integer_bound(model["properties"]["n_speeds"], settings.max_campbell_speeds)
+            simulation_limits(document["components"]["schemas"]["Simulation"])
         return app.openapi_schema
 
     app.openapi = openapi

@@ -1,14 +1,14 @@
-"""Run each claim of the paper (MODEL_NOTES list) on the presets; write docs/validation.md tables.
+"""Run each claim of the paper (docs/model.md section 16.7) on the presets; write docs/validation.md tables.
 
     python bench/paper_claims.py            # all claims, 4-member ensembles, ~6 minutes on one core
     python bench/paper_claims.py --quick    # coarser speed sweeps
 
 Every number in docs/validation.md's generated section comes from this script.  Single runs
-are chaotic (MODEL_NOTES): every run is an ensemble of ``ENSEMBLE`` members (default start,
-``simulation.ensemble``) and the tables report steady-window statistics as the members' mean
-+- standard deviation.  The sweep grid (impact force versus speed) also runs each point's h/2
-twin (``simulation.check_step``) and reports how many fingerprint values move by more than
-1 % and the move of the RMS force and contact fraction.
+are chaotic (docs/model.md section 16.5): every run is an ensemble of ``ENSEMBLE`` members
+(default start, ``simulation.ensemble``) and the tables report steady-window statistics as
+the members' mean +- standard deviation.  The sweep grid (impact force versus speed) also
+runs each point's h/2 twin (``simulation.check_step``) and reports how many fingerprint
+values move by more than 1 % and the move of the RMS force and contact fraction.
 """
 
 from __future__ import annotations
@@ -16,15 +16,18 @@ from __future__ import annotations
 import argparse
 import pathlib
 import sys
-
 from dataclasses import replace
 
 import numpy as np
 
-from sim_core.presets import build_scenario
-from sim_core.signatures import envelope_period, rub_indicators
-from sim_core.signatures import line_amplitude_lsq as line
-from sim_core.simulate import simulate
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "tests"))
+
+from signal_helpers import envelope_period  # noqa: E402  (shared with the tests)
+from signal_helpers import line_amplitude_lsq as line  # noqa: E402
+
+from sim_core.presets import build_scenario  # noqa: E402
+from sim_core.signatures import rub_indicators  # noqa: E402
+from sim_core.simulate import simulate  # noqa: E402
 
 ENSEMBLE = 4
 STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3, "simulation.ensemble.size": ENSEMBLE}

@@ -28,7 +28,6 @@ import numpy as np
 
 #: NPZ key prefix of the channels of ensemble member k (k >= 2)
 MEMBER_PREFIX = "member"
-_META_KEYS = ("t", "scenario", "info")
 
 #: unit of each channel suffix
 CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-"}
@@ -115,22 +114,35 @@ class SimulationResult:
             fh.write(self.to_npz_bytes())
 
     @classmethod
-    def from_npz(cls, source: str | bytes | io.BytesIO) -> "SimulationResult":
-        if isinstance(source, bytes):
-            source = io.BytesIO(source)
-        with np.load(source, allow_pickle=False) as data:
-            t = data["t"]
-            scenario = json.loads(str(data["scenario"]))
-            info = json.loads(str(data["info"])) if "info" in data else {}
-            warnings = info.pop("warnings", [])
-            channels, members = {}, {}
-            for key in data.files:
-                if key in _META_KEYS:
-                    continue
-                if key.startswith(MEMBER_PREFIX) and "/" in key:
-                    member, name = key.split("/", 1)
-                    members.setdefault(int(member[len(MEMBER_PREFIX):]), {})[name] = data[key]
-                else:
-                    channels[key] = data[key]
-        return cls(t=t, channels=channels, scenario=scenario, info=info,
+    def from_npz(cls, source: str | bytes | io.BytesIO, channels: list[str] | None = None) -> "SimulationResult":
+        """A saved result with the listed ``channels`` read (all when None, with every ensemble
+        member's; only member 1's when listed; KeyError for one the file lacks)."""
+        t, arrays, meta = read_npz(source, ("scenario", "info"), channels)
+        info = dict(meta.get("info", {}))
+        warnings = info.pop("warnings", [])
+        own: dict[str, np.ndarray] = {}
+        members: dict[int, dict[str, np.ndarray]] = {}
+        for key, values in arrays.items():
+            if key.startswith(MEMBER_PREFIX) and "/" in key:
+                member, name = key.split("/", 1)
+                members.setdefault(int(member[len(MEMBER_PREFIX):]), {})[name] = values
+            else:
+                own[key] = values
+        return cls(t=t, channels=own, scenario=meta["scenario"], info=info,
                    members=[members[k] for k in sorted(members)], warnings=warnings)
+
+
+def read_npz(source: str | bytes | io.BytesIO, json_entries: tuple[str, ...], channels: list[str] | None = None
+             ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, Any]]:
+    """The one NPZ decoder of results and measurements: ``t``, the listed ``channels`` (all
+    arrays but ``t`` and the JSON entries when None) and the ``json_entries`` present, parsed
+    (0-d string arrays holding JSON).  No pickles."""
+    if isinstance(source, bytes):
+        source = io.BytesIO(source)
+    with np.load(source, allow_pickle=False) as data:
+        meta = {k: json.loads(str(data[k])) for k in json_entries if k in data.files}
+        names = [k for k in data.files if k != "t" and k not in json_entries] if channels is None else channels
+        missing = [n for n in names if n not in data.files]
+        if missing:
+            raise KeyError(", ".join(missing))
+        return data["t"], {n: data[n] for n in names}, meta

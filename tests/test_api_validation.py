@@ -10,7 +10,9 @@ import time
 
 import httpx
 import pytest
-from services import ApiServer, embedded_env
+from deployments import ApiServer, embedded_env
+
+from sim_core.stations import OUTPUT_STATIONS
 
 LIMITS = {"DUALROTOR_MAX_DURATION": "2", "DUALROTOR_MAX_SAMPLES": "20000", "DUALROTOR_MAX_SWEEP_POINTS": "4",
           "DUALROTOR_MAX_STUDY_ITEMS": "5", "DUALROTOR_MAX_BODY_BYTES": "50000",
@@ -68,6 +70,34 @@ def test_duration_limit_named(client, source):
         body, loc = {"scenario": scenario}, ["body", "scenario", "simulation", "duration"]
     e = error_at(client.post("/simulations", json=body), loc)
     assert "DUALROTOR_MAX_DURATION" in e["msg"] and "2.0" in e["msg"] and e["type"] == "limit_exceeded"
+
+
+def test_field_cross_field_and_limit_errors_come_in_one_answer(client):
+    """A bad speed, discard >= duration and a duration over the limit: all three at once (the
+    cross-field rule and the limit used to wait until every other field was valid)."""
+    r = client.post("/simulations", json={"preset": "paper", "overrides": {
+        "operating.omega_L": 9000, "simulation.duration": 3, "simulation.discard": 4}})
+    by_field = {e["loc"][-1]: e for e in errors(r)}
+    assert set(by_field) == {"operating.omega_L", "simulation.discard", "simulation.duration"}, r.text
+    assert "less than or equal to 5000" in by_field["operating.omega_L"]["msg"]
+    assert by_field["simulation.discard"]["msg"] == "must be < simulation.duration = 3.0 s"
+    assert by_field["simulation.duration"]["type"] == "limit_exceeded"
+    assert "DUALROTOR_MAX_DURATION" in by_field["simulation.duration"]["msg"]
+    # a full scenario: the body's own validation reports the rule beside the field error
+    scenario = client.get("/presets/paper").json()["scenario"]
+    scenario["operating"]["omega_L"] = 9000
+    scenario["simulation"]["discard"] = 1.5
+    scenario["structure"]["HP"]["shaft"]["inner_radius"] = 0.5
+    locs = {tuple(e["loc"][2:]) for e in errors(client.post("/simulations", json={"scenario": scenario}))}
+    assert locs == {("operating", "omega_L"), ("simulation", "discard"), ("structure", "HP", "shaft", "inner_radius")}
+
+
+def test_openapi_states_this_servers_limits(server):
+    simulation = httpx.get(f"{server.url}/openapi.json", timeout=30).json()[
+        "components"]["schemas"]["Simulation"]["properties"]
+    assert simulation["duration"]["maximum"] == 2.0          # DUALROTOR_MAX_DURATION, not the format's 600
+    assert simulation["duration"]["description"].endswith("DUALROTOR_MAX_DURATION) [s]")
+    assert "at most 20,000 samples per channel" in simulation["sample_rate"]["description"]
 
 
 def test_samples_limit_named(client):
@@ -333,7 +363,7 @@ def test_a_real_defect_is_a_logged_json_500(tmp_path, caplog):
     from fastapi.testclient import TestClient
 
     from app.main import create_app
-    from dualrotor.settings import Settings
+    from services.settings import Settings
 
     app = create_app(Settings(data_dir=tmp_path))
 
@@ -354,7 +384,7 @@ def test_health_answers_in_time_when_the_broker_does_not(tmp_path):
     within its deadline, with the broker (and so the workers) not ok."""
     import socket
 
-    from services import free_port, wait_until
+    from deployments import free_port, wait_until
 
     silent = socket.socket()
     silent.bind(("127.0.0.1", free_port()))
@@ -381,3 +411,11 @@ def test_health_answers_in_time_when_the_broker_does_not(tmp_path):
     finally:
         api.stop()
         silent.close()
+
+
+def test_stations_listed_in_channel_order(client):
+    """The station list is the model's (sim_core.stations), so a result's channels follow it."""
+    items = client.get("/stations").json()["items"]
+    assert [s["name"] for s in items] == list(OUTPUT_STATIONS)
+    assert {s["kind"] for s in items} == {"disc", "bearing_ring", "pedestal", "casing"}
+    assert all(s["channels"] == [f"{s['name']}.x", f"{s['name']}.y"] for s in items)

@@ -1,7 +1,7 @@
 """Time integration: convergence, statistics under step halving, an analytic linear case,
 divergence, progress, result channels, the CLI and the reduction.
 
-The response is chaotic without preload (MODEL_NOTES "Chaos"): pointwise comparisons use
+The response is chaotic without preload (docs/model.md section 16.5): pointwise comparisons use
 short windows, statistics use ensembles or a regular preset.  Measured facts quoted in the
 comments are from this code at its default step h = 3.33e-5 s (loose_rub, 200/240 rad/s).
 """
@@ -127,9 +127,10 @@ def test_pointwise_agreement_with_blade_rub():
         assert _peak_relative_difference(runs[0], runs[1], ch, 0.01) <= 1e-3, ch
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("grazing_velocity", [1e-3, 1e-2])
 def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
-    """MODEL_NOTES "Integration": halving the step must leave the statistics unchanged.
+    """docs/model.md section 16.6: halving the step must leave the statistics unchanged.
 
     From the default grazing floor (1e-3 m/s) up.  Below it the statistics are not
     step-converged: at 1e-4 m/s the mean HP rub force was 8.3 N at h and 12.4 N at h/2 (the
@@ -148,6 +149,7 @@ def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
 
 
 # ----------------------------------------------------------------------------- (b) spectral lines
+@pytest.mark.slow
 def test_steady_line_amplitudes_under_step_halving():
     """Lines at omega_L and omega_H of LP_turbine_disc.x within 1 % between h and h/2.
 
@@ -168,7 +170,7 @@ def test_steady_line_amplitudes_under_step_halving():
     assert np.all(amps[0] > 1e-6)                 # both lines present (5 um and 55 um measured)
     # regular response: a 1e-11 m offset moves the lines by < 1e-4 (measured 1e-9), so no ensemble
     np.testing.assert_allclose(amps[1], amps[0], rtol=1e-4)
-    # MODEL_NOTES asks 0.5 % on peaks; 1 % on lines leaves room for the window (measured 0.1 %)
+    # docs/model.md 16.6 asks 0.5 % on peaks; 1 % on lines leaves room for the window (measured 0.1 %)
     np.testing.assert_allclose(amps[2], amps[0], rtol=1e-2)
 
 
@@ -333,6 +335,7 @@ def test_cli_simulate_writes_npz(tmp_path):
     proc = subprocess.run(_cli() + ["simulate", *CLI_SETS, "--out", str(out), "--quiet"],
                           capture_output=True, text=True, timeout=300, env=dict(os.environ))
     assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"wrote {out} (t and "), proc.stdout     # the path, absolute
     with np.load(out, allow_pickle=False) as data:
         files = set(data.files)
         assert {"t", "scenario"} | _expected_channels() <= files
@@ -368,6 +371,7 @@ def test_cli_simulate_json_summary(monkeypatch, capsys):
 
 
 # ----------------------------------------------------------------------------- (h) reduction vs full mesh
+@pytest.mark.slow
 @pytest.mark.parametrize("preset,step_divisor,tol", [
     # the reduced run at h/4 isolates the reduction: measured <= 1.0 % over 0.02 s.  At the
     # default step the difference is 6 % (LP) / 4.6 % (HP), mostly the reduced run's own step

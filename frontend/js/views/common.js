@@ -1,12 +1,22 @@
 // Pieces shared by the result, compare and sweep views.
 
-import {download, token} from '../api.js';
+import {api, download, token} from '../api.js';
 import {h} from '../dom.js';
 
-export const ORBIT_STATIONS = ['LP_compressor_disc', 'LP_turbine_disc', 'HP_compressor_disc', 'HP_turbine_disc',
-  'inner_casing', 'outer_casing'];
+/** Stations whose orbits are drawn: the discs and casings of the server's station list. */
+export const ORBIT_STATIONS = await api('/stations')
+  .then(({items}) => items.filter((s) => s.kind === 'disc' || s.kind === 'casing').map((s) => s.name))
+  .catch((e) => { console.error('station list unavailable:', e); return []; });
 
 export const pretty = (station) => station.replace(/_/g, ' ');
+
+/**
+ * Orbits as analysts draw them: the scenario's x (vertical, docs/model.md) up and y (lateral)
+ * across, so a plot's horizontal data is the orbit's y.  Viewed that way a positive speed,
+ * which turns x towards y, whirls clockwise.
+ */
+export const orbitXY = (o) => ({x: o.y, y: o.x});
+export const ORBIT_AXIS_TITLES = {horizontal: 'y, lateral [m]', vertical: 'x, vertical [m]'};
 
 /** A link to an API file; with a token it is fetched (a plain link cannot send the header). */
 export function downloadLink(path, filename, text, attrs = {}) {

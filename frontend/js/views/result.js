@@ -3,11 +3,12 @@
 // fingerprint with units; downloads of the whole result.
 
 import {api} from '../api.js';
-import {card, empty, errorBox, fmt, fmtDuration, fmtTime, h, loading, progressBar, select, setProgress, shortId,
-  show, statusBadge} from '../dom.js';
+import {card, empty, errorBox, factItems, fmt, fmtDuration, fmtTime, h, loading, progressBar, select, setProgress,
+  shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum, queryMaximum} from '../schema.js';
-import {defaultMaxFrequency, downloadLink, ORBIT_STATIONS, pretty, referenceLines, referenceMarks} from './common.js';
+import {defaultMaxFrequency, downloadLink, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
+  referenceMarks} from './common.js';
 
 function jobHeader(job) {
   const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
@@ -20,9 +21,9 @@ function jobHeader(job) {
   const update = (j) => {
     show(status, statusBadge(j.status));
     setProgress(bar, j.status === 'succeeded' ? 1 : j.progress, j.status);
-    show(facts, [['created', fmtTime(j.created_at)], ['started', fmtTime(j.started_at)],
+    show(facts, factItems([['created', fmtTime(j.created_at)], ['started', fmtTime(j.started_at)],
       ['finished', fmtTime(j.finished_at)], ['run time', fmtDuration(j.duration_s)], ['queue', j.queue],
-      ['attempts', j.attempts], ['worker', j.worker || '—']].map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)]));
+      ['attempts', j.attempts], ['worker', j.worker || '—']]));
     if (j.status === 'failed') {
       show(error, errorBox({title: 'The simulation failed', message: j.error || 'no error message was recorded'}));
     } else show(error);
@@ -78,10 +79,9 @@ function summaryCard(id, result) {
   const rub = Object.entries(s.rub || {}).map(([rotor, r]) =>
     h('tr', {}, h('td', {}, rotor), h('td', {}, fmt(r.peak_force_N)), h('td', {}, fmt(r.contact_fraction))));
   return card('Summary',
-    h('dl', {class: 'facts'},
+    h('dl', {class: 'facts'}, factItems(
       [['scenario', s.scenario ?? '—'], ['wall time', fmtDuration(s.wall_time_s)], ['steps', s.steps ?? '—'],
-        ['time step', s.step_s ? `${fmt(s.step_s)} s` : '—'], ['stored', `${fmt(result.size_bytes / 1e6, 3)} MB`]]
-        .map(([k, v]) => [h('dt', {}, k), h('dd', {}, v)])),
+        ['time step', s.step_s ? `${fmt(s.step_s)} s` : '—'], ['stored', `${fmt(result.size_bytes / 1e6, 3)} MB`]])),
     s.method ? h('p', {class: 'hint'}, `method: ${s.method}`) : null,
     rub.length ? h('table', {class: 'table compact'}, h('thead', {}, h('tr', {}, h('th', {}, 'rub'),
       h('th', {}, 'peak force [N]'), h('th', {}, 'contact fraction [-]'))), h('tbody', {}, rub)) : null,
@@ -121,7 +121,7 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
   let seq = 0;
   async function load() {
     const mine = ++seq;
-    const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts'];
+    const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts', 'rub_H.contacts'];
     const names = [...chosen, ...rubChannels];
     setStatus(displacement, 'loading…');
     try {
@@ -136,11 +136,16 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
         margin: {l: 70, r: 20, t: 20, b: 50}});
       const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
         name: `${c} [N]`, x: data.t, y: data.channels[c].values, line: {width: 1, color: COLORS[i + 1]}}));
-      forceTraces.push({type: 'scatter', mode: 'lines', name: 'rub_L.contacts [-]', x: data.t, yaxis: 'y2',
-        y: data.channels['rub_L.contacts'].values, line: {width: 1, color: '#adb5bd'}});
+      // blades in contact of both rotors (the HP blades are the ones that rub in most runs)
+      const contacts = ['rub_L.contacts', 'rub_H.contacts'];
+      contacts.forEach((c, i) => forceTraces.push({type: 'scatter', mode: 'lines', name: `${c} [-]`, x: data.t,
+        yaxis: 'y2', y: data.channels[c].values, line: {width: 1, dash: 'dot', color: COLORS[i + 1]}}));
       if (!rubOn) return;
+      const most = Math.max(1, ...contacts.flatMap((c) => data.channels[c].values));
       await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]'),
-        yaxis2: axis('LP blades in contact [-]', {overlaying: 'y', side: 'right', showgrid: false, rangemode: 'tozero'}),
+        // whole blades: integer ticks, about five of them
+        yaxis2: axis('blades in contact [-]', {overlaying: 'y', side: 'right', showgrid: false, rangemode: 'tozero',
+          tick0: 0, dtick: Math.max(1, Math.ceil(most / 5)), tickformat: 'd'}),
         margin: {l: 70, r: 60, t: 20, b: 50}});
     } catch (e) {
       if (e?.name !== 'AbortError') setStatus(displacement, `could not load the channels: ${e.message}`, 'error');
@@ -167,13 +172,14 @@ function orbitSection(id, stations, signal) {
         if (mine !== seq) return;
         setStatus(c, `${o.whirl} whirl · major ${fmt(o.major)} m · minor ${fmt(o.minor)} m`);
         const n = o.x.length;
+        const {x, y} = orbitXY(o);
         await draw(c.plot, [
-          {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x: o.x, y: o.y, line: {width: 1, color: COLORS[0]}},
-          {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [o.x[n - 1]] : [], y: n ? [o.y[n - 1]] : [],
+          {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x, y, line: {width: 1, color: COLORS[0]}},
+          {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [x[n - 1]] : [], y: n ? [y[n - 1]] : [],
             marker: {color: COLORS[1], size: 7}, meta: {csv: false}},
-        ], {xaxis: axis('x [m]', {automargin: false}), showlegend: false,
+        ], {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}), showlegend: false,
           // equal scales; fixed margins (auto margins and a locked aspect ratio can chase each other)
-          yaxis: axis('y [m]', {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+          yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
           margin: {l: 60, r: 10, t: 10, b: 45}});
       } catch (e) {
         if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
@@ -206,7 +212,7 @@ function spectrumSection(id, channels, omegaL, omegaH, signal) {
       if (mine !== seq) return;
       const unit = s.unit;
       const top = [...s.peaks].sort((a, b) => b.amplitude - a.amplitude).slice(0, 8);
-      const labelled = top.filter((p) => p.label !== 'unlabelled');
+      const labelled = top.filter((p) => p.line_omega !== null);   // lines clear of the noise floor
       const marks = referenceMarks(referenceLines(s.omega_L, s.omega_H), {maxF: s.frequency_hz.at(-1)});
       setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmt(s.noise_floor)} ${unit}` +
         (s.downsampled ? ' · bins merged by peak hold' : ''));
