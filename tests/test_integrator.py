@@ -580,6 +580,7 @@ def test_gap_limited_start_stays_inside_the_gaps():
     np.testing.assert_array_equal(paper.s0, paper_linear.s0)
 
 
+@pytest.mark.slow
 def test_rub_attractor_from_default_start_matches_rest():
     """rub at eta = 1, omega_L = 250 rad/s: the default start lands where a start from rest
     does (measured: full annular, HP RMS force 19.2-19.3 N from both, 3-4 members each), not on
@@ -610,6 +611,7 @@ def _moved(result, keys):
     return {k: round(diffs[k]["relative"], 4) for k in keys if diffs[k]["significant"]}
 
 
+@pytest.mark.slow
 def test_step_halving_paper_lines_and_amplitudes():
     """paper (regular, one member): every line amplitude, RMS and orbit axis of the fingerprint
     moves by < 1 % at h/2 (floors: ensemble.FLOOR_SHARE).  What does move at the default
@@ -622,6 +624,7 @@ def test_step_halving_paper_lines_and_amplitudes():
     assert _moved(r, keys) == {}
 
 
+@pytest.mark.slow
 def test_step_halving_loose_within_the_ensemble_spread():
     """loose at 200/200 rad/s, 8 members: the loose pedestal's mean, 1X and 2X lines and the
     inner casing's peak-to-peak at h and h/2 agree within the ensemble's spread (the previous
@@ -646,6 +649,7 @@ def test_step_halving_loose_within_the_ensemble_spread():
     assert np.all(diff <= np.maximum(3.0 * sem, 0.01 * np.abs(a.mean(0)))), (a.mean(0), b.mean(0), sem)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("preset,members,keys", [
     # robust rub statistics (issue 15.3): RMS force and contact fraction
     ("rub", 3, ["rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "LP_turbine_disc.x.rms"]),
