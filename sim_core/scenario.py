@@ -263,6 +263,14 @@ class Reduction(_Strict):
     cutoff_hz: float = _f(3000.0, "Hz", "highest fixed-interface shaft mode kept", gt=10.0, le=1e6)
 
 
+class Ensemble(_Strict):
+    size: int = Field(1, ge=1, le=64, description=(
+        "members integrated together from perturbed initial states; every fingerprint value then "
+        "carries mean, standard deviation, min and max over the members [-]"))
+    spread: float = _f(1e-9, "m", "standard deviation of the initial-displacement perturbation of members "
+                       "2..size on every boundary coordinate (member 1 is unperturbed)", ge=0.0, le=1e-4)
+
+
 class Simulation(_Strict):
     duration: float = _f(1.0, "s", "simulated time", gt=0.0, le=600.0)
     discard: float = _f(0.3, "s", "initial time not stored (transient)", ge=0.0, le=600.0)
@@ -271,11 +279,18 @@ class Simulation(_Strict):
                             gt=0.0, le=1.0)
     step: float | None = Field(None, gt=0.0, le=1e-2,
                                description="fixed time step; overrides the automatic step [s]")
-    initial_state: Literal["linear_steady", "rest"] = Field(
-        "linear_steady", description="start from the linear steady-state response, or from rest")
+    initial_state: Literal["gap_limited", "linear_steady", "rest"] = Field(
+        "gap_limited", description=(
+            "start from the linear steady-state response scaled so that no turbine disc starts beyond 0.9 of "
+            "its rub gap (the default: no impact energy the operating point would not have), the unscaled "
+            "linear steady state, or rest"))
     initial_offset: float = _f(0.0, "m", "extra initial x-displacement of the LP turbine disc (for ensembles)",
                                ge=-1e-3, le=1e-3)
     reduction: Reduction = Reduction()
+    ensemble: Ensemble = Ensemble()
+    check_step: bool = Field(False, description=(
+        "also run the twin at half the step and report the differences of the fingerprint values; "
+        "a difference beyond 1 % adds the warning step_not_converged"))
 
     @model_validator(mode="after")
     def _discard_within_duration(self) -> "Simulation":

@@ -1,8 +1,11 @@
 """Time simulation: scenario -> model -> (reduced) linear part + force elements -> RK4 -> result.
 
 The run starts from the static equilibrium plus the linear steady-state imbalance response
-(bearings linearised), so the discarded transient only has to absorb the nonlinear
-mismatch; the slowest linear decay time is reported with the result.  The time step is a
+(bearings linearised), scaled down where that orbit would pass through a rub gap
+(``gap_limited``, the default: the unlimited linear orbit put the HP turbine disc ~5x beyond
+its gap at t = 0, and those first impacts selected the attractor), so the discarded
+transient only has to absorb the nonlinear mismatch; the slowest linear decay time is
+reported with the result.  The time step is a
 share (``simulation.step_safety``) of the RK4 stability limit ``2 sqrt(2) / |lambda|_max``
 of the linearised reduced system, then shortened so that a whole number of steps fits one
 output sample.
@@ -19,7 +22,9 @@ import numpy as np
 import scipy.linalg as sla
 
 from .blas import single_threaded
-from .integrator import STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, RUB_N, advance
+from .forces import bearing_parameters, rub_parameters
+from .integrator import (STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes, Schedule,
+                         advance, angle_parameters, contact_state, linear_part)
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
@@ -32,12 +37,17 @@ DIVERGENCE_BOUND = 5e-3
 #: RK4's stability limit on the imaginary axis, |h lambda| <= 2 sqrt(2)
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
 RUB_CHANNELS = ("rub_L", "rub_H")
+#: the gap-limited start scales the linear steady orbit so that no disc comes nearer its casing
+#: than this share of the gap: it starts inside the clearance it rubs against, with no impact
+#: energy the running machine would not have
+GAP_LIMITED_SHARE = 0.9
 #: progress is reported (and the caller may stop the run) after chunks of at most this many RK4
 #: steps: ~0.1 s of wall time, whatever the step, so heartbeats and time limits keep working [-]
 CHUNK_STEPS = 2048
 
-METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; blade contact "
-          "onsets located inside the step by linear interpolation")
+METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; steps split at "
+          "looseness dead-zone crossings (cubic Hermite location); blade contact onsets located "
+          "inside the step by linear interpolation")
 
 
 class SimulationDiverged(RuntimeError):
@@ -59,12 +69,17 @@ class PreparedRun:
     channel_names: list[str]
     coordinate_names: list[str]   # name of each checked boundary coordinate
     bound_idx: np.ndarray
-    s0: np.ndarray
+    s0: np.ndarray                # initial state of member 1
+    S0: np.ndarray                # initial states of every ensemble member (members, 2n)
     step: float
     steps_per_sample: int
     omega_max: float
     slowest_decay_time: float
     info: dict = field(default_factory=dict)
+
+    @property
+    def n_coordinates(self) -> int:
+        return self.lin.A_T.shape[1]
 
 
 def _coordinate_map(red: Reduction, bnd: np.ndarray) -> dict[int, int]:
@@ -118,7 +133,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     A = Minv @ np.hstack([Kr, D])
     B = np.ascontiguousarray(Minv[:, [coord[int(d)] for d in bnd]])
     f_ext = np.zeros(s.n_dof) if model.gravity_force is None else model.gravity_force
-    lin = LinearPart(A=np.ascontiguousarray(A), B=B, a_const=Minv @ (T.T @ f_ext))
+    lin = linear_part(A, B, Minv @ (T.T @ f_ext))
 
     # static state and the linearised system (bearings, loose pedestal) in reduced coordinates
     q_static = static_equilibrium(model)
@@ -148,7 +163,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         dofs = dof_pairs((b.inner, b.outer))
         bearing_dof.append([coord[d] for d in dofs])
         bearing_col.append([col[d] for d in dofs])
-        bearing_par.append([b.cage_speed(model.speeds), b.n_balls, b.clearance, b.contact_stiffness])
+        bearing_par.append(bearing_parameters(b.n_balls, b.clearance, b.contact_stiffness))
     loose_dof, loose_col, loose_par = [], [], []
     for lp in model.looseness:
         dofs = [lp.pedestal.x, lp.casing.x]
@@ -161,29 +176,35 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         rub_dof.append([coord[d] for d in dofs])
         rub_col.append([col[d] for d in dofs])
         # gaps are measured from the static position of the disc relative to its casing
-        off_x = q_static[rub.disc.x] - q_static[rub.casing.x]
-        off_y = q_static[rub.disc.y] - q_static[rub.casing.y]
-        rub_par.append([model.speeds[rub.rotor], rub.n_blades, rub.gap, rub.stiffness, rub.friction,
-                        rub.restitution, rub.tip_radius, rub.grazing_velocity, off_x, off_y])
+        offset = (q_static[rub.disc.x] - q_static[rub.casing.x], q_static[rub.disc.y] - q_static[rub.casing.y])
+        rub_par.append(rub_parameters(rub.n_blades, rub.gap, rub.stiffness, rub.friction, rub.restitution,
+                                      rub.tip_radius, rub.grazing_velocity, offset))
     imb_col, imb_par = [], []
     for imb in model.imbalances:
         imb_col.append([col[imb.disc.x], col[imb.disc.y]])
-        imb_par.append([model.speeds[imb.rotor], imb.mass_eccentricity, imb.phase])
+        imb_par.append([imb.mass_eccentricity])
 
     def arr(rows, width, dtype):
         return np.ascontiguousarray(np.array(rows, dtype=dtype).reshape(len(rows), width))
 
+    angle_par = angle_parameters([b.cage_speed(model.speeds) for b in model.bearings],
+                                 [model.speeds[rub.rotor] for rub in model.rubs],
+                                 [model.speeds[imb.rotor] for imb in model.imbalances],
+                                 [imb.phase for imb in model.imbalances])
     el = ForceElements(
-        arr(bearing_dof, 4, np.int64), arr(bearing_col, 4, np.int64), arr(bearing_par, 4, float),
+        arr(bearing_dof, 4, np.int64), arr(bearing_col, 4, np.int64), arr(bearing_par, 5, float),
         arr(loose_dof, 2, np.int64), arr(loose_col, 2, np.int64), arr(loose_par, 5, float),
-        arr(rub_dof, 4, np.int64), arr(rub_col, 4, np.int64), arr(rub_par, 10, float),
-        arr(imb_col, 2, np.int64), arr(imb_par, 3, float))
+        arr(rub_dof, 4, np.int64), arr(rub_col, 4, np.int64), arr(rub_par, 11, float),
+        arr(imb_col, 2, np.int64), arr(imb_par, 1, float), angle_par)
 
-    # initial state: static + linear steady-state imbalance response
+    # initial state: static + (gap-limited) linear steady-state imbalance response
     n = Mr.shape[0]
     p0 = p_static.copy()
     v0 = np.zeros(n)
-    if sim.initial_state == "linear_steady":
+    initial_scale = 0.0
+    if sim.initial_state in ("linear_steady", "gap_limited"):
+        orbit_p, orbit_v = np.zeros(n), np.zeros(n)
+        reach = np.zeros(len(model.rubs))     # bound on each disc's orbit radius relative to its casing
         for imb in model.imbalances:
             w = model.speeds[imb.rotor]
             if w == 0.0 or imb.mass_eccentricity == 0.0:
@@ -193,8 +214,18 @@ def _prepare(scenario: Scenario) -> PreparedRun:
             F[coord[imb.disc.x]] += amp           # Re(F e^{iwt}) = me w^2 (cos, sin)(wt + phase)
             F[coord[imb.disc.y]] += -1j * amp
             P = sla.solve(K_lin - w * w * Mr + 1j * w * D_lin, F)
-            p0 += P.real
-            v0 += (1j * w * P).real
+            orbit_p += P.real
+            orbit_v += (1j * w * P).real
+            for r, rub in enumerate(model.rubs):
+                reach[r] += math.hypot(abs(P[coord[rub.disc.x]] - P[coord[rub.casing.x]]),
+                                       abs(P[coord[rub.disc.y]] - P[coord[rub.casing.y]]))
+        initial_scale = 1.0
+        if sim.initial_state == "gap_limited":
+            for rub, r in zip(model.rubs, reach):
+                if r > 0.0:
+                    initial_scale = min(initial_scale, GAP_LIMITED_SHARE * rub.gap / r)
+        p0 += initial_scale * orbit_p
+        v0 += initial_scale * orbit_v
     lp_disc = s.stations["LP_turbine_disc"]
     p0[coord[lp_disc.x]] += sim.initial_offset
 
@@ -206,12 +237,16 @@ def _prepare(scenario: Scenario) -> PreparedRun:
             rows.append(T[getattr(st, d)])
     full_names = {getattr(st, d): f"{st.name}.{d}" for st in s.stations.values() for d in ("x", "y")}
     bound_idx = np.array(sorted(coord.values()), dtype=np.int64)
+    s0 = np.concatenate([p0, v0])
+    S0 = np.repeat(s0[None, :], sim.ensemble.size, axis=0)
+    for k in range(1, sim.ensemble.size):        # member 1 unperturbed; fixed seeds: reproducible
+        S0[k, bound_idx] += sim.ensemble.spread * np.random.default_rng(k).standard_normal(bound_idx.size)
     inv_coord = {c: d for d, c in coord.items()}
     return PreparedRun(
         scenario=scenario, model=model, reduction=red, lin=lin, el=el,
         R=np.ascontiguousarray(np.array(rows)), channel_names=names,
         coordinate_names=[full_names.get(inv_coord.get(i, -1), f"coordinate {i}") for i in range(n)],
-        bound_idx=bound_idx, s0=np.concatenate([p0, v0]), step=step, steps_per_sample=steps_per_sample,
+        bound_idx=bound_idx, s0=s0, S0=S0, step=step, steps_per_sample=steps_per_sample,
         omega_max=omega_max, slowest_decay_time=slowest_decay,
         info={
             "method": METHOD,
@@ -227,6 +262,8 @@ def _prepare(scenario: Scenario) -> PreparedRun:
                 "highest_kept_mode_hz": red.highest_kept_hz, "lowest_dropped_mode_hz": red.lowest_dropped_hz,
             },
             "initial_state": sim.initial_state,
+            "initial_orbit_scale": initial_scale,
+            "ensemble": {"size": sim.ensemble.size, "spread_m": sim.ensemble.spread},
             "transient": {"discarded_s": sim.discard, "slowest_linear_decay_to_1pct_s": slowest_decay},
             "divergence_bound_m": DIVERGENCE_BOUND,
             "bearing_frequencies": {
@@ -250,8 +287,9 @@ def explicit_steps_per_sample(sample_rate: float, step: float) -> int:
 
 
 def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> SimulationResult:
-    """Integrate a prepared run; ``progress(share of simulated time done)`` between chunks of
-    at most :data:`CHUNK_STEPS` steps (an exception it raises stops the run there)."""
+    """Integrate a prepared run (every ensemble member in one kernel call per chunk);
+    ``progress(share of simulated time done)`` between chunks of at most :data:`CHUNK_STEPS`
+    steps (an exception it raises stops the run there)."""
     sim = prep.scenario.simulation
     fs = sim.sample_rate
     n_total = int(round(sim.duration * fs))
@@ -261,58 +299,92 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     sub_steps = min(spp, CHUNK_STEPS)         # a sample longer than a chunk runs in pieces of this
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
-    s = prep.s0.copy()
-    max_blades = max([int(p[RUB_N]) for p in prep.el.rub_par] + [1])
-    rub_onset = np.zeros((max(n_rub, 1), max_blades))
-    rub_contact = np.zeros((max(n_rub, 1), max_blades), dtype=np.bool_)
-    stored = np.zeros((n_total - n_discard, n_out + 2 * n_rub))
-    scratch = np.zeros((chunk, n_out + 2 * n_rub))
+    S = prep.S0.copy()
+    members = S.shape[0]
+    contacts = contact_state(members, prep.el)
+    probes = Probes(np.ascontiguousarray(prep.R.T), DIVERGENCE_BOUND, prep.bound_idx)
+    stored = np.zeros((members, n_total - n_discard, n_out + 2 * n_rub))
+    # the kernel writes a contiguous buffer (one compiled signature for any ensemble size)
+    scratch = np.zeros((members, chunk, n_out + 2 * n_rub))
     wall0 = time.perf_counter()
+    cpu0 = time.process_time()
 
     def advance_checked(t0: float, count: int, steps: int, buf: np.ndarray, sample: int) -> None:
-        status, k, idx = advance(s, t0, prep.step, count, steps, prep.lin, prep.el, rub_onset, rub_contact,
-                                 prep.R, DIVERGENCE_BOUND, prep.bound_idx, buf)
+        status, k, member, idx = advance(S, Schedule(t0, prep.step, count, steps), prep.lin, prep.el, contacts,
+                                         probes, buf)
         if status != STATUS_OK:
             reason = ("non-finite state" if status == STATUS_NONFINITE
                       else f"displacement beyond {DIVERGENCE_BOUND} m")
-            raise SimulationDiverged((sample + k + 1) / fs, prep.coordinate_names[idx % prep.lin.A.shape[0]],
-                                     reason)
+            if members > 1:
+                reason += f" (ensemble member {member + 1})"
+            raise SimulationDiverged((sample + k + 1) / fs, prep.coordinate_names[idx % prep.n_coordinates], reason)
 
     done = 0
     while done < n_total:
         # chunks end at the discard instant, so each one is either all discarded or all kept
         end = n_discard if done < n_discard else n_total
         count = min(chunk, end - done)
-        buf = scratch[:count] if done < n_discard else stored[done - n_discard:done - n_discard + count]
+        buf = scratch if count == chunk else np.zeros((members, count, scratch.shape[2]))
         if spp <= CHUNK_STEPS:
             advance_checked(done / fs, count, spp, buf, done)
         else:
-            # one sample in pieces: the leading pieces write a scratch row, the last the sample
+            # one sample in pieces (chunk is then one sample, so scratch is one row): the leading
+            # pieces write scratch, the last one the sample
             for first in range(0, spp - sub_steps, sub_steps):
-                advance_checked(done / fs + first * prep.step, 1, sub_steps, scratch[:1], done)
+                advance_checked(done / fs + first * prep.step, 1, sub_steps, scratch, done)
                 if progress is not None:
                     progress((done + first / spp) / n_total)
             rest = spp - (spp - 1) // sub_steps * sub_steps
             advance_checked(done / fs + (spp - rest) * prep.step, 1, rest, buf, done)
+        if done >= n_discard:
+            stored[:, done - n_discard:done - n_discard + count] = buf
         done += count
         if progress is not None:
             progress(done / n_total)
     wall = time.perf_counter() - wall0
+    cpu = time.process_time() - cpu0              # what the run cost when the cores are shared
     t = (np.arange(n_discard, n_total) + 1) / fs
-    channels = {name: np.ascontiguousarray(stored[:, j]) for j, name in enumerate(prep.channel_names)}
     rotor_of = {rub.name: j for j, rub in enumerate(prep.model.rubs)}
-    for name in RUB_CHANNELS:
-        j = rotor_of.get(name)
-        for k, suffix in enumerate(("force", "contacts")):
-            channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[:, n_out + 2 * j + k]) if j is not None
-                                            else np.zeros(t.size))
+
+    def member_channels(m):
+        channels = {name: np.ascontiguousarray(stored[m, :, j]) for j, name in enumerate(prep.channel_names)}
+        for name in RUB_CHANNELS:
+            j = rotor_of.get(name)
+            for k, suffix in enumerate(("force", "contacts")):
+                channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[m, :, n_out + 2 * j + k])
+                                                if j is not None else np.zeros(t.size))
+        return channels
+
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
-                wall_per_simulated_s=wall / sim.duration)
-    return SimulationResult(t=t, channels=channels, scenario=prep.scenario.model_dump(mode="json"), info=info)
+                wall_per_simulated_s=wall / sim.duration, cpu_time_s=cpu, cpu_per_simulated_s=cpu / sim.duration)
+    return SimulationResult(t=t, channels=member_channels(0), scenario=prep.scenario.model_dump(mode="json"),
+                            info=info, members=[member_channels(m) for m in range(1, members)])
 
 
 def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:
-    return run(prepare(scenario), progress)
+    """Run a scenario; with ``simulation.check_step`` also its twin at half the step (progress
+    then counts both), the differences of the fingerprint values going into the result.  An
+    ensemble's result carries ``info["ensemble_fingerprint"]`` (mean, std, min and max of every
+    fingerprint value over the members) and the ``multistable`` warning where it applies."""
+    # imported here: the fingerprint pulls in scipy.signal, which prepare/run (the kernel's
+    # start-up path) do not need
+    from .ensemble import check_step, ensemble_fingerprint, flag_multistable, member_fingerprints
+
+    sim = scenario.simulation
+    prep = prepare(scenario)
+    if not sim.check_step:
+        result = run(prep, progress)
+    else:
+        result = run(prep, None if progress is None else (lambda share: progress(share / 3.0)))
+        half = scenario.model_copy(update={"simulation": sim.model_copy(
+            update={"step": prep.step / 2.0, "check_step": False})})
+        twin = run(prepare(half), None if progress is None else (lambda share: progress((1.0 + 2.0 * share) / 3.0)))
+        check_step(result, twin)
+    if sim.ensemble.size > 1:
+        fingerprints = member_fingerprints(result)
+        result.info["ensemble_fingerprint"] = ensemble_fingerprint(fingerprints)
+        flag_multistable(result, fingerprints)
+    return result
 
 
 def warm_up() -> float:

@@ -9,6 +9,7 @@ comments are from this code at its default step h = 3.33e-5 s (loose_rub, 200/24
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -18,7 +19,9 @@ import sys
 import numpy as np
 import pytest
 
-from sim_core.integrator import RUB_OMEGA, STATUS_BOUND, ForceElements, LinearPart, advance
+from sim_core.forces import RUB_N
+from sim_core.integrator import (ANGLE_SPEED, STATUS_BOUND, ForceElements, Probes, Schedule, _hermite_root, advance,
+                                 angle_parameters, contact_state, linear_part)
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
 from sim_core.simulate import (OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, prepare, run,
@@ -131,7 +134,9 @@ def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
 
     From the default grazing floor (1e-3 m/s) up.  Below it the statistics are not
     step-converged: at 1e-4 m/s the mean HP rub force was 8.3 N at h and 12.4 N at h/2 (the
-    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).
+    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).  From the
+    unlimited linear steady start (the HP disc ~5x beyond its gap at t = 0) the 1e-2 case was
+    not converged either (4-run means 11.04 -> 10.43 N); the default gap-limited start is.
     """
     h = _default_step("loose_rub")
     means = []
@@ -173,12 +178,27 @@ def test_steady_line_amplitudes_under_step_halving():
 
 
 # ----------------------------------------------------------------------------- (c) linear analytic case
-def _no_elements(imb_col, imb_par):
+def _no_elements(imb_col, imb_speed_me_phase):
     def e(width, dtype):
         return np.zeros((0, width), dtype)
-    return ForceElements(e(4, np.int64), e(4, np.int64), e(4, float), e(2, np.int64), e(2, np.int64),
-                         e(5, float), e(4, np.int64), e(4, np.int64), e(10, float),
-                         np.asarray(imb_col, np.int64), np.asarray(imb_par, float))
+    imb = np.asarray(imb_speed_me_phase, float).reshape(-1, 3)
+    return ForceElements(e(4, np.int64), e(4, np.int64), e(5, float), e(2, np.int64), e(2, np.int64),
+                         e(5, float), e(4, np.int64), e(4, np.int64), e(11, float),
+                         np.asarray(imb_col, np.int64).reshape(-1, 2), np.ascontiguousarray(imb[:, 1:2]),
+                         angle_parameters([], [], imb[:, 0], imb[:, 2]))
+
+
+def _advance(s, h, n_samples, steps_per_sample, lin, el, bound, out):
+    """One member, no rub: the kernel's records around plain arrays."""
+    n = s.size // 2
+    S = s[None, :].copy()
+    buf = np.zeros((1,) + out.shape)
+    status = advance(S, Schedule(0.0, h, n_samples, steps_per_sample), lin, el,
+                     contact_state(1, el),
+                     Probes(np.eye(n, out.shape[1]), bound, np.arange(n, dtype=np.int64)), buf)
+    out[:] = buf[0]
+    s[:] = S[0]
+    return status
 
 
 class IsotropicOscillator:
@@ -192,8 +212,8 @@ class IsotropicOscillator:
         wn = 2 * np.pi * self.fn
         self.wn = wn
         k, c = self.m * wn**2, 2 * self.zeta * wn * self.m
-        self.lin = LinearPart(A=np.array([[k / self.m, 0, c / self.m, 0], [0, k / self.m, 0, c / self.m]]),
-                              B=np.eye(2) / self.m, a_const=np.zeros(2))
+        self.lin = linear_part(np.array([[k / self.m, 0, c / self.m, 0], [0, k / self.m, 0, c / self.m]]),
+                               np.eye(2) / self.m, np.zeros(2))
         self.el = _no_elements([[0, 1]], [[self.w, self.me, self.phase]])
 
     def exact(self, t):
@@ -206,9 +226,7 @@ class IsotropicOscillator:
     def integrate(self, fs, n_samples, steps_per_sample, s0=None):
         s = np.array([self.z0.real, self.z0.imag, self.v0.real, self.v0.imag]) if s0 is None else s0.copy()
         out = np.zeros((n_samples, 2))
-        status = advance(s, 0.0, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el,
-                         np.zeros((1, 1)), np.zeros((1, 1), np.bool_), np.eye(2), 1e3,
-                         np.array([0, 1], np.int64), out)
+        status = _advance(s, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el, 1e3, out)
         return status, out[:, 0] + 1j * out[:, 1]
 
 
@@ -232,12 +250,11 @@ def test_rk4_fourth_order_on_linear_oscillator():
 def test_rk4_stability_limit_on_imaginary_axis(share, bounded):
     """Undamped oscillator at h wn = share * 2 sqrt(2), the limit the driver's step uses."""
     wn = 2 * np.pi * 100.0
-    lin = LinearPart(A=np.array([[wn**2, 0.0]]), B=np.zeros((1, 0)), a_const=np.zeros(1))
+    lin = linear_part(np.array([[wn**2, 0.0]]), np.zeros((1, 0)), np.zeros(1))
     el = _no_elements(np.zeros((0, 2)), np.zeros((0, 3)))
     s = np.array([1e-5, 0.0])
     out = np.zeros((400, 1))
-    status, _, _ = advance(s, 0.0, share * RK4_STABILITY / wn, 400, 1, lin, el, np.zeros((1, 1)),
-                           np.zeros((1, 1), np.bool_), np.eye(1), 1e-3, np.array([0], np.int64), out)
+    status, _, _, _ = _advance(s, share * RK4_STABILITY / wn, 400, 1, lin, el, 1e-3, out)
     if bounded:
         # |R(i h wn)| = 0.87 < 1 and R(hA) is normal in (x, v/wn): |x| never exceeds its start
         assert status == 0 and np.abs(out).max() <= 1e-5
@@ -297,13 +314,14 @@ def test_result_rub_channels_when_rub_enabled(loose_rub_short, loose_rub_short_r
     assert set(result.channels) == _expected_channels()
     assert result.t[0] == pytest.approx(1e-4, abs=1e-12)
     for rotor in ("L", "H"):
-        n_blades = int(loose_rub_short.el.rub_par[("LH").index(rotor), 1])
+        n_blades = int(loose_rub_short.el.rub_par[("LH").index(rotor), RUB_N])
         contacts = result.channels[f"rub_{rotor}.contacts"]
         force = result.channels[f"rub_{rotor}.force"]
         assert np.all(contacts == np.round(contacts)) and contacts.min() >= 0 and contacts.max() <= n_blades
         assert np.all(force >= 0.0)
         assert np.all((force > 0) == (contacts > 0))   # a force exactly when a blade pushes
-    assert loose_rub_short.el.rub_par[1, RUB_OMEGA] == 240.0
+    n_bearings = loose_rub_short.el.bearing_dof.shape[0]
+    assert loose_rub_short.el.angle_par[n_bearings + 1, ANGLE_SPEED] == 240.0
     assert np.mean(result.channels["rub_H.contacts"] > 0) > 0.05     # HP blades rub (21 % measured)
 
 
@@ -380,3 +398,272 @@ def test_reduced_model_follows_full_mesh_over_short_window(preset, step_divisor,
     assert full.info["reduction"]["modes"] == 0 and reduced.info["reduction"]["modes"] > 0
     for ch in TURBINE_CHANNELS:
         assert _peak_relative_difference(reduced, full, ch, window) <= tol, ch
+
+
+# ----------------------------------------------------------------------------- (i) dead-zone crossings
+def test_hermite_root_matches_numpy_roots():
+    """The crossing share is the root in [0, 1] of the cubic Hermite interpolant (numpy twin:
+    np.roots of the same cubic)."""
+    rng = np.random.default_rng(7)
+    found = 0
+    for _ in range(200):
+        g0, g1 = rng.normal(size=2)
+        if g0 * g1 >= 0.0:
+            continue
+        m0, m1 = rng.normal(0.0, 0.5, 2)
+        # the same cubic in monomial form: (2g0 + m0 - 2g1 + m1) x^3 + (-3g0 - 2m0 + 3g1 - m1) x^2 + m0 x + g0
+        roots = np.roots([2 * g0 + m0 - 2 * g1 + m1, -3 * g0 - 2 * m0 + 3 * g1 - m1, m0, g0])
+        real = np.sort(roots[(np.abs(roots.imag) < 1e-12) & (roots.real >= 0) & (roots.real <= 1)].real)
+        if real.size != 1:                        # bisection finds one of several roots: skip those
+            continue
+        assert _hermite_root(g0, g1, m0, m1) == pytest.approx(real[0], abs=1e-8)
+        found += 1
+    assert found > 50
+
+
+class DeadZoneOscillator:
+    """A mass on the loose-pedestal law against a fixed coordinate: k_p2 outside the dead zone
+    [0, delta_1], nothing inside, damping c_p2 outside only, so the damping force jumps at each
+    edge.  Driven by a rotating imbalance in x, it crosses the edges ~4 times per period."""
+
+    m, k_p2, c_p2, delta_1, w, me = 1.0, 4e6, 200.0, 5e-5, 900.0, 2e-4
+
+    def __init__(self):
+        # coordinates: 0 = mass (x), 1 = fixed casing; the loose force acts in column 0 / 1
+        self.lin = linear_part(np.zeros((2, 4)), np.array([[1.0 / self.m, 0.0], [0.0, 0.0]]), np.zeros(2))
+        el = _no_elements([[0, 1]], [[self.w, self.me, 0.0]])
+        fields = el._asdict()
+        fields.update(loose_dof=np.array([[0, 1]], np.int64), loose_col=np.array([[0, 1]], np.int64),
+                      loose_par=np.array([[0.0, 0.0, self.k_p2, self.c_p2, self.delta_1]]))
+        self.el = ForceElements(**fields)
+
+    def integrate(self, steps_per_sample, n_samples=300, fs=2000.0):
+        s = np.array([-2e-5, 0.0, 0.0, 0.0])
+        out = np.zeros((n_samples, 2))
+        status = _advance(s, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el, 1.0, out)
+        assert status[0] == 0
+        return out[:, 0]
+
+
+def test_dead_zone_crossings_keep_fourth_order():
+    """Splitting the step at each crossing restores RK4's order: over three halvings the error
+    falls ~10-fold per halving (measured 3.6e-4, 2.1e-5, 5.2e-6, 3.3e-7 at 16..128 steps per
+    sample; 16 would be asymptotic RK4; the slower halvings are steps in which the pedestal
+    touches an edge and turns back, two crossings that end in the same branch).  Without the
+    split the jump in the damping force leaves a first-order error at every crossing."""
+    osc = DeadZoneOscillator()
+    ref = osc.integrate(1024)
+    assert ref.min() < 0.0 < osc.delta_1 < ref.max()          # both edges are crossed
+    errors = [np.abs(osc.integrate(sps) - ref).max() / np.abs(ref).max() for sps in (16, 32, 64, 128)]
+    mean_ratio = (errors[0] / errors[-1]) ** (1.0 / 3.0)
+    assert mean_ratio > 8.0, errors                           # second order would give 4
+    assert errors[-1] < 1e-6
+
+
+# ----------------------------------------------------------------------------- (j) ensembles, step check, warnings
+ENSEMBLE_RUN = {"simulation.duration": 0.3, "simulation.discard": 0.1}
+
+
+@pytest.fixture(scope="module")
+def loose_ensemble():
+    return _sim("loose", **ENSEMBLE_RUN, **{"simulation.ensemble.size": 3})
+
+
+def test_ensemble_member_one_is_the_single_run(loose_ensemble):
+    """Member 1 starts unperturbed and is integrated in the same kernel call as the others.
+    Without looseness it equals the single run exactly (the same operations); with looseness
+    every member's step is split where any member crosses a dead-zone edge, so member 1
+    follows the single run only until the chaotic response separates them."""
+    common = {"simulation.duration": 0.05, "simulation.discard": 0.0}
+    single = _sim("rub", **common)
+    ensemble = _sim("rub", **common, **{"simulation.ensemble.size": 2})
+    for name, values in single.channels.items():
+        np.testing.assert_array_equal(ensemble.channels[name], values)
+    assert np.abs(ensemble.members[0]["HP_turbine_disc.x"] - single.channels["HP_turbine_disc.x"]).max() > 0.0
+    # the perturbed loose members separate (chaotic response) but stay of one size
+    x = [m["bearing3_pedestal.x"] for m in loose_ensemble.member_channels()]
+    assert np.abs(x[1] - x[0]).max() > 1e-3 * np.abs(x[0]).max()
+    assert np.std(x[1]) == pytest.approx(np.std(x[0]), rel=0.5)
+
+
+def test_ensemble_fingerprint_carries_spread(loose_ensemble):
+    from sim_core.ensemble import member_fingerprints
+
+    ef = loose_ensemble.info["ensemble_fingerprint"]
+    fps = member_fingerprints(loose_ensemble)
+    values = [fp["bearing3_pedestal.x.rms"] for fp in fps]
+    entry = ef["bearing3_pedestal.x.rms"]
+    assert entry["mean"] == pytest.approx(np.mean(values), rel=1e-12)
+    assert entry["std"] == pytest.approx(np.std(values), rel=1e-12)
+    assert entry["min"] == min(values) and entry["max"] == max(values)
+    assert entry["std"] > 0.0
+    assert ef["rub_H.class"] == {"mode": "none", "values": ["none"]}
+
+
+def test_ensemble_npz_round_trip_and_old_files(loose_ensemble):
+    back = SimulationResult.from_npz(loose_ensemble.to_npz_bytes())
+    assert back.ensemble_size == 3 and back.warnings == loose_ensemble.warnings
+    np.testing.assert_array_equal(back.members[1]["inner_casing.x"], loose_ensemble.members[1]["inner_casing.x"])
+    assert set(back.channels) == set(loose_ensemble.channels)
+    # a file written before ensembles and warnings: one member, no warnings
+    import io
+    buf = io.BytesIO()
+    np.savez(buf, t=loose_ensemble.t, **loose_ensemble.channels, scenario=np.array(json.dumps(loose_ensemble.scenario)),
+             info=np.array("{}"))
+    old = SimulationResult.from_npz(buf.getvalue())
+    assert old.ensemble_size == 1 and old.warnings == [] and set(old.channels) == set(loose_ensemble.channels)
+
+
+def test_multistable_from_rub_classes_and_two_groups():
+    from sim_core.ensemble import multistable_reasons
+    from sim_core.signatures import FINGERPRINT_KEYS
+
+    def fp(cls, rms):
+        out = dict.fromkeys(FINGERPRINT_KEYS)
+        out.update({"rub_H.class": cls, "rub_L.class": "none", "rub_H.rms_force": rms})
+        return out
+
+    assert multistable_reasons([fp("partial", 19.0), fp("partial", 19.5), fp("partial", 18.8)]) == []
+    assert "rub_H members in classes full_annular, partial" in multistable_reasons(
+        [fp("partial", 19.0), fp("full_annular", 19.2)])
+    reasons = multistable_reasons([fp("partial", 19.0), fp("partial", 19.4), fp("partial", 46.6)])
+    assert len(reasons) == 1 and reasons[0].startswith("rub_H.rms_force in two groups")
+
+
+def test_check_step_reports_differences_and_warns():
+    """check_step runs the h/2 twin; differences beyond 1 % raise step_not_converged.  At
+    1.15x the default step (0.92 of the RK4 limit) the healthy preset moves by more than 1 %."""
+    h = _default_step("paper")
+    r = _sim("paper", **{"simulation.duration": 0.2, "simulation.discard": 0.1, "simulation.sample_rate": 2000.0,
+                         "simulation.check_step": True, "simulation.step": 1.2 * h})
+    check = r.info["step_check"]
+    assert check["half_step_s"] == pytest.approx(check["step_s"] / 2)
+    assert check["max_relative"] > 0.01 and check["not_converged"]
+    codes = [w["code"] for w in r.warnings]
+    assert codes == ["step_not_converged"]
+    assert set(r.warnings[0]) == {"code", "message", "time_s", "channel"}
+    d = check["differences"]["LP_turbine_disc.x.rms"]
+    assert d["relative"] == pytest.approx(abs(d["h_half"] - d["h"]) / max(abs(d["h"]), abs(d["h_half"])))
+
+
+def test_ensemble_size_on_the_cli():
+    proc = subprocess.run(_cli() + ["simulate", *CLI_SETS, "--set", "simulation.ensemble.size=2", "--json", "--quiet"],
+                          capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["ensemble_size"] == 2
+    assert set(summary["ensemble_fingerprint"]["LP_turbine_disc.x.rms"]) == {"mean", "std", "min", "max"}
+
+
+# ----------------------------------------------------------------------------- (k) the start
+def _initial_gap_share(prep):
+    """Largest initial disc-casing distance of each rub over its gap (from the start state)."""
+    out = []
+    for rub in prep.model.rubs:
+        c = {d: prep.reduction.T[getattr(rub.disc, d)] - prep.reduction.T[getattr(rub.casing, d)] for d in "xy"}
+        n = prep.n_coordinates
+        out.append(math.hypot(c["x"] @ prep.s0[:n], c["y"] @ prep.s0[:n]) / rub.gap)
+    return out
+
+
+def test_gap_limited_start_stays_inside_the_gaps():
+    common = {"simulation.duration": 0.01, "simulation.discard": 0.0}
+    linear = prepare(build_scenario(preset="loose_rub", overrides={**common, "simulation.initial_state": "linear_steady"}))
+    limited = prepare(build_scenario(preset="loose_rub", overrides=common))
+    assert limited.info["initial_state"] == "gap_limited"
+    # the unlimited linear orbit passes through the casing (measured at 200/240 rad/s: HP disc
+    # 1.85 gaps out at t = 0, orbit radius bound 2.6 gaps; 4.6 gaps in rub at 250/250 rad/s)
+    assert max(_initial_gap_share(linear)) > 1.5
+    assert 1.0 / limited.info["initial_orbit_scale"] > 2.5
+    assert max(_initial_gap_share(limited)) <= 0.9 + 1e-9
+    assert 0.0 < limited.info["initial_orbit_scale"] < 1.0
+    # without rub the gap-limited start is the linear steady state
+    paper = prepare(build_scenario(preset="paper", overrides=common))
+    paper_linear = prepare(build_scenario(preset="paper", overrides={**common, "simulation.initial_state": "linear_steady"}))
+    assert paper.info["initial_orbit_scale"] == 1.0
+    np.testing.assert_array_equal(paper.s0, paper_linear.s0)
+
+
+@pytest.mark.slow
+def test_rub_attractor_from_default_start_matches_rest():
+    """rub at eta = 1, omega_L = 250 rad/s: the default start lands where a start from rest
+    does (measured: full annular, HP RMS force 19.2-19.3 N from both, 3-4 members each), not on
+    the partial rub the unlimited linear start selected (RMS 38-45 N), or the result says
+    multistable."""
+    common = {"operating.omega_L": 250.0, "operating.eta": 1.0, "simulation.ensemble.size": 3}
+    runs = {start: _sim("rub", **common, **{"simulation.initial_state": start}) for start in ("gap_limited", "rest")}
+    stats = {}
+    for start, r in runs.items():
+        ef = r.info["ensemble_fingerprint"]
+        stats[start] = (ef["rub_H.class"]["values"], ef["rub_H.rms_force"])
+    if any(w["code"] == "multistable" for r in runs.values() for w in r.warnings):
+        return
+    assert stats["gap_limited"][0] == stats["rest"][0]
+    a, b = stats["gap_limited"][1], stats["rest"][1]
+    spread = max(a["max"] - a["min"], b["max"] - b["min"], 0.01 * a["mean"])
+    assert abs(a["mean"] - b["mean"]) <= 2.0 * spread
+
+
+# ----------------------------------------------------------------------------- (l) step halving per preset family
+def _halving(preset, members, **overrides):
+    """The default-step run with its h/2 twin (simulation.check_step), 1 s, 0.3 s discarded."""
+    return _sim(preset, **{"simulation.check_step": True, "simulation.ensemble.size": members, **overrides})
+
+
+def _moved(result, keys):
+    diffs = result.info["step_check"]["differences"]
+    return {k: round(diffs[k]["relative"], 4) for k in keys if diffs[k]["significant"]}
+
+
+@pytest.mark.slow
+def test_step_halving_paper_lines_and_amplitudes():
+    """paper (regular, one member): every line amplitude, RMS and orbit axis of the fingerprint
+    moves by < 1 % at h/2 (floors: ensemble.FLOOR_SHARE).  What does move at the default
+    step (measured: bearing3_ring.x.max_abs 1.8 %, two harmonic ratios below 1 % of 1X by 0.06
+    points) is reported by the check and listed in bench/simulate.py."""
+    r = _halving("paper", 1)
+    diffs = r.info["step_check"]["differences"]
+    keys = [k for k in diffs if k.endswith(("_amp", ".rms", ".major", ".minor"))]
+    assert len(keys) > 60
+    assert _moved(r, keys) == {}
+
+
+@pytest.mark.slow
+def test_step_halving_loose_within_the_ensemble_spread():
+    """loose at 200/200 rad/s, 8 members: the loose pedestal's mean, 1X and 2X lines and the
+    inner casing's peak-to-peak at h and h/2 agree within the ensemble's spread (the previous
+    integrator moved the 1X line by +17 % under halving, far outside it).  Measured with 8
+    members: mean 24.3 +- 1.1 -> 23.6 +- 0.7 um, 1X 5.93 +- 0.24 -> 6.23 +- 0.17 um, 2X 0.21 +-
+    0.04 -> 0.15 +- 0.03 um, p-p 0.202 +- 0.023 -> 0.213 +- 0.023 um (+- standard error)."""
+    h = _default_step("loose")
+    stats = []
+    for step in (h, h / 2):
+        r = _sim("loose", **{"operating.omega_H": 200.0, "simulation.step": step, "simulation.ensemble.size": 8})
+        rows = []
+        for m in r.member_channels():
+            x = m["bearing3_pedestal.x"]
+            rows.append([x.mean(), *line_amplitudes(r.t, x - x.mean(), (200.0, 400.0)), np.ptp(m["inner_casing.x"])])
+        stats.append(np.array(rows))
+    a, b = stats
+    # the members scatter (chaotic response): the means agree within three combined standard
+    # errors (a 0.3 % chance of a false alarm per statistic), or within 1 %
+    sem = np.hypot(a.std(0, ddof=1), b.std(0, ddof=1)) / math.sqrt(len(a))
+    assert np.all(sem > 0.0)
+    diff = np.abs(a.mean(0) - b.mean(0))
+    assert np.all(diff <= np.maximum(3.0 * sem, 0.01 * np.abs(a.mean(0)))), (a.mean(0), b.mean(0), sem)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset,members,keys", [
+    # robust rub statistics (issue 15.3): RMS force and contact fraction
+    ("rub", 3, ["rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "LP_turbine_disc.x.rms"]),
+    ("loose_rub", 4, ["rub_H.rms_force", "rub_H.contact_fraction", "bearing3_pedestal.x.mean",
+                      "HP_turbine_disc.x.rms"]),
+])
+def test_step_halving_fault_ensembles(preset, members, keys):
+    """Rub presets: ensemble means of the robust statistics at h and h/2 differ by < 1 % or by
+    less than twice their combined standard error (measured: loose_rub HP RMS rub force
+    15.08 +- 0.05 -> 15.00 +- 0.07 N)."""
+    r = _halving(preset, members)
+    assert _moved(r, keys) == {}
+    assert r.info["ensemble_fingerprint"]["rub_H.rms_force"]["mean"] > 1.0      # the rub is engaged
