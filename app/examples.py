@@ -107,10 +107,11 @@ RESULT = {"id": JOB_ID, "status": "succeeded", "size_bytes": 197423,
           "summary": {"scenario": "rub",
                       "channels": {"LP_turbine_disc.x": {"peak": 3.1e-05, "rms": 1.9e-05, "unit": "m"},
                                    "rub_H.force": {"peak": 102.9, "rms": 11.2, "unit": "N"}},
-                      "rub": {"rub_L": {"peak_force_N": 0.0, "contact_fraction": 0.0},
-                              "rub_H": {"peak_force_N": 102.9, "contact_fraction": 0.0525}},
+                      "rub": {"rub_L": {"rms_force_N": 0.0, "contact_fraction": 0.0, "peak_force_N": 0.0},
+                              "rub_H": {"rms_force_N": 11.2, "contact_fraction": 0.0525, "peak_force_N": 102.9}},
                       "wall_time_s": 1.8, "steps": 21000, "step_s": 3.33e-05, "method": "classical RK4, ...",
-                      "transient": {"discarded_s": 0.3}, "reduction": {"enabled": True, "modes": 20}},
+                      "transient": {"discarded_s": 0.3}, "reduction": {"enabled": True, "modes": 20},
+                      "warnings": []},
           "fingerprint": {
               "rub_H.peak_force": {"value": 102.9, "unit": "N",
                                    "description": "peak resultant blade-casing normal force, H turbine disc"},
@@ -142,6 +143,11 @@ ORBIT = {"id": JOB_ID, "station": "LP_turbine_disc", "filter": "1X_L", "unit": "
 
 _AXES = [{"path": "operating.omega_L", "values": [150, 200, 250]}]
 _POINTS = [{"index": i, "values": [v], "job_id": f"{i:032x}"} for i, v in enumerate([150, 200, 250])]
+_NOT_STATIONARY = {"code": "not_stationary", "message": "RMS of HP_turbine_disc.x grows 11.2 -> 14.9 -> 18.3 um "
+                   "over the thirds of the kept window (flagged above +25%): still a transient",
+                   "time_s": 1.0, "channel": "HP_turbine_disc.x"}
+#: finished points of an aggregate, the last one flagged
+_FINISHED = [{**p, "warnings": [_NOT_STATIONARY] if p["index"] == 2 else []} for p in _POINTS]
 SWEEP_SUMMARY = {"id": SWEEP_ID, "name": "rub vs LP speed", "status": "running", "error": None,
                  "created_at": "2025-01-07T09:30:00Z", "study_id": None, "queue": "interactive", "axes": _AXES,
                  "n_points": 3, "counts": {"queued": 1, "running": 1, "succeeded": 1, "failed": 0},
@@ -154,15 +160,16 @@ SWEEP = {**SWEEP_SUMMARY, "points": [
     {**_POINTS[1], "status": "running", "progress": 0.65, "error": None},
     {**_POINTS[2], "status": "queued", "progress": 0.0, "error": None}]}
 SWEEP_LIST = {"items": [SWEEP_SUMMARY], "total": 1, "limit": 50, "offset": 0}
-IMPACT = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _POINTS,
-          "units": {"peak_force_N": "N", "contact_fraction": "-", "rub_class": "-"},
-          "peak_force_N": {"L": [0.0, 12.5, 80.2], "H": [0.0, 102.9, 140.3]},
+IMPACT = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _FINISHED,
+          "units": {"rms_force_N": "N", "contact_fraction": "-", "peak_force_N": "N", "rub_class": "-"},
+          "rms_force_N": {"L": [0.0, 1.1, 9.4], "H": [0.0, 11.2, 17.5]},
           "contact_fraction": {"L": [0.0, 0.01, 0.08], "H": [0.0, 0.05, 0.11]},
+          "peak_force_N": {"L": [0.0, 12.5, 80.2], "H": [0.0, 102.9, 140.3]},
           "rub_class": {"L": ["none", "partial", "partial"], "H": ["none", "partial", "partial"]}, "grid": None}
-WATERFALL = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _POINTS,
+WATERFALL = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _FINISHED,
              "channel": "LP_turbine_disc.x", "unit": "m", "window": "hann", "frequency_hz": [0.0, 1.43, 2.86],
              "amplitude": [[0.0, 1e-09, 1e-09], [0.0, 2e-09, 1e-09], [0.0, 1e-09, 3e-09]]}
-MAX_DISPLACEMENT = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _POINTS,
+MAX_DISPLACEMENT = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _FINISHED,
                     "direction": "x", "unit": "m",
                     "values": {"LP_turbine_disc": [2.1e-05, 3.0e-05, 4.2e-05],
                                "HP_turbine_disc": [1.8e-05, 2.2e-05, 2.9e-05]}}

@@ -228,8 +228,18 @@ class ChannelSummary(BaseModel):
 
 
 class RubSummary(BaseModel):
-    peak_force_N: float
-    contact_fraction: float
+    rms_force_N: float | None = Field(None, description="RMS blade-casing force over the kept window [N] "
+                                                        "(robust; None in results stored before it was reported)")
+    contact_fraction: float = Field(..., description="share of samples with >= 1 blade in contact [-]")
+    peak_force_N: float = Field(..., description="peak blade-casing force [N] (moves with the contact onsets)")
+
+
+class ValidityWarning(BaseModel):
+    code: str = Field(..., description="contact_law_exceeded, not_stationary, dry_whirl, multistable, "
+                                       "step_not_converged (docs/model.md, 'Validity warnings')")
+    message: str
+    time_s: float | None = Field(None, description="when it was seen [s]; None if it concerns the whole window")
+    channel: str | None = Field(None, description="the channel it was seen in, if one")
 
 
 class ResultSummary(BaseModel):
@@ -242,6 +252,8 @@ class ResultSummary(BaseModel):
     method: str | None
     transient: dict[str, Any] | None
     reduction: dict[str, Any] | None
+    warnings: list[ValidityWarning] = Field(
+        [], description="why this succeeded result is doubtful (empty: no validity check failed)")
 
 
 class ResultOut(BaseModel):
@@ -377,6 +389,7 @@ class PointRef(BaseModel):
     index: int
     values: list[AxisValue]
     job_id: str
+    warnings: list[ValidityWarning] = Field([], description="validity warnings of the point's result")
 
 
 class _SweepAggregate(BaseModel):
@@ -389,8 +402,9 @@ class _SweepAggregate(BaseModel):
 
 class ImpactMapOut(_SweepAggregate):
     units: dict[str, str]
-    peak_force_N: dict[str, list[Number]] = Field(..., description="rotor L/H -> per finished point [N]")
+    rms_force_N: dict[str, list[Number]] = Field(..., description="rotor L/H -> RMS force per finished point [N]")
     contact_fraction: dict[str, list[Number]]
+    peak_force_N: dict[str, list[Number]] = Field(..., description="rotor L/H -> peak force per finished point [N]")
     rub_class: dict[str, list[str]]
     grid: dict[str, dict[str, list[list[float | str | None]]]] | None = Field(
         None, description="2-axis sweeps: quantity -> rotor -> [axis-1 index][axis-2 index], None if not done")

@@ -118,9 +118,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     else:
         s = result.summary()
         for rotor, facts in s["rub"].items():
-            print(f"{rotor}: peak force {facts['peak_force_N']:.3g} N, contact fraction "
-                  f"{facts['contact_fraction']:.3f}")
+            print(f"{rotor}: RMS force {facts['rms_force_N']:.3g} N, contact fraction "
+                  f"{facts['contact_fraction']:.3f}, peak force {facts['peak_force_N']:.3g} N")
         print(f"wall time {s['wall_time_s']:.2f} s, {s['steps']} steps of {s['step_s']:.3e} s")
+        for w in result.warnings:
+            at = "" if w["time_s"] is None else f" at t = {w['time_s']:.4f} s"
+            print(f"warning {w['code']}{at}: {w['message']}")
     return 0
 
 

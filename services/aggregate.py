@@ -65,8 +65,15 @@ def _finished(store: Store, sweep: Sweep) -> tuple[list[Any], list[str]]:
     return [p for p, _ in points], [j.id for _, j in points]
 
 
+def _point_refs(store: Store, points: list[Any], job_ids: list[str]) -> list[dict[str, Any]]:
+    """The finished points with their job and validity warnings (a plot marks flagged points)."""
+    warnings = store.result_warnings(job_ids)
+    return [{"index": p.index, "values": p.values, "job_id": j, "warnings": warnings.get(j, [])}
+            for p, j in zip(points, job_ids)]
+
+
 def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
-    """Peak rub force, contact fraction and rub class per rotor at every finished point;
+    """RMS rub force, contact fraction, peak force and rub class per rotor at every finished point;
     on a 2-axis sweep also as (axis1 x axis2) grids with ``None`` where a point is not done."""
     points, job_ids = _finished(store, sweep)
     fps = store.fingerprints(job_ids)
@@ -74,7 +81,8 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     curve = impact_vs_axis(items, np.arange(len(items), dtype=float))
     out: dict[str, Any] = {
         "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(items),
-        "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],
+        "points": _point_refs(store, points, job_ids),
+        "rms_force_N": {r: jsonable(curve.rms_force[r]) for r in ROTORS},
         "peak_force_N": {r: jsonable(curve.peak_force[r]) for r in ROTORS},
         "contact_fraction": {r: jsonable(curve.contact_fraction[r]) for r in ROTORS},
         "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
@@ -82,7 +90,8 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     if len(sweep.axes) == 2:
         n1, n2 = len(sweep.axes[0]["values"]), len(sweep.axes[1]["values"])
         grid = impact_map(items, np.arange(n1, dtype=float), np.arange(n2, dtype=float), [p.index for p in points])
-        out["grid"] = {"peak_force_N": {r: jsonable(grid.peak_force[r]) for r in ROTORS},
+        out["grid"] = {"rms_force_N": {r: jsonable(grid.rms_force[r]) for r in ROTORS},
+                       "peak_force_N": {r: jsonable(grid.peak_force[r]) for r in ROTORS},
                        "contact_fraction": {r: jsonable(grid.contact_fraction[r]) for r in ROTORS},
                        "rub_class": {r: jsonable(grid.rub_class[r]) for r in ROTORS}}
     return out
@@ -94,8 +103,7 @@ def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[
     fps = store.fingerprints(job_ids)
     md = max_displacement([fps[j] for j in job_ids], np.arange(len(job_ids), dtype=float), STATIONS, direction)
     return {"axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids), "direction": direction,
-            "unit": "m", "points": [{"index": p.index, "values": p.values, "job_id": j}
-                                    for p, j in zip(points, job_ids)],
+            "unit": "m", "points": _point_refs(store, points, job_ids),
             "values": {s: jsonable(v) for s, v in md.values.items()}}
 
 
@@ -113,7 +121,7 @@ def sweep_waterfall(store: Store, sweep: Sweep, channel: str, max_frequency_hz: 
     results = [load_channel(store, j, channel) for j in job_ids]
     wf = waterfall(results, np.arange(len(results), dtype=float), channel, max_frequency_hz)
     return {"channel": channel, "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids),
-            "points": [{"index": p.index, "values": p.values, "job_id": j} for p, j in zip(points, job_ids)],
+            "points": _point_refs(store, points, job_ids),
             "frequency_hz": wf.frequency_hz.tolist(), "amplitude": wf.amplitude.tolist(), "unit": "m",
             "window": wf.window}
 

@@ -306,6 +306,12 @@ class Store:
             rows = s.execute(select(Result.job_id, Result.fingerprint).where(Result.job_id.in_(job_ids)))
             return {r.job_id: r.fingerprint for r in rows}
 
+    def result_warnings(self, job_ids: list[str]) -> dict[str, list[dict[str, Any]]]:
+        """The validity warnings of each result (none for one stored before they were checked)."""
+        with self.session() as s:
+            rows = s.execute(select(Result.job_id, Result.summary).where(Result.job_id.in_(job_ids)))
+            return {r.job_id: (r.summary or {}).get("warnings", []) for r in rows}
+
     # ---------------------------------------------------------------- sweeps and studies
     def add_sweep(self, name: str, base: dict[str, Any], axes: list[dict[str, Any]], queue: str,
                   study_id: str | None = None, study_index: int | None = None) -> Sweep:

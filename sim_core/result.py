@@ -4,7 +4,9 @@ Channel names are ``{station}.{x|y}`` in metres for every station (``LP_turbine_
 ``inner_casing.y``, ``bearing3_pedestal.x``, ...) and, per turbine rotor ``L``/``H``,
 ``rub_L.force`` (magnitude of the resultant normal blade force on the disc, N) and
 ``rub_L.contacts`` (blades in contact, -).  Channels are sampled at
-``simulation.sample_rate`` after ``simulation.discard``.
+``simulation.sample_rate`` after ``simulation.discard``.  ``warnings`` lists what makes the
+result doubtful though it succeeded: ``{"code", "message", "time_s", "channel"}`` dicts
+(``time_s`` [s] and ``channel`` may be None; codes in docs/model.md, "Validity warnings").
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ class SimulationResult:
     channels: dict[str, np.ndarray]
     scenario: dict[str, Any]                        # the validated scenario (JSON form)
     info: dict[str, Any] = field(default_factory=dict)
+    warnings: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def omega_L(self) -> float:
@@ -48,7 +51,7 @@ class SimulationResult:
                        and not n.startswith("rub_")})
 
     def summary(self) -> dict[str, Any]:
-        """Peak and RMS per channel (with unit), rub facts per rotor and the run facts."""
+        """Peak and RMS per channel (with unit), rub facts per rotor, the run facts and the warnings."""
         channels = {}
         for name, values in self.channels.items():
             channels[name] = {"peak": float(np.max(np.abs(values))) if values.size else 0.0,
@@ -57,16 +60,17 @@ class SimulationResult:
         rub = {}
         for rotor in ("rub_L", "rub_H"):
             contacts = self.channels[f"{rotor}.contacts"]
-            rub[rotor] = {"peak_force_N": channels[f"{rotor}.force"]["peak"],
-                          "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0}
+            rub[rotor] = {"rms_force_N": channels[f"{rotor}.force"]["rms"],
+                          "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0,
+                          "peak_force_N": channels[f"{rotor}.force"]["peak"]}
         info = self.info
         return {"scenario": self.scenario.get("name"), "channels": channels, "rub": rub,
                 "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
                 "method": info.get("method"), "transient": info.get("transient"),
-                "reduction": info.get("reduction")}
+                "reduction": info.get("reduction"), "warnings": list(self.warnings)}
 
     def to_npz_bytes(self, compressed: bool = True) -> bytes:
-        """The NPZ file: ``t``, every channel, ``scenario`` and ``info`` (JSON strings).
+        """The NPZ file: ``t``, every channel, ``scenario``, ``info`` and ``warnings`` (JSON strings).
 
         ``compressed=False`` is for the store, which compresses the file itself (Blosc on
         shuffled bytes, ~1 ms): zlib shrinks float64 vibration samples by only 10-25 % and
@@ -75,7 +79,7 @@ class SimulationResult:
         buf = io.BytesIO()
         save = np.savez_compressed if compressed else np.savez
         save(buf, t=self.t, **self.channels, scenario=np.array(json.dumps(self.scenario)),
-             info=np.array(json.dumps(self.info)))
+             info=np.array(json.dumps(self.info)), warnings=np.array(json.dumps(self.warnings)))
         return buf.getvalue()
 
     def save_npz(self, path: str) -> None:
@@ -86,8 +90,9 @@ class SimulationResult:
     def from_npz(cls, source: str | bytes | io.BytesIO, channels: list[str] | None = None) -> "SimulationResult":
         """A saved result with the listed ``channels`` read (all when None; KeyError for one
         the file lacks)."""
-        t, arrays, meta = read_npz(source, ("scenario", "info"), channels)
-        return cls(t=t, channels=arrays, scenario=meta["scenario"], info=meta.get("info", {}))
+        t, arrays, meta = read_npz(source, ("scenario", "info", "warnings"), channels)
+        return cls(t=t, channels=arrays, scenario=meta["scenario"], info=meta.get("info", {}),
+                   warnings=meta.get("warnings", []))
 
 
 def read_npz(source: str | bytes | io.BytesIO, json_entries: tuple[str, ...], channels: list[str] | None = None

@@ -25,6 +25,7 @@ from .model import RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
 from .result import SimulationResult
 from .scenario import Scenario
+from .signatures.validity import validity_warnings
 from .stations import OUTPUT_STATIONS
 
 #: a coordinate beyond this displacement [m] ends the run as diverged (250x the default gaps)
@@ -281,7 +282,9 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
                                             else np.zeros(t.size))
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
                 wall_per_simulated_s=wall / sim.duration)
-    return SimulationResult(t=t, channels=channels, scenario=prep.scenario.model_dump(mode="json"), info=info)
+    result = SimulationResult(t=t, channels=channels, scenario=prep.scenario.model_dump(mode="json"), info=info)
+    result.warnings.extend(validity_warnings(result))
+    return result
 
 
 def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:

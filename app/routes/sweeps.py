@@ -69,12 +69,14 @@ def get_sweep(st: StoreDep, sweep_id: SweepId) -> dict:
 @router.get("/{sweep_id}/impact-map", response_model=ImpactMapOut, summary="Rub impact force over the sweep",
             responses={200: ex.answer(ex.IMPACT), **NOT_FOUND})
 def impact_map(st: StoreDep, sweep_id: SweepId) -> dict:
-    """Peak blade-casing force, contact fraction and rub class per rotor at every finished
-    point; a two-axis sweep also gets them as grids (`None` where a point is not done)."""
+    """RMS blade-casing force, contact fraction, peak force and rub class per rotor at every
+    finished point, with each point's validity warnings; a two-axis sweep also gets them as
+    grids (`None` where a point is not done)."""
     sweep = _sweep_or_404(st, sweep_id)
     out = aggregate.impact(st, sweep)
     out.setdefault("grid", None)
-    return jsonable({"id": sweep.id, "units": {"peak_force_N": "N", "contact_fraction": "-", "rub_class": "-"},
+    return jsonable({"id": sweep.id, "units": {"rms_force_N": "N", "contact_fraction": "-", "peak_force_N": "N",
+                                              "rub_class": "-"},
                      **out})
 
 

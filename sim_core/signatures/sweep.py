@@ -56,14 +56,15 @@ def waterfall(results: Sequence[SimulationResult], axis_values: Any, channel: st
                      amplitude=np.vstack(rows), window=window)
 
 
-def _rub_summary(item: SimulationResult | Mapping[str, Any], rotor: str) -> tuple[float, float, str]:
-    """(peak force, contact fraction, class) from a result or its fingerprint."""
+def _rub_summary(item: SimulationResult | Mapping[str, Any], rotor: str) -> tuple[float, float, str, float]:
+    """(peak force, contact fraction, class, RMS force) from a result or its fingerprint."""
     if isinstance(item, Mapping):
         r = f"rub_{rotor}"
-        return float(item[f"{r}.peak_force"]), float(item[f"{r}.contact_fraction"]), str(item[f"{r}.class"])
+        return (float(item[f"{r}.peak_force"]), float(item[f"{r}.contact_fraction"]), str(item[f"{r}.class"]),
+                float(item[f"{r}.rms_force"]))
     rub = rub_indicators(item.channels[f"rub_{rotor}.force"], item.channels[f"rub_{rotor}.contacts"],
                          item.sample_rate, rotor_speed(item, rotor), blade_count(item.scenario, rotor))
-    return rub.peak_force, rub.contact_fraction, rub.rub_class
+    return rub.peak_force, rub.contact_fraction, rub.rub_class, rub.rms_force
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,17 +73,19 @@ class ImpactCurve(JsonRecord):
     peak_force: dict[str, np.ndarray]         # rotor 'L'/'H' -> [N] per point
     contact_fraction: dict[str, np.ndarray]   # rotor -> [-] per point
     rub_class: dict[str, tuple[str, ...]]     # rotor -> class per point
+    rms_force: dict[str, np.ndarray]          # rotor -> [N] per point (robust, unlike the peak)
 
 
 def impact_vs_axis(results: Sequence[SimulationResult | Mapping[str, Any]], axis_values: Any) -> ImpactCurve:
-    """Peak rub force, contact fraction and rub class per rotor along a 1-D sweep
+    """RMS and peak rub force, contact fraction and rub class per rotor along a 1-D sweep
     (results or their fingerprints)."""
     axis = _check_length(results, axis_values)
     summaries = {rotor: [_rub_summary(item, rotor) for item in results] for rotor in ROTORS}
     return ImpactCurve(axis_values=axis,
                        peak_force={r: np.array([s[0] for s in v]) for r, v in summaries.items()},
                        contact_fraction={r: np.array([s[1] for s in v]) for r, v in summaries.items()},
-                       rub_class={r: tuple(s[2] for s in v) for r, v in summaries.items()})
+                       rub_class={r: tuple(s[2] for s in v) for r, v in summaries.items()},
+                       rms_force={r: np.array([s[3] for s in v]) for r, v in summaries.items()})
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,6 +95,7 @@ class ImpactMap(JsonRecord):
     peak_force: dict[str, np.ndarray]        # rotor -> [N], shape (len(axis1), len(axis2)); NaN if not given
     contact_fraction: dict[str, np.ndarray]  # rotor -> [-], same shape
     rub_class: dict[str, tuple[tuple[str | None, ...], ...]]  # rotor -> classes, same shape; None if not given
+    rms_force: dict[str, np.ndarray]         # rotor -> [N], same shape; NaN if not given
 
 
 def impact_map(results: Sequence[Any], axis1_values: Any, axis2_values: Any,
@@ -114,15 +118,17 @@ def impact_map(results: Sequence[Any], axis1_values: Any, axis2_values: Any,
         indices = range(size)
     elif len(indices) != len(flat) or not all(0 <= i < size for i in indices):
         raise ValueError(f"indices must give one point of the {shape[0]} x {shape[1]} sweep per result")
-    peak, fraction, classes = {}, {}, {}
+    peak, fraction, classes, rms = {}, {}, {}, {}
     for rotor in ROTORS:
-        forces, fractions, names = np.full(size, np.nan), np.full(size, np.nan), [None] * size
+        forces, fractions, names, rms_forces = np.full(size, np.nan), np.full(size, np.nan), [None] * size, \
+            np.full(size, np.nan)
         for index, item in zip(indices, flat):
-            forces[index], fractions[index], names[index] = _rub_summary(item, rotor)
-        peak[rotor], fraction[rotor] = forces.reshape(shape), fractions.reshape(shape)
+            forces[index], fractions[index], names[index], rms_forces[index] = _rub_summary(item, rotor)
+        peak[rotor], fraction[rotor], rms[rotor] = forces.reshape(shape), fractions.reshape(shape), \
+            rms_forces.reshape(shape)
         classes[rotor] = tuple(tuple(names[i * shape[1]:(i + 1) * shape[1]]) for i in range(shape[0]))
     return ImpactMap(axis1_values=axis1, axis2_values=axis2, peak_force=peak, contact_fraction=fraction,
-                     rub_class=classes)
+                     rub_class=classes, rms_force=rms)
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,83 @@
+"""Validity warnings (sim_core.signatures.validity): on presets at operating points whose answer
+is known to lie outside the model, on a healthy point, and on synthetic signals."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_core.presets import build_scenario
+from sim_core.result import SimulationResult
+from sim_core.signatures.validity import (CONTACT_LAW_MAX_PENETRATION_SHARE, NOT_STATIONARY_GROWTH,
+                                          validity_warnings)
+from sim_core.simulate import simulate
+from sim_core.stations import OUTPUT_STATIONS
+
+FS = 2000.0
+
+
+def _result(preset: str, signals: dict[str, np.ndarray], **overrides) -> SimulationResult:
+    """A result of ``preset``'s scenario whose channels are the given signals (zeros elsewhere)."""
+    scenario = build_scenario(preset=preset, overrides={"simulation.sample_rate": FS, **overrides})
+    n = next(iter(signals.values())).size
+    channels = {f"{s}.{d}": np.zeros(n) for s in OUTPUT_STATIONS for d in ("x", "y")}
+    channels.update({f"rub_{r}.{k}": np.zeros(n) for r in "LH" for k in ("force", "contacts")})
+    channels.update(signals)
+    return SimulationResult(t=0.3 + np.arange(1, n + 1) / FS, channels=channels,
+                            scenario=scenario.model_dump(mode="json"))
+
+
+def _codes(result: SimulationResult) -> set[str]:
+    return {w["code"] for w in result.warnings}
+
+
+def test_loose_rub_at_275_is_dry_whirl_beyond_the_contact_law():
+    result = simulate(build_scenario(preset="loose_rub", overrides={"operating.omega_L": 275.0,
+                                                                   "operating.omega_H": 275.0}))
+    assert {"dry_whirl", "contact_law_exceeded"} <= _codes(result)
+    assert result.summary()["warnings"] == result.warnings
+    for w in result.warnings:
+        assert set(w) == {"code", "message", "time_s", "channel"} and w["message"]
+    assert SimulationResult.from_npz(result.to_npz_bytes()).warnings == result.warnings
+
+
+def test_paper_at_200_240_has_no_warnings():
+    assert simulate(build_scenario(preset="paper", overrides={"operating.omega_L": 200.0,
+                                                             "operating.omega_H": 240.0})).warnings == []
+
+
+def test_growing_orbit_is_not_stationary_and_a_beat_is_not():
+    t = np.arange(1400) / FS
+    # the amplitude grows 2x over the window: the last third's RMS ~1.7x the first's
+    growing = 1e-5 * (1.0 + t / t[-1]) * np.sin(2 * np.pi * 40.0 * t)
+    flagged = validity_warnings(_result("paper", {"HP_turbine_disc.x": growing}))
+    assert [(w["code"], w["channel"]) for w in flagged] == [("not_stationary", "HP_turbine_disc.x")]
+    # a beat of 38.2 and 31.8 Hz (the paper's two speeds): its envelope swings 0..2 but the
+    # thirds' RMS stay within NOT_STATIONARY_GROWTH (4.5 beat periods in the window)
+    beat = 1e-5 * (np.sin(2 * np.pi * 38.2 * t) + np.sin(2 * np.pi * 31.8 * t))
+    assert validity_warnings(_result("paper", {"HP_turbine_disc.x": beat})) == []
+    assert NOT_STATIONARY_GROWTH == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize("depth_share, flagged", [(0.9 * CONTACT_LAW_MAX_PENETRATION_SHARE, False),
+                                                  (1.1 * CONTACT_LAW_MAX_PENETRATION_SHARE, True)])
+def test_contact_law_flag_at_its_penetration_share(depth_share, flagged):
+    """A circular HP orbit of radius gap (1 + share) relative to a still casing."""
+    gap = 2e-5
+    t = np.arange(1400) / FS
+    radius = gap * (1.0 + depth_share)
+    signals = {"HP_turbine_disc.x": radius * np.cos(2 * np.pi * 38.2 * t),
+               "HP_turbine_disc.y": radius * np.sin(2 * np.pi * 38.2 * t)}
+    codes = [w["code"] for w in validity_warnings(_result("rub", signals))]
+    assert codes == (["contact_law_exceeded"] if flagged else [])
+
+
+def test_dry_whirl_needs_full_contact_and_backward_whirl():
+    t = np.arange(1400) / FS
+    w = 2 * np.pi * 38.2
+    backward = {"HP_turbine_disc.x": 1e-5 * np.cos(w * t), "HP_turbine_disc.y": -1e-5 * np.sin(w * t)}
+    full_contact = {"rub_H.contacts": np.full(t.size, 3.0), "rub_H.force": np.full(t.size, 10.0)}
+    assert [x["code"] for x in validity_warnings(_result("rub", {**backward, **full_contact}))] == ["dry_whirl"]
+    forward = {"HP_turbine_disc.x": 1e-5 * np.cos(w * t), "HP_turbine_disc.y": 1e-5 * np.sin(w * t)}
+    assert validity_warnings(_result("rub", {**forward, **full_contact})) == []
+    assert validity_warnings(_result("rub", backward)) == []
