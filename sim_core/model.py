@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .elements import rayleigh_beam, rigid_disc
+from .kinematics import cage_speed
 from .scenario import Scenario
 
 ROTORS = ("LP", "HP")
@@ -60,14 +61,9 @@ class BallBearing:
     inner_race_radius: float
 
     def cage_speed(self, speeds: dict[str, float]) -> float:
-        """eq. 16, all four cases: the mean of the race surface speeds over R_b + r_b.
-
-        With signed speeds cases 3 (co-rotation) and 4 (counter-rotation) are one formula.
-        """
-        w_in = speeds[self.inner_rotor]
-        w_out = speeds[self.outer_rotor] if self.outer_rotor else 0.0
-        R, r = self.outer_race_radius, self.inner_race_radius
-        return (w_out * R + w_in * r) / (R + r)
+        """Signed cage speed [rad/s], eq. 16 (:func:`sim_core.kinematics.cage_speed`)."""
+        return cage_speed(speeds[self.inner_rotor], speeds[self.outer_rotor] if self.outer_rotor else 0.0,
+                          self.outer_race_radius, self.inner_race_radius)
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,8 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
+from .kinematics import SAMPLE_RATE_LINE_FACTOR, minimum_sample_rate
+
 
 class _Strict(BaseModel):
     """Unknown keys are refused, NaN and Infinity too."""
@@ -262,10 +264,15 @@ class Reduction(_Strict):
     cutoff_hz: float = _f(3000.0, "Hz", "highest fixed-interface shaft mode kept", gt=10.0, le=1e6)
 
 
+#: stored samples a run must keep: every signature needs 8 (a spectrum, an orbit)
+MIN_KEPT_SAMPLES = 8
+
+
 class Simulation(_Strict):
     duration: float = _f(1.0, "s", "simulated time", gt=0.0, le=600.0)
     discard: float = _f(0.3, "s", "initial time not stored (transient)", ge=0.0, le=600.0)
-    sample_rate: float = _f(10000.0, "Hz", "rate of the stored channels", gt=10.0, le=1e6)
+    sample_rate: float = _f(10000.0, "Hz", "rate of the stored channels; at least 2.5 x the highest labelled line "
+                            "(2X of a shaft, X_L+X_H, the bearings' ball-pass lines)", gt=10.0, le=1e6)
     step_safety: float = _f(0.8, "-", "time step as a share of the RK4 stability limit 2.83/omega_max",
                             gt=0.0, le=1.0)
     step: float | None = Field(None, gt=0.0, le=1e-2,
@@ -280,6 +287,11 @@ class Simulation(_Strict):
     def _discard_within_duration(self) -> "Simulation":
         if self.discard >= self.duration:
             _refuse("Simulation", [(("discard",), f"must be < simulation.duration = {self.duration} s", self.discard)])
+        kept = int(round(self.duration * self.sample_rate)) - int(round(self.discard * self.sample_rate))
+        if kept < MIN_KEPT_SAMPLES:
+            _refuse("Simulation", [(("duration",), f"keeps {kept} samples after simulation.discard at "
+                                                   f"simulation.sample_rate = {self.sample_rate:g} Hz; the signatures "
+                                                   f"need at least {MIN_KEPT_SAMPLES}", self.duration)])
         return self
 
 
@@ -290,6 +302,21 @@ class Scenario(_Strict):
     imbalance: Imbalance = Imbalance()
     faults: Faults = Faults()
     simulation: Simulation = Simulation()
+
+    @model_validator(mode="after")
+    def _sampling_resolves_the_lines(self) -> "Scenario":
+        """A sample rate below SAMPLE_RATE_LINE_FACTOR x the highest labelled line would fold
+        it onto a lower one and name it wrongly (60 Hz shows the 38.2 Hz 1X_H at 21.7 Hz)."""
+        balls = self.structure.bearings.balls
+        minimum = minimum_sample_rate(self.operating.omega_L, self.operating.omega_H, balls.n_balls,
+                                      balls.outer_race_radius, balls.inner_race_radius)
+        rate = self.simulation.sample_rate
+        if rate < minimum:
+            _refuse("Scenario", [(("simulation", "sample_rate"),
+                                  f"{rate:g} Hz is below the minimum {math.ceil(minimum):g} Hz for this scenario: "
+                                  f"{SAMPLE_RATE_LINE_FACTOR:g} x its highest labelled line (2X of a shaft, "
+                                  "X_L+X_H or a ball-pass line), which a lower rate would alias", rate)])
+        return self
 
     # ------------------------------------------------------------------ helpers
     def canonical_json(self) -> str:

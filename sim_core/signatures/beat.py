@@ -19,6 +19,9 @@ from .spectrum import _as_signal, amplitude_spectrum
 BEAT_CUTOFF_RATIO = 0.7
 #: Butterworth order of the (zero-phase, sosfiltfilt) envelope low-pass
 BEAT_FILTER_ORDER = 8
+#: samples the zero-phase filter pads each end with (scipy's default for these sections);
+#: a shorter record is left unfiltered
+BEAT_FILTER_PADDING = 3 * (BEAT_FILTER_ORDER + 1)
 #: share of the record ignored at each end (Hilbert and filter end effects)
 BEAT_TRIM_FRACTION = 0.05
 #: normalised envelope autocorrelation a beat period must reach; no beat (None) below
@@ -108,14 +111,16 @@ def beat(signal: Any, sample_rate: float, cutoff_hz: float | None = None) -> Bea
     """Envelope (Hilbert transform of the mean-removed signal, zero-phase Butterworth
     low-pass), beat period and modulation depth.
 
-    ``cutoff_hz`` defaults to BEAT_CUTOFF_RATIO times the signal's dominant frequency.
+    ``cutoff_hz`` defaults to BEAT_CUTOFF_RATIO times the signal's dominant frequency; the
+    envelope is not filtered (``cutoff_hz`` 0) when that is not below Nyquist or the record has
+    at most BEAT_FILTER_PADDING samples.
     """
     x = _as_signal(signal)
     if cutoff_hz is None:
         omega, _ = amplitude_spectrum(x, sample_rate).dominant()
         cutoff_hz = BEAT_CUTOFF_RATIO * omega / (2.0 * math.pi)
     envelope = np.abs(scipy.signal.hilbert((x - x.mean()) * _taper(x.size)))
-    if 0.0 < cutoff_hz < 0.5 * sample_rate:
+    if 0.0 < cutoff_hz < 0.5 * sample_rate and x.size > BEAT_FILTER_PADDING:
         envelope = scipy.signal.sosfiltfilt(butter_lowpass_sos(BEAT_FILTER_ORDER, cutoff_hz, sample_rate), envelope)
     else:
         cutoff_hz = 0.0

@@ -107,6 +107,18 @@ def test_samples_limit_named(client):
     assert "DUALROTOR_MAX_SAMPLES" in e["msg"] and "40000" in e["msg"]
 
 
+@pytest.mark.parametrize("source", ["preset", "scenario"])
+def test_sample_rate_that_aliases_refused_with_the_minimum(client, source):
+    if source == "preset":
+        body = {"preset": "paper", "overrides": {"simulation.sample_rate": 60}}
+        loc = ["body", "overrides", "simulation.sample_rate"]
+    else:
+        scenario = client.get("/presets/paper").json()["scenario"]
+        scenario["simulation"]["sample_rate"] = 60
+        body, loc = {"scenario": scenario}, ["body", "scenario", "simulation", "sample_rate"]
+    assert "minimum 714 Hz" in error_at(client.post("/simulations", json=body), loc)["msg"]
+
+
 def test_sweep_points_limit(client):
     one = {"preset": "rub", "overrides": SHORT, "axes": [{"path": "operating.omega_L", "values": [1, 2, 3, 4, 5]}]}
     two = {"preset": "rub", "overrides": SHORT, "axes": [{"path": "operating.omega_L", "values": [1, 2, 3]},

@@ -71,6 +71,32 @@ def test_invalid_value_refused_with_path_and_bound(path, value, fragment):
     assert fragment in errors[0][1]
 
 
+@pytest.mark.parametrize(("overrides", "minimum"), [
+    ({"simulation.sample_rate": 60.0}, 714),            # ball-pass of bearing 2: 8 x 224 rad/s = 285 Hz
+    ({"simulation.sample_rate": 20.0}, 714),            # 20 Hz used to reach the beat filter and fail there
+    ({"simulation.sample_rate": 150.0, "operating.omega_L": 50.0, "operating.omega_H": 60.0}, 179),
+])
+def test_sample_rate_below_the_labelled_lines_refused_with_the_minimum(overrides, minimum):
+    """2.5 x the highest labelled line: max(2X, X_L+X_H, n_balls x cage) = 8 (0.6 omega_H +
+    0.4 omega_L) for the paper's bearings (R_b = 30 mm, r_b = 20 mm)."""
+    errors = errors_of(overrides)
+    assert [path for path, _ in errors] == ["simulation.sample_rate"]
+    assert f"minimum {minimum} Hz" in errors[0][1]
+    build_scenario("paper", overrides={**overrides, "simulation.sample_rate": float(minimum)})
+
+
+def test_cli_refuses_a_sample_rate_that_aliases():
+    run = run_cli("simulate", "--preset", "paper", "--set", "simulation.sample_rate=60")
+    assert run.returncode == 2, run.stderr
+    assert "simulation.sample_rate" in run.stderr and "714 Hz" in run.stderr
+    assert "Traceback" not in run.stderr
+
+
+def test_kept_window_too_short_for_the_signatures_refused():
+    errors = errors_of({"simulation.duration": 0.3005, "simulation.discard": 0.3})
+    assert errors[0][0] == "simulation.duration" and "keeps 5 samples" in errors[0][1]
+
+
 def test_unknown_key_in_a_full_scenario_refused_with_path():
     data = preset_dict("paper")
     data["structure"]["LP"]["shaft"]["lenght"] = 1.0
