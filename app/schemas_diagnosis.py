@@ -10,7 +10,7 @@ from typing import Annotated, Any, Literal
 from fastapi import Path as FastApiPath
 from pydantic import BaseModel, Field
 
-from .schemas import FingerprintValue, Page, RequestModel
+from .schemas import FingerprintValue, Page, RequestModel, ValidityWarning
 
 MeasurementId = Annotated[str, FastApiPath(description="measurement id", examples=["5e1d" * 8])]
 DiagnosisId = Annotated[str, FastApiPath(description="diagnosis id", examples=["d1a9" * 8])]
@@ -92,6 +92,8 @@ class RankedHypothesis(BaseModel):
     rub_rotor: str | None
     job_id: str | None
     status: str
+    warnings: list[ValidityWarning] = Field([], description="validity warnings of this hypothesis' simulation: "
+                                                            "a flagged best match is outside the model's validity")
     links: dict[str, str] = Field(default_factory=dict)
 
 

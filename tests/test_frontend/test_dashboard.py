@@ -348,7 +348,7 @@ def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab,
     page.wait_for_url("**/#/sweep/*")
     impact = tab.wait_plot("sweep-impact", "gd.data.length >= 2 && gd.data[0].x.length === 3 && gd.data[1].x.length === 3",
                            timeout=180_000)
-    assert impact["x"] == "operating.omega_L [rad/s]" and impact["y"] == "peak normal force [N]"
+    assert impact["x"] == "operating.omega_L [rad/s]" and impact["y"] == "RMS normal force [N]"
     for trace in impact["traces"][:2]:
         assert trace["nx"] == trace["ny"] == 3
         assert set(trace["text"]) <= {"none", "partial", "full_annular"}
@@ -369,7 +369,7 @@ def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab,
     with page.expect_download() as info:
         page.click('[data-csv-for="sweep-impact"]')
     rows = list(csv.reader(io.StringIO(read_download(info.value))))
-    assert rows[0] == ["trace", "operating.omega_L [rad/s]", "peak normal force [N]", "label"]
+    assert rows[0] == ["trace", "operating.omega_L [rad/s]", "RMS normal force [N]", "label"]
     assert [float(r[1]) for r in rows[1:4]] == [150.0, 200.0, 250.0]
 
 

@@ -74,3 +74,16 @@ export function defaultMaxFrequency(omegaL, omegaH) {
   const f = Math.max(Math.abs(omegaL), Math.abs(omegaH)) / (2 * Math.PI);
   return Math.max(100, Math.ceil((6 * f) / 50) * 50);
 }
+
+/** Validity warnings of a result ({code, message, time_s, channel}): the codes, joined. */
+export const warningCodes = (warnings) => [...new Set((warnings || []).map((w) => w.code))].join(', ');
+
+/**
+ * The badge of a flagged result: its codes, the messages as the hover text; null when the
+ * result has no warning (docs/model.md, "Validity warnings").
+ */
+export function warningBadge(warnings, attrs = {}) {
+  if (!warnings?.length) return null;
+  return h('span', {class: 'badge badge-warning', title: warnings.map((w) => w.message).join('\n'), ...attrs},
+    `⚠ ${warningCodes(warnings)}`);
+}

@@ -8,7 +8,7 @@ import {api, ApiError, BASE, NetworkError, token} from '../api.js';
 import {card, empty, errorBox, factItems, field, fmt, fmtTime, h, loading, progressBar, setProgress, shortId, show,
   statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
-import {ORBIT_AXIS_TITLES, orbitXY, pretty, referenceLines, referenceMarks} from './common.js';
+import {ORBIT_AXIS_TITLES, orbitXY, pretty, referenceLines, referenceMarks, warningBadge, warningCodes} from './common.js';
 
 const FAMILY = {healthy: 'healthy', loose: 'pedestal looseness', rub: 'blade-casing rub',
   loose_rub: 'looseness + rub'};
@@ -224,6 +224,9 @@ function verdictBlock(r, status, measurementId) {
     h('p', {}, `best hypothesis: ${best.label} (D = ${fmt(best.distance, 3)}) `,
       best.job_id ? h('a', {href: `#/compare?ids=${measurementId},${best.job_id}`, class: 'btn btn-small',
         id: 'compare-with-best'}, 'compare measured with best match') : null),
+    best.warnings?.length ? h('p', {class: 'warn', id: 'best-flagged', style: {color: '#a61e1e', fontWeight: 600}},
+      `The best match is flagged (${warningCodes(best.warnings)}): its simulation lies outside the model's ` +
+      'validity, so treat this verdict with caution. ', warningBadge(best.warnings)) : null,
     bracket.length ? h('ul', {class: 'severity'}, bracket) : null,
     r.imbalance ? h('p', {class: 'hint'}, `fitted imbalance e_L = ${UM(r.imbalance.e_L)}, e_H = ${UM(r.imbalance.e_H)}` +
       ` (rub hypotheses: ${UM(r.imbalance.rub_e_L)}, ${UM(r.imbalance.rub_e_H)})`) : null);

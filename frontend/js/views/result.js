@@ -8,7 +8,7 @@ import {card, empty, errorBox, factItems, fmt, fmtDuration, fmtTime, h, loading,
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum, queryMaximum} from '../schema.js';
 import {defaultMaxFrequency, downloadLink, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
-  referenceMarks} from './common.js';
+  referenceMarks, warningBadge} from './common.js';
 
 function jobHeader(job) {
   const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
@@ -74,17 +74,32 @@ async function showResult(body, id, job, ctx) {
     fingerprintCard(result.fingerprint));
 }
 
+/** The result's validity warnings: a badge and one line per warning (nothing when clean). */
+function warningsBlock(warnings) {
+  if (!warnings?.length) return null;
+  return h('div', {id: 'result-warnings', class: 'warnings'},
+    h('p', {}, warningBadge(warnings, {id: 'result-warning-badge'}),
+      ' this run succeeded but lies outside what the model can answer:'),
+    h('ul', {}, warnings.map((w) => h('li', {'data-code': w.code}, h('strong', {}, w.code),
+      w.time_s !== null && w.time_s !== undefined ? ` at t = ${fmt(w.time_s, 4)} s` : '',
+      w.channel ? ` (${w.channel})` : '', `: ${w.message}`))));
+}
+
 function summaryCard(id, result) {
   const s = result.summary || {};
+  // the robust numbers first: RMS force and contact fraction; the peak moves with the contact onsets
   const rub = Object.entries(s.rub || {}).map(([rotor, r]) =>
-    h('tr', {}, h('td', {}, rotor), h('td', {}, fmt(r.peak_force_N)), h('td', {}, fmt(r.contact_fraction))));
+    h('tr', {}, h('td', {}, rotor), h('td', {}, fmt(r.rms_force_N)), h('td', {}, fmt(r.contact_fraction)),
+      h('td', {}, fmt(r.peak_force_N))));
   return card('Summary',
+    warningsBlock(s.warnings),
     h('dl', {class: 'facts'}, factItems(
       [['scenario', s.scenario ?? '—'], ['wall time', fmtDuration(s.wall_time_s)], ['steps', s.steps ?? '—'],
         ['time step', s.step_s ? `${fmt(s.step_s)} s` : '—'], ['stored', `${fmt(result.size_bytes / 1e6, 3)} MB`]])),
     s.method ? h('p', {class: 'hint'}, `method: ${s.method}`) : null,
-    rub.length ? h('table', {class: 'table compact'}, h('thead', {}, h('tr', {}, h('th', {}, 'rub'),
-      h('th', {}, 'peak force [N]'), h('th', {}, 'contact fraction [-]'))), h('tbody', {}, rub)) : null,
+    rub.length ? h('table', {class: 'table compact', id: 'rub-summary'}, h('thead', {}, h('tr', {}, h('th', {}, 'rub'),
+      h('th', {}, 'RMS force [N]'), h('th', {}, 'contact fraction [-]'), h('th', {}, 'peak force [N]'))),
+    h('tbody', {}, rub)) : null,
     h('div', {class: 'actions'},
       downloadLink(`/simulations/${id}/download?format=npz`, `dualrotor-${id}.npz`, 'Download NPZ', {id: 'download-npz'}),
       downloadLink(`/simulations/${id}/download?format=csv`, `dualrotor-${id}.csv`, 'Download CSV', {id: 'download-csv'}),
@@ -115,6 +130,9 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
   const pointsSelect = select([1000, 2000, 4000, 10000, 20000].filter((n) => !maxPoints || n <= maxPoints)
     .map((n) => [n, `${n} points`]), points, {'aria-label': 'points per channel'});
   pointsSelect.addEventListener('change', () => { points = Number(pointsSelect.value); load(); });
+  const forceScale = select([['linear', 'linear'], ['log', 'log']], 'linear', {id: 'force-scale', 'aria-label': 'force scale'});
+  forceScale.addEventListener('change', load);
+  force.controls.append(forceScale);
   displacement.controls.append(channelPicker(channels.filter((c) => !c.startsWith('rub_')), chosen,
     (picked) => { chosen = picked; load(); }), pointsSelect);
 
@@ -142,7 +160,7 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
         yaxis: 'y2', y: data.channels[c].values, line: {width: 1, dash: 'dot', color: COLORS[i + 1]}}));
       if (!rubOn) return;
       const most = Math.max(1, ...contacts.flatMap((c) => data.channels[c].values));
-      await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]'),
+      await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]', {type: forceScale.value}),
         // whole blades: integer ticks, about five of them
         yaxis2: axis('blades in contact [-]', {overlaying: 'y', side: 'right', showgrid: false, rangemode: 'tozero',
           tick0: 0, dtick: Math.max(1, Math.ceil(most / 5)), tickformat: 'd'}),
@@ -251,11 +269,14 @@ function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
   const station = select(stations.length ? stations : ORBIT_STATIONS, 'LP_turbine_disc', {id: 'full-spectrum-station',
     'aria-label': 'station'});
   const scale = select([['log', 'log'], ['linear', 'linear']], 'log', {'aria-label': 'amplitude scale'});
-  c.controls.append(station, scale);
-  const maxF = defaultMaxFrequency(omegaL, omegaH);
+  // a dry whirl can sit far above the speeds (492 Hz at 42 Hz shafts): the range is the user's
+  const maxFInput = h('input', {type: 'text', inputmode: 'decimal', size: 6, value: defaultMaxFrequency(omegaL, omegaH),
+    id: 'full-spectrum-max-f', 'aria-label': 'highest frequency [Hz]'});
+  c.controls.append(station, h('label', {}, '± ', maxFInput, ' Hz'), scale);
   let seq = 0;
   async function load() {
     const mine = ++seq;
+    const maxF = Number(maxFInput.value) > 0 ? Number(maxFInput.value) : defaultMaxFrequency(omegaL, omegaH);
     setStatus(c, 'loading…');
     try {
       const s = await api(`/simulations/${id}/full-spectrum?station=${station.value}&max_frequency_hz=${maxF}`, {signal});
@@ -272,6 +293,7 @@ function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
   }
   station.addEventListener('change', load);
   scale.addEventListener('change', load);
+  maxFInput.addEventListener('change', load);
   load();
   return c.card;
 }

@@ -7,11 +7,35 @@ import {api} from '../api.js';
 import {empty, fmt, fmtTime, h, loading, progressBar, select, setProgress, shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, RUB_COLORS, setStatus} from '../plots.js';
 import {queryEnum, scenarioField} from '../schema.js';
+import {warningCodes} from './common.js';
 
 const ROTORS = {L: {name: 'LP rotor (L)', symbol: 'circle', color: '#1f6feb'},
   H: {name: 'HP rotor (H)', symbol: 'diamond', color: '#ae3ec9'}};
 
 const label = (path, unit) => `${path}${unit ? ` [${unit}]` : ''}`;
+
+// the robust numbers lead: RMS force and contact fraction; the peak moves with the contact onsets
+const IMPACT_QUANTITIES = {rms_force_N: 'RMS normal force [N]', contact_fraction: 'contact fraction [-]',
+  peak_force_N: 'peak normal force [N]'};
+const FLAG_COLOR = '#e8590c';
+
+const scaleSelect = (id) => select([['linear', 'linear'], ['log', 'log']], 'linear', {id, 'aria-label': 'scale'});
+
+/**
+ * Markers over the points flagged by a validity warning (one outlier outside the model's
+ * validity should be seen as such, not flatten the plot unnoticed); null when none is.
+ * `xy(point, i)` gives a point's coordinates, `extra` the trace's axes (3-D: z).
+ */
+function flaggedTrace(points, xy, extra = {}) {
+  const flagged = points.map((p, i) => [p, i]).filter(([p]) => p.warnings?.length);
+  if (!flagged.length) return null;
+  const coords = flagged.map(([p, i]) => xy(p, i));
+  return {type: 'scatter', mode: 'markers', name: 'flagged (validity warning)', meta: {csv: false, flagged: true},
+    x: coords.map((c) => c[0]), y: coords.map((c) => c[1]), ...(coords[0].length > 2 ? {z: coords.map((c) => c[2])} : {}),
+    text: flagged.map(([p]) => warningCodes(p.warnings)), customdata: flagged.map(([p]) => p.job_id),
+    marker: {symbol: 'x-thin-open', size: 18, color: FLAG_COLOR, line: {color: FLAG_COLOR, width: 3}},
+    hovertemplate: 'flagged: %{text}<br>(click: open the result)<extra></extra>', ...extra};
+}
 
 export async function sweepView(root, {args: [id]}, ctx) {
   const {signal} = ctx;
@@ -36,10 +60,13 @@ export async function sweepView(root, {args: [id]}, ctx) {
     bar, h('div', {class: 'toolbar'}, counts, compareLink), cells, error);
 
   // ---------------------------------------------------------------- plots
-  const impactCard = plotCard('sweep-impact', 'Peak impact force per rotor (colour: rub class)', {csvName: `impact-${shortId(id)}`});
-  impactCard.controls.append(h('span', {class: 'legend-list'}, Object.entries(RUB_COLORS).map(([k, c]) =>
+  const impactCard = plotCard('sweep-impact', 'Impact per rotor (colour: rub class; ✕: flagged)', {csvName: `impact-${shortId(id)}`});
+  const quantity = select(Object.entries(IMPACT_QUANTITIES).map(([k, t]) => [k, t.replace(/ \[.*/, '')]), 'rms_force_N',
+    {id: 'impact-quantity', 'aria-label': 'quantity'});
+  const impactScale = scaleSelect('impact-scale');
+  impactCard.controls.append(quantity, impactScale, h('span', {class: 'legend-list'}, Object.entries(RUB_COLORS).map(([k, c]) =>
     h('span', {class: 'chip', style: {borderColor: c}}, k))));
-  const mapCards = twoAxes ? ['L', 'H'].map((r) => plotCard(`sweep-map-${r}`, `2-D map: peak force, ${ROTORS[r].name}`,
+  const mapCards = twoAxes ? ['L', 'H'].map((r) => plotCard(`sweep-map-${r}`, `2-D map, ${ROTORS[r].name}`,
     {csvName: `impact-map-${r}-${shortId(id)}`})) : [];
   const waterfallCard = plotCard('sweep-waterfall', 'Waterfall', {csvName: `waterfall-${shortId(id)}`, tall: true});
   const wfChannel = select(channels, 'LP_turbine_disc.x', {id: 'waterfall-channel', 'aria-label': 'channel'});
@@ -48,7 +75,10 @@ export async function sweepView(root, {args: [id]}, ctx) {
   waterfallCard.controls.append(wfChannel, h('label', {}, 'up to ', wfMaxF, ' Hz'), wfKind);
   const maxCard = plotCard('sweep-maxdisp', 'Max displacement per station', {csvName: `max-displacement-${shortId(id)}`});
   const direction = select([['x', 'x (vertical)'], ['y', 'y']], 'x', {'aria-label': 'direction'});
-  maxCard.controls.append(direction);
+  const maxScale = scaleSelect('maxdisp-scale');
+  maxCard.controls.append(direction, maxScale);
+  const wfScale = scaleSelect('waterfall-scale');
+  waterfallCard.controls.append(wfScale);
 
   show(root, header, impactCard.card, ...mapCards.map((c) => c.card), maxCard.card, waterfallCard.card);
 
@@ -102,27 +132,41 @@ export async function sweepView(root, {args: [id]}, ctx) {
     if (!m.n_finished) {
       setStatus(impactCard, 'no point finished yet');
     } else setStatus(impactCard, `${m.n_finished} of ${m.n_points} points`);
+    const q = quantity.value;
+    const title = IMPACT_QUANTITIES[q];
     const hover = `%{fullData.name}<br>${sweep.axes[0].path} = %{x}${twoAxes ? '<br>%{hovertext}' : ''}` +
-      '<br>peak force %{y:.4g} N<br>rub class %{text}<br>(click: open the result)<extra></extra>';
+      `<br>${title} %{y:.4g}<br>rub class %{text}<br>(click: open the result)<extra></extra>`;
     const traces = Object.entries(ROTORS).map(([r, style]) => ({
       type: 'scatter', mode: twoAxes ? 'markers' : 'lines+markers', name: style.name,
-      x: m.points.map(xOf), y: m.peak_force_N[r], text: m.rub_class[r], customdata: m.points.map((p) => p.job_id),
+      x: m.points.map(xOf), y: m[q][r], text: m.rub_class[r], customdata: m.points.map((p) => p.job_id),
       hovertext: twoAxes ? m.points.map((p) => `${sweep.axes[1].path} = ${p.values[1]}`) : undefined,
       line: {color: '#ced4da', width: 1},
       marker: {size: 11, symbol: style.symbol, color: m.rub_class[r].map((c) => RUB_COLORS[c] || '#000000'),
         line: {color: style.color, width: 2}},
       hovertemplate: hover,
     }));
-    await draw(impactCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis('peak normal force [N]', {rangemode: 'tozero'})});
+    const log = impactScale.value === 'log';
+    for (const r of Object.keys(ROTORS)) {
+      const flags = flaggedTrace(m.points, (p, i) => [xOf(p), m[q][r][i]], {showlegend: r === 'L', legendgroup: 'flagged'});
+      if (flags) traces.push(flags);
+    }
+    await draw(impactCard.plot, traces, {xaxis: axis(xTitle),
+      yaxis: axis(title, log ? {type: 'log'} : {type: 'linear', rangemode: 'tozero'})});
     if (twoAxes && m.grid) {
+      const cell = (p) => [fmt(p.values[1]), fmt(p.values[0])];
       for (const [k, r] of ['L', 'H'].entries()) {
-        await draw(mapCards[k].plot, [{type: 'heatmap', name: ROTORS[r].name, x: sweep.axes[1].values.map((v) => fmt(v)),
-          y: sweep.axes[0].values.map((v) => fmt(v)), z: m.grid.peak_force_N[r], text: m.grid.rub_class[r],
-          colorscale: 'YlOrRd', reversescale: true, zmin: 0,
-          colorbar: {title: {text: 'peak force [N]'}},
-          hovertemplate: `${sweep.axes[0].path} %{y}<br>${sweep.axes[1].path} %{x}<br>%{z:.4g} N<br>%{text}<extra></extra>`}],
-        {xaxis: axis(label(sweep.axes[1].path, units[1]), {type: 'category'}),
-          yaxis: axis(label(sweep.axes[0].path, units[0]), {type: 'category'})});
+        // log: the colour is log10 of the value (zeros left blank), so one outlier keeps the others apart
+        const z = m.grid[q][r].map((row) => row.map((v) => (log ? (v > 0 ? Math.log10(v) : null) : v)));
+        const traces2 = [{type: 'heatmap', name: ROTORS[r].name, x: sweep.axes[1].values.map((v) => fmt(v)),
+          y: sweep.axes[0].values.map((v) => fmt(v)), z, text: m.grid.rub_class[r],
+          colorscale: 'YlOrRd', reversescale: true, ...(log ? {} : {zmin: 0}),
+          colorbar: {title: {text: log ? `log10 ${title}` : title}},
+          hovertemplate: `${sweep.axes[0].path} %{y}<br>${sweep.axes[1].path} %{x}<br>%{z:.4g}<br>%{text}<extra></extra>`}];
+        const flags = flaggedTrace(m.points, cell);
+        if (flags) traces2.push(flags);
+        await draw(mapCards[k].plot, traces2,
+          {xaxis: axis(label(sweep.axes[1].path, units[1]), {type: 'category'}),
+            yaxis: axis(label(sweep.axes[0].path, units[0]), {type: 'category'})});
       }
     }
     return m;
@@ -133,8 +177,12 @@ export async function sweepView(root, {args: [id]}, ctx) {
     const traces = Object.entries(d.values).map(([station, values], i) => ({type: 'scatter',
       mode: twoAxes ? 'markers' : 'lines+markers', name: station, x: d.points.map(xOf), y: values,
       line: {width: 1, color: COLORS[i % COLORS.length]}, marker: {size: 6}}));
+    // a flagged point is marked at its largest station value
+    const flags = flaggedTrace(d.points, (p, i) => [xOf(p), Math.max(...Object.values(d.values).map((v) => v[i] ?? 0))]);
+    if (flags) traces.push(flags);
     setStatus(maxCard, d.n_finished ? '' : 'no point finished yet');
-    await draw(maxCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis(`max |${d.direction}| [${d.unit}]`),
+    await draw(maxCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis(`max |${d.direction}| [${d.unit}]`,
+      {type: maxScale.value}),
       legend: {orientation: 'v', x: 1.02, y: 1}, margin: {l: 70, r: 170, t: 20, b: 50}});
   }
 
@@ -150,16 +198,24 @@ export async function sweepView(root, {args: [id]}, ctx) {
     if (!w.n_finished) { setStatus(waterfallCard, 'no point finished yet'); return true; }
     const ys = twoAxes ? w.points.map((p) => p.index) : w.points.map(xOf);
     const yTitle = twoAxes ? 'point index [-]' : xTitle;
-    const zTitle = `amplitude [${w.unit}]`;
-    setStatus(waterfallCard, `${w.channel} · ${w.n_finished} of ${w.n_points} points${w.window ? ` · ${w.window} window` : ''}`);
+    const log = wfScale.value === 'log';
+    const zTitle = log ? `log10 amplitude [${w.unit}]` : `amplitude [${w.unit}]`;
+    // log: log10 of the amplitude (zeros left blank), so one flagged point does not flatten the rest
+    const z = log ? w.amplitude.map((row) => row.map((v) => (v > 0 ? Math.log10(v) : null))) : w.amplitude;
+    const nFlagged = w.points.filter((p) => p.warnings?.length).length;
+    setStatus(waterfallCard, `${w.channel} · ${w.n_finished} of ${w.n_points} points${w.window ? ` · ${w.window} window` : ''}` +
+      (nFlagged ? ` · ${nFlagged} flagged (✕ at 0 Hz)` : ''));
     const started = performance.now();
     if (wfKind.value === 'heatmap' || w.amplitude.length < 2) {
-      await draw(waterfallCard.plot, [{type: 'heatmap', name: w.channel, x: w.frequency_hz, y: ys, z: w.amplitude,
-        colorscale: 'Viridis', colorbar: {title: {text: zTitle}}}],
+      const flags = flaggedTrace(w.points, (p, i) => [0, ys[i]]);
+      await draw(waterfallCard.plot, [{type: 'heatmap', name: w.channel, x: w.frequency_hz, y: ys, z,
+        colorscale: 'Viridis', colorbar: {title: {text: zTitle}}}, ...(flags ? [flags] : [])],
       {xaxis: axis('frequency [Hz]'), yaxis: axis(yTitle, {type: twoAxes ? 'linear' : '-'})});
     } else {
-      await draw(waterfallCard.plot, [{type: 'surface', name: w.channel, x: w.frequency_hz, y: ys, z: w.amplitude,
-        colorscale: 'Viridis', colorbar: {title: {text: zTitle}}, showscale: true}],
+      const top = Math.max(...z.flat().filter((v) => v !== null));
+      const flags = flaggedTrace(w.points, (p, i) => [0, ys[i], top], {type: 'scatter3d', marker: {symbol: 'x', size: 6, color: FLAG_COLOR}});
+      await draw(waterfallCard.plot, [{type: 'surface', name: w.channel, x: w.frequency_hz, y: ys, z,
+        colorscale: 'Viridis', colorbar: {title: {text: zTitle}}, showscale: true}, ...(flags ? [flags] : [])],
       {scene: {xaxis: {title: {text: 'frequency [Hz]'}}, yaxis: {title: {text: yTitle}},
         // the camera stands back far enough for the axis titles nearest to it to stay in the frame
         zaxis: {title: {text: zTitle}, exponentformat: 'SI'}, camera: {eye: {x: 1.6, y: -1.9, z: 1.0}},
@@ -183,7 +239,11 @@ export async function sweepView(root, {args: [id]}, ctx) {
   wfChannel.addEventListener('change', () => wf(true));
   wfKind.addEventListener('change', () => { if (window.Plotly) window.Plotly.purge(waterfallCard.plot); wf(true); });
   wfMaxF.addEventListener('change', () => wf(true));
+  wfScale.addEventListener('change', () => wf(true));
   direction.addEventListener('change', () => maxDisp());
+  maxScale.addEventListener('change', () => maxDisp());
+  quantity.addEventListener('change', () => impact());
+  impactScale.addEventListener('change', () => impact());
 
   function bindClick() {
     const gd = impactCard.plot;

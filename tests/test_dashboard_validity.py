@@ -1,0 +1,74 @@
+"""Validity warnings and robust statistics in a real browser (the setup of test_dashboard.py):
+the badge on a flagged result, flagged sweep points marked in the plots, the log toggles and
+the full spectrum's frequency range.  ``loose_rub`` at omega_L = omega_H = 275 rad/s is
+flagged (dry whirl, contact law exceeded, not stationary) even in a 0.4 s run; at 200 rad/s
+it is not."""
+
+from __future__ import annotations
+
+import httpx
+
+from test_dashboard import SHORT, Page, browser, pytestmark, server, submit, tab, wait_succeeded  # noqa: F401
+
+FLAGGED = {"operating.omega_L": 275.0, "operating.eta": 1.0}
+
+
+def _flagged_traces(tab: Page, plot_id: str) -> list[dict]:
+    return tab.page.evaluate("""id => document.getElementById(id).data.filter(t => t.meta && t.meta.flagged)
+        .map(t => ({x: t.x, y: t.y, text: t.text}))""", plot_id)
+
+
+def test_flagged_result_shows_its_badge_a_log_force_axis_and_a_wide_full_spectrum(tab, server):
+    page = tab.page
+    clean, flagged = submit(server, "paper"), submit(server, "loose_rub", FLAGGED)
+    wait_succeeded(server, flagged)
+    tab.goto(f"#/result/{flagged}")
+    badge = page.wait_for_selector("#result-warning-badge", timeout=60_000)
+    assert {"dry_whirl", "contact_law_exceeded"} <= set(badge.inner_text().lstrip("⚠ ").split(", "))
+    codes = page.eval_on_selector_all("#result-warnings li", "els => els.map(e => e.dataset.code)")
+    assert "dry_whirl" in codes and "contact_law_exceeded" in codes
+    # the rub table leads with the robust numbers
+    assert page.eval_on_selector_all("#rub-summary th", "els => els.map(e => e.textContent)") == [
+        "rub", "RMS force [N]", "contact fraction [-]", "peak force [N]"]
+    tab.wait_plot("plot-force", "gd.data.length >= 2 && gd.layout.yaxis.type === 'linear'")
+    page.select_option("#force-scale", "log")
+    tab.wait_plot("plot-force", "gd.layout.yaxis.type === 'log'")
+    # the full spectrum's range is the user's: 600 Hz shows lines far above the shafts' 44 Hz
+    tab.wait_plot("plot-full-spectrum", "gd.data[0].x.length > 0")
+    page.fill("#full-spectrum-max-f", "600")
+    page.dispatch_event("#full-spectrum-max-f", "change")
+    tab.wait_plot("plot-full-spectrum", "Math.max(...gd.data[0].x) > 590 && Math.min(...gd.data[0].x) < -590")
+    tab.shot("result-flagged")
+    wait_succeeded(server, clean)
+    tab.goto(f"#/result/{clean}")
+    page.wait_for_selector("#rub-summary")
+    assert page.locator("#result-warnings").count() == 0
+
+
+def test_flagged_sweep_point_is_marked_in_every_plot_and_the_axes_have_a_log_option(tab, server):
+    page = tab.page
+    r = httpx.post(f"{server.url}/api/v1/sweeps", timeout=30, json={
+        "preset": "loose_rub", "overrides": {**SHORT, "operating.eta": 1.0},
+        "axes": [{"path": "operating.omega_L", "values": [200.0, 275.0]}]})
+    assert r.status_code in (200, 202), r.text
+    tab.goto(f"#/sweep/{r.json()['id']}")
+    impact = tab.wait_plot("sweep-impact", "gd.data[0].x.length === 2 && gd.data.some(t => t.meta && t.meta.flagged)",
+                           timeout=180_000)
+    assert impact["y"] == "RMS normal force [N]"
+    flags = _flagged_traces(tab, "sweep-impact")
+    assert [f["x"] for f in flags] == [[275.0], [275.0]]          # one marker per rotor
+    assert "dry_whirl" in flags[0]["text"][0]
+    page.select_option("#impact-scale", "log")
+    tab.wait_plot("sweep-impact", "gd.layout.yaxis.type === 'log'")
+    page.select_option("#impact-quantity", "contact_fraction")
+    assert tab.wait_plot("sweep-impact", "gd.layout.yaxis.title.text.startsWith('contact')")["y"] == \
+        "contact fraction [-]"
+    tab.wait_plot("sweep-maxdisp", "gd.data.some(t => t.meta && t.meta.flagged)")
+    assert [f["x"] for f in _flagged_traces(tab, "sweep-maxdisp")] == [[275.0]]
+    page.select_option("#maxdisp-scale", "log")
+    tab.wait_plot("sweep-maxdisp", "gd.layout.yaxis.type === 'log'")
+    page.locator("#sweep-waterfall").scroll_into_view_if_needed()
+    page.select_option("#waterfall-scale", "log")
+    waterfall = tab.wait_plot("sweep-waterfall", "gd.data.length === 2 && gd.data[1].meta.flagged")
+    assert waterfall["scene"][2] == "log10 amplitude [m]"
+    tab.shot("sweep-flagged")
