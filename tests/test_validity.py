@@ -59,6 +59,16 @@ def test_growing_orbit_is_not_stationary_and_a_beat_is_not():
     assert NOT_STATIONARY_GROWTH == pytest.approx(0.25)
 
 
+def test_a_window_shorter_than_three_beat_periods_is_not_judged():
+    """0.3 s kept at 200/240 rad/s: thirds of 0.1 s, shorter than the 0.157 s beat, where a
+    beat's swell reads as growth (the paper preset's 0.4 s runs did)."""
+    t = np.arange(600) / FS
+    growing = 1e-5 * (1.0 + 2.0 * t / t[-1]) * np.sin(2 * np.pi * 40.0 * t)
+    assert validity_warnings(_result("paper", {"HP_turbine_disc.x": growing})) == []
+    assert [w["code"] for w in validity_warnings(_result("paper", {"HP_turbine_disc.x": growing},
+                                                         **{"operating.omega_H": 200.0}))] == ["not_stationary"]
+
+
 @pytest.mark.parametrize("depth_share, flagged", [(0.9 * CONTACT_LAW_MAX_PENETRATION_SHARE, False),
                                                   (1.1 * CONTACT_LAW_MAX_PENETRATION_SHARE, True)])
 def test_contact_law_flag_at_its_penetration_share(depth_share, flagged):

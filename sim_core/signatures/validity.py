@@ -10,7 +10,8 @@ and their thresholds are in ``docs/model.md`` ("Validity warnings"):
   a blade tip a whole gap deep into the casing has bent or cut it, which no term models.
 * ``not_stationary``: the RMS of a turbine-disc displacement still grows over the kept window
   (last third above the first by NOT_STATIONARY_GROWTH, the middle in between): the
-  statistics describe a transient, not the operating point.
+  statistics describe a transient, not the operating point.  Judged only when each third
+  spans the beat of the two speeds and a revolution of the slower shaft.
 * ``dry_whirl``: full annular rub (contact fraction >= RUB_FULL_ANNULAR_CONTACT_FRACTION) with
   more than DRY_WHIRL_BACKWARD_SHARE of the disc's orbit energy whirling backward against its
   own rotor: the friction-driven instability the contact law reaches only by its extreme.
@@ -95,9 +96,23 @@ def contact_law_warnings(result: SimulationResult) -> list[dict[str, Any]]:
     return out
 
 
+def _slowest_modulation_period(omega_L: float, omega_H: float) -> float:
+    """The longest period [s] that modulates a healthy steady response: the beat of the two
+    speeds and a revolution of the slower turning shaft (0 when neither turns)."""
+    periods = [2.0 * math.pi / abs(w) for w in (omega_L, omega_H) if w != 0.0]
+    if omega_L != omega_H:
+        periods.append(2.0 * math.pi / abs(omega_H - omega_L))
+    return max(periods, default=0.0)
+
+
 def not_stationary_warnings(result: SimulationResult) -> list[dict[str, Any]]:
     """``not_stationary`` per disc channel whose mean-removed RMS grows through the thirds of
-    the kept window by more than NOT_STATIONARY_GROWTH."""
+    the kept window by more than NOT_STATIONARY_GROWTH.
+
+    A third shorter than the slowest modulation period (the beat, or a revolution of the
+    slower shaft) cannot tell growth from a beat's swell, so such a window is not judged."""
+    if result.t.size / 3 / result.sample_rate < _slowest_modulation_period(result.omega_L, result.omega_H):
+        return []
     out = []
     for name in GROWTH_CHANNELS:
         if name not in result.channels or result.channels[name].size < 30:
