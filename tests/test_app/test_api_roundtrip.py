@@ -192,8 +192,12 @@ def test_sweep_aggregates(live, sweeps):
     impact = client.get(f"/sweeps/{sweep['id']}/impact-map").json()
     assert impact["n_finished"] == 3 and impact["grid"] is None
     assert len(impact["peak_force_N"]["L"]) == len(impact["rub_class"]["H"]) == 3
-    point_fp = client.get(f"/simulations/{sweep['points'][2]['job_id']}/result").json()["fingerprint"]
+    point = client.get(f"/simulations/{sweep['points'][2]['job_id']}/result").json()
+    point_fp = point["fingerprint"]
     assert impact["peak_force_N"]["L"][2] == point_fp["rub_L.peak_force"]["value"]
+    assert impact["rms_force_N"]["H"][2] == point_fp["rub_H.rms_force"]["value"]
+    # each finished point carries its result's validity warnings, in every aggregate
+    assert impact["points"][2]["warnings"] == point["summary"]["warnings"]
     assert impact["rub_class"]["L"][2] == point_fp["rub_L.class"]["value"]
     wf = client.get(f"/sweeps/{sweep['id']}/waterfall", params={"channel": "LP_turbine_disc.x",
                                                                "max_frequency_hz": 200}).json()
@@ -202,6 +206,8 @@ def test_sweep_aggregates(live, sweeps):
     md = client.get(f"/sweeps/{sweep['id']}/max-displacement", params={"direction": "y"}).json()
     assert set(md["values"]) == set(STATIONS) and md["unit"] == "m"
     assert md["values"]["LP_turbine_disc"][2] == point_fp["LP_turbine_disc.y.max_abs"]["value"]
+    assert [p["warnings"] for p in md["points"]] == [p["warnings"] for p in wf["points"]] == \
+        [p["warnings"] for p in impact["points"]]
     assert sweep["id"] in [s["id"] for s in client.get("/sweeps", params={"status": "succeeded"}).json()["items"]]
 
 

@@ -92,6 +92,20 @@ def test_cli_refuses_a_sample_rate_that_aliases():
     assert "Traceback" not in run.stderr
 
 
+def test_cli_prints_a_line_per_validity_warning_and_json_carries_them():
+    flagged = ["--preset", "loose_rub", "--set", "operating.omega_L=275", "--set", "operating.eta=1",
+               "--set", "simulation.duration=0.4", "--set", "simulation.discard=0.1", "--quiet"]
+    plain = run_cli("simulate", *flagged)
+    assert plain.returncode == 0, plain.stderr
+    lines = [line for line in plain.stdout.splitlines() if line.startswith("warning ")]
+    as_json = run_cli("simulate", *flagged, "--json")
+    assert as_json.returncode == 0, as_json.stderr
+    warnings = strict_json(as_json.stdout)["warnings"]      # the summary's keys are the JSON's top level
+    assert {"dry_whirl", "contact_law_exceeded"} <= {w["code"] for w in warnings}
+    assert len(lines) == len(warnings)
+    assert all(line.startswith(f"warning {w['code']}") for line, w in zip(lines, warnings))
+
+
 def test_kept_window_too_short_for_the_signatures_refused():
     errors = errors_of({"simulation.duration": 0.3005, "simulation.discard": 0.3})
     assert errors[0][0] == "simulation.duration" and "keeps 5 samples" in errors[0][1]

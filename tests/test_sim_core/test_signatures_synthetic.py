@@ -487,6 +487,9 @@ def test_impact_and_displacement_from_results_and_fingerprints():
     assert from_results.rub_class["L"] == from_prints.rub_class["L"] == ("none", "partial", "full_annular")
     assert np.allclose(from_results.peak_force["L"], from_prints.peak_force["L"])
     assert np.array_equal(from_results.peak_force["L"], [0.0, 80.0, 120.0])
+    assert np.allclose(from_results.rms_force["L"], from_prints.rms_force["L"])
+    assert np.allclose(from_results.rms_force["L"],
+                       [np.sqrt(np.mean(r.channels["rub_L.force"] ** 2)) for r in results])
     json.dumps(from_results.to_dict(), allow_nan=False)
 
     nested = [results[:3], [results[2], results[0], results[1]]]
@@ -495,6 +498,7 @@ def test_impact_and_displacement_from_results_and_fingerprints():
                           for p in row], [1.0, 2.0], SWEEP_SPEEDS)
     assert grid.peak_force["L"].shape == (2, 3)
     assert np.allclose(grid.peak_force["L"], flat.peak_force["L"])
+    assert np.allclose(grid.rms_force["L"][0], from_results.rms_force["L"])
     assert grid.rub_class["L"][1] == ("full_annular", "none", "partial") == flat.rub_class["L"][1]
     json.dumps(grid.to_dict(), allow_nan=False)
 
