@@ -195,7 +195,7 @@ def page_by_status(rows_page: Callable[[int, int], tuple[list[Any], int]], state
 
 
 def study_out(state: dict[str, Any], with_jobs: bool) -> dict[str, Any]:
-    out = {k: v for k, v in state.items() if with_jobs or k not in ("jobs", "sweeps")}
+    out = {k: v for k, v in state.items() if with_jobs or k not in ("jobs", "sweeps", "flagged")}
     out["created_at"] = utc(out["created_at"])
     out["links"] = {"self": f"{API}/studies/{state['id']}"}
     return out

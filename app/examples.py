@@ -178,7 +178,7 @@ STUDY_SUMMARY = {"id": STUDY_ID, "name": "gap study", "status": "running", "erro
                  "created_at": "2025-01-07T21:00:00Z", "n_items": 4, "n_jobs": 4,
                  "counts": {"queued": 2, "running": 1, "succeeded": 1, "failed": 0}, "progress": 0.4,
                  "links": {"self": f"/api/v1/studies/{STUDY_ID}"}}
-STUDY = {**STUDY_SUMMARY, "sweeps": [SWEEP_ID], "jobs": [JOB_ID]}
+STUDY = {**STUDY_SUMMARY, "sweeps": [SWEEP_ID], "jobs": [JOB_ID], "flagged": {JOB_ID: [_NOT_STATIONARY]}}
 STUDY_LIST = {"items": [STUDY_SUMMARY], "total": 1, "limit": 50, "offset": 0}
 
 MODES = {"speeds": {"LP": 200.0, "HP": 240.0}, "highest_frequency_hz": 21500.0, "modes": [

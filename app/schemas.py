@@ -440,6 +440,8 @@ class StudySummary(BaseModel):
 class StudyOut(StudySummary):
     sweeps: list[str]
     jobs: list[str]
+    flagged: dict[str, list[ValidityWarning]] = Field(
+        {}, description="job id -> validity warnings, for each finished job that has any")
 
 
 class StudyList(Page):

@@ -135,4 +135,10 @@ def study_state(store: Store, study) -> dict[str, Any]:
     return {"id": study.id, "name": study.name, "status": status, "error": study.error,
             "created_at": study.created_at, "n_items": study.n_items, "n_jobs": len(jobs), "counts": counts,
             "progress": _progress(jobs, n_jobs), "sweeps": [s.id for s in sweeps],
-            "jobs": [j.id for j in jobs]}
+            "jobs": [j.id for j in jobs], "flagged": _flagged(store, jobs)}
+
+
+def _flagged(store: Store, jobs: list[Job]) -> dict[str, list[dict[str, Any]]]:
+    """job id -> validity warnings, for the finished jobs that have any."""
+    warnings = store.result_warnings([j.id for j in jobs if j.status == SUCCEEDED])
+    return {job_id: w for job_id, w in warnings.items() if w}

@@ -43,8 +43,8 @@ def _items(body: StudyRequest, settings: Settings) -> tuple[list[dict[str, Any]]
 
 
 @router.post("", status_code=202, response_model=StudyOut, summary="Submit a study",
-             responses={202: ex.answer({**ex.STUDY, "status": "queued", "n_jobs": 0, "jobs": [], "sweeps": []},
-                                       "Study accepted")})
+             responses={202: ex.answer({**ex.STUDY, "status": "queued", "n_jobs": 0, "jobs": [], "sweeps": [],
+                                        "flagged": {}}, "Study accepted")})
 def submit(st: StoreDep, request: Request, response: Response,
            body: Annotated[StudyRequest, Body(openapi_examples=ex.STUDY_REQUEST)]) -> dict:
     """Validate every item (each scenario and sweep point within the service limits, all of

@@ -230,6 +230,9 @@ def test_study_shares_a_point_with_a_sweep(live, sweeps):
     study = finished(client, f"/studies/{r.json()['id']}")
     assert study["n_items"] == 3 and study["n_jobs"] == 3 and len(study["sweeps"]) == 1
     assert sweeps["sweep"]["points"][2]["job_id"] in study["jobs"]            # the shared point is one job
+    for job_id, warnings in study["flagged"].items():
+        assert job_id in study["jobs"] and warnings
+        assert client.get(f"/simulations/{job_id}/result").json()["summary"]["warnings"] == warnings
     assert study["id"] in [s["id"] for s in client.get("/studies").json()["items"]]
     assert study["id"] in [s["id"] for s in client.get("/studies", params={"status": "succeeded"}).json()["items"]]
     assert client.get("/studies", params={"status": "running"}).json()["total"] == 0
