@@ -19,8 +19,8 @@ Conventions
   at rest) are ``None`` (JSON null), never NaN.
 
 Modules: :mod:`.spectrum`, :mod:`.peaks`, :mod:`.orbit`, :mod:`.beat`, :mod:`.rub`,
-:mod:`.looseness`, :mod:`.fingerprint`, :mod:`.sweep`; the channels they read are in
-:mod:`.channels`.  Thresholds are module constants; every result object has ``to_dict()``.
+:mod:`.looseness`, :mod:`.fingerprint`, :mod:`.sweep`, :mod:`.validity` (the warnings every
+result carries); the channels they read are in :mod:`.channels`.  Thresholds are module constants; every result object has ``to_dict()``.
 """
 
 from __future__ import annotations
@@ -43,12 +43,16 @@ from .looseness import (HP_SIDE_STATIONS, LOOSENESS_ORDERS, LoosenessIndicators,
 from .fingerprint import FINGERPRINT_KEYS, fingerprint
 from .sweep import (ImpactCurve, ImpactMap, MaxDisplacement, Waterfall, impact_map, impact_vs_axis,
                     max_displacement, waterfall)
+from .validity import (CONTACT_LAW_MAX_PENETRATION_SHARE, DRY_WHIRL_BACKWARD_SHARE, NOT_STATIONARY_GROWTH,
+                       validity_warnings)
 
 __all__ = ["BEAT_CHANNEL", "BEAT_CUTOFF_RATIO", "BEAT_FILTER_ORDER", "BEAT_MIN_CORRELATION", "BEAT_TRIM_FRACTION",
-           "BeatAnalysis", "DISPLACEMENT_CHANNELS", "FINGERPRINT_KEYS", "FINGERPRINT_LINES", "FullSpectrum",
+           "BeatAnalysis", "CONTACT_LAW_MAX_PENETRATION_SHARE", "DISPLACEMENT_CHANNELS", "DRY_WHIRL_BACKWARD_SHARE",
+           "FINGERPRINT_KEYS", "FINGERPRINT_LINES", "FullSpectrum",
            "HP_SIDE_STATIONS", "ImpactCurve", "ImpactMap", "LABEL_MARGIN_DB", "LABEL_MARGIN_PER_ORDER_DB",
            "LOOSENESS_CHANNELS", "LOOSENESS_ORDERS", "LoosenessIndicators", "MAX_PEAKS", "MaxDisplacement",
-           "NAMED_LINE_ORDER", "NOISE_FLOOR_BINS", "ORBIT_DISCS", "ORBIT_LINE_RATIO", "OrbitShape",
+           "NAMED_LINE_ORDER", "NOISE_FLOOR_BINS", "NOT_STATIONARY_GROWTH",
+           "ORBIT_DISCS", "ORBIT_LINE_RATIO", "OrbitShape",
            "PEAK_MIN_PROMINENCE", "PEAK_NOISE_FACTOR", "PEAK_RELATIVE_THRESHOLD", "Peak", "PeakTable",
            "RATIO_CHANNELS", "ROTORS", "RUB_FULL_ANNULAR_CONTACT_FRACTION", "RUB_NONE_CONTACT_FRACTION",
            "RUB_NONE_PEAK_FORCE", "RubIndicators", "SPECTRAL_CHANNELS", "STATIONS", "Spectrum", "TOLERANCE_BINS",
@@ -56,4 +60,4 @@ __all__ = ["BEAT_CHANNEL", "BEAT_CUTOFF_RATIO", "BEAT_FILTER_ORDER", "BEAT_MIN_C
            "butter_lowpass_sos", "channel_looseness", "find_peaks_labelled", "fingerprint", "frequency_label",
            "full_spectrum", "impact_map", "impact_vs_axis", "jsonable", "label_margin_db", "label_tolerance",
            "line_name", "looseness_indicators", "max_displacement", "noise_floor_of", "orbit", "order_name",
-           "reference_omega", "rub_class", "rub_indicators", "waterfall"]
+           "reference_omega", "rub_class", "rub_indicators", "validity_warnings", "waterfall"]

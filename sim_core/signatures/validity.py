@@ -32,7 +32,7 @@ from .spectrum import full_spectrum
 #: penetration [share of the rub gap] beyond which the contact law is not trusted
 CONTACT_LAW_MAX_PENETRATION_SHARE = 0.5
 #: relative RMS growth from the first to the last third of the kept window that flags a run
-#: (a beat of the two speeds moves third-window RMS values by a few per cent at most)
+#: (a beat of the two speeds moves the thirds' RMS by ~10 % at most, 1 % on paper at 200/240)
 NOT_STATIONARY_GROWTH = 0.25
 #: backward share (against the rotor's spin) of the full-spectrum energy that makes full
 #: annular rub a dry whirl

@@ -345,7 +345,7 @@ def test_cli_simulate_json_summary(monkeypatch, capsys):
         assert facts["peak"] >= facts["rms"] >= 0.0, name
     assert summary["channels"]["LP_turbine_disc.x"]["peak"] > 1e-6
     for rotor in ("rub_L", "rub_H"):
-        assert summary["rub"][rotor] == {"peak_force_N": 0.0, "contact_fraction": 0.0}
+        assert summary["rub"][rotor] == {"rms_force_N": 0.0, "contact_fraction": 0.0, "peak_force_N": 0.0}
     assert summary["wall_time_s"] > 0.0
     assert summary["step_s"] > 0.0
     # every step of the 0.1 s (discarded part included) is counted
