@@ -9,7 +9,8 @@ Channel names are ``{station}.{x|y}`` in metres for every station (``LP_turbine_
 An ensemble run (``simulation.ensemble.size`` > 1) keeps member 1 in ``channels`` (so every
 reader of a single run reads it unchanged) and members 2.. in ``members``, the same
 channel names each.  ``warnings`` lists the validity flags of the run as
-``{"code", "message", "time_s", "channel"}`` (time and channel may be None).
+``{"code", "message", "time_s", "channel"}`` (time [s] and channel may be None; the codes
+in docs/model.md, "Validity warnings").
 
 NPZ layout: ``t``, every channel of member 1 under its name, member k's under
 ``member{k}/{name}``, and ``scenario`` and ``info`` as JSON strings, the warnings inside
@@ -75,7 +76,7 @@ class SimulationResult:
                        and not n.startswith("rub_")})
 
     def summary(self) -> dict[str, Any]:
-        """Peak and RMS per channel (with unit), rub facts per rotor and the run facts."""
+        """Peak and RMS per channel (with unit), rub facts per rotor, the run facts and the warnings."""
         channels = {}
         for name, values in self.channels.items():
             channels[name] = {"peak": float(np.max(np.abs(values))) if values.size else 0.0,
@@ -84,8 +85,9 @@ class SimulationResult:
         rub = {}
         for rotor in ("rub_L", "rub_H"):
             contacts = self.channels[f"{rotor}.contacts"]
-            rub[rotor] = {"peak_force_N": channels[f"{rotor}.force"]["peak"],
-                          "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0}
+            rub[rotor] = {"rms_force_N": channels[f"{rotor}.force"]["rms"],
+                          "contact_fraction": float(np.mean(contacts > 0)) if contacts.size else 0.0,
+                          "peak_force_N": channels[f"{rotor}.force"]["peak"]}
         info = self.info
         return {"scenario": self.scenario.get("name"), "channels": channels, "rub": rub,
                 "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
@@ -95,7 +97,7 @@ class SimulationResult:
                 "warnings": self.warnings}
 
     def to_npz_bytes(self, compressed: bool = True) -> bytes:
-        """The NPZ file: ``t``, every channel, ``scenario`` and ``info`` (JSON strings).
+        """The NPZ file: ``t``, every channel, ``scenario``, ``info`` and ``warnings`` (JSON strings).
 
         ``compressed=False`` is for the store, which compresses the file itself (Blosc on
         shuffled bytes, ~1 ms): zlib shrinks float64 vibration samples by only 10-25 % and

@@ -30,6 +30,7 @@ from .model import RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
 from .result import SimulationResult
 from .scenario import Scenario
+from .signatures.validity import validity_warnings
 from .stations import OUTPUT_STATIONS
 
 #: a coordinate beyond this displacement [m] ends the run as diverged (250x the default gaps)
@@ -357,8 +358,10 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
 
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
                 wall_per_simulated_s=wall / sim.duration, cpu_time_s=cpu, cpu_per_simulated_s=cpu / sim.duration)
-    return SimulationResult(t=t, channels=member_channels(0), scenario=prep.scenario.model_dump(mode="json"),
+    result = SimulationResult(t=t, channels=member_channels(0), scenario=prep.scenario.model_dump(mode="json"),
                             info=info, members=[member_channels(m) for m in range(1, members)])
+    result.warnings.extend(validity_warnings(result))
+    return result
 
 
 def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:
