@@ -124,7 +124,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     from services.settings import get_settings
     from services.submission import check_steps
-    from sim_core.simulate import prepare, run
+    from sim_core.simulate import prepare, simulate
 
     scenario = _scenario_from_args(args)
     prep = prepare(scenario)
@@ -135,7 +135,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             bar.n = round(100 * share)
             bar.refresh()
 
-        result = run(prep, progress)
+        result = simulate(scenario, progress, prepared=prep)
     if args.out:
         try:
             result.save_npz(args.out)

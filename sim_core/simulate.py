@@ -364,8 +364,10 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     return result
 
 
-def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> SimulationResult:
-    """Run a scenario; with ``simulation.check_step`` also its twin at half the step (progress
+def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
+             prepared: PreparedRun | None = None) -> SimulationResult:
+    """Run a scenario (``prepared``: its :func:`prepare` already made, e.g. to check the work
+    bound on its step first); with ``simulation.check_step`` also its twin at half the step (progress
     then counts both), the differences of the fingerprint values going into the result.  An
     ensemble's result carries ``info["ensemble_fingerprint"]`` (mean, std, min and max of every
     fingerprint value over the members) and the ``multistable`` warning where it applies."""
@@ -374,7 +376,7 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None) -> Si
     from .ensemble import check_step, ensemble_fingerprint, flag_multistable, member_fingerprints
 
     sim = scenario.simulation
-    prep = prepare(scenario)
+    prep = prepared if prepared is not None else prepare(scenario)
     if not sim.check_step:
         result = run(prep, progress)
     else:

@@ -23,7 +23,7 @@ from sim_core.presets import build_scenario
 from sim_core.simulate import prepare, run
 
 TINY_STEP = {"simulation.step": 1e-9, "simulation.duration": 25, "simulation.discard": 0.1,
-             "simulation.sample_rate": 20}
+             "simulation.sample_rate": 1000}
 
 
 @pytest.fixture

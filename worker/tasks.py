@@ -29,7 +29,7 @@ from services.results import replace_arrays, save_result
 from services.submission import check_limits, check_steps, expand_study, expand_sweep
 from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
-from sim_core.simulate import SimulationDiverged, prepare, run, simulate as run_simulation
+from sim_core.simulate import SimulationDiverged, prepare, simulate as run_simulation
 
 from .celery_app import RETRY, TRANSIENT, app
 
@@ -120,7 +120,7 @@ def _run_job(task, job_id: str) -> str:
             t0 = time.perf_counter()
             prep = prepare(scenario)
             check_steps(prep.steps_per_sample, scenario, settings)
-            result = run(prep, beat.check)
+            result = run_simulation(scenario, beat.check, prepared=prep)
             duration = time.perf_counter() - t0
             save_result(store, get_artifacts(), job, task_id, result, fingerprint(result), result.summary(), duration)
     except JobTakenOver:

@@ -94,7 +94,8 @@ def test_cli_refuses_a_sample_rate_that_aliases():
 
 def test_cli_prints_a_line_per_validity_warning_and_json_carries_them():
     flagged = ["--preset", "loose_rub", "--set", "operating.omega_L=275", "--set", "operating.eta=1",
-               "--set", "simulation.duration=0.4", "--set", "simulation.discard=0.1", "--quiet"]
+               "--set", "simulation.duration=0.4", "--set", "simulation.discard=0.1",
+               "--set", "simulation.initial_state=linear_steady", "--quiet"]   # the dry-whirl attractor
     plain = run_cli("simulate", *flagged)
     assert plain.returncode == 0, plain.stderr
     lines = [line for line in plain.stdout.splitlines() if line.startswith("warning ")]

@@ -32,8 +32,12 @@ def _codes(result: SimulationResult) -> set[str]:
 
 
 def test_loose_rub_at_275_is_dry_whirl_beyond_the_contact_law():
+    """The dry whirl is the attractor reached from the linear steady orbit (which starts the
+    discs beyond their gaps); from the default gap-limited start the same point settles on HP
+    full annular rub (docs/validation.md: two attractors)."""
     result = simulate(build_scenario(preset="loose_rub", overrides={"operating.omega_L": 275.0,
-                                                                   "operating.omega_H": 275.0}))
+                                                                   "operating.omega_H": 275.0,
+                                                                   "simulation.initial_state": "linear_steady"}))
     assert {"dry_whirl", "contact_law_exceeded"} <= _codes(result)
     assert result.summary()["warnings"] == result.warnings
     for w in result.warnings:
