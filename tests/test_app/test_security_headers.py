@@ -1,7 +1,7 @@
 """Browser hardening: every page and asset the app serves carries the
 content security policy (frame-ancestors 'none'), X-Frame-Options, nosniff and the referrer
 policy; the documentation pages keep their own policy, with frame-ancestors.  A real API
-process on both deployments (the dashboard under this policy: tests/test_dashboard.py)."""
+process on both deployments (the dashboard under this policy: tests/test_frontend/test_dashboard.py)."""
 
 from __future__ import annotations
 
