@@ -43,11 +43,12 @@ def make_study(store: Store) -> dict:
     items = [{"kind": "simulation", "scenario": healthy}, {"kind": "simulation", "scenario": rubbing},
              {"kind": "sweep", "name": "gaps", "base": rubbing, "axes": [{"path": "faults.rub.gap_H", "values": GAPS}]}]
     row = store.add_study("table study", {"items": items}, 5)
-    jobs = [add_job(store, healthy, synthetic_fingerprint(1.0), ["short_window"]), add_job(store, rubbing, None)]
+    jobs = [add_job(store, healthy, synthetic_fingerprint(1.0),
+                    [{"code": "short_window", "message": "kept window under a beat", "time_s": None, "channel": None}]), add_job(store, rubbing, None)]
     store.add_study_jobs(row.id, [(0, jobs[0]), (1, jobs[1])])
     sweep = store.add_sweep("gaps", rubbing, items[2]["axes"], "batch", study_id=row.id, study_index=2)
     points = [add_job(store, rubbing, synthetic_fingerprint(10.0 + i),
-                      [{"code": "few_revolutions", "message": "under 5 revolutions"}]) for i in range(3)]
+                      [{"code": "few_revolutions", "message": "under 5 revolutions", "time_s": None, "channel": None}]) for i in range(3)]
     store.add_sweep_points(sweep.id, [(i, [g], j) for i, (g, j) in enumerate(zip(GAPS, points))])
     return {"id": row.id, "sweep": sweep.id, "jobs": jobs + points}
 

@@ -146,5 +146,5 @@ def test_docs_pages_forbid_loading_from_other_hosts():
         policy = client.get(page).headers["content-security-policy"]
         directives = dict(d.strip().split(" ", 1) for d in policy.split(";"))
         assert directives["default-src"] == "'self'"
-        assert all(source in ("'self'", "'unsafe-inline'", "data:", "blob:") for d in directives.values()
+        assert all(source in ("'self'", "'none'", "'unsafe-inline'", "data:", "blob:") for d in directives.values()
                    for source in d.split()), policy

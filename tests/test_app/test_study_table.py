@@ -73,7 +73,7 @@ def test_json_rows_columns_and_units(client, study):
     assert [r["fault_family"] for r in rows] == ["healthy", "rub", "rub", "rub", "rub"]
     assert [r["faults.rub.gap_H"] for r in rows] == [2e-5, 2e-5, *GAPS]
     assert [r["operating.omega_H"] for r in rows] == [240.0, 250.0, 250.0, 250.0, 250.0]
-    assert rows[0]["warnings"] == ["short_window"] and rows[1]["status"] == "queued"
+    assert [w["code"] for w in rows[0]["warnings"]] == ["short_window"] and rows[1]["status"] == "queued"
     assert rows[1]["rub_H.peak_force"] is None
     assert rows[3]["rub_H.peak_force"] == synthetic_fingerprint(11.0)["rub_H.peak_force"]
 

@@ -10,7 +10,8 @@ import httpx
 
 from test_dashboard import SHORT, Page, browser, pytestmark, server, submit, tab, wait_succeeded  # noqa: F401
 
-FLAGGED = {"operating.omega_L": 275.0, "operating.eta": 1.0}
+# the dry-whirl attractor is reached from the linear steady orbit (docs/validation.md: two attractors)
+FLAGGED = {"operating.omega_L": 275.0, "operating.eta": 1.0, "simulation.initial_state": "linear_steady"}
 
 
 def _flagged_traces(tab: Page, plot_id: str) -> list[dict]:
@@ -48,7 +49,7 @@ def test_flagged_result_shows_its_badge_a_log_force_axis_and_a_wide_full_spectru
 def test_flagged_sweep_point_is_marked_in_every_plot_and_the_axes_have_a_log_option(tab, server):
     page = tab.page
     r = httpx.post(f"{server.url}/api/v1/sweeps", timeout=30, json={
-        "preset": "loose_rub", "overrides": {**SHORT, "operating.eta": 1.0},
+        "preset": "loose_rub", "overrides": {**SHORT, "operating.eta": 1.0, "simulation.initial_state": "linear_steady"},
         "axes": [{"path": "operating.omega_L", "values": [200.0, 275.0]}]})
     assert r.status_code in (200, 202), r.text
     tab.goto(f"#/sweep/{r.json()['id']}")
