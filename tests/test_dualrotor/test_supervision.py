@@ -60,7 +60,8 @@ def test_a_killed_worker_is_restarted_and_its_jobs_run_again_at_once(deployment)
         children = wait_until(lambda: pool_children(first), 60, what="pool processes")
         scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 6.0,
                                                                  "simulation.discard": 0.1,
-                                                                 "simulation.sample_rate": 2000.0})
+                                                                 "simulation.sample_rate": 2000.0,
+                                                                 "simulation.step": 1e-5})   # a few s
         job, _ = submit_simulation(deployment.store, scenario)
         wait_until(lambda: (j := deployment.job(job.id)).status == RUNNING and j.progress > 0.02, 120,
                    what="the job running")

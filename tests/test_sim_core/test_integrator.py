@@ -657,7 +657,7 @@ def test_step_halving_loose_within_the_ensemble_spread():
 @pytest.mark.parametrize("preset,members,keys", [
     # robust rub statistics (issue 15.3): RMS force and contact fraction
     ("rub", 3, ["rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "LP_turbine_disc.x.rms"]),
-    ("loose_rub", 4, ["rub_H.rms_force", "rub_H.contact_fraction", "bearing3_pedestal.x.mean",
+    ("loose_rub", 8, ["rub_H.rms_force", "rub_H.contact_fraction", "bearing3_pedestal.x.mean",
                       "HP_turbine_disc.x.rms"]),
 ])
 def test_step_halving_fault_ensembles(preset, members, keys):

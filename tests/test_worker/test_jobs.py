@@ -34,8 +34,10 @@ def short(preset: str = "paper", **overrides):
 
 
 def long_running(**overrides):
-    """A job of about 4-6 wall seconds here: long enough to be caught while running."""
-    return short("loose_rub", **{"simulation.duration": 6.0, "simulation.sample_rate": 2000.0, **overrides})
+    """A job of a few wall seconds here: long enough to be caught while running (a step of
+    1e-5 s, a third of the default, since the integrator became ~3x faster)."""
+    return short("loose_rub", **{"simulation.duration": 6.0, "simulation.sample_rate": 2000.0,
+                                 "simulation.step": 1e-5, **overrides})
 
 
 @pytest.fixture
