@@ -5,7 +5,6 @@ overlaid orbit and spectrum that Plotly drew."""
 
 from __future__ import annotations
 
-import os
 import re
 import sys
 
@@ -19,13 +18,9 @@ from diagnosis_accuracy import holdout_csv  # noqa: E402
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-        "--no-first-run", "--disable-sync"]
-ARTIFACTS = ROOT / "tests" / "artifacts"
+from browser import ARGS, ARTIFACTS, CHROMIUM, needs_chromium  # noqa: E402
 
-pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
-                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
+pytestmark = needs_chromium
 
 
 @pytest.fixture(scope="module")

@@ -7,7 +7,6 @@ point opening its result, and the CSV and Parquet downloads."""
 from __future__ import annotations
 
 import io
-import os
 
 import pyarrow.parquet as pq
 import pytest
@@ -16,13 +15,9 @@ from table_helpers import GAPS, served_study
 
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-        "--no-first-run", "--disable-sync"]
-ARTIFACTS = ROOT / "tests" / "artifacts"
+from browser import ARGS, ARTIFACTS, CHROMIUM, needs_chromium  # noqa: E402
 
-pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
-                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
+pytestmark = needs_chromium
 
 
 @pytest.fixture(scope="module")
