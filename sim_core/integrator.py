@@ -14,9 +14,17 @@ Cost per step (the integrator is what every sweep point pays for):
 - the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
   transposed, so each column is contiguous and the update vectorises: 4.5x faster than
   row dot products, whose strict summation order does not), four columns per pass;
-- every rotating angle (bearing cages, first blades, imbalances) is carried as
-  ``(cos, sin)`` and advanced by a fixed rotation per half step, re-evaluated exactly once
-  per output sample, so force evaluations call no trigonometric function;
+- every rotating angle (bearing cages, first blades, imbalances, and the two rotors) is
+  carried as ``(cos, sin)`` with its speed and acceleration (:data:`AngleTable`: a
+  piecewise-quadratic of the speed profile's knots, docs/model.md section 17) and advanced
+  by rotation: on a segment of constant acceleration alpha the half-step increment
+  ``w h/2 + alpha h^2/8`` itself grows by ``alpha h^2/4`` per half step, so it is advanced by
+  a fixed rotation too (the identity at constant speed).  The angles are re-evaluated
+  exactly once per output sample and for every step that reaches a knot, so force
+  evaluations call no trigonometric function;
+- the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
+  applied to the velocities (``LinearPart.G_T``, projected once); a constant profile folds
+  them into ``A`` and carries none, so it costs nothing extra;
 - balls and blades are only visited when the relative displacement exceeds the clearance
   or gap (no ball or blade can touch otherwise).
 
@@ -47,16 +55,23 @@ import numpy as np
 from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB_OFFY, RUB_SIN_PITCH,
                      RUB_VGRAZE, ball_bearing_force_rotated, blade_penetration, blade_rub_force_rotated,
                      looseness_branch, looseness_force_in_branch)
+from . import speed_profile
 from .jit import kernel
 
-#: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n)
-LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const"])
+#: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n);
+#: ``G_T[r] = (M^-1 G_r).T`` (n, n) per rotor LP, HP of a varying speed (none at constant speed,
+#: where ``A`` holds them)
+LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T"])
+#: every rotating angle at the speed profile's knots ``knot_t`` (K,): ``angle``, ``speed`` and
+#: ``accel`` (K, na + 2) [rad, rad/s, rad/s^2], columns: bearing cages, first blades,
+#: imbalances, then the LP and HP rotors; the acceleration holds until the next knot
+AngleTable = namedtuple("AngleTable", ["knot_t", "angle", "speed", "accel"])
 ForceElements = namedtuple("ForceElements", [
     "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: BEARING_*
     "loose_dof", "loose_col", "loose_par",         # (nl,2) ped_x cas_x; par: LOOSE_*
     "rub_dof", "rub_col", "rub_par",               # (nr,4) disc_x disc_y cas_x cas_y; par: RUB_*
     "imb_col", "imb_par",                          # (ni,2) x y; par: IMB_*
-    "angle_par",                                   # (nb + nr + ni, 2): ANGLE_* of cages, blade 0, imbalances
+    "angles",                                      # AngleTable: cages, blade 0, imbalances, rotors
 ])
 #: contact history of each member: blade onset velocity [m/s] and flag (members, rubs, blades);
 #: the branch each loose pedestal is held in next to a located crossing, -1 = from its
@@ -69,9 +84,11 @@ Schedule = namedtuple("Schedule", ["t0", "step", "n_samples", "steps_per_sample"
 Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
 _Work = namedtuple("_Work", ["f", "rub_out", "k1", "k2", "k3", "k4", "tmp"])
 
-# columns of imb_par and angle_par
+# columns of imb_par and of the angle kinematics rows ``ph[a]`` the force loops read
 IMB_ME = 0
-ANGLE_SPEED, ANGLE_PHASE = range(2)
+KIN_COS, KIN_SIN, KIN_SPEED, KIN_ACCEL = range(4)
+#: angle rows after the force elements' ones: the LP and HP rotors (gyroscopic speeds)
+ROTOR_ROWS = 2
 
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 #: a step is split at most this often at dead-zone crossings (two members or two edges)
@@ -80,10 +97,14 @@ MAX_SPLITS = 6
 MIN_SPLIT_SHARE = 1e-9
 
 
-def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray) -> LinearPart:
-    """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces) and ``a_const`` (n)."""
+def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> LinearPart:
+    """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces), ``a_const`` (n) and the
+    per-unit-speed gyroscopic accelerations ``gyro`` = (M^-1 G_L, M^-1 G_H) (n, n) of a
+    varying speed (empty: folded into A)."""
+    n = np.asarray(A).shape[0]
+    G_T = np.ascontiguousarray(np.array([np.asarray(G, float).T for G in gyro]).reshape(len(gyro), n, n))
     return LinearPart(np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T),
-                      np.ascontiguousarray(a_const, float))
+                      np.ascontiguousarray(a_const, float), G_T)
 
 
 def contact_state(members: int, el: ForceElements) -> ContactState:
@@ -95,28 +116,87 @@ def contact_state(members: int, el: ForceElements) -> ContactState:
                         np.full((members, max(el.loose_dof.shape[0], 1)), -1, dtype=np.int64))
 
 
-def angle_parameters(bearing_speeds, rub_speeds, imbalance_speeds, imbalance_phases) -> np.ndarray:
-    """``angle_par`` rows in kernel order: bearing cages, first blades, imbalances."""
-    speeds = np.concatenate([bearing_speeds, rub_speeds, imbalance_speeds]).astype(float)
-    phases = np.concatenate([np.zeros(len(bearing_speeds) + len(rub_speeds)), imbalance_phases]).astype(float)
-    return np.ascontiguousarray(np.column_stack([speeds, phases]).reshape(-1, 2))
+def angle_table(knot_t, speeds, phases) -> AngleTable:
+    """The kernel's :data:`AngleTable` from each angle's ``speeds`` (K, na + 2) at the knots
+    and its value ``phases`` (na + 2) at t = 0 (:func:`sim_core.speed_profile.angle_table`)."""
+    angle, speed, accel = speed_profile.angle_table(knot_t, speeds, phases)
+    return AngleTable(np.ascontiguousarray(knot_t, float), np.ascontiguousarray(angle),
+                      np.ascontiguousarray(speed), np.ascontiguousarray(accel))
+
+
+def constant_angles(speeds, phases) -> AngleTable:
+    """The :data:`AngleTable` of angles turning at constant ``speeds`` from ``phases``."""
+    return angle_table([0.0], np.asarray(speeds, float)[None, :], np.asarray(phases, float))
+
+
+@kernel
+def kinematics_rows(el):
+    """Rows of the angle kinematics ``ph``: the force elements' angles and the two rotors."""
+    return el.angles.angle.shape[1]
+
+
+@kernel
+def _segment(angles, t):
+    """Index of the knot starting the profile segment that holds t (the last one after it)."""
+    k = np.searchsorted(angles.knot_t, t, side="right") - 1
+    return min(max(k, 0), angles.knot_t.shape[0] - 1)
+
+
+@kernel
+def _next_knot(angles, t):
+    """The first knot after t [s] (infinity after the last)."""
+    k = _segment(angles, t) + 1
+    return angles.knot_t[k] if k < angles.knot_t.shape[0] else np.inf
 
 
 @kernel
 def angle_phases(el, t, ph):
-    """``ph[a] = (cos, sin)`` of every rotating angle at time t (exact)."""
-    for a in range(el.angle_par.shape[0]):
-        angle = el.angle_par[a, ANGLE_SPEED] * t + el.angle_par[a, ANGLE_PHASE]
-        ph[a, 0] = math.cos(angle)
-        ph[a, 1] = math.sin(angle)
+    """``ph[a] = (cos, sin, speed, acceleration)`` of every rotating angle at time t (exact:
+    the quadratic of its profile segment, docs/model.md section 17)."""
+    angles = el.angles
+    k = _segment(angles, t)
+    tau = t - angles.knot_t[k]
+    for a in range(ph.shape[0]):
+        w = angles.speed[k, a]
+        alpha = angles.accel[k, a]
+        angle = angles.angle[k, a] + w * tau + 0.5 * alpha * tau * tau
+        ph[a, KIN_COS] = math.cos(angle)
+        ph[a, KIN_SIN] = math.sin(angle)
+        ph[a, KIN_SPEED] = w + alpha * tau
+        ph[a, KIN_ACCEL] = alpha
 
 
 @kernel
-def _rotate(ph, rot, out):
+def _half_step_rotations(ph, h, rot):
+    """``rot[a] = (cos, sin)`` of angle a's increment over the half step from ``ph``'s time
+    (``w h/2 + alpha h^2/8``) in columns 0-1 and of the growth of that increment per half
+    step (``alpha h^2/4``) in columns 2-3."""
+    half = 0.5 * h
     for a in range(ph.shape[0]):
-        c, s = ph[a, 0], ph[a, 1]
-        out[a, 0] = c * rot[a, 0] - s * rot[a, 1]
-        out[a, 1] = s * rot[a, 0] + c * rot[a, 1]
+        alpha = ph[a, KIN_ACCEL]
+        increment = ph[a, KIN_SPEED] * half + 0.5 * alpha * half * half
+        growth = alpha * half * half
+        rot[a, 0] = math.cos(increment)
+        rot[a, 1] = math.sin(increment)
+        rot[a, 2] = math.cos(growth)
+        rot[a, 3] = math.sin(growth)
+
+
+@kernel
+def _rotate(ph, rot, half, out):
+    """``out`` = the kinematics half a step (``half`` [s]) after ``ph``; advances ``rot`` to
+    the next half step's increment."""
+    for a in range(ph.shape[0]):
+        c, s = ph[a, KIN_COS], ph[a, KIN_SIN]
+        rc, rs = rot[a, 0], rot[a, 1]
+        out[a, KIN_COS] = c * rc - s * rs
+        out[a, KIN_SIN] = s * rc + c * rs
+        alpha = ph[a, KIN_ACCEL]
+        out[a, KIN_SPEED] = ph[a, KIN_SPEED] + alpha * half
+        out[a, KIN_ACCEL] = alpha
+        gc, gs = rot[a, 2], rot[a, 3]
+        rot[a, 0] = rc * gc - rs * gs
+        rot[a, 1] = rs * gc + rc * gs
 
 
 @kernel
@@ -170,8 +250,8 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
         col = el.rub_col[r]
         par = el.rub_par[r]
         a = nb + r
-        fx, fy, nx, ny, count = blade_rub_force_rotated(
-            _rub_relative(s, n, el.rub_dof[r], par), ph[a, 0], ph[a, 1], el.angle_par[a, ANGLE_SPEED], par,
+        fx, fy, nx, ny, count = blade_rub_force_rotated(   # the tip speed at this instant
+            _rub_relative(s, n, el.rub_dof[r], par), ph[a, 0], ph[a, 1], ph[a, KIN_SPEED], par,
             contacts.onset[r], contacts.touching[r])
         f[col[0]] += fx
         f[col[1]] += fy
@@ -182,10 +262,13 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
     for k in range(el.imb_col.shape[0]):
         col = el.imb_col[k]
         a = nb + nr + k
-        w = el.angle_par[a, ANGLE_SPEED]
-        amp = el.imb_par[k, IMB_ME] * w * w
-        f[col[0]] += amp * ph[a, 0]
-        f[col[1]] += amp * ph[a, 1]
+        w = ph[a, KIN_SPEED]
+        me = el.imb_par[k, IMB_ME]
+        amp = me * w * w
+        tangential = me * ph[a, KIN_ACCEL]
+        # docs/model.md section 17: m e (w^2 cos + alpha sin, w^2 sin - alpha cos)
+        f[col[0]] += amp * ph[a, 0] + tangential * ph[a, 1]
+        f[col[1]] += amp * ph[a, 1] - tangential * ph[a, 0]
 
 
 @kernel
@@ -227,13 +310,16 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
         # no faster (0.70 against 0.72 us per member), the loop is bound by the acc updates
         _accumulate_columns(lin.A_T, s, -1.0, acc)
         _accumulate_columns(lin.B_T, f[m], 1.0, acc)
+        rotors = ph.shape[0] - lin.G_T.shape[0]
+        for r in range(lin.G_T.shape[0]):          # varying speeds only
+            _accumulate_columns(lin.G_T[r], velocity, -ph[rotors + r, KIN_SPEED], acc)
 
 
 @kernel
 def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
     """``dS[m] = [p', B f - A s + a_const]`` of every member at time t; ``f[m]`` gets the
     force columns and ``rub_out[m, r] = (|N|, contacts)``."""
-    ph = np.empty((el.angle_par.shape[0], 2))
+    ph = np.empty((kinematics_rows(el), 4))
     angle_phases(el, t, ph)
     _derivative(S, lin, el, ph, contacts, f, rub_out, dS)
 
@@ -371,7 +457,7 @@ def _split_step(S, span, crossing, lin, el, contacts, work, trial):
     point lies on the edge, where the deformation alone would pick either branch.
     """
     t, h = span
-    ph3 = np.empty((3, el.angle_par.shape[0], 2))
+    ph3 = np.empty((3, kinematics_rows(el), 4))
     t_end = t + h
     for _ in range(MAX_SPLITS):
         share, m, k, before, after = crossing
@@ -408,25 +494,32 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     nf = lin.B_T.shape[0]
     nr = el.rub_dof.shape[0]
     nl = el.loose_dof.shape[0]
-    na = el.angle_par.shape[0]
+    na = kinematics_rows(el)
     work = _Work(np.zeros((members, nf)), np.zeros((members, max(nr, 1), 2)), np.empty((members, m2)),
                  np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
                  np.empty((members, m2)))
     trial = np.empty((members, m2))
-    ph3 = np.empty((3, na, 2))
-    rot = np.empty((na, 2))
-    for a in range(na):
-        rot[a, 0] = math.cos(0.5 * h * el.angle_par[a, ANGLE_SPEED])
-        rot[a, 1] = math.sin(0.5 * h * el.angle_par[a, ANGLE_SPEED])
+    ph3 = np.empty((3, na, 4))
+    rot = np.empty((na, 4))
     R_T = probes.R_T
     n_out = R_T.shape[1]
     t = t0
     for k in range(n_samples):
         angle_phases(el, t, ph3[0])                      # exact once per sample, rotated in between
+        _half_step_rotations(ph3[0], h, rot)
+        knot = _next_knot(el.angles, t)
         for step in range(steps_per_sample):
-            _rotate(ph3[0], rot, ph3[1])
-            _rotate(ph3[1], rot, ph3[2])
-            _rk4(S, h, lin, el, ph3, contacts, work, trial)
+            if knot <= t + h * (1.0 + 1e-9):
+                # the step reaches a knot, where the acceleration changes: exact stage angles,
+                # then the rotations of the next segment
+                _exact_stage_phases(el, t, h, ph3)
+                _half_step_rotations(ph3[2], h, rot)
+                _rk4(S, h, lin, el, ph3, contacts, work, trial)
+                knot = _next_knot(el.angles, t + h * (1.0 + 1e-9))
+            else:
+                _rotate(ph3[0], rot, 0.5 * h, ph3[1])
+                _rotate(ph3[1], rot, 0.5 * h, ph3[2])
+                _rk4(S, h, lin, el, ph3, contacts, work, trial)
             crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
             if crossing[0] < 1.0:
                 _split_step(S, (t, h), crossing, lin, el, contacts, work, trial)

@@ -15,7 +15,7 @@ import hashlib
 import json
 import math
 import re
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 from pydantic_core import InitErrorDetails, PydanticCustomError
@@ -209,17 +209,104 @@ class Structure(_Strict):
 
 
 # --------------------------------------------------------------------------- operation and faults
+#: points of a speed table at most [-] (a run-up + dwell + coast-down needs a handful; the
+#: bound keeps a scenario small enough to store, hash and send with every job)
+MAX_PROFILE_POINTS = 1000
+#: the largest angular acceleration of either rotor a profile may ask for [rad/s^2]: the speeds
+#: are prescribed (the model has no torsional or drive dynamics, docs/model.md section 17), and
+#: 1e4 rad/s^2 is 50x the fastest aero-engine spool (idle to take-off, ~1000 rad/s in ~5 s);
+#: the step and the start come from the linearised system at fixed speeds, which a faster
+#: change would leave in a fraction of one revolution
+MAX_ANGULAR_ACCELERATION = 1e4
+#: bound on every rotor speed of a scenario [rad/s]
+MAX_SPEED = 5000.0
+
+_ProfileSpeed = Annotated[float, Field(ge=-MAX_SPEED, le=MAX_SPEED)]
+_ProfileTime = Annotated[float, Field(ge=0.0, le=600.0)]
+
+
+class SpeedProfile(_Strict):
+    """Rotor speeds against time (docs/model.md section 17): constant at ``operating.omega_L`` /
+    ``omega_H``, a linear ramp from them to the end speeds at ``simulation.duration``, or a
+    piecewise-linear table.  Only the fields of the chosen kind may be given."""
+
+    kind: Literal["constant", "ramp", "table"] = Field(
+        "constant", description="constant speeds (the default), a linear ramp over the run, or a "
+        "piecewise-linear table of speeds against time [-]")
+    omega_L_end: float | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED, description=(
+        "ramp: LP speed at simulation.duration (below omega_L: a coast-down) [rad/s]"))
+    omega_H_end: float | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED, description=(
+        "ramp: HP speed at simulation.duration (negative = counter-rotation) [rad/s]"))
+    t: list[_ProfileTime] | None = Field(None, min_length=2, max_length=MAX_PROFILE_POINTS, description=(
+        "table: times, from 0, strictly increasing, the last at or after simulation.duration [s]"))
+    omega_L: list[_ProfileSpeed] | None = Field(None, min_length=2, max_length=MAX_PROFILE_POINTS, description=(
+        "table: LP speed at each time; linear in between; the first = operating.omega_L [rad/s]"))
+    omega_H: list[_ProfileSpeed] | None = Field(None, min_length=2, max_length=MAX_PROFILE_POINTS, description=(
+        "table: HP speed at each time; linear in between; the first = operating.omega_H [rad/s]"))
+
+    @model_validator(mode="after")
+    def _fields_of_the_kind(self) -> "SpeedProfile":
+        own = {"constant": (), "ramp": ("omega_L_end", "omega_H_end"), "table": ("t", "omega_L", "omega_H")}
+        problems: list[Problem] = []
+        for kind, names in own.items():
+            for name in names:
+                value = getattr(self, name)
+                if kind == self.kind and value is None:
+                    problems.append(((name,), f"required for profile kind '{self.kind}'", value))
+                elif kind != self.kind and value is not None:
+                    problems.append(((name,), f"belongs to profile kind '{kind}', not '{self.kind}'", value))
+        if self.kind == "table" and not problems:
+            t = self.t
+            if t[0] != 0.0:
+                problems.append((("t", 0), "must be 0 (the table starts with the run)", t[0]))
+            for i in range(1, len(t)):
+                if t[i] <= t[i - 1]:
+                    problems.append((("t", i), f"must be > t[{i - 1}] = {t[i - 1]} s (strictly increasing)", t[i]))
+                    break
+            for name in ("omega_L", "omega_H"):
+                if len(getattr(self, name)) != len(t):
+                    problems.append(((name,), f"has {len(getattr(self, name))} values; t has {len(t)}",
+                                     getattr(self, name)))
+        _refuse("SpeedProfile", problems)
+        return self
+
+
 class Operating(_Strict):
-    omega_L: float = _f(200.0, "rad/s", "LP rotor speed", ge=-5000.0, le=5000.0)
-    omega_H: float = _f(240.0, "rad/s", "HP rotor speed (negative = counter-rotation)", ge=-5000.0, le=5000.0)
-    eta: float | None = Field(None, ge=-10.0, le=10.0,
-                              description="speed ratio omega_H/omega_L; when given, omega_H = eta*omega_L [-]")
+    omega_L: float = _f(200.0, "rad/s", "LP rotor speed (the start speed of a profile)", ge=-MAX_SPEED, le=MAX_SPEED)
+    omega_H: float = _f(240.0, "rad/s", "HP rotor speed (negative = counter-rotation; the start speed of a profile)",
+                        ge=-MAX_SPEED, le=MAX_SPEED)
+    eta: float | None = Field(None, ge=-10.0, le=10.0, description=(
+        "speed ratio omega_H/omega_L; when given, omega_H = eta*omega_L; constant profiles only [-]"))
+    profile: SpeedProfile = SpeedProfile()
 
     @model_validator(mode="after")
     def _apply_eta(self) -> "Operating":
+        problems: list[Problem] = []
         if self.eta is not None:
-            self.omega_H = self.eta * self.omega_L
+            if self.profile.kind != "constant":
+                # a ratio held along a ramp would silently overrule omega_H_end or the HP table
+                problems.append((("eta",), f"only with profile kind 'constant' (is '{self.profile.kind}'): give "
+                                           "omega_H and the profile's HP speeds instead", self.eta))
+            else:
+                self.omega_H = self.eta * self.omega_L
+        if self.profile.kind == "table":
+            for rotor in ("omega_L", "omega_H"):
+                first = getattr(self.profile, rotor)[0]
+                if first != getattr(self, rotor):
+                    problems.append((("profile", rotor, 0), f"must equal operating.{rotor} = "
+                                     f"{getattr(self, rotor)} rad/s (the speed at t = 0)", first))
+        _refuse("Operating", problems)
         return self
+
+    def profile_speeds(self, duration: float) -> tuple[list[float], list[float], list[float]]:
+        """Knot times [s] and the LP and HP speeds there [rad/s]; linear in between and constant
+        after the last knot (:mod:`sim_core.speed_profile`)."""
+        p = self.profile
+        if p.kind == "ramp":
+            return [0.0, duration], [self.omega_L, p.omega_L_end], [self.omega_H, p.omega_H_end]
+        if p.kind == "table":
+            return list(p.t), list(p.omega_L), list(p.omega_H)
+        return [0.0], [self.omega_L], [self.omega_H]
 
 
 class Imbalance(_Strict):
@@ -320,12 +407,51 @@ class Scenario(_Strict):
     simulation: Simulation = Simulation()
 
     @model_validator(mode="after")
+    def _profile_fits_the_run(self) -> "Scenario":
+        """A table covers the run; no rotor reverses (its keyphasor counts turns one way); the
+        angular acceleration stays within MAX_ANGULAR_ACCELERATION."""
+        op, duration = self.operating, self.simulation.duration
+        if op.profile.kind == "constant":
+            return self
+        problems: list[Problem] = []
+        t, w_L, w_H = op.profile_speeds(duration)
+        where = {"ramp": lambda rotor, i: ("operating", "profile", f"{rotor}_end"),
+                 "table": lambda rotor, i: ("operating", "profile", rotor, i)}[op.profile.kind]
+        if t[-1] < duration:
+            problems.append((("operating", "profile", "t", len(t) - 1),
+                             f"must be >= simulation.duration = {duration} s (the table covers the run)", t[-1]))
+        for rotor, w in (("omega_L", w_L), ("omega_H", w_H)):
+            if min(w) < 0.0 < max(w):
+                sense = next(v for v in w if v != 0.0)
+                i = next(i for i in range(len(w)) if w[i] * sense < 0.0)
+                problems.append((where(rotor, i), f"changes the sense of rotation of {rotor} (speeds from "
+                                 f"{min(w)} to {max(w)} rad/s): a rotor turns one way in a run", w[i]))
+                continue
+            for i in range(len(t) - 1):
+                if t[i] >= duration:
+                    break
+                rate = (w[i + 1] - w[i]) / (t[i + 1] - t[i])
+                if abs(rate) > MAX_ANGULAR_ACCELERATION:
+                    problems.append((where(rotor, i + 1), f"asks for an angular acceleration of {rate:.4g} rad/s^2 "
+                                     f"(over {t[i]}-{t[i + 1]} s); must be within +-{MAX_ANGULAR_ACCELERATION:g} "
+                                     "rad/s^2 (prescribed speeds, no drive dynamics: docs/model.md section 17)", w[i + 1]))
+                    break
+        _refuse("Scenario", problems)
+        return self
+
+    @model_validator(mode="after")
     def _sampling_resolves_the_lines(self) -> "Scenario":
         """A sample rate below SAMPLE_RATE_LINE_FACTOR x the highest labelled line would fold
-        it onto a lower one and name it wrongly (60 Hz shows the 38.2 Hz 1X_H at 21.7 Hz)."""
+        it onto a lower one and name it wrongly (60 Hz shows the 38.2 Hz 1X_H at 21.7 Hz).
+        With a speed profile the highest line of the run counts: the lines are linear in the
+        speeds, so their largest magnitude is at a knot or at the end of the run."""
         balls = self.structure.bearings.balls
-        minimum = minimum_sample_rate(self.operating.omega_L, self.operating.omega_H, balls.n_balls,
-                                      balls.outer_race_radius, balls.inner_race_radius)
+        t, w_L, w_H = self.operating.profile_speeds(self.simulation.duration)
+        duration = self.simulation.duration
+        points = [(a, b) for ti, a, b in zip(t, w_L, w_H) if ti <= duration]
+        points.append((_interpolate(duration, t, w_L), _interpolate(duration, t, w_H)))
+        minimum = max(minimum_sample_rate(a, b, balls.n_balls, balls.outer_race_radius, balls.inner_race_radius)
+                      for a, b in points)
         rate = self.simulation.sample_rate
         if rate < minimum:
             _refuse("Scenario", [(("simulation", "sample_rate"),
@@ -342,6 +468,14 @@ class Scenario(_Strict):
     def content_hash(self, code_version: str) -> str:
         """Hash of the scenario and the code version: the cache key of a result."""
         return hashlib.sha256((code_version + "\n" + self.canonical_json()).encode()).hexdigest()
+
+
+def _interpolate(x: float, xs: list[float], ys: list[float]) -> float:
+    """Piecewise-linear ``ys(x)``, constant beyond the last point."""
+    for i in range(len(xs) - 1):
+        if x <= xs[i + 1]:
+            return ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[-1]
 
 
 class ScenarioError(ValueError):

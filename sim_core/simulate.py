@@ -24,12 +24,13 @@ import scipy.linalg as sla
 from .blas import single_threaded
 from .forces import bearing_parameters, rub_parameters
 from .integrator import (STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes, Schedule,
-                         advance, angle_parameters, contact_state, linear_part)
+                         advance, angle_table, contact_state, linear_part)
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
-from .model import RotorModel, build_model
+from .model import ROTORS, RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
 from .result import SimulationResult
 from .scenario import Scenario
+from .speed_profile import RotorProfile, profile_channels, rotor_profiles
 from .signatures.validity import validity_warnings
 from .stations import OUTPUT_STATIONS
 
@@ -104,6 +105,23 @@ def _rub_linear_stiffness(model: RotorModel, n: int) -> np.ndarray:
     return K
 
 
+def demanding_speeds(profile: dict[str, RotorProfile], duration: float) -> list[dict[str, float]]:
+    """The speeds [rad/s] at which the step is checked: the start, the end of the run and the
+    knots inside it where either rotor is fastest (the speeds are piecewise linear, so their
+    magnitudes peak at those instants)."""
+    L, H = profile["L"], profile["H"]
+    instants = [0.0, duration]
+    for rotor in (L, H):
+        inside = rotor.t[rotor.t <= duration]
+        instants.append(float(inside[np.argmax(np.abs(rotor.speed(inside)))]))
+    out = []
+    for t in instants:
+        speeds = {"LP": float(L.speed(t)), "HP": float(H.speed(t))}
+        if speeds not in out:
+            out.append(speeds)
+    return out
+
+
 def prepare(scenario: Scenario) -> PreparedRun:
     """Model, reduction, linear part, step, force elements and initial state of a run.
 
@@ -127,14 +145,20 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     col = {int(d): j for j, d in enumerate(bnd)}
     T = red.T
     Mr = red.project(s.M)
-    D = red.project(s.damping_matrix(model.speeds))
+    D = red.project(s.damping_matrix(model.speeds))     # at the start speeds
     Kr = red.project(s.K)
     Minv = sla.inv(Mr)
     Minv = 0.5 * (Minv + Minv.T)
-    A = Minv @ np.hstack([Kr, D])
     B = np.ascontiguousarray(Minv[:, [coord[int(d)] for d in bnd]])
     f_ext = np.zeros(s.n_dof) if model.gravity_force is None else model.gravity_force
-    lin = linear_part(A, B, Minv @ (T.T @ f_ext))
+    profile = rotor_profiles(scenario.operating, sim.duration)
+    if scenario.operating.profile.kind == "constant":
+        lin = linear_part(Minv @ np.hstack([Kr, D]), B, Minv @ (T.T @ f_ext))
+    else:
+        # docs/model.md section 17: the speed-independent damping in A, the gyroscopic
+        # accelerations per unit speed of each rotor projected once, scaled in the kernel
+        gyro = [Minv @ red.project(s.G[rotor]) for rotor in ROTORS]
+        lin = linear_part(Minv @ np.hstack([Kr, red.project(s.C)]), B, Minv @ (T.T @ f_ext), gyro)
 
     # static state and the linearised system (bearings, loose pedestal) in reduced coordinates
     q_static = static_equilibrium(model)
@@ -144,9 +168,13 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     D_lin = D + red.project(C_nl)
     p_static = sla.solve(Mr, T.T @ (s.M @ q_static), assume_a="sym")   # M-orthogonal projection
 
-    # stable step from the fastest linearised mode (with rub contacts pressed when rub is on)
-    lam = sla.eigvals(state_matrix(Mr, K_lin + red.project(_rub_linear_stiffness(model, s.n_dof)), D_lin))
-    omega_max = float(np.abs(lam).max())
+    # stable step from the fastest linearised mode (with rub contacts pressed when rub is on), at
+    # the profile's most demanding speeds (gyroscopic stiffening raises the forward modes with |omega|)
+    K_step = K_lin + red.project(_rub_linear_stiffness(model, s.n_dof))
+    omega_max = 0.0
+    for speeds in demanding_speeds(profile, sim.duration):
+        D_at = D_lin if speeds == model.speeds else red.project(s.damping_matrix(speeds) + C_nl)
+        omega_max = max(omega_max, float(np.abs(sla.eigvals(state_matrix(Mr, K_step, D_at))).max()))
     lam_slow = sla.eigvals(state_matrix(Mr, K_lin, D_lin))
     decay_rates = -lam_slow.real[np.abs(lam_slow.imag) > 1e-6]
     slowest_decay = float(math.log(100.0) / decay_rates.min()) if decay_rates.size else 0.0
@@ -188,15 +216,19 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     def arr(rows, width, dtype):
         return np.ascontiguousarray(np.array(rows, dtype=dtype).reshape(len(rows), width))
 
-    angle_par = angle_parameters([b.cage_speed(model.speeds) for b in model.bearings],
-                                 [model.speeds[rub.rotor] for rub in model.rubs],
-                                 [model.speeds[imb.rotor] for imb in model.imbalances],
-                                 [imb.phase for imb in model.imbalances])
+    # every rotating angle at every knot of the profile: cages, first blades, imbalances, rotors
+    knot_speeds = []
+    for w_L, w_H in zip(profile["L"].w, profile["H"].w):
+        at = {"LP": float(w_L), "HP": float(w_H)}
+        knot_speeds.append([b.cage_speed(at) for b in model.bearings] + [at[rub.rotor] for rub in model.rubs]
+                           + [at[imb.rotor] for imb in model.imbalances] + [at[rotor] for rotor in ROTORS])
+    angles = angle_table(profile["L"].t, np.array(knot_speeds), np.array(
+        [0.0] * (len(model.bearings) + len(model.rubs)) + [imb.phase for imb in model.imbalances] + [0.0, 0.0]))
     el = ForceElements(
         arr(bearing_dof, 4, np.int64), arr(bearing_col, 4, np.int64), arr(bearing_par, 5, float),
         arr(loose_dof, 2, np.int64), arr(loose_col, 2, np.int64), arr(loose_par, 5, float),
         arr(rub_dof, 4, np.int64), arr(rub_col, 4, np.int64), arr(rub_par, 11, float),
-        arr(imb_col, 2, np.int64), arr(imb_par, 1, float), angle_par)
+        arr(imb_col, 2, np.int64), arr(imb_par, 1, float), angles)
 
     # initial state: static + (gap-limited) linear steady-state imbalance response
     n = Mr.shape[0]
@@ -346,6 +378,8 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     cpu = time.process_time() - cpu0              # what the run cost when the cores are shared
     t = (np.arange(n_discard, n_total) + 1) / fs
     rotor_of = {rub.name: j for j, rub in enumerate(prep.model.rubs)}
+    scenario_json = prep.scenario.model_dump(mode="json")
+    speed_channels = profile_channels(scenario_json, t)     # the prescribed speeds: every member's
 
     def member_channels(m):
         channels = {name: np.ascontiguousarray(stored[m, :, j]) for j, name in enumerate(prep.channel_names)}
@@ -354,11 +388,12 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
             for k, suffix in enumerate(("force", "contacts")):
                 channels[f"{name}.{suffix}"] = (np.ascontiguousarray(stored[m, :, n_out + 2 * j + k])
                                                 if j is not None else np.zeros(t.size))
+        channels.update(speed_channels)
         return channels
 
     info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
                 wall_per_simulated_s=wall / sim.duration, cpu_time_s=cpu, cpu_per_simulated_s=cpu / sim.duration)
-    result = SimulationResult(t=t, channels=member_channels(0), scenario=prep.scenario.model_dump(mode="json"),
+    result = SimulationResult(t=t, channels=member_channels(0), scenario=scenario_json,
                             info=info, members=[member_channels(m) for m in range(1, members)])
     result.warnings.extend(validity_warnings(result))
     return result
