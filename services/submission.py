@@ -14,7 +14,7 @@ from typing import Any
 
 from sim_core import code_version
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, parse_scenario
-from sim_core.stations import OUTPUT_STATIONS
+from sim_core.stations import OUTPUT_STATIONS, PROFILE_CHANNELS
 from sim_core.simulate import explicit_steps_per_sample, planned_steps
 
 from . import dispatch
@@ -22,8 +22,9 @@ from .dispatch import BATCH, INTERACTIVE
 from .settings import Settings
 from .store import QUEUED, Job, Store, Study, Sweep
 
-#: arrays of one result: ``t``, x and y of every output station, force and contacts per rotor
-RESULT_ARRAYS = 1 + 2 * len(OUTPUT_STATIONS) + 4
+#: arrays of one result: ``t``, x and y of every output station, force and contacts per rotor,
+#: speed and keyphasor per rotor
+RESULT_ARRAYS = 1 + 2 * len(OUTPUT_STATIONS) + 4 + len(PROFILE_CHANNELS)
 
 
 def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario") -> list[tuple[str, str]]:

@@ -20,7 +20,7 @@ import numpy as np
 from . import forces_numpy
 from .forces import (BEARING_CLEARANCE, BEARING_N, BEARING_STIFFNESS, RUB_E, RUB_GAP, RUB_K, RUB_MU, RUB_N,
                      RUB_OFFX, RUB_OFFY, RUB_TIP, RUB_VGRAZE)
-from .integrator import ANGLE_PHASE, ANGLE_SPEED, IMB_ME
+from .integrator import IMB_ME
 
 
 def _rub_relative(s, n, dof, par):
@@ -30,9 +30,19 @@ def _rub_relative(s, n, dof, par):
     return d[0], d[1], v[0], v[1]
 
 
+def _kinematics(el, t):
+    """Angle [rad], speed [rad/s] and acceleration [rad/s^2] of every rotating angle at time t
+    (bearing cages, first blades, imbalances, then the LP and HP rotors): the quadratic of
+    its profile segment (docs/model.md section 17)."""
+    table = el.angles
+    k = min(max(int(np.searchsorted(table.knot_t, t, side="right")) - 1, 0), table.knot_t.size - 1)
+    tau = t - table.knot_t[k]
+    alpha = table.accel[k]
+    return table.angle[k] + table.speed[k] * tau + 0.5 * alpha * tau * tau, table.speed[k] + alpha * tau, alpha
+
+
 def _angles(el, t):
-    """Every rotating angle at time t (bearing cages, first blades, imbalances)."""
-    return el.angle_par[:, ANGLE_SPEED] * t + el.angle_par[:, ANGLE_PHASE]
+    return _kinematics(el, t)[0]
 
 
 def numpy_forces(t, s, prep, rub_onset, rub_contact):
@@ -40,7 +50,7 @@ def numpy_forces(t, s, prep, rub_onset, rub_contact):
     el = prep.el
     n = prep.n_coordinates
     nb, nr = el.bearing_dof.shape[0], el.rub_dof.shape[0]
-    angles = _angles(el, t)
+    angles, speeds, accels = _kinematics(el, t)
     f = np.zeros(prep.lin.B_T.shape[0])
     for b, (dof, col, par) in enumerate(zip(el.bearing_dof, el.bearing_col, el.bearing_par)):
         F = forces_numpy.ball_bearing_force(s[dof[0]] - s[dof[2]], s[dof[1]] - s[dof[3]], angles[b],
@@ -54,14 +64,15 @@ def numpy_forces(t, s, prep, rub_onset, rub_contact):
     for r, (dof, col, par) in enumerate(zip(el.rub_dof, el.rub_col, el.rub_par)):
         dx, dy, vx, vy = _rub_relative(s, n, dof, par)
         fx, fy, *_ = forces_numpy.blade_rub_force(
-            dx, dy, vx, vy, angles[nb + r], el.angle_par[nb + r, ANGLE_SPEED], int(par[RUB_N]), par[RUB_GAP],
+            dx, dy, vx, vy, angles[nb + r], speeds[nb + r], int(par[RUB_N]), par[RUB_GAP],
             par[RUB_K], par[RUB_MU], par[RUB_E], par[RUB_TIP], par[RUB_VGRAZE], rub_onset[r], rub_contact[r])
         f[col[:2]] += (fx, fy)                # disc
         f[col[2:]] -= (fx, fy)                # casing
     for k, (col, par) in enumerate(zip(el.imb_col, el.imb_par)):
         a = nb + nr + k
-        w = el.angle_par[a, ANGLE_SPEED]
-        f[col] += par[IMB_ME] * w * w * np.array([np.cos(angles[a]), np.sin(angles[a])])
+        w, alpha = speeds[a], accels[a]
+        c, s_ = np.cos(angles[a]), np.sin(angles[a])
+        f[col] += par[IMB_ME] * np.array([w * w * c + alpha * s_, w * w * s_ - alpha * c])
     return f
 
 
@@ -70,6 +81,9 @@ def numpy_state_derivative(t, s, prep, rub_onset, rub_contact):
     lin = prep.lin
     n = prep.n_coordinates
     acc = lin.B_T.T @ numpy_forces(t, s, prep, rub_onset, rub_contact) - lin.A_T.T @ s + lin.a_const
+    rotor_speeds = _kinematics(prep.el, t)[1][-2:]
+    for G_T, w in zip(lin.G_T, rotor_speeds):        # gyroscopic terms of a varying speed
+        acc -= w * (G_T.T @ s[n:])
     return np.concatenate([s[n:], acc])
 
 

@@ -3,7 +3,9 @@
 Channel names are ``{station}.{x|y}`` in metres for every station (``LP_turbine_disc.x``,
 ``inner_casing.y``, ``bearing3_pedestal.x``, ...) and, per turbine rotor ``L``/``H``,
 ``rub_L.force`` (magnitude of the resultant normal blade force on the disc, N) and
-``rub_L.contacts`` (blades in contact, -).  Channels are sampled at
+``rub_L.contacts`` (blades in contact, -), and per rotor ``speed_L`` (its speed, rad/s) and
+``keyphasor_L`` (once-per-turn pulse, -: 1.0 on the first sample at or after each turn of
+the rotor's angle, :mod:`sim_core.speed_profile`).  Channels are sampled at
 ``simulation.sample_rate`` after ``simulation.discard``.
 
 An ensemble run (``simulation.ensemble.size`` > 1) keeps member 1 in ``channels`` (so every
@@ -30,8 +32,9 @@ import numpy as np
 #: NPZ key prefix of the channels of ensemble member k (k >= 2)
 MEMBER_PREFIX = "member"
 
-#: unit of each channel suffix
-CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-"}
+#: unit of each channel suffix (or name, for the speed and keyphasor channels)
+CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-", "speed_L": "rad/s", "speed_H": "rad/s",
+                 "keyphasor_L": "-", "keyphasor_H": "-"}
 
 
 def channel_unit(name: str) -> str:

@@ -18,3 +18,10 @@ STATION_KINDS: dict[str, str] = {
 }
 #: output stations, in channel order
 OUTPUT_STATIONS = tuple(STATION_KINDS)
+
+#: channels of the prescribed speeds every result carries (docs/model.md section 17): the rotor
+#: speeds [rad/s] and once-per-turn keyphasor pulses [-] (1.0 on the first sample at or after
+#: each event), per rotor L, H
+SPEED_CHANNELS = ("speed_L", "speed_H")
+KEYPHASOR_CHANNELS = ("keyphasor_L", "keyphasor_H")
+PROFILE_CHANNELS = SPEED_CHANNELS + KEYPHASOR_CHANNELS

@@ -237,11 +237,11 @@ def test_result_values_limit_names_its_setting_and_the_field():
     from sim_core.presets import preset_dict
     from sim_core.scenario import parse_scenario
 
-    settings = Settings(max_result_values=29 * 100_000)
+    settings = Settings(max_result_values=33 * 100_000)
     data = preset_dict("paper")
     data["simulation"].update(duration=1.1, discard=0.1, sample_rate=100_001.0)
     [(path, message)] = limit_errors(parse_scenario(data), settings)
     assert path == "scenario.simulation.sample_rate" and "DUALROTOR_MAX_RESULT_VALUES" in message
-    assert f"x {RESULT_ARRAYS} arrays" in message and RESULT_ARRAYS == 29
+    assert f"x {RESULT_ARRAYS} arrays" in message and RESULT_ARRAYS == 33   # t, 26 stations, 4 rub, 4 speed and keyphasor
     data["simulation"]["sample_rate"] = 100_000.0
     assert limit_errors(parse_scenario(data), settings) == []

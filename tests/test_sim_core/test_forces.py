@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from sim_core import forces, forces_numpy
-from sim_core.integrator import (IMB_ME, ContactState, ForceElements, angle_phases, nonlinear_forces, state_derivative,
+from sim_core.integrator import (IMB_ME, ContactState, ForceElements, angle_phases, kinematics_rows, nonlinear_forces,
+                                 state_derivative,
                                  update_contacts)
 from sim_core.linear import boundary_dofs
 from sim_core.model import build_model
@@ -361,7 +362,7 @@ def test_contact_bookkeeping_matches_numpy_twin(loose_rub_prep, seed):
     s1 = s0 + np.concatenate([rng.normal(0.0, 1e-5, n), rng.normal(0.0, 1e-2, n)])
     t0, h = rng.uniform(0.0, 1.0), 3e-5
     S0, contacts = _members(s0, onset, contact)
-    ph0, ph1 = (np.zeros((prep.el.angle_par.shape[0], 2)) for _ in range(2))
+    ph0, ph1 = (np.zeros((kinematics_rows(prep.el), 4)) for _ in range(2))
     angle_phases(prep.el, t0, ph0)
     angle_phases(prep.el, t0 + h, ph1)
     update_contacts(S0, s1[None, :].copy(), prep.el, ph0, ph1, contacts)
@@ -394,13 +395,16 @@ def _only(el, kind, prep):
         keep.update(bearing=slice(0, 0), loose=slice(0, 0))
     fields = {}
     for name in el._fields:
-        if name != "angle_par":
+        if name != "angles":
             fields[name] = np.ascontiguousarray(getattr(el, name)[keep[name.split("_")[0]]])
-    # angle rows: bearings, rubs, imbalances, in that order
-    nb, nr = el.bearing_dof.shape[0], el.rub_dof.shape[0]
-    rows = np.arange(el.angle_par.shape[0])
-    groups = (rows[:nb][keep["bearing"]], rows[nb:nb + nr][keep["rub"]], rows[nb + nr:][keep["imb"]])
-    fields["angle_par"] = np.ascontiguousarray(el.angle_par[np.concatenate(groups)])
+    # angle columns: bearings, rubs, imbalances, rotors, in that order
+    nb, nr, ni = el.bearing_dof.shape[0], el.rub_dof.shape[0], el.imb_col.shape[0]
+    rows = np.arange(kinematics_rows(el))
+    groups = (rows[:nb][keep["bearing"]], rows[nb:nb + nr][keep["rub"]], rows[nb + nr:nb + nr + ni][keep["imb"]],
+              rows[nb + nr + ni:])
+    columns = np.concatenate(groups)
+    fields["angles"] = el.angles._replace(**{k: np.ascontiguousarray(getattr(el.angles, k)[:, columns])
+                                             for k in ("angle", "speed", "accel")})
     return ForceElements(**fields)
 
 
@@ -414,7 +418,7 @@ def test_internal_forces_sum_to_zero(balanced_prep, kind, seed):
     s, onset, contact = _random_state(prep, rng)
     f = np.zeros(prep.lin.B_T.shape[0])
     rub_out = np.zeros((2, 2))
-    ph = np.zeros((el.angle_par.shape[0], 2))
+    ph = np.zeros((kinematics_rows(el), 4))
     angle_phases(el, rng.uniform(0, 2), ph)
     nonlinear_forces(s, prep.n_coordinates, el, ph, ContactState(onset, contact, np.full(1, -1, np.int64)), f,
                      rub_out)

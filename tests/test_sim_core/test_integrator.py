@@ -20,12 +20,13 @@ import numpy as np
 import pytest
 
 from sim_core.forces import RUB_N
-from sim_core.integrator import (ANGLE_SPEED, STATUS_BOUND, ForceElements, Probes, Schedule, _hermite_root, advance,
-                                 angle_parameters, contact_state, linear_part)
+from sim_core.integrator import (KIN_SPEED, STATUS_BOUND, ForceElements, Probes, Schedule, _hermite_root, advance,
+                                 angle_phases, constant_angles, contact_state, kinematics_rows, linear_part)
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
 from sim_core.simulate import (OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, prepare, run,
                                simulate)
+from sim_core.stations import PROFILE_CHANNELS
 
 TURBINE_CHANNELS = ["LP_turbine_disc.x", "LP_turbine_disc.y", "HP_turbine_disc.x", "HP_turbine_disc.y"]
 RUB_CHANNEL_NAMES = ["rub_L.force", "rub_H.force", "rub_L.contacts", "rub_H.contacts"]
@@ -185,7 +186,7 @@ def _no_elements(imb_col, imb_speed_me_phase):
     return ForceElements(e(4, np.int64), e(4, np.int64), e(5, float), e(2, np.int64), e(2, np.int64),
                          e(5, float), e(4, np.int64), e(4, np.int64), e(11, float),
                          np.asarray(imb_col, np.int64).reshape(-1, 2), np.ascontiguousarray(imb[:, 1:2]),
-                         angle_parameters([], [], imb[:, 0], imb[:, 2]))
+                         constant_angles(np.append(imb[:, 0], [0.0, 0.0]), np.append(imb[:, 2], [0.0, 0.0])))
 
 
 def _advance(s, h, n_samples, steps_per_sample, lin, el, bound, out):
@@ -291,7 +292,7 @@ def test_progress_shares_increase_to_one(paper_with_progress):
 
 # ----------------------------------------------------------------------------- (f) result channels
 def _expected_channels():
-    return {f"{st}.{d}" for st in OUTPUT_STATIONS for d in ("x", "y")} | set(RUB_CHANNEL_NAMES)
+    return {f"{st}.{d}" for st in OUTPUT_STATIONS for d in ("x", "y")} | set(RUB_CHANNEL_NAMES) | set(PROFILE_CHANNELS)
 
 
 def test_result_channels_time_base_and_disabled_rub(paper_with_progress):
@@ -321,7 +322,9 @@ def test_result_rub_channels_when_rub_enabled(loose_rub_short, loose_rub_short_r
         assert np.all(force >= 0.0)
         assert np.all((force > 0) == (contacts > 0))   # a force exactly when a blade pushes
     n_bearings = loose_rub_short.el.bearing_dof.shape[0]
-    assert loose_rub_short.el.angle_par[n_bearings + 1, ANGLE_SPEED] == 240.0
+    ph = np.zeros((kinematics_rows(loose_rub_short.el), 4))
+    angle_phases(loose_rub_short.el, 0.0, ph)
+    assert ph[n_bearings + 1, KIN_SPEED] == 240.0
     assert np.mean(result.channels["rub_H.contacts"] > 0) > 0.05     # HP blades rub (21 % measured)
 
 
