@@ -10,7 +10,8 @@ Keyphasor
     (:func:`keyphasor_from_angle`, :func:`keyphasor_from_speed`), or the rising edges of a
     once-per-turn pulse channel (:func:`keyphasor_from_pulses`).  For a simulated rotor the
     event is the instant its imbalance (of phase 0) points along +x
-    (:func:`steady_keyphasor` for a constant-speed result).
+    (:func:`result_keyphasor` for any simulated result, exact from its speed profile;
+    :func:`steady_keyphasor` for a constant-speed one).
 
 Order tracking (:func:`track_orders`)
     The rotation angle between events is the cubic interpolation of (event time, 2 pi k),
@@ -136,6 +137,23 @@ def steady_keyphasor(result, rotor: str) -> np.ndarray:
     if omega == 0.0:
         raise ValueError(f"rotor: the {rotor} rotor does not turn; it has no keyphasor")
     return keyphasor_from_speed(result.t, omega, angle0=omega * float(result.t[0]))
+
+
+def result_keyphasor(result, rotor: str) -> np.ndarray:
+    """Exact keyphasor event times [s] of rotor ``'L'`` or ``'H'`` of any simulated result, inside
+    its time span: from the closed-form angle of its scenario's speed profile
+    (:mod:`sim_core.speed_profile`; sub-sample exact, as the sampled ``keyphasor_L``/``_H``
+    pulses are not), and from :func:`steady_keyphasor` for a result stored before profiles."""
+    if rotor not in ("L", "H"):
+        raise ValueError(f"rotor: expected 'L' or 'H', got {rotor!r}")
+    if "profile" not in result.scenario["operating"]:
+        return steady_keyphasor(result, rotor)
+    from ..speed_profile import scenario_profiles
+
+    events = scenario_profiles(result.scenario)[rotor].events(float(result.t[-1]))
+    if events.size == 0:
+        raise ValueError(f"rotor: the {rotor} rotor does not turn; it has no keyphasor")
+    return events[events >= result.t[0]]
 
 
 def keyphasor_from_pulses(t: np.ndarray, pulse: np.ndarray, threshold: float | None = None) -> np.ndarray:

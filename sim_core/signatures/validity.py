@@ -15,6 +15,10 @@ and their thresholds are in ``docs/model.md`` ("Validity warnings"):
 * ``dry_whirl``: full annular rub (contact fraction >= RUB_FULL_ANNULAR_CONTACT_FRACTION) with
   more than DRY_WHIRL_BACKWARD_SHARE of the disc's orbit energy whirling backward against its
   own rotor: the friction-driven instability the contact law reaches only by its extreme.
+* ``speed_varies``: the speed profile (``operating.profile``) changes a rotor's speed over the
+  kept window by more than SPEED_VARIES_SHARE: the steady-state fingerprint, whose lines sit
+  at the start speeds ``operating.omega_L`` / ``omega_H``, does not describe the run; read
+  it through order tracking against its keyphasors (1X/2X against speed) instead.
 """
 
 from __future__ import annotations
@@ -37,6 +41,10 @@ NOT_STATIONARY_GROWTH = 0.25
 #: backward share (against the rotor's spin) of the full-spectrum energy that makes full
 #: annular rub a dry whirl
 DRY_WHIRL_BACKWARD_SHARE = 0.5
+
+#: change of a rotor's speed over the kept window [share of its largest |speed| there] that
+#: smears a steady line over more than its Hann skirt on a 1 s window at 200 rad/s (1 %, 2 rad/s)
+SPEED_VARIES_SHARE = 0.01
 
 #: turbine disc and the casing its blades rub, per rotor (docs/model.md, "Layout")
 RUB_PAIRS = {"L": ("LP_turbine_disc", "outer_casing"), "H": ("HP_turbine_disc", "inner_casing")}
@@ -152,6 +160,27 @@ def dry_whirl_warnings(result: SimulationResult) -> list[dict[str, Any]]:
     return out
 
 
+def speed_varies_warnings(result: SimulationResult) -> list[dict[str, Any]]:
+    """``speed_varies`` per rotor whose speed changes over the kept window by more than
+    SPEED_VARIES_SHARE (from the ``speed_L``/``speed_H`` channels; results without them
+    were run at constant speed)."""
+    out = []
+    for rotor in ROTORS:
+        speed = result.channels.get(f"speed_{rotor}")
+        if speed is None or speed.size == 0:
+            continue
+        low, high = float(speed.min()), float(speed.max())
+        if high - low > SPEED_VARIES_SHARE * max(abs(low), abs(high)):
+            out.append(warning(
+                "speed_varies",
+                f"omega_{rotor} runs {speed[0]:.4g} -> {speed[-1]:.4g} rad/s over the kept window (range "
+                f"{low:.4g}-{high:.4g}): the steady-state fingerprint's lines at the start speed do not "
+                "describe this run; use order tracking against the keyphasor (Bode, polar)",
+                None, f"speed_{rotor}"))
+    return out
+
+
 def validity_warnings(result: SimulationResult) -> list[dict[str, Any]]:
     """Every validity warning of a result (possibly none), in code order."""
-    return contact_law_warnings(result) + not_stationary_warnings(result) + dry_whirl_warnings(result)
+    return (contact_law_warnings(result) + not_stationary_warnings(result) + dry_whirl_warnings(result)
+            + speed_varies_warnings(result))
