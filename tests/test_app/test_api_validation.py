@@ -483,3 +483,25 @@ def test_stations_listed_in_channel_order(client):
     assert [s["name"] for s in items] == list(OUTPUT_STATIONS)
     assert {s["kind"] for s in items} == {"disc", "bearing_ring", "pedestal", "casing"}
     assert all(s["channels"] == [f"{s['name']}.x", f"{s['name']}.y"] for s in items)
+
+
+@pytest.mark.parametrize("source", ["preset", "scenario"])
+def test_speed_profile_errors_name_the_field(client, source):
+    """A ramp faster than the angular-acceleration bound and a table that stops before the run
+    ends: 422 at the profile's field paths, from overrides and from a full scenario."""
+    ramp = {"operating.profile.kind": "ramp", "operating.profile.omega_L_end": 4000.0,
+            "operating.profile.omega_H_end": 240.0, "simulation.duration": 0.3, "simulation.discard": 0.1}
+    if source == "preset":
+        e = error_at(client.post("/simulations", json={"preset": "paper", "overrides": ramp}),
+                     ["body", "overrides", "operating.profile.omega_L_end"])
+        table = client.post("/simulations", json={"preset": "paper", "overrides": {
+            "operating.profile.kind": "table", "operating.profile.t": [0, 0.5],
+            "operating.profile.omega_L": [200, 300], "operating.profile.omega_H": [240, 240]}})
+        assert "simulation.duration" in error_at(table, ["body", "overrides", "operating.profile.t.1"])["msg"]
+    else:
+        scenario = client.get("/presets/paper").json()["scenario"]
+        scenario["operating"]["profile"].update(kind="ramp", omega_L_end=4000.0, omega_H_end=240.0)
+        scenario["simulation"].update(duration=0.3, discard=0.1)
+        e = error_at(client.post("/simulations", json={"scenario": scenario}),
+                     ["body", "scenario", "operating", "profile", "omega_L_end"])
+    assert "rad/s^2" in e["msg"]

@@ -670,3 +670,29 @@ def test_step_halving_fault_ensembles(preset, members, keys):
     r = _halving(preset, members)
     assert _moved(r, keys) == {}
     assert r.info["ensemble_fingerprint"]["rub_H.rms_force"]["mean"] > 1.0      # the rub is engaged
+
+
+def test_cli_run_up_of_the_issue_with_a_progress_bar(tmp_path):
+    """The run-up command of issue 17 at a tenth of its duration (the full 10 s: docs/model.md
+    section 17): the progress bar reaches 100 % and the file carries the speed channels."""
+    out = tmp_path / "runup.npz"
+    proc = subprocess.run(_cli() + [
+        "simulate", "--preset", "paper", "--set", "operating.omega_L=150", "--set", "operating.omega_H=180",
+        "--set", "operating.profile.kind=ramp", "--set", "operating.profile.omega_L_end=350",
+        "--set", "operating.profile.omega_H_end=420", "--set", "simulation.duration=1", "--out", str(out)],
+        capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert proc.returncode == 0, proc.stderr
+    assert "simulating" in proc.stderr and "100%" in proc.stderr
+    result = SimulationResult.from_npz(str(out))
+    assert result.channels["speed_L"][-1] == pytest.approx(350.0) and result.channels["speed_H"][-1] == pytest.approx(420.0)
+    assert result.channels["keyphasor_H"].sum() > 0 and "speed_varies" in {w["code"] for w in result.warnings}
+
+
+def test_cli_refuses_a_bad_profile_naming_the_field():
+    proc = subprocess.run(_cli() + ["simulate", *CLI_SETS, "--set", "operating.profile.kind=table",
+                                    "--set", "operating.profile.t=[0,0.05]", "--set", "operating.profile.omega_L=[200,300]",
+                                    "--set", "operating.profile.omega_H=[240,240]"],
+                          capture_output=True, text=True, timeout=300, env=dict(os.environ))
+    assert proc.returncode == 2, proc.stderr
+    assert "operating.profile.t.1" in proc.stderr and "simulation.duration" in proc.stderr
+    assert "Traceback" not in proc.stderr
