@@ -27,6 +27,8 @@ import numpy as np
 from scipy.signal import resample_poly
 
 from sim_core.result import SimulationResult
+from sim_core.speed_profile import keyphasor_pulses
+from sim_core.stations import KEYPHASOR_CHANNELS, SPEED_CHANNELS
 
 from .artifacts import ArtifactStore, decode_array, encode_array
 from .store import Job, Result, Store
@@ -70,8 +72,11 @@ def kept_arrays(result: SimulationResult, storage: dict[str, Any]) -> tuple[floa
     q = max(1, math.floor(result.sample_rate / storage["sample_rate"]))
     kept = {}
     for name, values in arrays.items():
-        if q == 1 or name == TIME or name.endswith(".contacts"):
-            kept[name] = values[::q]
+        if q == 1 or name == TIME or name.endswith(".contacts") or name in SPEED_CHANNELS:
+            kept[name] = values[::q]              # counts, and speeds exact at the kept instants
+        elif name in KEYPHASOR_CHANNELS:
+            # each pulse moves to the first kept sample at or after it: no turn is lost
+            kept[name] = keyphasor_pulses(result.t[::q], result.t[values > 0.5], result.sample_rate / q)
         else:
             kept[name] = resample_poly(values, 1, q)[: (values.size + q - 1) // q]
     window = storage.get("window")

@@ -118,6 +118,23 @@ def test_decimated_storage_keeps_the_line_at_the_lower_rate_in_the_window(store,
     assert set(np.unique(back.channels["rub_L.contacts"])) <= {0.0, 1.0}
 
 
+def test_decimated_speed_and_keyphasor_channels_keep_every_turn():
+    """A speed is taken at the kept instants (exact), a keyphasor pulse moves to the first
+    kept sample at or after it (a filtered or picked pulse would shrink or vanish)."""
+    result = sine_result(0.1)
+    speed = 200.0 + 1000.0 * (result.t - 0.5)
+    events = np.arange(0.5, 0.6, 2 * np.pi / 250.0)
+    result.channels.update(speed_L=speed, keyphasor_L=np.zeros(result.t.size))
+    result.channels["keyphasor_L"][np.searchsorted(result.t, events)] = 1.0
+    rate, kept = kept_arrays(result, {"policy": "decimated", "sample_rate": 1000.0})
+    np.testing.assert_array_equal(kept["speed_L"], speed[::8])
+    pulses = np.flatnonzero(kept["keyphasor_L"])
+    inside = result.t[result.channels["keyphasor_L"] > 0]
+    inside = inside[inside <= kept["t"][-1]]
+    assert pulses.size == inside.size and set(np.unique(kept["keyphasor_L"])) == {0.0, 1.0}
+    np.testing.assert_array_equal(kept["t"][pulses], kept["t"][np.searchsorted(kept["t"], inside)])
+
+
 def test_decimation_factor_is_whole(store):
     rate, kept = kept_arrays(sine_result(0.1), {"policy": "decimated", "sample_rate": 3000.0})
     assert rate == RATE / 2 and kept["t"].size == 400
