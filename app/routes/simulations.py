@@ -16,6 +16,7 @@ from services.submission import submit_simulation
 from sim_core.resampling import RateChange
 from sim_core.scenario import parse_scenario
 from sim_core.signatures import FINGERPRINT_KEYS
+from sim_core.speed_profile import scenario_profiles
 
 from .. import examples as ex
 from ..common import (API, DELETE_RESPONSES, ArraySlot, Limit, Offset, StatusFilter, StoreDep, channel_points,
@@ -161,8 +162,9 @@ def _csv_columns(names: str | None) -> list[str]:
 
 def _rate_change(stored_rate: float, sample_rate: float | None, scenario: dict) -> RateChange:
     if sample_rate is None:
-        operating = scenario["operating"]
-        sample_rate = ingest.default_csv_rate(stored_rate, operating["omega_L"], operating["omega_H"])
+        # the fastest speed of the run sets the 2X line the default rate keeps
+        fastest = {rotor: float(np.abs(p.w).max()) for rotor, p in scenario_profiles(scenario).items()}
+        sample_rate = ingest.default_csv_rate(stored_rate, fastest["L"], fastest["H"])
     try:
         return RateChange.between(stored_rate, sample_rate)
     except ValueError as exc:
@@ -213,8 +215,8 @@ def download(st: StoreDep, request: Request, job_id: JobId,
 
     `csv`: the measurement reader's format, so that `POST /api/v1/measurements` takes the file
     as it is.  A header of `name [unit]` cells (`t [s]`, `LP_turbine_disc.x [m]`,
-    `rub_L.force [N]`, `rub_L.contacts [-]`), then the constant speeds `omega_L [rad/s]`,
-    `omega_H [rad/s]`; one row per sample, floats written exactly.  The defaults (the probe
+    `rub_L.force [N]`, `rub_L.contacts [-]`), then the speeds `omega_L [rad/s]`,
+    `omega_H [rad/s]` (constant, or a run-up's speed channels); one row per sample, floats written exactly.  The defaults (the probe
     channels at about 2 kHz) keep a default-length run (0.7 s kept) at about 0.32 MB, within
     the upload's DUALROTOR_MAX_BODY_BYTES (1 MB by default); for longer runs choose fewer
     channels, a lower rate or a window.  The reader refuses the rub channels (not probe
@@ -238,7 +240,10 @@ def download(st: StoreDep, request: Request, job_id: JobId,
     t = channel_span(st, job, row, "t")
     start, stop = _window(t, t_start, t_end)
     operating = job.scenario["operating"]
-    speeds = {"omega_L": operating["omega_L"], "omega_H": operating["omega_H"]}
+    varying = operating.get("profile", {}).get("kind", "constant") != "constant"
+    # a run-up's speeds are its speed channels; a constant run's (or an old result's) its scenario's
+    speeds = ({"omega_L": "speed_L", "omega_H": "speed_H"} if varying
+              else {"omega_L": operating["omega_L"], "omega_H": operating["omega_H"]})
     text = ingest.result_csv(lambda name, a, b: channel_span(st, job, row, name, a, b), t.size, stored_rate, columns, speeds,
                              change, start, stop)
     return StreamingResponse(text, media_type="text/csv; charset=utf-8",

@@ -42,15 +42,16 @@ def default_csv_rate(stored_rate: float, omega_L: float, omega_H: float) -> floa
 
 
 def result_csv(read: Callable[[str, int, int], np.ndarray], n: int, sample_rate: float, channels: Sequence[str],
-               speeds: Mapping[str, float], change: RateChange, start: int = 0, stop: int | None = None,
+               speeds: Mapping[str, float | str], change: RateChange, start: int = 0, stop: int | None = None,
                block_rows: int = CSV_BLOCK_ROWS) -> Iterator[str]:
     """A stored result as CSV in the CSV reader's format, one block of rows at a time.
 
     ``read(name, a, b)`` gives samples ``a .. b - 1`` of channel ``name`` (``t`` included) of
     the ``n`` stored at ``sample_rate`` [Hz].  The file holds samples ``start .. stop - 1``
     at the rate ``change`` makes: a header ``t [s]``, ``{channel} [{unit}]`` (SI: m, N, -)
-    and ``{speed} [rad/s]`` for each of ``speeds`` (constant columns: the reader's speed
-    channels), then one row per sample, floats written exactly (shortest repr).
+    and ``{speed} [rad/s]`` for each of ``speeds`` (the reader's speed channels: a constant, or
+    the name of the stored channel holding it, ``speed_L`` of a run-up, resampled like the
+    others), then one row per sample, floats written exactly (shortest repr).
     """
     stop = n if stop is None else stop
     count = change.output_count(stop - start)
@@ -64,7 +65,8 @@ def result_csv(read: Callable[[str, int, int], np.ndarray], n: int, sample_rate:
         # computed times to the picosecond: 0.2916, not 0.29159999999999997
         t = read("t", start + k0, start + k1) if change.identity else np.round(t0 + np.arange(k0, k1) * interval, 12)
         columns = [t, *(change.block(lambda a, b, name=name: read(name, a, b), n, start, k0, k1) for name in channels),
-                   *(np.full(k1 - k0, float(w)) for w in speeds.values())]
+                   *(change.block(lambda a, b, name=w: read(name, a, b), n, start, k0, k1) if isinstance(w, str)
+                     else np.full(k1 - k0, float(w)) for w in speeds.values())]
         table = np.column_stack(columns)
         for row0 in range(0, table.shape[0], CSV_TEXT_ROWS):
             yield "".join(",".join(map(repr, row)) + "\n" for row in table[row0:row0 + CSV_TEXT_ROWS].tolist())

@@ -137,3 +137,20 @@ def test_csv_streams_in_bounded_blocks():
     margin = RateChange.between(FS, 2000.0).margin
     assert max(spans) <= 500 * 5 + 2 * margin and len(spans) > 8 * len(ingest.PROBE_CHANNELS)
     assert text == csv_text(arrays, 2000.0)
+
+
+def test_a_run_ups_csv_carries_its_speed_channels():
+    """Speeds given by channel name are written from the stored speed channels (a ramp is
+    passed by the anti-alias filter unchanged away from the ends: 1e-6 rad/s at 2 kHz); the
+    reader takes them back as speed columns."""
+    arrays = synthetic_result()
+    arrays["speed_L"] = 200.0 + 50.0 * (arrays["t"] - 0.3)
+    arrays["speed_H"] = np.full(arrays["t"].size, 240.0)
+    text = "".join(ingest.result_csv(lambda name, a, b: arrays[name][a:b], arrays["t"].size, FS,
+                                     ingest.PROBE_CHANNELS, {"omega_L": "speed_L", "omega_H": "speed_H"},
+                                     RateChange.between(FS, 2000.0)))
+    table = np.loadtxt(text.splitlines()[1:], delimiter=",")
+    inner = slice(100, -100)
+    np.testing.assert_allclose(table[inner, -2], 200.0 + 50.0 * (table[inner, 0] - 0.3), atol=1e-6)
+    np.testing.assert_allclose(table[inner, -1], 240.0, atol=1e-6)
+    assert text.splitlines()[0].endswith("omega_L [rad/s],omega_H [rad/s]")
