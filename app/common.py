@@ -220,6 +220,8 @@ def job_links(job_id: str) -> dict[str, str]:
     base = f"{API}/simulations/{job_id}"
     return {"self": base, "result": f"{base}/result", "channels": f"{base}/channels",
             "spectrum": f"{base}/spectrum", "full_spectrum": f"{base}/full-spectrum", "orbit": f"{base}/orbit",
+            "bode": f"{base}/bode", "polar": f"{base}/polar", "cascade": f"{base}/cascade",
+            "full_cascade": f"{base}/full-cascade", "centerline": f"{base}/centerline",
             "download_npz": f"{base}/download?format=npz", "download_csv": f"{base}/download?format=csv",
             "arrays": f"{base}/arrays"}
 

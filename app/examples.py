@@ -123,7 +123,8 @@ RESULT = {"id": JOB_ID, "status": "succeeded", "size_bytes": 197423,
 CHANNELS = {"id": JOB_ID, "sample_rate": 10000.0, "n_samples": 7000, "downsampled": True, "bucket_size": 7,
             "t": [0.3, 0.3006, 0.3007, 0.3013],
             "channels": {"LP_turbine_disc.x": {"unit": "m", "values": [-1.2e-05, 2.9e-05, 3.0e-05, -1.1e-05]},
-                         "rub_H.force": {"unit": "N", "values": [0.0, 88.1, 102.9, 0.0]}}}
+                         "rub_H.force": {"unit": "N", "values": [0.0, 88.1, 102.9, 0.0]}},
+            "keyphasor": {"LP": {"source": "constant speed", "phase_reference": "the L imbalance along +x (the scenario's constant speed, angle 0 at t = 0)", "times_s": [0.3142], "truncated": False, "x": None, "y": None}, "HP": None}}
 
 SPECTRUM = {"id": JOB_ID, "channel": "LP_turbine_disc.x", "unit": "m", "window": "hann", "sample_rate": 10000.0,
             "n_samples": 7000, "mean": -1.2e-07, "omega_L": 200.0, "omega_H": 240.0, "downsampled": False,
@@ -140,7 +141,9 @@ FULL_SPECTRUM = {"id": JOB_ID, "station": "LP_turbine_disc", "unit": "m", "windo
 ORBIT = {"id": JOB_ID, "station": "LP_turbine_disc", "filter": "1X_L", "unit": "m", "n_samples": 4,
          "t_start": 0.9996, "x": [2.4e-05, 0.0, -2.4e-05, 0.0], "y": [0.0, 2.3e-05, 0.0, -2.3e-05],
          "major": 2.4e-05, "minor": 2.3e-05, "inclination": 0.01, "whirl": "forward", "whirl_vs_rotor": "forward",
-         "forward_radius": 2.35e-05, "backward_radius": 5.0e-07, "omega": 200.0}
+         "forward_radius": 2.35e-05, "backward_radius": 5.0e-07, "omega": 200.0,
+         "keyphasor": {"LP": {"source": "constant speed", "phase_reference": "the L imbalance along +x (...)",
+                              "times_s": [0.9996], "truncated": False, "x": [2.4e-05], "y": [0.0]}, "HP": None}}
 
 _AXES = [{"path": "operating.omega_L", "values": [150, 200, 250]}]
 _POINTS = [{"index": i, "values": [v], "job_id": f"{i:032x}"} for i, v in enumerate([150, 200, 250])]
@@ -224,3 +227,33 @@ def _measured_csv(n: int = 1024, rate: float = 1000.0, omega_L: float = 200.0, o
 
 
 MEASURED_CSV = _measured_csv()
+
+_SPEEDS = {"time_s": [1.02, 1.05, 1.08], "speed_rad_s": [201.3, 204.6, 207.9], "speed_rpm": [1922.3, 1953.8, 1985.3]}
+_KEYPHASOR = {"source": "speed channel",
+              "phase_reference": "the keyphasor_L pulses (the speed_L channel integrated between them)"}
+BODE = {"id": JOB_ID, "plot": "bode", "channel": "LP_turbine_disc.x", "rotor": "LP", "order": 1.0, "unit": "m",
+        "revolutions_per_window": 1, "n_points": 3, **_SPEEDS, "amplitude": [2.41e-05, 2.47e-05, 2.55e-05],
+        "amplitude_um_pk_pk": [48.2, 49.4, 51.0], "amplitude_mils_pk_pk": [1.898, 1.945, 2.008],
+        "phase_lag_deg": [31.2, 33.0, 35.1],
+        "phase_convention": "phase lag [deg, 0-360): the angle, in degrees of the order's own cycle, from the "
+                            "keyphasor event to the next positive peak of the order (ADRE / System 1 convention); ...",
+        "keyphasor": _KEYPHASOR, "note": None,
+        "units": {"time_s": "s", "speed_rad_s": "rad/s", "speed_rpm": "rpm", "amplitude": "m peak",
+                  "amplitude_um_pk_pk": "um pk-pk", "amplitude_mils_pk_pk": "mils pk-pk", "phase_lag_deg": "deg"}}
+CASCADE = {"id": JOB_ID, "channel": "LP_turbine_disc.x", "station": None, "rotor": "LP", "axis": "hz", "unit": "m",
+           "window": "hann", "window_s": 0.5, "n_samples_per_window": 5000, "n_windows": 3, "downsampled": True,
+           **_SPEEDS, "frequency_hz": [0.0, 32.0, 64.0], "order": None,
+           "amplitude": [[0.0, 2.4e-05, 1.1e-07], [0.0, 2.5e-05, 1.2e-07], [0.0, 2.5e-05, 1.3e-07]],
+           "keyphasor": _KEYPHASOR,
+           "units": {"time_s": "s", "speed_rad_s": "rad/s", "speed_rpm": "rpm", "frequency_hz": "Hz", "order": "-",
+                     "amplitude": "m peak"}}
+FULL_CASCADE = {**CASCADE, "channel": None, "station": "LP_turbine_disc", "frequency_hz": [-32.0, 0.0, 32.0],
+                "forward_share": [0.97, 0.97, 0.96], "backward_share": [0.03, 0.03, 0.04],
+                "units": {**CASCADE["units"], "amplitude": "m whirl radius", "forward_share": "-",
+                          "backward_share": "-"}}
+CENTERLINE = {"id": JOB_ID, "station": "LP_turbine_disc", "rotor": "LP", "revolutions_per_point": 1, "n_points": 3,
+              **_SPEEDS, "x_m": [-4.1e-05, -4.0e-05, -3.9e-05], "y_m": [2.0e-06, 2.2e-06, 2.4e-06],
+              "x_um": [-41.0, -40.0, -39.0], "y_um": [2.0, 2.2, 2.4], "x_mils": [-1.614, -1.575, -1.535],
+              "y_mils": [0.079, 0.087, 0.094], "gravity": True, "note": None, "keyphasor": _KEYPHASOR,
+              "units": {"time_s": "s", "speed_rad_s": "rad/s", "speed_rpm": "rpm", "x_m": "m", "y_m": "m",
+                        "x_um": "um", "y_um": "um", "x_mils": "mils", "y_mils": "mils"}}

@@ -20,6 +20,7 @@ from sim_core.presets import preset_names
 from sim_core.scenario import Scenario
 from sim_core.signatures import STATIONS
 
+from .schemas_runup import KeyphasorMarks
 from .schemas_storage import RequestModel, StorageField, StorageSpec, storage_policy
 
 Status = Literal["queued", "running", "succeeded", "failed"]
@@ -341,6 +342,7 @@ class ChannelsOut(BaseModel):
                                                "order they occur, at its first and last time (1 = raw)")
     t: list[float] = Field(..., description="[s]")
     channels: dict[str, ChannelData]
+    keyphasor: dict[str, KeyphasorMarks | None] = Field(..., description="per rotor LP/HP: its keyphasor events")
 
 
 class PeakOut(BaseModel):
@@ -409,6 +411,7 @@ class OrbitOut(BaseModel):
     forward_radius: float | None
     backward_radius: float | None
     omega: float | None = Field(..., description="signed speed of the filter rotor [rad/s]")
+    keyphasor: dict[str, KeyphasorMarks | None] = Field(..., description="per rotor LP/HP: events and dots")
 
 
 class AxisOut(BaseModel):

@@ -37,6 +37,8 @@ POLICIES = (FULL, DECIMATED, FINGERPRINT)
 DEFAULT_STORAGE = {"policy": FULL}
 STUDY_DEFAULT_STORAGE = {"policy": FINGERPRINT}
 TIME = "t"
+#: the once-per-turn pulse channels (keyphasor_L, keyphasor_H), decimated by block maximum
+KEYPHASOR_PREFIX = "keyphasor_"
 
 
 class ArraysNotStored(LookupError):
@@ -72,6 +74,8 @@ def kept_arrays(result: SimulationResult, storage: dict[str, Any]) -> tuple[floa
     for name, values in arrays.items():
         if q == 1 or name == TIME or name.endswith(".contacts"):
             kept[name] = values[::q]
+        elif name.startswith(KEYPHASOR_PREFIX):
+            kept[name] = _kept_pulses(values, q)
         else:
             kept[name] = resample_poly(values, 1, q)[: (values.size + q - 1) // q]
     window = storage.get("window")
@@ -79,6 +83,17 @@ def kept_arrays(result: SimulationResult, storage: dict[str, Any]) -> tuple[floa
         inside = (kept[TIME] >= window[0]) & (kept[TIME] <= window[1])
         kept = {name: values[inside] for name, values in kept.items()}
     return result.sample_rate / q, kept
+
+
+def _kept_pulses(pulse: np.ndarray, q: int) -> np.ndarray:
+    """A keyphasor pulse channel kept every q-th sample: kept sample j holds the largest
+    pulse of the original samples after kept sample j - 1 up to it, so each event still
+    marks the first kept sample at or after it (a filter would smear the pulse away)."""
+    last = (pulse.size - 1) // q
+    if last == 0:
+        return pulse[:1].copy()
+    starts = np.concatenate([[0], np.arange(1, last * q, q)])
+    return np.maximum.reduceat(pulse[: last * q + 1], starts)
 
 
 def save_result(store: Store, artifacts: ArtifactStore, job: Job, task_id: str, result: SimulationResult,
@@ -108,6 +123,12 @@ def _write_arrays(artifacts: ArtifactStore, job: Job, result: SimulationResult) 
     t0 = float(arrays[TIME][0]) if n else None
     return {"store": artifacts.kind, "storage": storage, "sample_rate": rate, "n_samples": n, "t0": t0,
                   "bytes": sizes, "info": result.info}
+
+
+def stored_names(row: Result) -> list[str]:
+    """Names of the channels a result keeps in the artifact store (none for a result stored
+    before it: those predate the speed and keyphasor channels, the only optional ones)."""
+    return [] if row.artifacts is None else [n for n in row.artifacts.get("bytes", {}) if n != TIME]
 
 
 def arrays_stored(row: Result) -> bool:

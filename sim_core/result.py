@@ -30,8 +30,9 @@ import numpy as np
 #: NPZ key prefix of the channels of ensemble member k (k >= 2)
 MEMBER_PREFIX = "member"
 
-#: unit of each channel suffix
-CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-"}
+#: unit of each channel suffix, and of the speed and keyphasor channels of each rotor
+CHANNEL_UNITS = {"x": "m", "y": "m", "force": "N", "contacts": "-", "speed_L": "rad/s", "speed_H": "rad/s",
+                 "keyphasor_L": "-", "keyphasor_H": "-"}
 
 
 def channel_unit(name: str) -> str:

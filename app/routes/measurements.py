@@ -38,8 +38,11 @@ from ..errors import ApiError, not_found, validation_error
 from ..storable import MESSAGE, TYPE, unstorable
 from ..schemas import ChannelsOut, FullSpectrumOut, OrbitOut, SpectrumOut
 from ..schemas_diagnosis import MeasurementId, MeasurementJson, MeasurementList, MeasurementOptions, MeasurementOut
-from .answers import (SERIES_POINTS, SPECTRUM_POINTS, FilterQuery, MaxFrequency, MaxPoints, Window, WindowQuery,
-                      channels_answer, full_spectrum_answer, orbit_answer, spectrum_answer)
+from ..schemas_runup import BodeOut, CascadeOut, CenterlineOut
+from .answers import (CASCADE_WINDOWS, SERIES_POINTS, SPECTRUM_POINTS, CascadeAxis, FilterQuery, MaxFrequency,
+                      MaxPoints, MaxWindows, OrderQuery, RevolutionsQuery, RotorQuery, Window, WindowQuery,
+                      WindowSeconds, bode_answer, cascade_answer, cascade_points, centerline_answer,
+                      channels_answer, full_spectrum_answer, keyphasor_names, orbit_answer, spectrum_answer)
 from .responses import NOT_FOUND
 
 router = APIRouter(tags=["diagnosis"])
@@ -161,7 +164,9 @@ def _run(read, options: MeasurementOptions, limits: ingest.Limits, where: str) -
 def measurement_links(mid: str) -> dict[str, str]:
     base = f"{API}/measurements/{mid}"
     return {"self": base, "channels": f"{base}/channels", "spectrum": f"{base}/spectrum",
-            "full_spectrum": f"{base}/full-spectrum", "orbit": f"{base}/orbit", "download_npz": f"{base}/download",
+            "full_spectrum": f"{base}/full-spectrum", "orbit": f"{base}/orbit", "bode": f"{base}/bode",
+            "polar": f"{base}/polar", "cascade": f"{base}/cascade", "full_cascade": f"{base}/full-cascade",
+            "centerline": f"{base}/centerline", "download_npz": f"{base}/download",
             "diagnoses": f"{API}/diagnoses?measurement_id={mid}"}
 
 
@@ -252,8 +257,8 @@ def get_measurement_channels(st: StoreDep, request: Request, measurement_id: Mea
     """As `GET /simulations/{id}/channels`: min/max per bucket beyond `max_points`; SI units."""
     row = measurement_or_404(st, measurement_id)
     wanted = list(dict.fromkeys(names.split(","))) if names else list(row.channels)
-    return channels_answer(measurement_id, _measured(row, wanted, "names"),
-                           channel_points(max_points, settings_of(request), SERIES_POINTS))
+    return channels_answer(measurement_id, _with_keyphasor(row, wanted, "names"),
+                           channel_points(max_points, settings_of(request), SERIES_POINTS), wanted)
 
 
 @router.get("/measurements/{measurement_id}/spectrum", response_model=SpectrumOut,
@@ -293,8 +298,99 @@ def get_measurement_orbit(st: StoreDep, request: Request, measurement_id: Measur
     """As `GET /simulations/{id}/orbit` (default station: a measured turbine disc)."""
     row = measurement_or_404(st, measurement_id)
     station = measured_station(row, station)
-    return orbit_answer(measurement_id, _measured(row, [f"{station}.x", f"{station}.y"], "station"), station, filter,
+    return orbit_answer(measurement_id, _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station"), station, filter,
                         channel_points(max_points, settings_of(request), SERIES_POINTS))
+
+
+# ------------------------------------------------------------------ run-up answers
+def _with_keyphasor(row: Measurement, names: list[str], param: str,
+                    rotors: tuple[str, ...] = ("LP", "HP")) -> ingest.MeasuredRecord:
+    """The record with ``names`` and the speed and keyphasor channels of ``rotors`` measured."""
+    extra = [n for n in keyphasor_names(row.channels, rotors) if n not in names]
+    return _measured(row, [*names, *extra], param)
+
+
+def _ac_note(row: Measurement) -> str | None:
+    if row.source.get("offsets") == "ac":
+        return "offsets=ac: the probes' means are not positions, so this centreline shows no static position"
+    return "a measurement: the centreline is the probes' mean position (DC-coupled probes, gap voltage removed)"
+
+
+@router.get("/measurements/{measurement_id}/bode", response_model=BodeOut, summary="Measured Bode data",
+            responses=NOT_FOUND)
+def get_measurement_bode(st: StoreDep, request: Request, measurement_id: MeasurementId,
+                         channel: Annotated[str | None, Query(max_length=100, description="a measured channel "
+                                                              "(default: the first measured turbine disc x)")] = None,
+                         rotor: RotorQuery = "LP", order: OrderQuery = 1.0, revolutions: RevolutionsQuery = None,
+                         max_points: MaxPoints = None) -> dict:
+    """As `GET /simulations/{id}/bode`; the keyphasor from the measured `speed_*` or
+    `keyphasor_*` channel (upload with `speed=varying`), else the constant speed (phase from
+    the first sample)."""
+    return _bode(st, request, measurement_id, channel, rotor, order, revolutions, max_points, "bode")
+
+
+@router.get("/measurements/{measurement_id}/polar", response_model=BodeOut, summary="Measured polar data",
+            responses=NOT_FOUND)
+def get_measurement_polar(st: StoreDep, request: Request, measurement_id: MeasurementId,
+                          channel: Annotated[str | None, Query(max_length=100, description="a measured channel")] = None,
+                          rotor: RotorQuery = "LP", order: OrderQuery = 1.0, revolutions: RevolutionsQuery = None,
+                          max_points: MaxPoints = None) -> dict:
+    """As `GET /simulations/{id}/polar`: the vectors of `/bode`, `plot: polar`."""
+    return _bode(st, request, measurement_id, channel, rotor, order, revolutions, max_points, "polar")
+
+
+def _bode(st, request, measurement_id, channel, rotor, order, revolutions, max_points, plot) -> dict:
+    row = measurement_or_404(st, measurement_id)
+    channel = channel or spectral_channel(row, row.channels[0])
+    return bode_answer(measurement_id, _with_keyphasor(row, [channel], "channel", (rotor,)), channel, rotor, order,
+                       revolutions, channel_points(max_points, settings_of(request), SERIES_POINTS), plot)
+
+
+@router.get("/measurements/{measurement_id}/cascade", response_model=CascadeOut, summary="Measured cascade",
+            responses=NOT_FOUND)
+def get_measurement_cascade(st: StoreDep, request: Request, measurement_id: MeasurementId,
+                            channel: Annotated[str | None, Query(max_length=100, description="a measured "
+                                                                 "channel")] = None,
+                            rotor: RotorQuery = "LP", axis: CascadeAxis = "hz", window_s: WindowSeconds = None,
+                            window: WindowQuery = "hann", max_frequency_hz: MaxFrequency = None,
+                            max_windows: MaxWindows = CASCADE_WINDOWS, max_points: MaxPoints = None) -> dict:
+    """As `GET /simulations/{id}/cascade`."""
+    bins = cascade_points(max_windows, max_points, settings_of(request))
+    row = measurement_or_404(st, measurement_id)
+    channel = channel or spectral_channel(row, row.channels[0])
+    return cascade_answer(measurement_id, _with_keyphasor(row, [channel], "channel", (rotor,)), rotor, axis, window_s,
+                          window, max_frequency_hz, max_windows, bins, channel=channel)
+
+
+@router.get("/measurements/{measurement_id}/full-cascade", response_model=CascadeOut,
+            summary="Measured full cascade", responses=NOT_FOUND)
+def get_measurement_full_cascade(st: StoreDep, request: Request, measurement_id: MeasurementId,
+                                 station: Annotated[str | None, Query(max_length=100)] = None,
+                                 rotor: RotorQuery = "LP", axis: CascadeAxis = "hz", window_s: WindowSeconds = None,
+                                 window: WindowQuery = "hann", max_frequency_hz: MaxFrequency = None,
+                                 max_windows: MaxWindows = CASCADE_WINDOWS, max_points: MaxPoints = None) -> dict:
+    """As `GET /simulations/{id}/full-cascade` (default station: a measured turbine disc)."""
+    bins = cascade_points(max_windows, max_points, settings_of(request))
+    row = measurement_or_404(st, measurement_id)
+    station = measured_station(row, station)
+    record = _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station", (rotor,))
+    return cascade_answer(measurement_id, record, rotor, axis, window_s, window, max_frequency_hz, max_windows, bins,
+                          station=station)
+
+
+@router.get("/measurements/{measurement_id}/centerline", response_model=CenterlineOut,
+            summary="Measured shaft centreline", responses=NOT_FOUND)
+def get_measurement_centerline(st: StoreDep, request: Request, measurement_id: MeasurementId,
+                               station: Annotated[str | None, Query(max_length=100)] = None,
+                               rotor: RotorQuery = "LP", revolutions: RevolutionsQuery = None,
+                               max_points: MaxPoints = None) -> dict:
+    """As `GET /simulations/{id}/centerline`; `gravity` is null (not known of a machine) and
+    `note` says what the probes' means are."""
+    row = measurement_or_404(st, measurement_id)
+    station = measured_station(row, station)
+    record = _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station", (rotor,))
+    return centerline_answer(measurement_id, record, station, rotor, revolutions,
+                             channel_points(max_points, settings_of(request), SERIES_POINTS), None, _ac_note(row))
 
 
 @router.get("/measurements/{measurement_id}/download", summary="The parsed measurement (NPZ, SI units)",

@@ -9,7 +9,7 @@ from fastapi import APIRouter, Body, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
 from services import dispatch, ingest
-from services.results import arrays_stored
+from services.results import arrays_stored, stored_names
 from services.retention import delete_simulation
 from services.store import FINAL
 from services.submission import submit_simulation
@@ -25,8 +25,11 @@ from ..errors import validation_error
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
                        JobList, OrbitOut, RecomputeRequest, ResultOut, SimulationRequest, SpectrumOut, Station,
                        SubmittedJob)
-from .answers import (SERIES_POINTS, SPECTRUM_POINTS, FilterQuery, MaxFrequency, MaxPoints, Window, WindowQuery,
-                      channels_answer, full_spectrum_answer, orbit_answer, spectrum_answer)
+from ..schemas_runup import BodeOut, CascadeOut, CenterlineOut
+from .answers import (CASCADE_WINDOWS, SERIES_POINTS, SPECTRUM_POINTS, CascadeAxis, FilterQuery, MaxFrequency,
+                      MaxPoints, MaxWindows, OrderQuery, RevolutionsQuery, RotorQuery, Window, WindowQuery,
+                      WindowSeconds, NO_GRAVITY, bode_answer, cascade_answer, cascade_points, centerline_answer, channels_answer,
+                      full_spectrum_answer, keyphasor_names, orbit_answer, spectrum_answer)
 from .responses import NOT_FOUND, NOT_READY
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
@@ -107,7 +110,7 @@ def get_channels(st: StoreDep, request: Request, job_id: JobId,
     channels = _channel_names(names)
     max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
     job, row = result_or_409(st, job_id)
-    return channels_answer(job_id, load_result(st, job, row, channels), max_points)
+    return channels_answer(job_id, _with_keyphasor(st, job, row, channels), max_points, channels)
 
 
 @router.get("/{job_id}/spectrum", response_model=SpectrumOut, dependencies=[ArraySlot], summary="Amplitude spectrum with labelled peaks",
@@ -143,10 +146,102 @@ def get_orbit(st: StoreDep, request: Request, job_id: JobId,
               station: Annotated[Station, Query(description="station")] = STATION,
               filter: FilterQuery = "raw", max_points: MaxPoints = None) -> dict:
     """The (x, y) orbit of a station, raw or filtered to one rotor's 1X, with its shape:
-    semi-axes, inclination, whirl direction.  The latest `max_points` samples are returned."""
+    semi-axes, inclination, whirl direction.  The latest `max_points` samples are returned,
+    with the keyphasor events of each rotor among them and the orbit at each (the dots)."""
     max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
     job, row = result_or_409(st, job_id)
-    return orbit_answer(job_id, load_result(st, job, row, [f"{station}.x", f"{station}.y"]), station, filter, max_points)
+    result = _with_keyphasor(st, job, row, [f"{station}.x", f"{station}.y"])
+    return orbit_answer(job_id, result, station, filter, max_points)
+
+
+def _with_keyphasor(st, job, row, channels: list[str], rotors: tuple[str, ...] = ("LP", "HP")):
+    """The result with ``channels`` and the speed and keyphasor channels of ``rotors`` it keeps."""
+    extra = [n for n in keyphasor_names(stored_names(row), rotors) if n not in channels]
+    return load_result(st, job, row, [*channels, *extra])
+
+
+@router.get("/{job_id}/bode", response_model=BodeOut, dependencies=[ArraySlot], summary="Bode data: an order's "
+            "amplitude and phase against speed", responses={200: ex.answer(ex.BODE), **RESULT_ERRORS})
+def get_bode(st: StoreDep, request: Request, job_id: JobId,
+             channel: Annotated[Channel, Query(description="channel name")] = "LP_turbine_disc.x",
+             rotor: RotorQuery = "LP", order: OrderQuery = 1.0, revolutions: RevolutionsQuery = None,
+             max_points: MaxPoints = None) -> dict:
+    """Per window of whole revolutions of the rotor: the order's amplitude (m peak, um and
+    mils pk-pk) and phase lag (degrees, the keyphasor convention in `phase_convention`)
+    against the window's mean speed (rad/s and rpm).  The rotor's keyphasor comes from its
+    `speed_L`/`speed_H` channel (integrated; the `keyphasor_L`/`keyphasor_H` pulses fix its
+    phase), else its keyphasor pulses, else the scenario's constant speed: `keyphasor.source`
+    says which.  `/polar` answers the same payload."""
+    return _bode(st, request, job_id, channel, rotor, order, revolutions, max_points, "bode")
+
+
+@router.get("/{job_id}/polar", response_model=BodeOut, dependencies=[ArraySlot], summary="Polar data: the "
+            "Bode vectors", responses={200: ex.answer({**ex.BODE, "plot": "polar"}), **RESULT_ERRORS})
+def get_polar(st: StoreDep, request: Request, job_id: JobId,
+              channel: Annotated[Channel, Query(description="channel name")] = "LP_turbine_disc.x",
+              rotor: RotorQuery = "LP", order: OrderQuery = 1.0, revolutions: RevolutionsQuery = None,
+              max_points: MaxPoints = None) -> dict:
+    """The vectors of `/bode`, the same payload with `plot: polar`: plot `amplitude` at the
+    angle `phase_lag_deg`, labelled by speed."""
+    return _bode(st, request, job_id, channel, rotor, order, revolutions, max_points, "polar")
+
+
+def _bode(st, request, job_id, channel, rotor, order, revolutions, max_points, plot) -> dict:
+    max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
+    job, row = result_or_409(st, job_id)
+    result = _with_keyphasor(st, job, row, [channel], (rotor,))
+    return bode_answer(job_id, result, channel, rotor, order, revolutions, max_points, plot)
+
+
+@router.get("/{job_id}/cascade", response_model=CascadeOut, dependencies=[ArraySlot], summary="Cascade: spectra "
+            "against speed", responses={200: ex.answer(ex.CASCADE), **RESULT_ERRORS})
+def get_cascade(st: StoreDep, request: Request, job_id: JobId,
+                channel: Annotated[Channel, Query(description="channel name")] = "LP_turbine_disc.x",
+                rotor: RotorQuery = "LP", axis: CascadeAxis = "hz", window_s: WindowSeconds = None,
+                window: WindowQuery = "hann", max_frequency_hz: MaxFrequency = None,
+                max_windows: MaxWindows = CASCADE_WINDOWS, max_points: MaxPoints = None) -> dict:
+    """Peak-amplitude spectra of successive windows of one channel, each with the rotor's
+    mean speed over it (keyphasor as in `/bode`); bins in Hz or in orders of the rotor,
+    at most `max_points` per row (peak hold, default 500), `max_windows` x `max_points` at
+    most DUALROTOR_MAX_CHANNEL_POINTS x 10."""
+    max_points = cascade_points(max_windows, max_points, settings_of(request))
+    job, row = result_or_409(st, job_id)
+    result = _with_keyphasor(st, job, row, [channel], (rotor,))
+    return cascade_answer(job_id, result, rotor, axis, window_s, window, max_frequency_hz, max_windows, max_points,
+                          channel=channel)
+
+
+@router.get("/{job_id}/full-cascade", response_model=CascadeOut, dependencies=[ArraySlot], summary="Full cascade: "
+            "forward and backward whirl against speed", responses={200: ex.answer(ex.FULL_CASCADE), **RESULT_ERRORS})
+def get_full_cascade(st: StoreDep, request: Request, job_id: JobId,
+                     station: Annotated[Station, Query(description="station of the orbit x + i y")] = STATION,
+                     rotor: RotorQuery = "LP", axis: CascadeAxis = "hz", window_s: WindowSeconds = None,
+                     window: WindowQuery = "hann", max_frequency_hz: MaxFrequency = None,
+                     max_windows: MaxWindows = CASCADE_WINDOWS, max_points: MaxPoints = None) -> dict:
+    """Full spectra of `x + i y` of successive windows (> 0 forward whirl, < 0 backward),
+    with each window's forward and backward energy shares; options as `/cascade`."""
+    max_points = cascade_points(max_windows, max_points, settings_of(request))
+    job, row = result_or_409(st, job_id)
+    result = _with_keyphasor(st, job, row, [f"{station}.x", f"{station}.y"], (rotor,))
+    return cascade_answer(job_id, result, rotor, axis, window_s, window, max_frequency_hz, max_windows, max_points,
+                          station=station)
+
+
+@router.get("/{job_id}/centerline", response_model=CenterlineOut, dependencies=[ArraySlot], summary="Shaft "
+            "centreline: mean position against speed", responses={200: ex.answer(ex.CENTERLINE), **RESULT_ERRORS})
+def get_centerline(st: StoreDep, request: Request, job_id: JobId,
+                   station: Annotated[Station, Query(description="station")] = STATION, rotor: RotorQuery = "LP",
+                   revolutions: RevolutionsQuery = None, max_points: MaxPoints = None) -> dict:
+    """Mean x and y of a station over each group of whole revolutions of the rotor (m, um,
+    mils) against the group's mean speed (keyphasor as in `/bode`).  It moves with the
+    static load: meaningful with gravity on (`structure.gravity.enabled`); `note` says so
+    when it is off."""
+    max_points = channel_points(max_points, settings_of(request), SERIES_POINTS)
+    job, row = result_or_409(st, job_id)
+    result = _with_keyphasor(st, job, row, [f"{station}.x", f"{station}.y"], (rotor,))
+    gravity = bool(job.scenario["structure"]["gravity"]["enabled"])
+    return centerline_answer(job_id, result, station, rotor, revolutions, max_points, gravity,
+                             None if gravity else NO_GRAVITY)
 
 
 #: the query options of a CSV download (an NPZ download is the stored file)
