@@ -16,6 +16,7 @@ MeasurementId = Annotated[str, FastApiPath(description="measurement id", example
 DiagnosisId = Annotated[str, FastApiPath(description="diagnosis id", examples=["d1a9" * 8])]
 GapMode = Literal["refuse", "drop"]
 OffsetMode = Literal["absolute", "ac"]
+SpeedMode = Literal["constant", "varying"]
 Family = Literal["healthy", "loose", "rub", "loose_rub"]
 
 
@@ -33,6 +34,10 @@ class MeasurementOptions(RequestModel):
                                                            "or null to ignore the column")
     gaps: GapMode = Field("refuse", description="empty/NaN cells: refuse the upload, or drop those channels")
     offsets: OffsetMode = Field("absolute", description="'ac': the probes' means are not offsets")
+    speed: SpeedMode = Field("constant", description="'constant': keep the longest constant-speed segment of the "
+                                                     "speed columns; 'varying': a run-up or coast-down, kept whole "
+                                                     "with its speed (omega_L/omega_H) and keyphasor "
+                                                     "(keyphasor_L/keyphasor_H) columns as channels")
 
 
 class MeasurementJson(MeasurementOptions):

@@ -47,7 +47,7 @@ from .responses import NOT_FOUND
 
 router = APIRouter(tags=["diagnosis"])
 
-OPTION_FIELDS = ("name", "omega_L", "omega_H", "units", "channel_map", "gaps", "offsets")
+OPTION_FIELDS = ("name", "omega_L", "omega_H", "units", "channel_map", "gaps", "offsets", "speed")
 JSON_OPTIONS = ("units", "channel_map")
 FLOAT_OPTIONS = ("omega_L", "omega_H")
 UPLOAD = {413: {"description": "The upload exceeds a size limit (bytes, rows, columns)"},
@@ -102,7 +102,7 @@ def _loc(path: str, where: str) -> tuple[str | int, ...]:
         return (where, rest)
     if head in ("units", "channel_map") and rest:
         return (where, head, rest)
-    if path in ("gaps", "offsets"):
+    if path in ("gaps", "offsets", "speed"):
         return (where, path)
     return ("body", "file", path)
 
@@ -153,7 +153,8 @@ async def _parse(request: Request, settings) -> ingest.MeasuredRecord:
 def _run(read, options: MeasurementOptions, limits: ingest.Limits, where: str) -> ingest.MeasuredRecord:
     try:
         return read(name=options.name, units=options.units, channel_map=options.channel_map, omega_L=options.omega_L,
-                    omega_H=options.omega_H, gaps=options.gaps, offsets=options.offsets, limits=limits)
+                    omega_H=options.omega_H, gaps=options.gaps, offsets=options.offsets, speed=options.speed,
+                    limits=limits)
     except ingest.MeasurementTooLarge as exc:
         raise ApiError(413, str(exc), errors=[{"loc": list(_loc(p, where)), "msg": m} for p, m in exc.errors])
     except ingest.MeasurementError as exc:
@@ -224,8 +225,10 @@ def spectral_channel(row: Measurement, default: str) -> str:
                                       "example": {"name": "HP probes, bench run 3", "csv": ex.MEASURED_CSV}}}}})
 async def upload(request: Request, response: Response, st: StoreDep) -> dict:
     """Parse and validate probe data (CSV or NPZ, or JSON arrays), cut the longest
-    constant-speed segment when speed channels are given, compute its fingerprint (the
-    simulations' own code) and store it.  Channels must map to model stations
+    constant-speed segment when speed channels are given (unless `speed=varying`: a run-up
+    or coast-down is kept whole, its speed columns as channels `speed_L`/`speed_H` [rad/s]
+    and its once-per-turn pulse columns `keyphasor_L`/`keyphasor_H`, for the Bode, polar and
+    cascade answers), compute its fingerprint (the simulations' own code) and store it.  Channels must map to model stations
     (`{station}.x`/`.y`, `channel_map` renames); displacement units (m, mm, um) must be stated."""
     record = await _parse(request, settings_of(request))
     row = store_measurement(st, record)

@@ -7,7 +7,8 @@ Input
 * **CSV**: UTF-8 text, one header line, then one row per sample.  Lines starting with ``#``
   and empty lines are skipped; the delimiter is ``,`` (or ``;`` / tab when the header has no
   comma).  Columns: a time column ``t`` (or ``time``) in s (``t [ms]`` is accepted), named
-  channels, and optionally the speed channels ``omega_L`` / ``omega_H``.  Units go in the
+  channels, and optionally the speed channels ``omega_L`` / ``omega_H`` and the once-per-turn
+  pulse channels ``keyphasor_L`` / ``keyphasor_H`` (any unit: rising edges are the events).  Units go in the
   header (``LP_turbine_disc.x [um]``, ``omega_H [rpm]``) or in the ``units`` mapping of the
   caller (column name -> unit; a header unit and a different mapping unit is an error).
   Rows in error messages are **lines of the file** (1 = first line), as an editor or a
@@ -40,10 +41,14 @@ Rules (every failure raises :class:`MeasurementError` with (path, reason) pairs,
   shaft.  From speed channels (smoothed by a moving mean over one revolution of the slower
   shaft), the **longest segment** in which each shaft's peak-to-peak speed stays within
   ``speed_tolerance`` (1 %) of its smallest magnitude is kept; every channel is cut to it and
-  its mean speeds are the operating point.  Speeds must lie in ``min_speed`` .. ``max_speed``
-  rad/s in magnitude (10 .. 5000);
+  its mean speeds are the operating point.  ``speed="varying"`` (a run-up or coast-down) keeps
+  the whole record instead, its speed columns as channels ``speed_L`` / ``speed_H`` [rad/s] and
+  its keyphasor columns as they are; a shaft may then be known by its keyphasor column alone
+  (its speed from the pulse periods), and its mean speed is the operating point.  Speeds
+  must lie in ``min_speed`` .. ``max_speed`` rad/s in magnitude (10 .. 5000; a varying speed's
+  mean, and its largest at most ``max_speed``);
 * sampling rate: above ``sample_rate_factor`` (5) x the highest line of interest, the 2X of
-  the faster shaft (``2 max|omega| / 2 pi``), and at most ``max_sample_rate`` (1 MHz);
+  the faster shaft at its highest speed (``2 max|omega| / 2 pi``), and at most ``max_sample_rate`` (1 MHz);
 * length (of the kept segment): at least ``min_samples`` (1024) samples and
   ``min_revolutions`` (20) revolutions of the slower shaft; at most ``max_samples`` rows
   and ``max_bytes`` of file (:class:`MeasurementTooLarge`);

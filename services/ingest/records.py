@@ -18,6 +18,11 @@ DISPLACEMENT_UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6}
 SPEED_UNITS = {"rad/s": 1.0, "rpm": 2.0 * math.pi / 60.0, "hz": 2.0 * math.pi}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3}
 SPEED_CHANNELS = ("omega_L", "omega_H")
+#: once-per-turn pulse columns, kept as channels of the same names
+KEYPHASOR_CHANNELS = ("keyphasor_L", "keyphasor_H")
+#: a varying-speed record keeps its speed column ``omega_L`` as the channel ``speed_L``
+SPEED_CHANNEL_OF = {"omega_L": "speed_L", "omega_H": "speed_H"}
+SPEED_MODES = ("constant", "varying")
 TIME_NAMES = ("t", "time")
 GAP_MODES = ("refuse", "drop")
 OFFSET_MODES = ("absolute", "ac")
@@ -55,6 +60,7 @@ class Options:
     omega_H: float | None = None
     gaps: str = "refuse"
     offsets: str = "absolute"
+    speed: str = "constant"
     limits: Limits = Limits()
 
 
@@ -82,7 +88,8 @@ def unit_factor(table: Mapping[str, float], unit: str) -> float | None:
 @dataclass
 class MeasuredRecord:
     """A validated measurement: displacement channels [m] on a uniform time grid [s] at one
-    operating point [rad/s].  It has what :func:`sim_core.signatures.fingerprint` and the
+    operating point [rad/s] (a varying-speed record: its mean speeds, with its ``speed_L`` /
+    ``speed_H`` [rad/s] and ``keyphasor_L`` / ``keyphasor_H`` [-] channels).  It has what :func:`sim_core.signatures.fingerprint` and the
     API's answers read (``t``, ``channels``, ``sample_rate``, ``omega_L``, ``omega_H``,
     ``info``), so the signatures are the simulations' own code."""
 

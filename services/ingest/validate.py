@@ -17,8 +17,11 @@ import numpy as np
 
 from sim_core.signatures import DISPLACEMENT_CHANNELS, STATIONS
 
-from .records import (DISPLACEMENT_UNITS, GAP_MODES, MAX_LISTED, OFFSET_MODES, SPEED_CHANNELS, SPEED_UNITS,
-                      TIME_NAMES, TIME_UNITS, MeasuredRecord, MeasurementError, Options, unit_factor, unit_key)
+from sim_core.signatures.order_tracking import keyphasor_from_pulses
+
+from .records import (DISPLACEMENT_UNITS, GAP_MODES, KEYPHASOR_CHANNELS, MAX_LISTED, OFFSET_MODES, SPEED_CHANNEL_OF,
+                      SPEED_CHANNELS, SPEED_MODES, SPEED_UNITS, TIME_NAMES, TIME_UNITS, MeasuredRecord,
+                      MeasurementError, Options, unit_factor, unit_key)
 from .segment import constant_speed_segment
 
 
@@ -46,6 +49,8 @@ class Draft:
     t_unit: str = "s"
     displacement: dict[str, np.ndarray] = field(default_factory=dict)        # [m]
     speed_series: dict[str, np.ndarray] = field(default_factory=dict)        # [rad/s]
+    pulses: dict[str, np.ndarray] = field(default_factory=dict)              # keyphasor columns [-]
+    top_speeds: dict[str, float] = field(default_factory=dict)               # largest |speed| [rad/s]
     channel_units: dict[str, str] = field(default_factory=dict)
     sample_rate: float = 0.0
     speeds: dict[str, float] = field(default_factory=dict)
@@ -75,6 +80,8 @@ def validate_options(d: Draft) -> None:
         d.errors.append(("gaps", f"must be one of {', '.join(GAP_MODES)}, not {o.gaps!r}"))
     if o.offsets not in OFFSET_MODES:
         d.errors.append(("offsets", f"must be one of {', '.join(OFFSET_MODES)}, not {o.offsets!r}"))
+    if o.speed not in SPEED_MODES:
+        d.errors.append(("speed", f"must be one of {', '.join(SPEED_MODES)}, not {o.speed!r}"))
     d.channel_map = dict(o.channel_map or {})
     d.units = dict(o.units or {})
     for key in d.channel_map:
@@ -89,7 +96,7 @@ def validate_columns(d: Draft) -> None:
     if d.time_key is None:
         d.errors.append(("csv.header" if d.source.get("format") == "csv" else "t",
                          "no time column: name it 't' (in s, or 't [ms]')"))
-    valid_names = set(DISPLACEMENT_CHANNELS) | set(SPEED_CHANNELS)
+    valid_names = set(DISPLACEMENT_CHANNELS) | set(SPEED_CHANNELS) | set(KEYPHASOR_CHANNELS)
     for col, values in d.columns.items():
         if col == d.time_key:
             continue
@@ -100,7 +107,7 @@ def validate_columns(d: Draft) -> None:
         if target not in valid_names:
             d.errors.append((f"channels.{col}",
                              f"'{target}' is not a model channel: expected '{{station}}.x' or '.y' with station one "
-                             f"of {', '.join(STATIONS)}, or omega_L / omega_H; rename it with channel_map, or map "
+                             f"of {', '.join(STATIONS)}, omega_L / omega_H or keyphasor_L / keyphasor_H; rename it with channel_map, or map "
                              "it to null to ignore it"))
             continue
         if target in d.mapped:
@@ -128,6 +135,14 @@ def validate_units_and_gaps(d: Draft) -> None:
         d.errors.append(("t", f"empty or non-numeric time at {where} (the time column may have no gaps)"))
     for target, (col, values) in d.mapped.items():
         unit = d.unit_of(col, target)
+        if target in KEYPHASOR_CHANNELS:      # a pulse train: its unit (V, -) does not matter
+            if not np.all(np.isfinite(values)):
+                d.errors.append((f"channels.{col}", "empty or non-finite cells; a keyphasor channel may have no gaps"))
+            elif not values.max() > values.min():
+                d.errors.append((f"channels.{col}", "is constant: a keyphasor channel needs its once-per-turn pulses"))
+            else:
+                d.pulses[target] = values
+            continue
         if target in SPEED_CHANNELS:
             unit = unit or "rad/s"
             factor = unit_factor(SPEED_UNITS, unit)
@@ -193,18 +208,22 @@ def validate_time(d: Draft) -> None:
 
 
 def validate_speeds(d: Draft) -> None:
-    """One speed source per shaft (a constant or a column); from speed columns, the longest
-    constant-speed segment is kept and its mean speeds are the operating point; speeds in
-    ``min_speed`` .. ``max_speed`` rad/s."""
-    limits, n = d.options.limits, d.t.size
+    """One speed source per shaft (a constant or a column; with ``speed="varying"`` also a
+    keyphasor column alone); at constant speed the longest constant-speed segment of the speed
+    columns is kept and its mean speeds are the operating point; a varying-speed record is
+    kept whole, at its mean speeds.  Speeds in ``min_speed`` .. ``max_speed`` rad/s (the
+    largest of a varying speed at most ``max_speed``)."""
+    limits, n, varying = d.options.limits, d.t.size, d.options.speed == "varying"
     given: dict[str, Any] = {"omega_L": d.options.omega_L, "omega_H": d.options.omega_H}
     for key in SPEED_CHANNELS:
+        pulsed = varying and f"keyphasor_{key[-1]}" in d.pulses
         if given[key] is not None and key in d.speed_series:
             d.errors.append((f"operating.{key}", f"given both as a value and as column "
                                                  f"'{d.mapped[key][0]}'; give it once"))
-        elif given[key] is None and key not in d.speed_series:
+        elif given[key] is None and key not in d.speed_series and not pulsed:
             d.errors.append((f"operating.{key}", "missing: give the constant speed (rad/s) or a speed column "
-                                                 f"'{key}' (rad/s or rpm)"))
+                                                 f"'{key}' (rad/s or rpm)" + (f" or a keyphasor column "
+                                                 f"'keyphasor_{key[-1]}'" if varying else "")))
         elif given[key] is not None:
             try:
                 given[key] = float(given[key])
@@ -213,9 +232,20 @@ def validate_speeds(d: Draft) -> None:
                 continue
             if not math.isfinite(given[key]):
                 d.errors.append((f"operating.{key}", "must be finite"))
+    if varying and not d.speed_series and not d.pulses:
+        d.errors.append(("speed", "varying: needs a speed column (omega_L / omega_H) or a keyphasor column "
+                                  "(keyphasor_L / keyphasor_H)"))
     d.raise_errors()
     d.start, d.stop = 0, n
-    if d.speed_series:
+    if varying:
+        for key in SPEED_CHANNELS:
+            series = d.speed_series.get(key)
+            if series is None and given[key] is None:
+                series = _pulse_speed(d, f"keyphasor_{key[-1]}")
+            if series is not None:
+                given[key] = float(series.mean())
+                d.top_speeds[key] = float(np.abs(series).max())
+    elif d.speed_series:
         d.start, d.stop = constant_speed_segment(d.speed_series, d.sample_rate, limits.speed_tolerance)
         d.segment = {"first_row": d.row_label(d.start), "last_row": d.row_label(d.stop - 1),
                      "samples": d.stop - d.start, "duration_s": (d.stop - d.start) / d.sample_rate,
@@ -230,15 +260,29 @@ def validate_speeds(d: Draft) -> None:
         if not limits.min_speed <= abs(value) <= limits.max_speed:
             d.errors.append((f"operating.{key}", f"|{value:.6g}| rad/s is outside {limits.min_speed:g} .. "
                                                  f"{limits.max_speed:g} rad/s (the model needs both shafts turning; "
-                                                 "rpm given as rad/s?)"))
+                                                 "rpm given as rad/s?)" + (" (the mean speed)" if varying else "")))
+        elif d.top_speeds.get(key, 0.0) > limits.max_speed:
+            d.errors.append((f"channels.{d.mapped[key][0] if key in d.mapped else 'keyphasor_' + key[-1]}",
+                             f"speed up to {d.top_speeds[key]:.6g} rad/s; above {limits.max_speed:g} rad/s"))
     d.raise_errors()
+
+
+def _pulse_speed(d: Draft, name: str) -> np.ndarray:
+    """Speed magnitude [rad/s] per sample of a shaft known by its keyphasor pulses only:
+    2 pi over each revolution's period, held from one event to the next."""
+    events = keyphasor_from_pulses(d.t, d.pulses[name])
+    if events.size < 3:
+        raise MeasurementError([(f"channels.{d.mapped[name][0]}", f"{events.size} keyphasor pulses; at least 3 are "
+                                                                    "needed to tell the speed")])
+    speed = 2.0 * np.pi / np.diff(events)
+    return speed[np.clip(np.searchsorted(events, d.t) - 1, 0, speed.size - 1)]
 
 
 def validate_length(d: Draft) -> None:
     """Sampling above ``sample_rate_factor`` x the 2X line of the faster shaft; the kept
     record at least ``min_samples`` samples and ``min_revolutions`` of the slower shaft."""
     limits = d.options.limits
-    highest_hz = 2.0 * max(abs(v) for v in d.speeds.values()) / (2.0 * math.pi)
+    highest_hz = 2.0 * max(d.top_speeds.get(k, abs(v)) for k, v in d.speeds.items()) / (2.0 * math.pi)
     if d.sample_rate <= limits.sample_rate_factor * highest_hz:
         raise MeasurementError([("sample_rate", f"{d.sample_rate:.6g} Hz is too low: the highest line used (2X of "
                                                 f"the faster shaft) is at {highest_hz:.4g} Hz and the rate must "
@@ -270,6 +314,7 @@ def validate_values(d: Draft) -> None:
             d.errors.append((f"channels.{col}", "is constant over the record (a dead or disconnected probe?)"))
         d.displacement[target] = np.ascontiguousarray(values)
     d.raise_errors()
+    d.pulses = {k: np.ascontiguousarray(v[d.start:d.stop]) for k, v in d.pulses.items()}
 
 
 def validate_orbits(d: Draft) -> None:
@@ -278,6 +323,13 @@ def validate_orbits(d: Draft) -> None:
     if not any(f"{s}.x" in d.displacement and f"{s}.y" in d.displacement for s in stations):
         raise MeasurementError([("channels", "needs at least one station with both x and y (an orbit); got "
                                              + (", ".join(sorted(d.displacement)) or "no displacement channel"))])
+
+
+def _speed_source(d: Draft, key: str) -> str:
+    if key in d.speed_series:
+        return "column " + d.mapped[key][0]
+    pulse = f"keyphasor_{key[-1]}"
+    return f"keyphasor column {d.mapped[pulse][0]}" if key in d.top_speeds else "constant"
 
 
 STEPS = (validate_options, validate_columns, validate_units_and_gaps, validate_time, validate_speeds,
@@ -292,10 +344,12 @@ def validate(columns: dict[str, np.ndarray], header_units: Mapping[str, str], op
         step(d)
     o = options
     facts = dict(source, name=o.name, channel_map=dict(d.channel_map), units=d.channel_units, time_unit=d.t_unit,
-                 segment=d.segment, gaps=o.gaps, offsets=o.offsets,
-                 speed_source={k: ("column " + d.mapped[k][0]) if k in d.speed_series else "constant"
-                               for k in SPEED_CHANNELS},
+                 segment=d.segment, gaps=o.gaps, offsets=o.offsets, speed=o.speed,
+                 speed_source={k: _speed_source(d, k) for k in SPEED_CHANNELS},
                  column_of={target: col for target, (col, _) in d.mapped.items()})
-    return MeasuredRecord(t=np.ascontiguousarray(d.t[d.start:d.stop]), channels=dict(sorted(d.displacement.items())),
+    channels = dict(d.displacement, **d.pulses)
+    if o.speed == "varying":
+        channels.update({SPEED_CHANNEL_OF[k]: np.ascontiguousarray(v) for k, v in d.speed_series.items()})
+    return MeasuredRecord(t=np.ascontiguousarray(d.t[d.start:d.stop]), channels=dict(sorted(channels.items())),
                           omega_L=d.speeds["omega_L"], omega_H=d.speeds["omega_H"], sample_rate=d.sample_rate,
                           name=o.name, offsets=o.offsets, source=facts, warnings=d.warnings)

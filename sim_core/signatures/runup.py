@@ -12,8 +12,11 @@ Keyphasor of a record (:func:`rotor_keyphasor`)
        keyphasor channel when there is one (the offset that puts every event inside the sample
        interval where its pulse rose: within a fraction of one sample), else taken as 0 (the
        phase reference is then the first sample, stated in ``phase_reference``);
-    2. the keyphasor channel alone (rising edges, :func:`~.order_tracking.keyphasor_from_pulses`;
-       within half a sample interval);
+    2. the keyphasor channel alone (rising edges, :func:`~.order_tracking.keyphasor_from_pulses`,
+       each within half a sample interval; the event times against their revolution count
+       are smoothed by a cubic Savitzky-Golay filter over ``DEJITTER_REVOLUTIONS``, which
+       follows any speed that is smooth over that many turns and divides the jitter of the
+       speed per revolution by about three);
     3. the constant speed of the record: a constant-speed result's scenario angle
        (:func:`~.order_tracking.steady_keyphasor`), or a measurement's constant speed from its
        first sample (an arbitrary phase reference).
@@ -41,6 +44,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 import numpy as np
+from scipy.signal import savgol_filter
 
 from .order_tracking import (keyphasor_from_angle, keyphasor_from_pulses, keyphasor_from_speed, rotation_angle,
                              steady_keyphasor)
@@ -51,6 +55,8 @@ ROTOR_KEYS = ("L", "H")
 FROM_SPEED, FROM_PULSES, FROM_CONSTANT = "speed channel", "keyphasor channel", "constant speed"
 #: cascade rows and their overlap: windows at least half a window apart
 DEFAULT_MAX_WINDOWS = 100
+#: revolutions of the smoothing of pulse-channel events (odd) [-]
+DEJITTER_REVOLUTIONS = 9
 MIN_HOP_FRACTION = 0.5
 
 
@@ -119,7 +125,10 @@ def rotor_keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
                          f"(no {pulse_name} channel)")
         return RotorKeyphasor(rotor, keyphasor_from_angle(t, angle + angle0), FROM_SPEED, reference)
     if pulse is not None:
-        return RotorKeyphasor(rotor, keyphasor_from_pulses(t, pulse), FROM_PULSES,
+        events = keyphasor_from_pulses(t, pulse)
+        if events.size >= DEJITTER_REVOLUTIONS:
+            events = savgol_filter(events, DEJITTER_REVOLUTIONS, 3)
+        return RotorKeyphasor(rotor, events, FROM_PULSES,
                               f"the rising edges of the {pulse_name} pulses (within half a sample interval)")
     if hasattr(record, "scenario"):
         return RotorKeyphasor(rotor, steady_keyphasor(record, rotor), FROM_CONSTANT,
