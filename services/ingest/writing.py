@@ -71,8 +71,10 @@ def result_csv(read: Callable[[str, int, int], np.ndarray], n: int, sample_rate:
 
 
 def to_csv(t: np.ndarray, channels: Mapping[str, np.ndarray], unit: str = "um",
-           speeds: Mapping[str, np.ndarray] | None = None, speed_unit: str = "rad/s") -> str:
-    """CSV text in the CSV reader's format: ``t [s]``, the channels in ``unit``, then speeds."""
+           speeds: Mapping[str, np.ndarray] | None = None, speed_unit: str = "rad/s",
+           pulses: Mapping[str, np.ndarray] | None = None) -> str:
+    """CSV text in the CSV reader's format: ``t [s]``, the channels in ``unit``, then speeds,
+    then the keyphasor pulse channels (``keyphasor_L [-]``)."""
     factor = DISPLACEMENT_UNITS[unit_key(unit)]
     names = list(channels)
     header = ["t [s]"] + [f"{n} [{unit}]" for n in names]
@@ -81,6 +83,10 @@ def to_csv(t: np.ndarray, channels: Mapping[str, np.ndarray], unit: str = "um",
     for key, values in (speeds or {}).items():
         header.append(f"{key} [{speed_unit}]")
         columns.append(np.asarray(values, dtype=float) / SPEED_UNITS[unit_key(speed_unit)])
+        formats.append("%.7g")
+    for key, values in (pulses or {}).items():
+        header.append(f"{key} [-]")
+        columns.append(np.asarray(values, dtype=float))
         formats.append("%.7g")
     buf = io.StringIO()
     np.savetxt(buf, np.column_stack(columns), fmt=formats, delimiter=",", header=",".join(header), comments="")
