@@ -9,10 +9,7 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
-#: the phase convention every phase answer states
-PHASE_CONVENTION = ("phase lag [deg, 0-360): the angle, in degrees of the order's own cycle, from the keyphasor "
-                    "event to the next positive peak of the order (ADRE / System 1 convention); it grows as the "
-                    "response lags further behind the imbalance, as through a critical")
+
 Rotor = Literal["LP", "HP"]
 Number = float | None
 

@@ -179,6 +179,37 @@ def cmd_signature(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bode(args: argparse.Namespace) -> int:
+    """Bode/polar vectors of one order of a saved result against a rotor's keyphasor."""
+    from sim_core.result import SimulationResult
+    from sim_core.json_safe import jsonable
+    from sim_core.signatures.runup import bode_data
+
+    try:
+        result = SimulationResult.from_npz(args.file)
+    except (OSError, ValueError, KeyError) as exc:
+        print(f"error: FILE: cannot read {args.file} as a dualrotor result: {exc}", file=sys.stderr)
+        return 2
+    try:
+        data = bode_data(result, args.channel, {"LP": "L", "HP": "H"}[args.rotor], args.order, args.revolutions)
+    except ValueError as exc:
+        field, _, message = str(exc).partition(": ")
+        print(f"error: --{field}: {message}", file=sys.stderr)
+        return 2
+    if args.json:
+        _print_json(jsonable({**data, "rotor": args.rotor}))
+        return 0
+    unit = "um pk-pk" if data["amplitude_um_pk_pk"] is not None else f"{data['unit']} peak"
+    amplitude = data["amplitude_um_pk_pk"] if data["amplitude_um_pk_pk"] is not None else data["amplitude"]
+    print(f"{args.channel} {data['order']:g}X against the {args.rotor} keyphasor ({data['keyphasor']['source']}); "
+          f"{data['revolutions_per_window']} revolution(s) per vector")
+    print(f"{'t [s]':>10} {'speed [rad/s]':>14} {'speed [rpm]':>12} {'amp [' + unit + ']':>18} {'phase lag [deg]':>16}")
+    for row in zip(data["time_s"], data["speed_rad_s"], data["speed_rpm"], amplitude, data["phase_lag_deg"]):
+        print(f"{row[0]:10.4f} {row[1]:14.2f} {row[2]:12.1f} {row[3]:18.4g} {row[4]:16.1f}")
+    print(data["phase_convention"])
+    return 0
+
+
 def cmd_serve(args: argparse.Namespace) -> int:
     from .service import serve
     from services.settings import get_settings
@@ -350,6 +381,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", metavar="FILE.npz")
     p.set_defaults(func=cmd_signature)
 
+    p = sub.add_parser("bode", help="Bode/polar data of a saved result: an order's amplitude and phase lag "
+                                    "against speed")
+    p.add_argument("file", metavar="RESULT.npz")
+    p.add_argument("--channel", default="LP_turbine_disc.x", help="channel (default LP_turbine_disc.x)")
+    p.add_argument("--rotor", choices=("LP", "HP"), default="LP", help="reference rotor of the keyphasor")
+    p.add_argument("--order", type=float, default=1.0, help="order n of nX: 0.5, 1, 2, ... (default 1)")
+    p.add_argument("--revolutions", type=int, default=None, help="revolutions per vector (default: the fewest)")
+    p.add_argument("--json", action="store_true", help="print the API's /bode payload as JSON")
+    p.set_defaults(func=cmd_bode)
+
     _add_table_command(sub, "study")
     _add_table_command(sub, "sweep")
     return parser
@@ -358,7 +399,7 @@ def build_parser() -> argparse.ArgumentParser:
 def _check_positive(args: argparse.Namespace) -> None:
     from sim_core.scenario import ScenarioError
 
-    for name in ("n_modes", "n_speeds", "max_speed", "concurrency"):
+    for name in ("n_modes", "n_speeds", "max_speed", "concurrency", "revolutions"):
         value = getattr(args, name, None)
         if value is not None and value <= 0:
             raise ScenarioError([(f"--{name.replace('_', '-')}", "must be > 0")])

@@ -18,15 +18,14 @@ from fastapi import Query
 from sim_core.result import channel_unit
 from sim_core.signatures import WINDOWS, amplitude_spectrum, bearing_lines, find_peaks_labelled, full_spectrum, jsonable
 from sim_core.signatures import orbit as orbit_shape
-from sim_core.signatures.order_tracking import (M_PER_MIL, m_peak_to_mils_pk_pk, m_peak_to_um_pk_pk, rad_s_to_rpm,
-                                                revolutions_per_window, track_orders)
-from sim_core.signatures.runup import (RotorKeyphasor, cascade, full_cascade, keyphasor_inputs, rotor_keyphasor,
-                                       shaft_centerline)
+from sim_core.signatures.order_tracking import M_PER_MIL, rad_s_to_rpm
+from sim_core.signatures.runup import (SPEED_UNITS, RotorKeyphasor, bode_data, cascade, full_cascade,
+                                       keyphasor_inputs, rotor_keyphasor, shaft_centerline)
 
 from ..common import channel_points
 from ..errors import validation_error
 from ..resample import minmax, peak_hold
-from ..schemas_runup import PHASE_CONVENTION, Rotor
+from ..schemas_runup import Rotor
 
 Window = Literal[WINDOWS]  # type: ignore[valid-type]
 OrbitFilter = Literal["raw", "1X_L", "1X_H"]
@@ -119,7 +118,6 @@ MaxWindows = Annotated[int, Query(ge=1, le=MAX_CASCADE_WINDOWS, description="mos
 #: API rotor names, and the default window of a cascade [revolutions]
 ROTORS = {"LP": "L", "HP": "H"}
 CASCADE_REVOLUTIONS = 16
-SPEED_UNITS = {"time_s": "s", "speed_rad_s": "rad/s", "speed_rpm": "rpm"}
 _MARKS_ROTORS = ("LP", "HP")
 
 
@@ -179,46 +177,17 @@ def _marks(record: Any, start: float, end: float, max_points: int, orbit: tuple 
     return out
 
 
-def _displacement_units(amplitude: np.ndarray, unit: str) -> tuple[Any, Any]:
-    if unit != "m":
-        return None, None
-    return m_peak_to_um_pk_pk(amplitude), m_peak_to_mils_pk_pk(amplitude)
-
-
 def bode_answer(owner_id: str, record: Any, channel: str, rotor: str, order: float, revolutions: int | None,
                 max_points: int, plot: str) -> dict[str, Any]:
     """Vectors of one order of one channel against the rotor's keyphasor, per window of
-    revolutions: speed, amplitude and phase lag (the same payload for Bode and polar)."""
-    keyphasor = keyphasor_of(record, rotor)
+    revolutions (:func:`~sim_core.signatures.runup.bode_data`; the same payload for Bode and
+    polar); 422 at the query field a refusal names."""
     try:
-        fewest = revolutions_per_window((order,))
-        if revolutions is None:
-            windows = max(keyphasor.events.size - 1, 1) // fewest
-            revolutions = fewest * max(1, math.ceil(windows / max_points))
-        track = track_orders(record.t, record.channels[channel], keyphasor.events, (order,),
-                             revolutions=revolutions)[float(order)]
+        data = bode_data(record, channel, ROTORS[rotor], order, revolutions, max_points)
     except ValueError as exc:
         field, _, message = str(exc).partition(": ")
-        name = {"orders": "order", "revolutions": "revolutions"}.get(field)
-        raise validation_error([(("query", name or "rotor"), message if name else str(exc), "value_error")]) from None
-    if track.time.size > max_points:
-        raise validation_error([(("query", "revolutions"), f"{revolutions} revolutions per vector give "
-                                 f"{track.time.size} vectors; at most {max_points} (max_points)", "value_error")])
-    unit = channel_unit(channel)
-    um, mils = _displacement_units(track.amplitude, unit)
-    other = record.omega_H if rotor == "LP" else record.omega_L
-    note = None
-    if other and revolutions == fewest:
-        note = ("the other rotor's lines leak into this order over windows of few revolutions: "
-                "pass more revolutions to read one rotor's order under the other's")
-    return jsonable({"id": owner_id, "plot": plot, "channel": channel, "rotor": rotor, "order": float(order),
-                     "unit": unit, "revolutions_per_window": track.revolutions, "n_points": int(track.time.size),
-                     "time_s": track.time, "speed_rad_s": track.speed, "speed_rpm": rad_s_to_rpm(track.speed),
-                     "amplitude": track.amplitude, "amplitude_um_pk_pk": um, "amplitude_mils_pk_pk": mils,
-                     "phase_lag_deg": track.phase_lag_deg, "phase_convention": PHASE_CONVENTION,
-                     "keyphasor": _source(keyphasor), "note": note,
-                     "units": {**SPEED_UNITS, "amplitude": f"{unit} peak", "amplitude_um_pk_pk": "um pk-pk",
-                               "amplitude_mils_pk_pk": "mils pk-pk", "phase_lag_deg": "deg"}})
+        raise validation_error([(("query", field), message, "value_error")]) from None
+    return jsonable({"id": owner_id, "plot": plot, **data, "rotor": rotor})
 
 
 def _window_s(window_s: float | None, record: Any, keyphasor: RotorKeyphasor) -> float:

@@ -46,8 +46,10 @@ from typing import Any, Callable, Mapping
 import numpy as np
 from scipy.signal import savgol_filter
 
-from .order_tracking import (keyphasor_from_angle, keyphasor_from_pulses, keyphasor_from_speed, rotation_angle,
-                             steady_keyphasor)
+from ..result import channel_unit
+from .order_tracking import (keyphasor_from_angle, keyphasor_from_pulses, keyphasor_from_speed, m_peak_to_mils_pk_pk,
+                             m_peak_to_um_pk_pk, rad_s_to_rpm, revolutions_per_window, rotation_angle,
+                             steady_keyphasor, track_orders)
 from .spectrum import amplitude_spectrum, full_spectrum
 
 ROTOR_KEYS = ("L", "H")
@@ -160,6 +162,60 @@ def _start_angle(t: np.ndarray, angle: np.ndarray, pulse: np.ndarray) -> float:
     else:
         offset = float(np.angle(np.mean(np.exp(2j * np.pi * (low + 0.5 * width))))) / (2.0 * np.pi)
     return sense * 2.0 * np.pi * offset
+
+
+# ----------------------------------------------------------------------------- Bode and polar
+#: the phase convention every phase answer states (see :mod:`.order_tracking`)
+PHASE_CONVENTION = ("phase lag [deg, 0-360): the angle, in degrees of the order's own cycle, from the keyphasor "
+                    "event to the next positive peak of the order (ADRE / System 1 convention); it grows as the "
+                    "response lags further behind the imbalance, as through a critical")
+#: units of the speed axis of every run-up answer
+SPEED_UNITS = {"time_s": "s", "speed_rad_s": "rad/s", "speed_rpm": "rpm"}
+
+
+def bode_data(record: Any, channel: str, rotor: str, order: float = 1.0, revolutions: int | None = None,
+              max_points: int | None = None) -> dict[str, Any]:
+    """Bode (and polar) data of one order of one channel against rotor ``'L'``/``'H'``'s
+    keyphasor: per window of ``revolutions`` (default the fewest holding whole cycles of the
+    order, more when that gives over ``max_points`` windows) its speed [rad/s, rpm], amplitude
+    [channel unit peak; um and mils pk-pk for a displacement] and phase lag [deg], with the
+    units and the convention.  ValueError ``field: reason`` (rotor, order, revolutions, channel)."""
+    if channel not in record.channels:
+        raise ValueError(f"channel: {channel!r} is not in this record (it has {', '.join(record.channels)})")
+    keyphasor = rotor_keyphasor(record, rotor)
+    try:
+        fewest = revolutions_per_window((order,))
+    except ValueError as exc:
+        raise ValueError(f"order: {str(exc).partition(': ')[2]}") from None
+    if revolutions is None:
+        windows = max(keyphasor.events.size - 1, 1) // fewest
+        revolutions = fewest * max(1, math.ceil(windows / (max_points or windows or 1)))
+    try:
+        track = track_orders(record.t, record.channels[channel], keyphasor.events, (order,),
+                             revolutions=revolutions)[float(order)]
+    except ValueError as exc:
+        field, _, message = str(exc).partition(": ")
+        raise ValueError(f"{field if field == 'revolutions' else 'rotor'}: {message}") from None
+    if max_points is not None and track.time.size > max_points:
+        raise ValueError(f"revolutions: {revolutions} revolutions per vector give {track.time.size} vectors; "
+                         f"at most {max_points}")
+    unit = channel_unit(channel)
+    metres = unit == "m"
+    other = record.omega_H if rotor == "L" else record.omega_L
+    note = None
+    if other and revolutions == fewest:
+        note = ("the other rotor's lines leak into this order over windows of few revolutions: "
+                "pass more revolutions to read one rotor's order under the other's")
+    return {"channel": channel, "rotor": rotor, "order": float(order), "unit": unit,
+            "revolutions_per_window": track.revolutions, "n_points": int(track.time.size),
+            "time_s": track.time, "speed_rad_s": track.speed, "speed_rpm": rad_s_to_rpm(track.speed),
+            "amplitude": track.amplitude,
+            "amplitude_um_pk_pk": m_peak_to_um_pk_pk(track.amplitude) if metres else None,
+            "amplitude_mils_pk_pk": m_peak_to_mils_pk_pk(track.amplitude) if metres else None,
+            "phase_lag_deg": track.phase_lag_deg, "phase_convention": PHASE_CONVENTION,
+            "keyphasor": {"source": keyphasor.source, "phase_reference": keyphasor.phase_reference}, "note": note,
+            "units": {**SPEED_UNITS, "amplitude": f"{unit} peak", "amplitude_um_pk_pk": "um pk-pk",
+                      "amplitude_mils_pk_pk": "mils pk-pk", "phase_lag_deg": "deg"}}
 
 
 # ----------------------------------------------------------------------------- cascades
