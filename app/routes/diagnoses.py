@@ -92,6 +92,10 @@ def submit_diagnosis(st: StoreDep, request: Request, response: Response,
     (equal scenarios are cached jobs).  Poll the diagnosis: its ranking fills in as the
     library runs."""
     measurement = measurement_or_404(st, body.measurement_id, with_arrays=False)
+    if measurement.source.get("speed") == "varying":
+        raise validation_error([(("body", "measurement_id"), "a varying-speed measurement (a run-up or coast-down) has "
+                                 "no single operating point to simulate; upload it with speed=constant (its longest "
+                                 "constant-speed segment) to diagnose it", "value_error")])
     unknown = sorted(set(body.simulation or {}) - set(SIMULATION_KEYS))
     if unknown:
         raise validation_error([(("body", "simulation", k), f"unknown setting (known: {', '.join(SIMULATION_KEYS)})",

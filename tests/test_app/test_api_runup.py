@@ -139,3 +139,29 @@ def test_bad_queries_are_422_at_the_field(client, measured, route, params, loc):
     r = client.get(f"/api/v1/measurements/{measured['id']}/{route}", params=params)
     assert r.status_code == 422, r.text
     assert r.json()["detail"][0]["loc"] == ["query", loc]
+
+
+def test_a_shaft_known_by_its_keyphasor_column_alone(client, ramp):
+    text = to_csv(ramp.t, {f"{STATION}.x": ramp.x, f"{STATION}.y": ramp.y}, unit="um",
+                  pulses={"keyphasor_L": ramp.pulse}).encode()
+    r = client.post("/api/v1/measurements", files={"file": ("pulses.csv", text, "text/csv")},
+                    data={"omega_H": str(WH), "speed": "varying"})
+    assert r.status_code == 201, r.text
+    measured = r.json()
+    assert measured["source"]["speed_source"]["omega_L"].startswith("keyphasor column")
+    # the mean of the pulse periods' speed, held over each revolution: within 0.5 % of the ramp's mean
+    assert measured["omega_L"] == pytest.approx(ramp.speed.mean(), rel=0.005)
+    bode = client.get(f"/api/v1/measurements/{measured['id']}/bode").json()
+    assert bode["keyphasor"]["source"] == "keyphasor channel"
+    speed = np.interp(bode["time_s"], ramp.t, ramp.speed)
+    # each event within half a sample: 0.5 x 350 / 2500 rad = 4 degrees at the top speed
+    assert _phase_error(bode["phase_lag_deg"], ramp.phase_lag_deg(speed)).max() < 4.0
+
+
+def test_varying_speed_needs_a_speed_or_keyphasor_column_and_is_not_diagnosed(client, ramp, measured):
+    text = to_csv(ramp.t, {f"{STATION}.x": ramp.x, f"{STATION}.y": ramp.y}, unit="um").encode()
+    r = client.post("/api/v1/measurements", files={"file": ("plain.csv", text, "text/csv")},
+                    data={"omega_L": "250", "omega_H": str(WH), "speed": "varying"})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "speed"]
+    r = client.post("/api/v1/diagnoses", json={"measurement_id": measured["id"]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", "measurement_id"]
