@@ -124,7 +124,10 @@ CHANNELS = {"id": JOB_ID, "sample_rate": 10000.0, "n_samples": 7000, "downsample
             "t": [0.3, 0.3006, 0.3007, 0.3013],
             "channels": {"LP_turbine_disc.x": {"unit": "m", "values": [-1.2e-05, 2.9e-05, 3.0e-05, -1.1e-05]},
                          "rub_H.force": {"unit": "N", "values": [0.0, 88.1, 102.9, 0.0]}},
-            "keyphasor": {"LP": {"source": "constant speed", "phase_reference": "the L imbalance along +x (the scenario's constant speed, angle 0 at t = 0)", "times_s": [0.3142], "truncated": False, "x": None, "y": None}, "HP": None}}
+            "keyphasor": {"LP": {"source": "constant speed",
+                                 "phase_reference": "the L imbalance along +x (the scenario's constant speed, angle 0 "
+                                                    "at t = 0)", "times_s": [0.3142], "truncated": False, "x": None,
+                                 "y": None}, "HP": None}}
 
 SPECTRUM = {"id": JOB_ID, "channel": "LP_turbine_disc.x", "unit": "m", "window": "hann", "sample_rate": 10000.0,
             "n_samples": 7000, "mean": -1.2e-07, "omega_L": 200.0, "omega_H": 240.0, "downsampled": False,

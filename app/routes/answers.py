@@ -129,14 +129,10 @@ NO_GRAVITY = ("gravity is off in this scenario: without a static load the centre
 
 def cascade_points(max_windows: int, max_points: int | None, settings: Any) -> int:
     """Bins per row of a cascade: ``max_points`` (default CASCADE_BINS) within the channel
-    limit, and rows x bins within CASCADE_VALUES_PER_CHANNEL_LIMIT x that limit."""
+    limit, fewer when ``max_windows`` rows of them would exceed CASCADE_VALUES_PER_CHANNEL_LIMIT
+    x that limit (the rows are then peak-held further, as ``downsampled`` says)."""
     bins = channel_points(max_points, settings, CASCADE_BINS)
-    total = CASCADE_VALUES_PER_CHANNEL_LIMIT * settings.max_channel_points
-    if max_windows * bins > total:
-        raise validation_error([(("query", "max_points"), f"{max_windows} windows x {bins} bins exceed {total} values "
-                                 f"({CASCADE_VALUES_PER_CHANNEL_LIMIT} x DUALROTOR_MAX_CHANNEL_POINTS); ask fewer "
-                                 "windows or bins", "limit_exceeded")])
-    return bins
+    return max(1, min(bins, CASCADE_VALUES_PER_CHANNEL_LIMIT * settings.max_channel_points // max_windows))
 
 
 def keyphasor_names(available, rotors=_MARKS_ROTORS) -> list[str]:

@@ -228,8 +228,9 @@ async def upload(request: Request, response: Response, st: StoreDep) -> dict:
     constant-speed segment when speed channels are given (unless `speed=varying`: a run-up
     or coast-down is kept whole, its speed columns as channels `speed_L`/`speed_H` [rad/s]
     and its once-per-turn pulse columns `keyphasor_L`/`keyphasor_H`, for the Bode, polar and
-    cascade answers), compute its fingerprint (the simulations' own code) and store it.  Channels must map to model stations
-    (`{station}.x`/`.y`, `channel_map` renames); displacement units (m, mm, um) must be stated."""
+    cascade answers), compute its fingerprint (the simulations' own code) and store it.
+    Channels must map to model stations (`{station}.x`/`.y`, `channel_map` renames);
+    displacement units (m, mm, um) must be stated."""
     record = await _parse(request, settings_of(request))
     row = store_measurement(st, record)
     response.headers["Location"] = f"{API}/measurements/{row.id}"
@@ -301,7 +302,8 @@ def get_measurement_orbit(st: StoreDep, request: Request, measurement_id: Measur
     """As `GET /simulations/{id}/orbit` (default station: a measured turbine disc)."""
     row = measurement_or_404(st, measurement_id)
     station = measured_station(row, station)
-    return orbit_answer(measurement_id, _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station"), station, filter,
+    record = _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station")
+    return orbit_answer(measurement_id, record, station, filter,
                         channel_points(max_points, settings_of(request), SERIES_POINTS))
 
 
@@ -335,7 +337,8 @@ def get_measurement_bode(st: StoreDep, request: Request, measurement_id: Measure
 @router.get("/measurements/{measurement_id}/polar", response_model=BodeOut, summary="Measured polar data",
             responses=NOT_FOUND)
 def get_measurement_polar(st: StoreDep, request: Request, measurement_id: MeasurementId,
-                          channel: Annotated[str | None, Query(max_length=100, description="a measured channel")] = None,
+                          channel: Annotated[str | None, Query(max_length=100,
+                                                               description="a measured channel")] = None,
                           rotor: RotorQuery = "LP", order: OrderQuery = 1.0, revolutions: RevolutionsQuery = None,
                           max_points: MaxPoints = None) -> dict:
     """As `GET /simulations/{id}/polar`: the vectors of `/bode`, `plot: polar`."""

@@ -28,8 +28,8 @@ from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, Ful
 from ..schemas_runup import BodeOut, CascadeOut, CenterlineOut
 from .answers import (CASCADE_WINDOWS, SERIES_POINTS, SPECTRUM_POINTS, CascadeAxis, FilterQuery, MaxFrequency,
                       MaxPoints, MaxWindows, OrderQuery, RevolutionsQuery, RotorQuery, Window, WindowQuery,
-                      WindowSeconds, NO_GRAVITY, bode_answer, cascade_answer, cascade_points, centerline_answer, channels_answer,
-                      full_spectrum_answer, keyphasor_names, orbit_answer, spectrum_answer)
+                      NO_GRAVITY, WindowSeconds, bode_answer, cascade_answer, cascade_points, centerline_answer,
+                      channels_answer, full_spectrum_answer, keyphasor_names, orbit_answer, spectrum_answer)
 from .responses import NOT_FOUND, NOT_READY
 
 router = APIRouter(prefix="/simulations", tags=["simulations"])
@@ -202,8 +202,8 @@ def get_cascade(st: StoreDep, request: Request, job_id: JobId,
                 max_windows: MaxWindows = CASCADE_WINDOWS, max_points: MaxPoints = None) -> dict:
     """Peak-amplitude spectra of successive windows of one channel, each with the rotor's
     mean speed over it (keyphasor as in `/bode`); bins in Hz or in orders of the rotor,
-    at most `max_points` per row (peak hold, default 500), `max_windows` x `max_points` at
-    most DUALROTOR_MAX_CHANNEL_POINTS x 10."""
+    at most `max_points` per row (peak hold, default 500), fewer when `max_windows` rows
+    would exceed 10 x DUALROTOR_MAX_CHANNEL_POINTS values."""
     max_points = cascade_points(max_windows, max_points, settings_of(request))
     job, row = result_or_409(st, job_id)
     result = _with_keyphasor(st, job, row, [channel], (rotor,))

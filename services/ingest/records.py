@@ -89,8 +89,8 @@ def unit_factor(table: Mapping[str, float], unit: str) -> float | None:
 class MeasuredRecord:
     """A validated measurement: displacement channels [m] on a uniform time grid [s] at one
     operating point [rad/s] (a varying-speed record: its mean speeds, with its ``speed_L`` /
-    ``speed_H`` [rad/s] and ``keyphasor_L`` / ``keyphasor_H`` [-] channels).  It has what :func:`sim_core.signatures.fingerprint` and the
-    API's answers read (``t``, ``channels``, ``sample_rate``, ``omega_L``, ``omega_H``,
+    ``speed_H`` [rad/s] and ``keyphasor_L`` / ``keyphasor_H`` [-] channels).  It has what
+    :func:`sim_core.signatures.fingerprint` and the API's answers read (``t``, ``channels``, ``sample_rate``, ``omega_L``, ``omega_H``,
     ``info``), so the signatures are the simulations' own code."""
 
     t: np.ndarray

@@ -107,8 +107,8 @@ def validate_columns(d: Draft) -> None:
         if target not in valid_names:
             d.errors.append((f"channels.{col}",
                              f"'{target}' is not a model channel: expected '{{station}}.x' or '.y' with station one "
-                             f"of {', '.join(STATIONS)}, omega_L / omega_H or keyphasor_L / keyphasor_H; rename it with channel_map, or map "
-                             "it to null to ignore it"))
+                             f"of {', '.join(STATIONS)}, omega_L / omega_H or keyphasor_L / keyphasor_H; rename it "
+                             "with channel_map, or map it to null to ignore it"))
             continue
         if target in d.mapped:
             d.errors.append((f"channels.{col}", f"maps to '{target}', which column '{d.mapped[target][0]}' already is"))

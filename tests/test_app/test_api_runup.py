@@ -99,6 +99,9 @@ def test_the_measured_cascade_follows_the_order_line(client, measured):
     orders = client.get(f"{base}/cascade", params={"axis": "order", "window_s": 0.4, "max_points": 100}).json()
     assert orders["frequency_hz"] is None and len(orders["order"]) <= 100
     assert np.abs(np.array(orders["order"])[np.argmax(orders["amplitude"], axis=1)] - 1.0).max() < 0.15
+    # 400 rows x 20,000 bins would exceed 10 x DUALROTOR_MAX_CHANNEL_POINTS (20,000) values: 500 bins a row
+    capped = client.get(f"{base}/cascade", params={"window_s": 0.5, "max_windows": 400, "max_points": 20000}).json()
+    assert capped["downsampled"] and len(capped["frequency_hz"]) <= 500
     full = client.get(f"{base}/full-cascade", params={"station": STATION, "window_s": 0.4}).json()
     assert min(full["forward_share"]) > 0.99 and full["units"]["amplitude"] == "m whirl radius"
 
@@ -131,7 +134,6 @@ def test_the_measured_centerline_and_keyphasor_marks(client, ramp, measured):
     ("cascade", {"window_s": 50.0}, "window_s"),
     ("cascade", {"axis": "rpm"}, "axis"),
     ("cascade", {"max_windows": 401}, "max_windows"),
-    ("cascade", {"max_windows": 400, "max_points": 20000}, "max_points"),
     ("full-cascade", {"station": "HP_turbine_disc"}, "station"),
     ("centerline", {"revolutions": 10000}, "revolutions"),
 ])
