@@ -107,7 +107,15 @@ def rotor_keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
     """Keyphasor events of rotor ``'L'`` or ``'H'`` of a result or measurement (``t``,
     ``channels``, ``omega_L``/``omega_H``, and ``scenario`` for a result): from its speed
     channel, else its keyphasor channel, else its constant speed (module docstring).
-    ValueError (``rotor: ...``) when the rotor has none."""
+    ValueError (``rotor: ...``) when the rotor has none, or fewer than two events."""
+    keyphasor = _keyphasor(record, rotor)
+    if keyphasor.events.size < 2:
+        raise ValueError(f"rotor: the record holds {keyphasor.events.size} keyphasor event(s) of the {rotor} rotor; "
+                         "at least two (one whole revolution) are needed")
+    return keyphasor
+
+
+def _keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
     if rotor not in ROTOR_KEYS:
         raise ValueError(f"rotor: expected 'L' or 'H', got {rotor!r}")
     t, channels = np.asarray(record.t, float), record.channels

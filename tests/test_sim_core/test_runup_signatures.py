@@ -144,3 +144,9 @@ def test_windows_are_capped_and_checked():
     assert runup.window_starts(1000, 100, 1000).size == 19            # half-overlapping at most
     with pytest.raises(ValueError, match="^window_s"):
         runup.window_starts(100, 200, 5)
+
+
+def test_a_record_shorter_than_one_revolution_has_no_keyphasor():
+    t = np.arange(100) / FS                     # 0.02 s at 200 rad/s: 0.6 revolutions
+    with pytest.raises(ValueError, match="^rotor: the record holds 1 keyphasor event"):
+        runup.rotor_keyphasor(SimpleNamespace(t=t, channels={}, omega_L=200.0, omega_H=240.0), "L")
