@@ -115,6 +115,12 @@ def _write_arrays(artifacts: ArtifactStore, job: Job, result: SimulationResult) 
                   "bytes": sizes, "info": result.info}
 
 
+def stored_names(row: Result) -> list[str]:
+    """Names of the channels a result keeps in the artifact store (none for a result stored
+    before it: those predate the speed and keyphasor channels, the only optional ones)."""
+    return [] if row.artifacts is None else [n for n in row.artifacts.get("bytes", {}) if n != TIME]
+
+
 def arrays_stored(row: Result) -> bool:
     """Whether the result keeps arrays (a result of before the artifact store keeps its NPZ)."""
     return row.artifacts is None or bool(row.artifacts.get("bytes"))
