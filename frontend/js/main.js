@@ -3,8 +3,9 @@
 // a poll() helper that never overlaps requests and stops with the view).
 
 import {api, ApiError, isAbort, NetworkError} from './api.js';
-import {errorBox, h, show} from './dom.js';
+import {errorBox, h, select, show} from './dom.js';
 import {purgeAll} from './plots.js';
+import {currentUnits, DISPLACEMENT_UNITS, PHASE_UNIT, setUnits, SPEED_UNITS} from './units.js';
 import {campbellView} from './views/campbell.js';
 import {compareView} from './views/compare.js';
 import {diagnosisHomeView, diagnosisView} from './views/diagnosis.js';
@@ -126,9 +127,24 @@ async function health() {
   setTimeout(health, 20000);
 }
 
+/** The unit choice in the top bar: a change redraws the current view in the new units. */
+function unitPicker() {
+  const chosen = currentUnits();
+  const options = (units) => Object.entries(units).map(([key, u]) => [key, u.label]);
+  const displacement = select(options(DISPLACEMENT_UNITS), chosen.displacement,
+    {id: 'unit-displacement', 'aria-label': 'displacement unit'});
+  const speed = select(options(SPEED_UNITS), chosen.speed, {id: 'unit-speed', 'aria-label': 'speed unit'});
+  const change = () => { setUnits({displacement: displacement.value, speed: speed.value}); route(); };
+  displacement.addEventListener('change', change);
+  speed.addEventListener('change', change);
+  show(document.getElementById('units'), h('label', {}, 'displacement ', displacement), h('label', {}, 'speed ', speed),
+    h('span', {class: 'units-fixed'}, `phase ${PHASE_UNIT} · force N · frequency Hz`));
+}
+
 window.addEventListener('hashchange', route);
 window.addEventListener('load', () => {
   if (!window.Plotly) setBanner('plotly.js did not load from /static/plotly.min.js: plots cannot be drawn.');
 });
+unitPicker();
 route();
 health();

@@ -12,128 +12,21 @@ from __future__ import annotations
 
 import csv
 import io
-import os
+import math
 import time
 from pathlib import Path
 
 import httpx
 import pytest
 
-from deployments import ROOT, ApiServer, embedded_env, wait_until
+from browser import ARTIFACTS, SHORT, Page, browser, needs_chromium, server, submit, tab, wait_succeeded  # noqa: F401
+from deployments import ApiServer, embedded_env
 
-sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is in the dev extra")
-
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--disable-component-update",
-        "--no-first-run", "--disable-sync"]
-ARTIFACTS = ROOT / "tests" / "artifacts"
-SHORT = {"simulation.duration": 0.4, "simulation.discard": 0.1}
 TOKEN = "dash-token-0123456789"
 ORBITS = ["LP_compressor_disc", "LP_turbine_disc", "HP_compressor_disc", "HP_turbine_disc", "inner_casing",
           "outer_casing"]
 
-pytestmark = pytest.mark.skipif(not os.access(CHROMIUM, os.X_OK),
-                                reason=f"{CHROMIUM} is missing (apt-get install chromium; .ci/run does)")
-
-
-# ------------------------------------------------------------------ fixtures
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    api = ApiServer(embedded_env(tmp_path_factory.mktemp("dashboard")), with_worker=True).wait_ready()
-    yield api
-    api.stop_checked(forbidden=("internal error",))
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
-        yield b
-        b.close()
-
-
-class Page:
-    """A browser tab with helpers; collects JavaScript errors (a test fails on any)."""
-
-    def __init__(self, browser, base: str):
-        self.context = browser.new_context(viewport={"width": 1400, "height": 1000}, accept_downloads=True)
-        self.page = self.context.new_page()
-        self.page.set_default_timeout(30_000)
-        self.base = base
-        self.errors: list[str] = []
-        # everything the page loads comes from the server itself (plotly.js too: no CDN)
-        self.page.on("request", lambda r: r.url.startswith((base, "data:", "blob:"))
-                     or self.errors.append(f"outside request: {r.url}"))
-        self.page.on("pageerror", lambda e: self.errors.append(f"pageerror: {e}"))
-        # the browser logs every non-2xx answer as a console error; the API's 401/404/422 are expected
-        self.page.on("console", lambda m: m.type == "error" and "Failed to load resource" not in m.text
-                     and self.errors.append(f"console: {m.text}"))
-
-    def goto(self, hash_path: str) -> None:
-        if self.page.url.startswith(self.base):
-            self.page.evaluate("h => { location.hash = h; }", hash_path)
-        else:
-            self.page.goto(f"{self.base}/{hash_path}")
-
-    def plot(self, plot_id: str) -> dict:
-        """What Plotly holds for a plot: traces (type, name, len x/y/z) and axis titles."""
-        return self.page.evaluate("""id => {
-            const gd = document.getElementById(id);
-            if (!gd || !gd.data) return null;
-            const title = (ax) => ax && ax.title ? ax.title.text : null;
-            const L = gd.layout || {};
-            return {traces: gd.data.map(t => ({type: t.type || 'scatter', name: t.name || '',
-                        nx: t.x ? t.x.length : 0, ny: t.y ? t.y.length : 0, nz: t.z ? t.z.length : 0,
-                        finite: (t.y || []).filter(v => typeof v === 'number' && isFinite(v)).length,
-                        text: Array.isArray(t.text) ? t.text : null})),
-                    x: title(L.xaxis), y: title(L.yaxis),
-                    scene: L.scene ? [title(L.scene.xaxis), title(L.scene.yaxis), title(L.scene.zaxis)] : null,
-                    drawn: !!gd._fullLayout};
-        }""", plot_id)
-
-    def wait_plot(self, plot_id: str, condition: str, timeout: float = 60_000) -> dict:
-        """Wait until the JS ``condition`` (on ``gd``, the plot div) holds; return plot()."""
-        self.page.wait_for_function(f"""() => {{
-            const gd = document.getElementById({plot_id!r});
-            try {{ return !!(gd && gd.data && gd._fullLayout && ({condition})); }} catch (e) {{ return false; }}
-        }}""", timeout=timeout)
-        return self.plot(plot_id)
-
-    def shot(self, name: str) -> Path:
-        ARTIFACTS.mkdir(parents=True, exist_ok=True)
-        path = ARTIFACTS / f"dashboard-{name}.png"
-        self.page.evaluate("() => window.scrollTo(0, 0)")   # else the sticky header lands mid-page
-        self.page.wait_for_timeout(400)       # let Plotly finish its transitions
-        self.page.screenshot(path=str(path), full_page=True)
-        return path
-
-    def close(self) -> None:
-        self.context.close()
-
-
-@pytest.fixture
-def tab(browser, server):
-    t = Page(browser, server.url)
-    yield t
-    t.close()
-    assert not t.errors, t.errors
-
-
-def submit(server, preset: str, overrides: dict | None = None) -> str:
-    """Submit a short simulation through the API (a scenario computed before returns its job)."""
-    r = httpx.post(f"{server.url}/api/v1/simulations", json={"preset": preset, "overrides": {**SHORT, **(overrides or {})}},
-                   timeout=30)
-    assert r.status_code in (200, 202), r.text
-    return r.json()["id"]
-
-
-def wait_succeeded(server, job_id: str, timeout: float = 180) -> None:
-    def done():
-        job = httpx.get(f"{server.url}/api/v1/simulations/{job_id}", timeout=10).json()
-        assert job["status"] != "failed", job["error"]
-        return job["status"] == "succeeded"
-
-    wait_until(done, timeout, 0.3, what=f"simulation {job_id}")
+pytestmark = needs_chromium
 
 
 def fill_short_run(page, preset: str) -> None:
@@ -185,11 +78,12 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     for station in ORBITS:
         orbit = tab.wait_plot(f"orbit-{station}", "gd.data[0].x.length > 100")
         assert orbit["traces"][0]["nx"] == orbit["traces"][0]["ny"] > 100
-        # analysts' convention: x (vertical) up, y (lateral) across
-        assert orbit["x"] == "y, lateral [m]" and orbit["y"] == "x, vertical [m]"
+        # analysts' convention: x (vertical) up, y (lateral) across, in the default unit (µm)
+        assert orbit["x"] == "y, lateral [µm]" and orbit["y"] == "x, vertical [µm]"
     drawn = page.evaluate("() => document.getElementById('orbit-LP_turbine_disc').data[0]")
     orbit = httpx.get(f"{server.url}/api/v1/simulations/{job_id}/orbit?station=LP_turbine_disc", timeout=30).json()
-    assert drawn["x"][:50] == orbit["y"][:50] and drawn["y"][:50] == orbit["x"][:50]
+    assert drawn["x"][:50] == pytest.approx([1e6 * v for v in orbit["y"][:50]], rel=1e-12)
+    assert drawn["y"][:50] == pytest.approx([1e6 * v for v in orbit["x"][:50]], rel=1e-12)
     # the 1X filter redraws the orbits with the filtered data
     page.select_option("#orbit-filter", "1X_L")
     tab.wait_plot("orbit-LP_turbine_disc", "gd.data[0].name.includes('1X_L') && gd.data[0].x.length > 100")
@@ -198,7 +92,7 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     line, peaks, labels = spectrum["traces"][:3]
     assert line["nx"] == line["ny"] > 20 and line["finite"] == line["ny"]
     assert peaks["nx"] > 0 and "1X_H" in peaks["text"], peaks["text"]
-    assert spectrum["x"] == "frequency [Hz]" and spectrum["y"] == "amplitude [m]"
+    assert spectrum["x"] == "frequency [Hz]" and spectrum["y"] == "amplitude [µm pk-pk]"
     reference = page.evaluate("() => document.getElementById('plot-spectrum').layout.annotations.map(a => a.text)")
     assert {"ω_L", "ω_H", "ω_H−ω_L"} <= set(reference), reference
 
@@ -207,13 +101,13 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     assert min(page.evaluate("() => document.getElementById('plot-full-spectrum').data[0].x")) < 0   # backward side
 
     time_plot = tab.wait_plot("plot-time", "gd.data.length >= 2 && gd.data[0].x.length > 100")
-    assert time_plot["x"] == "t [s]" and time_plot["y"] == "displacement [m]"
+    assert time_plot["x"] == "t [s]" and time_plot["y"] == "displacement [µm]"
     assert {t["name"] for t in time_plot["traces"]} == {"LP_turbine_disc.x", "HP_turbine_disc.x"}
 
     rows = page.locator("#fingerprint-table tbody tr")
     assert rows.count() > 100
     omega = page.locator('#fingerprint-table tr[data-key="omega_L"] td')
-    assert [omega.nth(i).inner_text() for i in range(3)] == ["omega_L", "200", "rad/s"]
+    assert [omega.nth(i).inner_text() for i in range(3)] == ["omega_L", "1910", "rpm"]     # 200 rad/s
     # rub is off in the paper preset: the rub-force plot (blades of both rotors) is in the rub test
     tab.shot("result")
 
@@ -221,7 +115,7 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     with page.expect_download() as info:
         page.click('[data-csv-for="plot-spectrum"]')
     table = list(csv.reader(io.StringIO(read_download(info.value))))
-    assert table[0] == ["trace", "frequency [Hz]", "amplitude [m]", "label"], table[0]
+    assert table[0] == ["trace", "frequency [Hz]", "amplitude [µm pk-pk]", "label"], table[0]
     assert len(table) > line["nx"] and float(table[1][1]) == 0.0
     with page.expect_download() as info:
         page.click("#download-csv")
@@ -297,7 +191,7 @@ def test_jobs_list_then_compare_three_results(tab, server):
     orbit = tab.wait_plot("compare-orbit", "gd.data.length === 3 && gd.data.every(t => t.x.length > 100)")
     assert sorted(t["name"].split(" ")[0] for t in orbit["traces"]) == ["loose", "paper", "rub"]
     spectrum = tab.wait_plot("compare-spectrum", "gd.data.length === 3 && gd.data.every(t => t.x.length > 20)")
-    assert spectrum["y"] == "amplitude [m]"
+    assert spectrum["y"] == "amplitude [µm pk-pk]"
     table = page.locator("#compare-table")
     assert table.locator("thead th").count() == 2 + 3            # key, unit, one column per result
     differing = table.locator("tbody tr.differs")
@@ -313,7 +207,7 @@ def test_jobs_list_then_compare_three_results(tab, server):
     assert visible.count() == differing.count() > 10
     assert visible.count() == table.locator('tbody tr[data-differs="true"]').count()
     tab.shot("compare-only-differing")
-    assert orbit["x"] == "y, lateral [m]" and orbit["y"] == "x, vertical [m]"
+    assert orbit["x"] == "y, lateral [µm]" and orbit["y"] == "x, vertical [µm]"
 
     # the rub run: force and blades in contact of both rotors, whole-blade ticks
     tab.goto(f"#/result/{ids['rub']}")
@@ -348,7 +242,7 @@ def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab,
     page.wait_for_url("**/#/sweep/*")
     impact = tab.wait_plot("sweep-impact", "gd.data.length >= 2 && gd.data[0].x.length === 3 && gd.data[1].x.length === 3",
                            timeout=180_000)
-    assert impact["x"] == "operating.omega_L [rad/s]" and impact["y"] == "RMS normal force [N]"
+    assert impact["x"] == "operating.omega_L [rpm]" and impact["y"] == "RMS normal force [N]"
     for trace in impact["traces"][:2]:
         assert trace["nx"] == trace["ny"] == 3
         assert set(trace["text"]) <= {"none", "partial", "full_annular"}
@@ -357,20 +251,20 @@ def test_sweep_shows_impact_force_per_point_while_the_page_stays_responsive(tab,
     page.wait_for_function("document.querySelector('#sweep-progress').getAttribute('aria-valuenow') === '100'")
     assert page.locator("#sweep-points .point.status-succeeded").count() == 3
     maxdisp = tab.wait_plot("sweep-maxdisp", "gd.data.length > 4 && gd.data[0].x.length === 3")
-    assert maxdisp["y"] == "max |x| [m]"
+    assert maxdisp["y"] == "max |x| [µm]"
     gap = page.evaluate("() => { clearInterval(window.__ticker); return window.__gap; }")
     assert gap < 1000, f"the page froze for {gap:.0f} ms while the sweep ran"
     # the 3-D waterfall (WebGL) is drawn once it is on screen
     page.locator("#sweep-waterfall").scroll_into_view_if_needed()
     waterfall = tab.wait_plot("sweep-waterfall", "gd.data[0].z && gd.data[0].z.length === 3")
     assert waterfall["traces"][0]["type"] == "surface"
-    assert waterfall["scene"] == ["frequency [Hz]", "operating.omega_L [rad/s]", "amplitude [m]"]
+    assert waterfall["scene"] == ["frequency [Hz]", "operating.omega_L [rpm]", "amplitude [µm pk-pk]"]
     tab.shot("sweep")
     with page.expect_download() as info:
         page.click('[data-csv-for="sweep-impact"]')
     rows = list(csv.reader(io.StringIO(read_download(info.value))))
-    assert rows[0] == ["trace", "operating.omega_L [rad/s]", "RMS normal force [N]", "label"]
-    assert [float(r[1]) for r in rows[1:4]] == [150.0, 200.0, 250.0]
+    assert rows[0] == ["trace", "operating.omega_L [rpm]", "RMS normal force [N]", "label"]
+    assert [float(r[1]) for r in rows[1:4]] == pytest.approx([w * 30 / math.pi for w in (150.0, 200.0, 250.0)])
 
 
 def test_campbell_diagram_with_excitation_lines_and_critical_speeds(tab, server):
@@ -384,7 +278,7 @@ def test_campbell_diagram_with_excitation_lines_and_critical_speeds(tab, server)
     critical = next(t for t in plot["traces"] if t["name"] == "critical speeds")
     assert critical["nx"] > 0
     assert page.locator("#critical-speeds tbody tr").count() == critical["nx"]
-    assert plot["x"] == "LP speed ω_L [rad/s]" and plot["y"] == "natural frequency [Hz]"
+    assert plot["x"] == "LP speed ω_L [rpm]" and plot["y"] == "natural frequency [Hz]"
     tab.shot("campbell")
     # a bad value: the API's error next to the field
     page.fill("#f-n_speeds", "1")

@@ -6,11 +6,18 @@ it is not."""
 
 from __future__ import annotations
 
-import httpx
+import math
 
-from test_dashboard import SHORT, Page, browser, pytestmark, server, submit, tab, wait_succeeded  # noqa: F401
+import httpx
+import pytest
+
+from browser import SHORT, Page, browser, needs_chromium, server, submit, tab, wait_succeeded  # noqa: F401
+
+pytestmark = needs_chromium
 
 # the dry-whirl attractor is reached from the linear steady orbit (docs/validation.md: two attractors)
+#: the flagged sweep point's speed as the dashboard shows it by default (275 rad/s in rpm)
+RPM_275 = 275.0 * 30 / math.pi
 FLAGGED = {"operating.omega_L": 275.0, "operating.eta": 1.0, "simulation.initial_state": "linear_steady"}
 
 
@@ -57,7 +64,7 @@ def test_flagged_sweep_point_is_marked_in_every_plot_and_the_axes_have_a_log_opt
                            timeout=180_000)
     assert impact["y"] == "RMS normal force [N]"
     flags = _flagged_traces(tab, "sweep-impact")
-    assert [f["x"] for f in flags] == [[275.0], [275.0]]          # one marker per rotor
+    assert [f["x"] for f in flags] == [[pytest.approx(RPM_275)]] * 2          # one marker per rotor
     assert "dry_whirl" in flags[0]["text"][0]
     page.select_option("#impact-scale", "log")
     tab.wait_plot("sweep-impact", "gd.layout.yaxis.type === 'log'")
@@ -65,11 +72,11 @@ def test_flagged_sweep_point_is_marked_in_every_plot_and_the_axes_have_a_log_opt
     assert tab.wait_plot("sweep-impact", "gd.layout.yaxis.title.text.startsWith('contact')")["y"] == \
         "contact fraction [-]"
     tab.wait_plot("sweep-maxdisp", "gd.data.some(t => t.meta && t.meta.flagged)")
-    assert [f["x"] for f in _flagged_traces(tab, "sweep-maxdisp")] == [[275.0]]
+    assert [f["x"] for f in _flagged_traces(tab, "sweep-maxdisp")] == [[pytest.approx(RPM_275)]]
     page.select_option("#maxdisp-scale", "log")
     tab.wait_plot("sweep-maxdisp", "gd.layout.yaxis.type === 'log'")
     page.locator("#sweep-waterfall").scroll_into_view_if_needed()
     page.select_option("#waterfall-scale", "log")
     waterfall = tab.wait_plot("sweep-waterfall", "gd.data.length === 2 && gd.data[1].meta.flagged")
-    assert waterfall["scene"][2] == "log10 amplitude [m]"
+    assert waterfall["scene"][2] == "log10 amplitude [µm pk-pk]"
     tab.shot("sweep-flagged")

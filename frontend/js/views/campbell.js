@@ -5,6 +5,7 @@ import {api} from '../api.js';
 import {card, fmt, h, loading, show} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {requestField} from '../schema.js';
+import {speed, titled} from '../units.js';
 import {clearErrors, pathField, readValue, setValue, showErrors} from './form.js';
 
 const FIELDS = [['eta', 'speed ratio η = ω_H/ω_L'], ['max_speed', 'highest LP speed ω_L'],
@@ -56,14 +57,16 @@ export async function campbellView(root, {params}, ctx) {
   }
 
   async function render(c) {
+    const sp = speed();
+    const omegaL = sp.convert(c.omega_L);
     const nModes = Math.max(0, ...c.frequencies_hz.map((row) => row.length));
     const traces = [];
     for (let m = 0; m < nModes; m++) {
       const whirls = c.whirl.map((row) => row[m]);
-      traces.push({type: 'scatter', mode: 'lines+markers', name: `mode ${m + 1}`, x: c.omega_L,
+      traces.push({type: 'scatter', mode: 'lines+markers', name: `mode ${m + 1}`, x: omegaL,
         y: c.frequencies_hz.map((row) => row[m] ?? null), text: whirls,
         line: {color: '#adb5bd', width: 1}, marker: {size: 5, color: whirls.map((w) => WHIRL[w] || WHIRL.mixed)},
-        hovertemplate: `mode ${m + 1}<br>ω_L %{x:.1f} rad/s<br>%{y:.2f} Hz<br>%{text} whirl<extra></extra>`,
+        hovertemplate: `mode ${m + 1}<br>ω_L %{x:.4g} ${sp.unit}<br>%{y:.2f} Hz<br>%{text} whirl<extra></extra>`,
         showlegend: false});
     }
     for (const [w, color] of Object.entries(WHIRL).slice(0, 2)) {
@@ -71,21 +74,23 @@ export async function campbellView(root, {params}, ctx) {
         meta: {csv: false}});
     }
     const exc = Object.entries(c.excitation_hz);
-    exc.forEach(([name, ys], i) => traces.push({type: 'scatter', mode: 'lines', name: `${name} excitation`, x: c.omega_L,
+    exc.forEach(([name, ys], i) => traces.push({type: 'scatter', mode: 'lines', name: `${name} excitation`, x: omegaL,
       y: ys, line: {color: [COLORS[0], COLORS[3]][i % 2], width: 2, dash: 'dash'}}));
     traces.push({type: 'scatter', mode: 'markers+text', name: 'critical speeds',
-      x: c.critical_speeds.map((s) => s.omega_L), y: c.critical_speeds.map((s) => s.frequency_hz),
-      text: c.critical_speeds.map((s) => `${fmt(s.omega_L, 3)}`), textposition: 'top left',
-      customdata: c.critical_speeds.map((s) => `${s.excitation}, mode ${s.mode_index + 1}, ${s.whirl}; ω_H ${fmt(s.omega_H)} rad/s`),
+      x: c.critical_speeds.map((s) => sp.convert(s.omega_L)), y: c.critical_speeds.map((s) => s.frequency_hz),
+      text: c.critical_speeds.map((s) => `${fmt(sp.convert(s.omega_L), 3)}`), textposition: 'top left',
+      customdata: c.critical_speeds.map((s) => `${s.excitation}, mode ${s.mode_index + 1}, ${s.whirl}; ` +
+        `ω_H ${fmt(sp.convert(s.omega_H))} ${sp.unit}`),
       marker: {symbol: 'x', size: 12, color: '#212529', line: {width: 2}},
-      hovertemplate: 'critical speed ω_L %{x:.1f} rad/s<br>%{y:.2f} Hz<br>%{customdata}<extra></extra>'});
+      hovertemplate: `critical speed ω_L %{x:.4g} ${sp.unit}<br>%{y:.2f} Hz<br>%{customdata}<extra></extra>`});
     const fmax = Math.max(...c.frequencies_hz.flat().filter((v) => v !== null), 1);
-    await draw(plot.plot, traces, {xaxis: axis('LP speed ω_L [rad/s]'),
+    await draw(plot.plot, traces, {xaxis: axis(titled('LP speed ω_L', sp.unit)),
       yaxis: axis('natural frequency [Hz]', {range: [0, fmax * 1.05]}), legend: {orientation: 'h', y: -0.18}});
     show(table, c.critical_speeds.length ? h('table', {class: 'table compact', id: 'critical-speeds'},
-      h('thead', {}, h('tr', {}, ['ω_L [rad/s]', 'ω_H [rad/s]', 'frequency [Hz]', 'excitation', 'mode', 'whirl']
+      h('thead', {}, h('tr', {}, [titled('ω_L', sp.unit), titled('ω_H', sp.unit), 'frequency [Hz]', 'excitation', 'mode', 'whirl']
         .map((t) => h('th', {}, t)))),
-      h('tbody', {}, c.critical_speeds.map((s) => h('tr', {}, h('td', {}, fmt(s.omega_L)), h('td', {}, fmt(s.omega_H)),
+      h('tbody', {}, c.critical_speeds.map((s) => h('tr', {}, h('td', {}, fmt(sp.convert(s.omega_L))),
+        h('td', {}, fmt(sp.convert(s.omega_H))),
         h('td', {}, fmt(s.frequency_hz)), h('td', {}, s.excitation), h('td', {}, s.mode_index + 1), h('td', {}, s.whirl)))))
       : h('p', {class: 'hint'}, 'No critical speed below the highest speed.'));
   }

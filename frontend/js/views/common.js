@@ -2,6 +2,8 @@
 
 import {api, download, token} from '../api.js';
 import {h} from '../dom.js';
+import {axis} from '../plots.js';
+import {position, titled} from '../units.js';
 
 /** Stations whose orbits are drawn: the discs and casings of the server's station list. */
 export const ORBIT_STATIONS = await api('/stations')
@@ -13,10 +15,20 @@ export const pretty = (station) => station.replace(/_/g, ' ');
 /**
  * Orbits as analysts draw them: the scenario's x (vertical, docs/model.md) up and y (lateral)
  * across, so a plot's horizontal data is the orbit's y.  Viewed that way a positive speed,
- * which turns x towards y, whirls clockwise.
+ * which turns x towards y, whirls clockwise.  Coordinates in the chosen position unit.
  */
-export const orbitXY = (o) => ({x: o.y, y: o.x});
-export const ORBIT_AXIS_TITLES = {horizontal: 'y, lateral [m]', vertical: 'x, vertical [m]'};
+export const orbitXY = (o) => {
+  const p = position();
+  return {x: p.convert(o.y), y: p.convert(o.x)};
+};
+
+/** The axes of an orbit plot: titles with the position unit, equal scales. */
+export function orbitAxes() {
+  const {unit} = position();
+  // fixed margins: auto margins and a locked aspect ratio can chase each other
+  return {xaxis: axis(titled('y, lateral', unit), {automargin: false}),
+    yaxis: axis(titled('x, vertical', unit), {scaleanchor: 'x', scaleratio: 1, automargin: false})};
+}
 
 /** A link to an API file; with a token it is fetched (a plain link cannot send the header). */
 export function downloadLink(path, filename, text, attrs = {}) {

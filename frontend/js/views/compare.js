@@ -5,7 +5,8 @@ import {api} from '../api.js';
 import {card, empty, errorBox, fmt, h, loading, saveBlob, select, shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum} from '../schema.js';
-import {defaultMaxFrequency, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
+import {convertFor, fingerprintConversion, titled} from '../units.js';
+import {defaultMaxFrequency, orbitAxes, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
 
 async function picker(root, chosen, ctx) {
   const page = await api('/simulations?status=succeeded&limit=200', {signal: ctx.signal});
@@ -88,8 +89,7 @@ function orbitOverlay(sources, names, stations, signal) {
     setStatus(c, failed.length ? failed.map((e) => e.message).join('; ') : '', failed.length ? 'error' : '');
     await draw(c.plot, out.map((o, i) => (o instanceof Error ? {type: 'scatter', x: [], y: [], name: names[i]} : {
       type: 'scatter', mode: 'lines', name: names[i], ...orbitXY(o), line: {width: 1, color: COLORS[i % COLORS.length]}})),
-    {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}),
-      yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+    {...orbitAxes(),
       margin: {l: 70, r: 20, t: 20, b: 90}});
   }
   station.addEventListener('change', () => load().catch(() => {}));
@@ -115,11 +115,11 @@ function spectrumOverlay(sources, names, channels, omegaL, omegaH, signal) {
     setStatus(c, failed.length ? failed.map((e) => e.message).join('; ') : '', failed.length ? 'error' : '');
     const first = out.find((o) => !(o instanceof Error));
     const marks = referenceMarks(referenceLines(first?.omega_L ?? omegaL, first?.omega_H ?? omegaH), {maxF});
-    const unit = first?.unit || 'm';
+    const amp = convertFor(first?.unit || 'm', 'amplitude');
     await draw(c.plot, out.map((o, i) => (o instanceof Error ? {type: 'scatter', x: [], y: [], name: names[i]} : {
-      type: 'scatter', mode: 'lines', name: names[i], x: o.frequency_hz, y: o.amplitude,
+      type: 'scatter', mode: 'lines', name: names[i], x: o.frequency_hz, y: amp.convert(o.amplitude),
       line: {width: 1, color: COLORS[i % COLORS.length]}})),
-    {xaxis: axis('frequency [Hz]'), yaxis: axis(`amplitude [${unit}]`, {type: scale.value}), shapes: marks.shapes,
+    {xaxis: axis('frequency [Hz]'), yaxis: axis(titled('amplitude', amp.unit), {type: scale.value}), shapes: marks.shapes,
       annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
   }
   channel.addEventListener('change', () => load().catch(() => {}));
@@ -136,10 +136,14 @@ function differsFromFirst(a, b) {
 function fingerprintTable(cmp, names) {
   const only = h('input', {type: 'checkbox', id: 'only-differing'});
   const filter = h('input', {type: 'search', placeholder: 'filter keys', 'aria-label': 'filter keys'});
-  const rows = cmp.keys.map((k) => h('tr', {class: k.differs ? 'differs' : '', 'data-key': k.key, 'data-differs': String(k.differs)},
+  const shown = cmp.keys.map((k) => {
+    const conv = fingerprintConversion(k.key, k.unit, k.description);
+    return {...k, unit: conv.unit, values: conv.convert(k.values)};
+  });
+  const rows = shown.map((k, n) => h('tr', {class: k.differs ? 'differs' : '', 'data-key': k.key, 'data-differs': String(k.differs)},
     h('td', {class: 'mono'}, k.key), h('td', {}, k.unit),
     k.values.map((v, i) => h('td', {class: `num${i > 0 && k.differs && differsFromFirst(k.values[0], v) ? ' cell-diff' : ''}`,
-      title: v === null ? 'undefined' : String(v)}, fmt(v)))));
+      title: v === null ? 'undefined' : `${cmp.keys[n].values[i]} ${cmp.keys[n].unit} (SI)`}, fmt(v)))));
   const apply = () => {
     const q = filter.value.trim().toLowerCase();
     for (const r of rows) r.hidden = (only.checked && r.dataset.differs !== 'true') || (q && !r.dataset.key.toLowerCase().includes(q));
@@ -149,7 +153,7 @@ function fingerprintTable(cmp, names) {
   const downloadCsv = () => {
     const cell = (v) => (v === null || v === undefined ? '' : /[",\n]/.test(String(v)) ? `"${String(v).replace(/"/g, '""')}"` : String(v));
     const lines = [['key', 'unit', ...names, 'differs'].map(cell).join(',')];
-    for (const k of cmp.keys) lines.push([k.key, k.unit, ...k.values, k.differs].map(cell).join(','));
+    for (const k of shown) lines.push([k.key, k.unit, ...k.values, k.differs].map(cell).join(','));
     const blob = new Blob([lines.join('\n') + '\n'], {type: 'text/csv'});
     saveBlob(blob, 'compare-fingerprints.csv');
   };

@@ -8,12 +8,14 @@ import {api, ApiError, BASE, NetworkError, token} from '../api.js';
 import {card, empty, errorBox, factItems, field, fmt, fmtTime, h, loading, progressBar, setProgress, shortId, show,
   statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
-import {ORBIT_AXIS_TITLES, orbitXY, pretty, referenceLines, referenceMarks, warningBadge, warningCodes} from './common.js';
+import {amplitude, convertFor, fmtIn, position, speed, titled} from '../units.js';
+import {orbitAxes, orbitXY, pretty, referenceLines, referenceMarks, warningBadge, warningCodes} from './common.js';
 
 const FAMILY = {healthy: 'healthy', loose: 'pedestal looseness', rub: 'blade-casing rub',
   loose_rub: 'looseness + rub'};
-const UM = (m) => (m === null || m === undefined ? '—' : `${fmt(m * 1e6)} µm`);
-const PARAM = {k_p1_ratio: (v) => `k_p1 = ${fmt(v)} k_p2`, delta_1: (v) => `δ1 = ${UM(v)}`, gap: (v) => `gap = ${UM(v)}`};
+// clearances, gaps and eccentricities are lengths: the position unit
+const LEN = (m) => fmtIn(position(), m);
+const PARAM = {k_p1_ratio: (v) => `k_p1 = ${fmt(v)} k_p2`, delta_1: (v) => `δ1 = ${LEN(v)}`, gap: (v) => `gap = ${LEN(v)}`};
 /**
  * The families of a diagnosis' library that have no finished simulation yet, while it runs.
  * The ranking compares each family's best match, so a verdict means something only once
@@ -101,11 +103,12 @@ export async function diagnosisHomeView(root, _route, ctx) {
     const [ms, ds] = await Promise.all([api('/measurements?limit=20', {signal: ctx.signal}),
       api('/diagnoses?limit=20', {signal: ctx.signal})]);
     show(list, ms.items.length ? h('table', {class: 'table compact'},
-      h('thead', {}, h('tr', {}, ['name', 'id', 'ω_L / ω_H [rad/s]', 'channels', 'duration', 'uploaded', '']
+      h('thead', {}, h('tr', {}, ['name', 'id', `ω_L / ω_H [${speed().unit}]`, 'channels', 'duration', 'uploaded', '']
         .map((t) => h('th', {}, t)))),
       h('tbody', {}, ms.items.map((m) => h('tr', {'data-id': m.id},
         h('td', {}, m.name), h('td', {class: 'mono'}, shortId(m.id)),
-        h('td', {class: 'num'}, `${fmt(m.omega_L)} / ${fmt(m.omega_H)}`), h('td', {}, m.channels.length),
+        h('td', {class: 'num'}, `${fmt(speed().convert(m.omega_L))} / ${fmt(speed().convert(m.omega_H))}`),
+        h('td', {}, m.channels.length),
         h('td', {class: 'num'}, `${fmt(m.duration_s, 3)} s`), h('td', {}, fmtTime(m.created_at)),
         h('td', {}, diagnoseButtons(m.id, ctx)))))) : empty('No measurement yet: upload one.'));
     show(diagnoses, ds.items.length ? h('table', {class: 'table compact'},
@@ -150,9 +153,9 @@ function measurementCard(m) {
   const fp = m.fingerprint || {};
   return h('div', {class: 'measurement', id: `measurement-${m.id}`},
     h('p', {}, h('strong', {}, m.name), ' uploaded: ', h('span', {class: 'mono'}, m.id)),
-    h('dl', {class: 'facts'}, factItems([['ω_L', `${fmt(m.omega_L)} rad/s`], ['ω_H', `${fmt(m.omega_H)} rad/s`],
+    h('dl', {class: 'facts'}, factItems([['ω_L', fmtIn(speed(), m.omega_L)], ['ω_H', fmtIn(speed(), m.omega_H)],
       ['sample rate', `${fmt(m.sample_rate)} Hz`], ['samples', m.n_samples], ['channels', m.channels.join(', ')],
-      ['HP disc orbit', fp['HP_turbine_disc.orbit.major']?.value != null ? UM(fp['HP_turbine_disc.orbit.major'].value) : '—']])),
+      ['HP disc orbit', fmtIn(amplitude(), fp['HP_turbine_disc.orbit.major']?.value)]])),
     (m.warnings || []).length ? h('ul', {class: 'hint'}, m.warnings.map((w) => h('li', {}, w))) : null);
 }
 
@@ -209,7 +212,7 @@ export async function diagnosisView(root, {args: [id]}, ctx) {
 function verdictBlock(r, status, measurementId) {
   const best = r.best;
   const sev = r.severity?.params || {};
-  const value = (k, v) => (k === 'k_p1_ratio' ? `${fmt(v)} k_p2` : UM(v));
+  const value = (k, v) => (k === 'k_p1_ratio' ? `${fmt(v)} k_p2` : LEN(v));
   const bracket = Object.entries(sev).map(([k, p]) => h('li', {'data-param': k},
     `${(PARAM[k] || ((v) => `${k} = ${fmt(v)}`))(p.value)}`,
     h('span', {class: 'hint'}, ` (grid neighbours ${value(k, p.lower_neighbour ?? p.value)} .. ` +
@@ -228,8 +231,8 @@ function verdictBlock(r, status, measurementId) {
       `The best match is flagged (${warningCodes(best.warnings)}): its simulation lies outside the model's ` +
       'validity, so treat this verdict with caution. ', warningBadge(best.warnings)) : null,
     bracket.length ? h('ul', {class: 'severity'}, bracket) : null,
-    r.imbalance ? h('p', {class: 'hint'}, `fitted imbalance e_L = ${UM(r.imbalance.e_L)}, e_H = ${UM(r.imbalance.e_H)}` +
-      ` (rub hypotheses: ${UM(r.imbalance.rub_e_L)}, ${UM(r.imbalance.rub_e_H)})`) : null);
+    r.imbalance ? h('p', {class: 'hint'}, `fitted imbalance e_L = ${LEN(r.imbalance.e_L)}, e_H = ${LEN(r.imbalance.e_H)}` +
+      ` (rub hypotheses: ${LEN(r.imbalance.rub_e_L)}, ${LEN(r.imbalance.rub_e_H)})`) : null);
 }
 
 function rankingTable(r) {
@@ -261,12 +264,12 @@ async function overlay(ov, measurement, orbitCard, spectrumCard, signal) {
   try {
     setStatus(orbitCard, 'loading…');
     const [mo, so] = await Promise.all([api(rel(ov.measured.orbit), {signal}), api(rel(ov.best.orbit), {signal})]);
-    setStatus(orbitCard, `${pretty(ov.station)} · measured major ${UM(mo.major)} · ${ov.best.label} ${UM(so.major)}`);
+    setStatus(orbitCard, `${pretty(ov.station)} · measured major ${fmtIn(amplitude(), mo.major)} · ` +
+      `${ov.best.label} ${fmtIn(amplitude(), so.major)}`);
     await draw(orbitCard.plot, [
       {type: 'scatter', mode: 'lines', name: 'measured', ...orbitXY(mo), line: {width: 1, color: COLORS[0]}},
       {type: 'scatter', mode: 'lines', name: ov.best.label, ...orbitXY(so), line: {width: 1, color: COLORS[1]}}],
-    {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}),
-      yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+    {...orbitAxes(),
       margin: {l: 60, r: 10, t: 10, b: 60}});
   } catch (e) {
     if (e?.name !== 'AbortError') setStatus(orbitCard, e.message, 'error');
@@ -277,12 +280,14 @@ async function overlay(ov, measurement, orbitCard, spectrumCard, signal) {
     const q = `&max_frequency_hz=${Math.ceil(maxF)}`;
     const [ms, ss] = await Promise.all([api(rel(ov.measured.spectrum) + q, {signal}), api(rel(ov.best.spectrum) + q, {signal})]);
     const marks = referenceMarks(referenceLines(ms.omega_L, ms.omega_H), {maxF: Math.ceil(maxF)});
-    setStatus(spectrumCard, `${ms.channel} · measured noise floor ${fmt(ms.noise_floor)} m`);
+    const amp = convertFor(ms.unit, 'amplitude');
+    setStatus(spectrumCard, `${ms.channel} · measured noise floor ${fmtIn(amp, ms.noise_floor)}`);
     await draw(spectrumCard.plot, [
-      {type: 'scatter', mode: 'lines', name: 'measured', x: ms.frequency_hz, y: ms.amplitude, line: {width: 1, color: COLORS[0]}},
-      {type: 'scatter', mode: 'lines', name: ov.best.label, x: ss.frequency_hz, y: ss.amplitude,
+      {type: 'scatter', mode: 'lines', name: 'measured', x: ms.frequency_hz, y: amp.convert(ms.amplitude),
+        line: {width: 1, color: COLORS[0]}},
+      {type: 'scatter', mode: 'lines', name: ov.best.label, x: ss.frequency_hz, y: amp.convert(ss.amplitude),
         line: {width: 1, color: COLORS[1]}}],
-    {xaxis: axis('frequency [Hz]'), yaxis: axis('amplitude [m]', {type: 'log'}), shapes: marks.shapes,
+    {xaxis: axis('frequency [Hz]'), yaxis: axis(titled('amplitude', amp.unit), {type: 'log'}), shapes: marks.shapes,
       annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
   } catch (e) {
     if (e?.name !== 'AbortError') setStatus(spectrumCard, e.message, 'error');

@@ -7,7 +7,8 @@ import {card, empty, errorBox, factItems, fmt, fmtDuration, fmtTime, h, loading,
   shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum, queryMaximum} from '../schema.js';
-import {defaultMaxFrequency, downloadLink, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
+import {amplitude, convertFor, fingerprintConversion, fmtIn, frequency, position, titled} from '../units.js';
+import {defaultMaxFrequency, downloadLink, orbitAxes, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
   referenceMarks, warningBadge} from './common.js';
 
 function jobHeader(job) {
@@ -148,9 +149,10 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
       setStatus(displacement, data.downsampled
         ? `${data.n_samples} samples shown as min/max of ${data.bucket_size}-sample buckets (every peak kept); zoom to inspect`
         : `${data.n_samples} samples at ${fmt(data.sample_rate)} Hz`);
+      const pos = position();
       const traces = chosen.map((c, i) => ({type: 'scatter', mode: 'lines', name: c, x: data.t,
-        y: data.channels[c].values, line: {width: 1, color: COLORS[i % COLORS.length]}}));
-      await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis('displacement [m]'),
+        y: pos.convert(data.channels[c].values), line: {width: 1, color: COLORS[i % COLORS.length]}}));
+      await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis(titled('displacement', pos.unit)),
         margin: {l: 70, r: 20, t: 20, b: 50}});
       const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
         name: `${c} [N]`, x: data.t, y: data.channels[c].values, line: {width: 1, color: COLORS[i + 1]}}));
@@ -188,16 +190,15 @@ function orbitSection(id, stations, signal) {
       try {
         const o = await api(`/simulations/${id}/orbit?station=${station}&filter=${filter.value}`, {signal});
         if (mine !== seq) return;
-        setStatus(c, `${o.whirl} whirl · major ${fmt(o.major)} m · minor ${fmt(o.minor)} m`);
+        // the semi-axes are amplitudes: pk-pk units show the whole axis
+        setStatus(c, `${o.whirl} whirl · major ${fmtIn(amplitude(), o.major)} · minor ${fmtIn(amplitude(), o.minor)}`);
         const n = o.x.length;
         const {x, y} = orbitXY(o);
         await draw(c.plot, [
           {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x, y, line: {width: 1, color: COLORS[0]}},
           {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [x[n - 1]] : [], y: n ? [y[n - 1]] : [],
             marker: {color: COLORS[1], size: 7}, meta: {csv: false}},
-        ], {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}), showlegend: false,
-          // equal scales; fixed margins (auto margins and a locked aspect ratio can chase each other)
-          yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+        ], {...orbitAxes(), showlegend: false,
           margin: {l: 60, r: 10, t: 10, b: 45}});
       } catch (e) {
         if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
@@ -228,29 +229,31 @@ function spectrumSection(id, channels, omegaL, omegaH, signal) {
       const limit = Number(maxF.value) > 0 ? `&max_frequency_hz=${Number(maxF.value)}` : '';
       const s = await api(`/simulations/${id}/spectrum?channel=${channel.value}${limit}`, {signal});
       if (mine !== seq) return;
-      const unit = s.unit;
+      const amp = convertFor(s.unit, 'amplitude');
+      const hz = frequency();
+      const {unit} = amp;
       const top = [...s.peaks].sort((a, b) => b.amplitude - a.amplitude).slice(0, 8);
       const labelled = top.filter((p) => p.line_omega !== null);   // lines clear of the noise floor
       const marks = referenceMarks(referenceLines(s.omega_L, s.omega_H), {maxF: s.frequency_hz.at(-1)});
-      setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmt(s.noise_floor)} ${unit}` +
+      setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmtIn(amp, s.noise_floor)}` +
         (s.downsampled ? ' · bins merged by peak hold' : ''));
       await draw(c.plot, [
-        {type: 'scatter', mode: 'lines', name: `${s.channel} [${unit}]`, x: s.frequency_hz, y: s.amplitude,
+        {type: 'scatter', mode: 'lines', name: `${s.channel} [${unit}]`, x: s.frequency_hz, y: amp.convert(s.amplitude),
           line: {width: 1, color: COLORS[0]}},
         {type: 'scatter', mode: 'markers', name: 'peaks', x: s.peaks.map((p) => p.frequency_hz),
-          y: s.peaks.map((p) => p.amplitude), text: s.peaks.map((p) => p.label),
-          marker: {color: '#c92a2a', size: 6}, hovertemplate: '%{text}<br>%{x:.2f} Hz<br>%{y:.3e}<extra></extra>'},
+          y: amp.convert(s.peaks.map((p) => p.amplitude)), text: s.peaks.map((p) => p.label),
+          marker: {color: '#c92a2a', size: 6}, hovertemplate: `%{text}<br>%{x:.2f} Hz<br>%{y:.4g} ${unit}<extra></extra>`},
         {type: 'scatter', mode: 'text', name: 'peak labels', x: labelled.map((p) => p.frequency_hz),
-          y: labelled.map((p) => p.amplitude), text: labelled.map((p) => p.label), textposition: 'top center',
+          y: amp.convert(labelled.map((p) => p.amplitude)), text: labelled.map((p) => p.label), textposition: 'top center',
           textfont: {size: 11, color: '#c92a2a'}, hoverinfo: 'skip', showlegend: false, meta: {csv: false}},
       ], {xaxis: axis('frequency [Hz]'), yaxis: axis(`amplitude [${unit}]`, {type: scale.value}),
         shapes: marks.shapes, annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
       show(peaksTable, s.peaks.length ? h('table', {class: 'table compact'},
-        h('thead', {}, h('tr', {}, ['label', 'frequency [Hz]', 'ω [rad/s]', `amplitude [${unit}]`, 'line ω [rad/s]',
-          'deviation [rad/s]'].map((t) => h('th', {}, t)))),
+        h('thead', {}, h('tr', {}, ['label', 'frequency [Hz]', `amplitude [${unit}]`, 'line frequency [Hz]',
+          'deviation [Hz]'].map((t) => h('th', {}, t)))),
         h('tbody', {}, s.peaks.map((p) => h('tr', {}, h('td', {}, p.label), h('td', {}, fmt(p.frequency_hz)),
-          h('td', {}, fmt(p.omega)), h('td', {}, fmt(p.amplitude)), h('td', {}, fmt(p.line_omega)),
-          h('td', {}, fmt(p.deviation)))))) : empty('No peak above the threshold.'));
+          h('td', {}, fmt(amp.convert(p.amplitude))), h('td', {}, fmt(hz.convert(p.line_omega))),
+          h('td', {}, fmt(hz.convert(p.deviation))))))) : empty('No peak above the threshold.'));
     } catch (e) {
       if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
     }
@@ -282,10 +285,11 @@ function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
       const s = await api(`/simulations/${id}/full-spectrum?station=${station.value}&max_frequency_hz=${maxF}`, {signal});
       if (mine !== seq) return;
       const marks = referenceMarks(referenceLines(omegaL, omegaH).slice(0, 3), {mirror: true, maxF});
+      const amp = convertFor(s.unit, 'amplitude');
       setStatus(c, `${s.station} · forward share ${fmt(s.forward_share)} · backward share ${fmt(s.backward_share)}`);
-      await draw(c.plot, [{type: 'scatter', mode: 'lines', name: `${s.station} x + i y [${s.unit}]`, x: s.frequency_hz,
-        y: s.amplitude, line: {width: 1, color: COLORS[2]}}],
-      {xaxis: axis('frequency [Hz] (negative = backward whirl)'), yaxis: axis(`amplitude [${s.unit}]`, {type: scale.value}),
+      await draw(c.plot, [{type: 'scatter', mode: 'lines', name: `${s.station} x + i y [${amp.unit}]`, x: s.frequency_hz,
+        y: amp.convert(s.amplitude), line: {width: 1, color: COLORS[2]}}],
+      {xaxis: axis('frequency [Hz] (negative = backward whirl)'), yaxis: axis(titled('amplitude', amp.unit), {type: scale.value}),
         shapes: marks.shapes, annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
     } catch (e) {
       if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
@@ -302,10 +306,12 @@ function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
 function fingerprintCard(fingerprint) {
   const filter = h('input', {type: 'search', placeholder: 'filter keys, e.g. rub_ or orbit', id: 'fingerprint-filter',
     'aria-label': 'filter fingerprint keys'});
-  const rows = Object.entries(fingerprint).map(([key, f]) => h('tr', {'data-key': key},
-    h('td', {class: 'mono'}, key),
-    h('td', {class: 'num', title: f.value === null ? 'undefined' : String(f.value)}, fmt(f.value)),
-    h('td', {}, f.unit), h('td', {class: 'hint'}, f.description)));
+  const rows = Object.entries(fingerprint).map(([key, f]) => {
+    const conv = fingerprintConversion(key, f.unit, f.description);
+    return h('tr', {'data-key': key}, h('td', {class: 'mono'}, key),
+      h('td', {class: 'num', title: f.value === null ? 'undefined' : `${f.value} ${f.unit} (SI)`}, fmt(conv.convert(f.value))),
+      h('td', {}, conv.unit), h('td', {class: 'hint'}, f.description));
+  });
   const tbody = h('tbody', {}, rows);
   filter.addEventListener('input', () => {
     const q = filter.value.trim().toLowerCase();

@@ -7,6 +7,7 @@ import {api} from '../api.js';
 import {empty, fmt, fmtTime, h, loading, progressBar, select, setProgress, shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, RUB_COLORS, setStatus} from '../plots.js';
 import {queryEnum, scenarioField} from '../schema.js';
+import {convertFor, titled} from '../units.js';
 import {warningCodes} from './common.js';
 
 const ROTORS = {L: {name: 'LP rotor (L)', symbol: 'circle', color: '#1f6feb'},
@@ -41,7 +42,11 @@ export async function sweepView(root, {args: [id]}, ctx) {
   const {signal} = ctx;
   show(root, loading('Loading the sweep…'));
   let sweep = await api(`/sweeps/${id}`, {signal});
-  const units = await Promise.all(sweep.axes.map((a) => scenarioField(a.path).then((f) => f?.unit || '').catch(() => '')));
+  const siUnits = await Promise.all(sweep.axes.map((a) => scenarioField(a.path).then((f) => f?.unit || '').catch(() => '')));
+  // the axes' values in the analyst's units (a speed in rpm, a gap in µm); the scenario stays SI
+  const axisConv = siUnits.map((u) => convertFor(u));
+  const units = axisConv.map((c) => c.unit);
+  const axisValues = sweep.axes.map((a, k) => axisConv[k].convert(a.values));
   const channels = await queryEnum('/waterfall', 'channel');
   const twoAxes = sweep.axes.length === 2;
   const xTitle = label(sweep.axes[0].path, units[0]);
@@ -55,7 +60,7 @@ export async function sweepView(root, {args: [id]}, ctx) {
   const compareLink = h('a', {class: 'btn btn-small', hidden: true, id: 'sweep-compare'}, 'compare these points');
   const header = h('section', {class: 'card', id: 'sweep-header'},
     h('div', {class: 'job-title'}, h('h1', {}, sweep.name), h('span', {class: 'mono hint'}, sweep.id), status),
-    h('p', {}, sweep.axes.map((a, k) => h('span', {class: 'chip'}, `${label(a.path, units[k])}: ${a.values.map((v) => fmt(v)).join(', ')}`)),
+    h('p', {}, sweep.axes.map((a, k) => h('span', {class: 'chip'}, `${label(a.path, units[k])}: ${axisValues[k].map((v) => fmt(v)).join(', ')}`)),
       ' ', h('span', {class: 'hint'}, `created ${fmtTime(sweep.created_at)}`)),
     bar, h('div', {class: 'toolbar'}, counts, compareLink), cells, error);
 
@@ -110,7 +115,7 @@ export async function sweepView(root, {args: [id]}, ctx) {
         cells.append(cell);
       }
       cell.className = `point status-${p.status}`;
-      cell.title = `${p.values.map((v) => fmt(v)).join(', ')}: ${p.status}${p.status === 'running' ? ` ${Math.round(p.progress * 100)} %` : ''}` +
+      cell.title = `${p.values.map((v, k) => fmt(axisConv[k].convert(v))).join(', ')}: ${p.status}${p.status === 'running' ? ` ${Math.round(p.progress * 100)} %` : ''}` +
         `${p.error ? `\n${p.error}` : ''}`;
       cell.style.setProperty('--p', `${Math.round((p.status === 'succeeded' ? 1 : p.progress) * 100)}%`);
     }
@@ -122,11 +127,12 @@ export async function sweepView(root, {args: [id]}, ctx) {
     else if (c.failed) {
       const firstFailed = s.points.find((p) => p.status === 'failed');
       show(error, h('div', {class: 'state state-error'}, `${c.failed} point(s) failed, e.g. `,
-        h('a', {href: `#/result/${firstFailed.job_id}`}, firstFailed.values.map((v) => fmt(v)).join(', ')), `: ${firstFailed.error || ''}`));
+        h('a', {href: `#/result/${firstFailed.job_id}`}, firstFailed.values.map((v, k) => fmt(axisConv[k].convert(v))).join(', ')),
+        `: ${firstFailed.error || ''}`));
     } else show(error);
   }
 
-  const xOf = (p) => p.values[0];
+  const xOf = (p) => axisConv[0].convert(p.values[0]);
   async function drawImpact() {
     const m = await api(`/sweeps/${id}/impact-map`, {signal});
     if (!m.n_finished) {
@@ -139,7 +145,8 @@ export async function sweepView(root, {args: [id]}, ctx) {
     const traces = Object.entries(ROTORS).map(([r, style]) => ({
       type: 'scatter', mode: twoAxes ? 'markers' : 'lines+markers', name: style.name,
       x: m.points.map(xOf), y: m[q][r], text: m.rub_class[r], customdata: m.points.map((p) => p.job_id),
-      hovertext: twoAxes ? m.points.map((p) => `${sweep.axes[1].path} = ${p.values[1]}`) : undefined,
+      hovertext: twoAxes ? m.points.map((p) => `${sweep.axes[1].path} = ${fmt(axisConv[1].convert(p.values[1]))} ${units[1]}`)
+        : undefined,
       line: {color: '#ced4da', width: 1},
       marker: {size: 11, symbol: style.symbol, color: m.rub_class[r].map((c) => RUB_COLORS[c] || '#000000'),
         line: {color: style.color, width: 2}},
@@ -153,12 +160,12 @@ export async function sweepView(root, {args: [id]}, ctx) {
     await draw(impactCard.plot, traces, {xaxis: axis(xTitle),
       yaxis: axis(title, log ? {type: 'log'} : {type: 'linear', rangemode: 'tozero'})});
     if (twoAxes && m.grid) {
-      const cell = (p) => [fmt(p.values[1]), fmt(p.values[0])];
+      const cell = (p) => [fmt(axisConv[1].convert(p.values[1])), fmt(xOf(p))];
       for (const [k, r] of ['L', 'H'].entries()) {
         // log: the colour is log10 of the value (zeros left blank), so one outlier keeps the others apart
         const z = m.grid[q][r].map((row) => row.map((v) => (log ? (v > 0 ? Math.log10(v) : null) : v)));
-        const traces2 = [{type: 'heatmap', name: ROTORS[r].name, x: sweep.axes[1].values.map((v) => fmt(v)),
-          y: sweep.axes[0].values.map((v) => fmt(v)), z, text: m.grid.rub_class[r],
+        const traces2 = [{type: 'heatmap', name: ROTORS[r].name, x: axisValues[1].map((v) => fmt(v)),
+          y: axisValues[0].map((v) => fmt(v)), z, text: m.grid.rub_class[r],
           colorscale: 'YlOrRd', reversescale: true, ...(log ? {} : {zmin: 0}),
           colorbar: {title: {text: log ? `log10 ${title}` : title}},
           hovertemplate: `${sweep.axes[0].path} %{y}<br>${sweep.axes[1].path} %{x}<br>%{z:.4g}<br>%{text}<extra></extra>`}];
@@ -174,14 +181,16 @@ export async function sweepView(root, {args: [id]}, ctx) {
 
   async function drawMax() {
     const d = await api(`/sweeps/${id}/max-displacement?direction=${direction.value}`, {signal});
+    // max |x| including the offset: a position, not a vibration amplitude
+    const pos = convertFor(d.unit, 'position');
     const traces = Object.entries(d.values).map(([station, values], i) => ({type: 'scatter',
-      mode: twoAxes ? 'markers' : 'lines+markers', name: station, x: d.points.map(xOf), y: values,
+      mode: twoAxes ? 'markers' : 'lines+markers', name: station, x: d.points.map(xOf), y: pos.convert(values),
       line: {width: 1, color: COLORS[i % COLORS.length]}, marker: {size: 6}}));
     // a flagged point is marked at its largest station value
-    const flags = flaggedTrace(d.points, (p, i) => [xOf(p), Math.max(...Object.values(d.values).map((v) => v[i] ?? 0))]);
+    const flags = flaggedTrace(d.points, (p, i) => [xOf(p), pos.convert(Math.max(...Object.values(d.values).map((v) => v[i] ?? 0)))]);
     if (flags) traces.push(flags);
     setStatus(maxCard, d.n_finished ? '' : 'no point finished yet');
-    await draw(maxCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis(`max |${d.direction}| [${d.unit}]`,
+    await draw(maxCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis(titled(`max |${d.direction}|`, pos.unit),
       {type: maxScale.value}),
       legend: {orientation: 'v', x: 1.02, y: 1}, margin: {l: 70, r: 170, t: 20, b: 50}});
   }
@@ -199,9 +208,11 @@ export async function sweepView(root, {args: [id]}, ctx) {
     const ys = twoAxes ? w.points.map((p) => p.index) : w.points.map(xOf);
     const yTitle = twoAxes ? 'point index [-]' : xTitle;
     const log = wfScale.value === 'log';
-    const zTitle = log ? `log10 amplitude [${w.unit}]` : `amplitude [${w.unit}]`;
+    const amp = convertFor(w.unit, 'amplitude');
+    const zTitle = titled(log ? 'log10 amplitude' : 'amplitude', amp.unit);
     // log: log10 of the amplitude (zeros left blank), so one flagged point does not flatten the rest
-    const z = log ? w.amplitude.map((row) => row.map((v) => (v > 0 ? Math.log10(v) : null))) : w.amplitude;
+    const z = log ? amp.convert(w.amplitude).map((row) => row.map((v) => (v > 0 ? Math.log10(v) : null)))
+      : amp.convert(w.amplitude);
     const nFlagged = w.points.filter((p) => p.warnings?.length).length;
     setStatus(waterfallCard, `${w.channel} · ${w.n_finished} of ${w.n_points} points${w.window ? ` · ${w.window} window` : ''}` +
       (nFlagged ? ` · ${nFlagged} flagged (✕ at 0 Hz)` : ''));
