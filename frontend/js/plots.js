@@ -79,6 +79,7 @@ const csvCell = (v) => {
 };
 
 function axisTitle(layout, which, trace) {
+  if (trace.type === 'scatterpolar') return which === 'x' ? 'angle [deg]' : layout.polar?.radialaxis?.title?.text || 'r';
   const key = (trace[which + 'axis'] || which).replace(/^([xyz])(\d*)$/, (_, a, n) => `${a}axis${n}`);
   const ax = trace.type === 'surface' || trace.type === 'scatter3d' ? layout.scene?.[`${which}axis`] : layout[key];
   return ax?.title?.text || which;
@@ -87,7 +88,9 @@ function axisTitle(layout, which, trace) {
 /** The data of a plot as CSV: one row per point (trace name, x, y[, z]); grids as (y, x, z). */
 export function plotCsv(div) {
   const layout = div.layout || {};
-  const traces = (div.data || []).filter((t) => !(t.meta && t.meta.csv === false));
+  // polar traces as (angle, radius) rows
+  const traces = (div.data || []).filter((t) => !(t.meta && t.meta.csv === false))
+    .map((t) => (t.type === 'scatterpolar' ? {...t, x: t.theta, y: t.r} : t));
   const rows = [];
   const grids = traces.filter((t) => Array.isArray(t.z) && Array.isArray(t.z[0]));
   const lines = traces.filter((t) => !(Array.isArray(t.z) && Array.isArray(t.z[0])));

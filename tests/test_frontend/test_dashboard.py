@@ -102,7 +102,9 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
 
     time_plot = tab.wait_plot("plot-time", "gd.data.length >= 2 && gd.data[0].x.length > 100")
     assert time_plot["x"] == "t [s]" and time_plot["y"] == "displacement [µm]"
-    assert {t["name"] for t in time_plot["traces"]} == {"LP_turbine_disc.x", "HP_turbine_disc.x"}
+    # the waveforms, and the keyphasor dots of both rotors on them
+    assert {t["name"] for t in time_plot["traces"]} == {"LP_turbine_disc.x", "HP_turbine_disc.x", "keyphasor LP",
+                                                        "keyphasor HP"}
 
     rows = page.locator("#fingerprint-table tbody tr")
     assert rows.count() > 100

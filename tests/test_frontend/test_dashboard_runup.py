@@ -72,3 +72,98 @@ def test_unit_choice_changes_labels_and_values_everywhere_and_survives_a_reload(
     drawn = page.evaluate("() => document.getElementById('campbell-plot').data[0].x")
     assert len(drawn) == 12 and drawn[-1] == pytest.approx(float(page.input_value("#f-max_speed")) / (2 * math.pi))
     assert page.locator("#critical-speeds thead th").first.inner_text() == "ω_L [Hz]"
+
+
+#: a constant-speed run long enough for several cascade windows (about 29 LP revolutions)
+STEADY = {"simulation.duration": 1.1, "simulation.discard": 0.2}
+
+
+def layout(tab: Page, plot_id: str) -> dict:
+    """Axis titles of every axis of a plot (cartesian, polar, colour bar) and its annotations."""
+    return tab.page.evaluate("""id => { const gd = document.getElementById(id), L = gd.layout;
+        const t = (a) => a && a.title ? a.title.text : null;
+        return {x: t(L.xaxis), y: t(L.yaxis), y2: t(L.yaxis2), radial: L.polar ? t(L.polar.radialaxis) : null,
+                direction: L.polar ? L.polar.angularaxis.direction : null,
+                colorbar: gd.data[0].colorbar ? gd.data[0].colorbar.title.text : null,
+                annotations: (L.annotations || []).map(a => a.text)}; }""", plot_id)
+
+
+def test_run_up_views_of_a_result_draw_its_vectors_spectra_and_centreline(tab, server):
+    page = tab.page
+    job = submit(server, "paper", STEADY)
+    wait_succeeded(server, job)
+    api = f"{server.url}/api/v1/simulations/{job}"
+    tab.goto(f"#/result/{job}")
+
+    # Bode: amplitude over phase lag, the API's vectors in um pk-pk against rpm
+    tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 0")
+    axes = layout(tab, "plot-bode")
+    assert axes["x"] == "LP speed [rpm]" and axes["y"] == "1X amplitude [µm pk-pk]" and axes["y2"] == "1X phase lag [deg]"
+    bode = httpx.get(f"{api}/bode?channel=LP_turbine_disc.x&rotor=LP&order=1", timeout=60).json()
+    drawn = page.evaluate("() => document.getElementById('plot-bode').data.map(t => [t.x, t.y])")
+    assert drawn[0][1] == pytest.approx([2e6 * a for a in bode["amplitude"]], rel=1e-12)
+    assert drawn[0][0] == pytest.approx([RPM_PER_RAD_S * w for w in bode["speed_rad_s"]], rel=1e-12)
+    assert drawn[1][1] == pytest.approx(bode["phase_lag_deg"])
+    assert all(a > 0 for a in drawn[0][1]) and all(0 <= p < 360 for p in drawn[1][1])
+    assert "constant speed" in page.inner_text('[data-for="plot-bode"]')
+
+    # polar: the same vectors, the convention written on the plot, lag against (clockwise) rotation
+    tab.wait_plot("plot-polar", "gd.data.length === 1 && gd.data[0].r.length > 0")
+    axes = layout(tab, "plot-polar")
+    assert axes["radial"] == "1X amplitude [µm pk-pk]" and axes["direction"] == "counterclockwise"
+    assert any("increasing against rotation" in a for a in axes["annotations"]), axes["annotations"]
+    assert page.evaluate("() => document.getElementById('plot-polar').data[0].theta") == pytest.approx(bode["phase_lag_deg"])
+
+    # cascade in Hz with the order lines, then in orders; full cascade two-sided
+    cascade = tab.wait_plot("plot-cascade", "gd.data[0].type === 'heatmap' && gd.data[0].z.length > 0")
+    assert cascade["x"] == "frequency [Hz]" and cascade["y"] == "LP speed [rpm]"
+    assert layout(tab, "plot-cascade")["colorbar"] == "amplitude [µm pk-pk]"
+    assert [t["name"] for t in cascade["traces"][1:]] == ["0.5X LP", "1X LP", "2X LP"]
+    full = tab.wait_plot("plot-full-cascade", "gd.data[0].z.length > 0")
+    assert full["x"] == "frequency [Hz] (negative = backward whirl)"
+    assert page.evaluate("() => Math.min(...document.getElementById('plot-full-cascade').data[0].x)") < 0
+    page.select_option("#runup-axis", "order")
+    cascade = tab.wait_plot("plot-cascade", "gd.layout.xaxis.title.text.startsWith('order')")
+    assert cascade["x"] == "order of the LP rotor [-]"
+    peak_order = page.evaluate("""() => { const t = document.getElementById('plot-cascade').data[0];
+        const row = t.z[t.z.length - 1]; return t.x[row.indexOf(Math.max(...row))]; }""")
+    assert peak_order == pytest.approx(1.0, abs=0.15) or peak_order == pytest.approx(1.2, abs=0.15)  # 1X_L or 1X_H
+
+    # shaft centreline: mean positions in um, gravity off said in the status line
+    centre = tab.wait_plot("plot-centerline", "gd.data[0].x.length > 0")
+    assert centre["x"] == "y, lateral [µm]" and centre["y"] == "x, vertical [µm]"
+    assert "gravity is off" in page.inner_text('[data-for="plot-centerline"]')
+
+    # keyphasor dots on the orbits and the timebase, for both rotors
+    orbit = tab.wait_plot("orbit-LP_turbine_disc", "gd.data.some(t => t.name === 'keyphasor LP')")
+    dots = {t["name"]: t["nx"] for t in orbit["traces"] if t["name"].startswith("keyphasor")}
+    assert dots["keyphasor LP"] > 0 and dots["keyphasor HP"] > 0
+    timebase = tab.wait_plot("plot-time", "gd.data.some(t => t.name === 'keyphasor HP')")
+    assert {"keyphasor LP", "keyphasor HP"} <= {t["name"] for t in timebase["traces"]}
+
+    # the HP keyphasor and 2X: every run-up plot follows the choice
+    page.select_option("#runup-rotor", "HP")
+    page.select_option("#runup-order", "2")
+    axes_ready = "gd.layout.yaxis.title.text === '2X amplitude [µm pk-pk]' && gd.layout.xaxis.title.text === 'HP speed [rpm]'"
+    tab.wait_plot("plot-bode", axes_ready)
+    tab.wait_plot("plot-cascade", "gd.layout.yaxis.title.text === 'HP speed [rpm]'")
+    page.locator("#runup").scroll_into_view_if_needed()
+    tab.shot("runup-views")
+
+
+def test_compare_overlays_the_bode_and_polar_of_two_results(tab, server):
+    healthy, rubbing = submit(server, "paper", STEADY), submit(server, "rub", STEADY)
+    for job in (healthy, rubbing):
+        wait_succeeded(server, job)
+    tab.goto(f"#/compare?ids={healthy},{rubbing}")
+    bode = tab.wait_plot("compare-bode", "gd.data.length === 4 && gd.data.every(t => t.y.length > 0)")
+    assert [t["name"].split(" ")[0] for t in bode["traces"]] == ["paper", "paper", "rub", "rub"]
+    assert bode["x"] == "LP speed [rpm]" and bode["y"] == "1X amplitude [µm pk-pk]"
+    polar = tab.wait_plot("compare-polar", "gd.data.length === 2 && gd.data.every(t => t.r.length > 0)")
+    assert [t["type"] for t in polar["traces"]] == ["scatterpolar"] * 2
+    # the two records differ: rub changes the 1X vector of the LP turbine disc
+    means = tab.page.evaluate("""() => document.getElementById('compare-polar').data
+        .map(t => t.r.reduce((a, b) => a + b, 0) / t.r.length)""")
+    assert means[0] != pytest.approx(means[1], rel=1e-3)
+    tab.page.locator("#compare-vectors").scroll_into_view_if_needed()
+    tab.shot("compare-runup")

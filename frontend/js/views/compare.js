@@ -7,6 +7,7 @@ import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum} from '../schema.js';
 import {convertFor, fingerprintConversion, titled} from '../units.js';
 import {defaultMaxFrequency, orbitAxes, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
+import {bodeQuery, drawBode, drawPolar, ORDERS, orderName, ROTORS} from './runup.js';
 
 async function picker(root, chosen, ctx) {
   const page = await api('/simulations?status=succeeded&limit=200', {signal: ctx.signal});
@@ -56,7 +57,8 @@ export async function compareView(root, {params}, ctx) {
   const names = cmp.ids.map((id, i) => `${cmp.names[i]} (${cmp.kinds[i] === 'measurement' ? 'measured ' : ''}${shortId(id)})`);
   // a measurement overlays like a result, from its own endpoints
   const sources = cmp.ids.map((id, i) => `/${cmp.kinds[i] === 'measurement' ? 'measurements' : 'simulations'}/${id}`);
-  const [channels, stations] = await Promise.all([queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station')]);
+  const [channels, stations, bodeChannels] = await Promise.all([queryEnum('/spectrum', 'channel'),
+    queryEnum('/orbit', 'station'), queryEnum('/bode', 'channel')]);
   const fp = Object.fromEntries(cmp.keys.map((k) => [k.key, k]));
   const omegaL = fp.omega_L?.values.find((v) => v !== null) ?? 0;
   const omegaH = fp.omega_H?.values.find((v) => v !== null) ?? 0;
@@ -69,6 +71,7 @@ export async function compareView(root, {params}, ctx) {
       h('a', {href: `#/compare?ids=${cmp.ids.join(',')}&pick=1`, class: 'btn btn-small'}, 'change the selection')),
     h('div', {class: 'columns'}, orbitOverlay(sources, names, stations, ctx.signal),
       spectrumOverlay(sources, names, channels, omegaL, omegaH, ctx.signal)),
+    vectorOverlay(sources, names, bodeChannels, ctx.signal),
     fingerprintTable(cmp, names));
 }
 
@@ -126,6 +129,37 @@ function spectrumOverlay(sources, names, channels, omegaL, omegaH, signal) {
   scale.addEventListener('change', () => load().catch(() => {}));
   load().catch(() => {});
   return c.card;
+}
+
+/** Bode and polar of every record overlaid (run-up against coast-down, healthy against rubbing). */
+function vectorOverlay(sources, names, channels, signal) {
+  const bode = plotCard('compare-bode', 'Bode overlaid', {csvName: 'compare-bode', tall: true});
+  const polar = plotCard('compare-polar', 'Polar overlaid', {csvName: 'compare-polar', tall: true});
+  const channel = select(channels, 'LP_turbine_disc.x', {id: 'compare-bode-channel', 'aria-label': 'channel'});
+  const rotor = select(ROTORS, 'LP', {id: 'compare-bode-rotor', 'aria-label': 'keyphasor rotor'});
+  const order = select(ORDERS, '1', {id: 'compare-bode-order', 'aria-label': 'order'});
+  const revolutions = h('input', {type: 'text', inputmode: 'numeric', size: 4, placeholder: 'auto',
+    id: 'compare-bode-revolutions', 'aria-label': 'revolutions per vector'});
+  bode.controls.append(channel, rotor, order, h('label', {}, 'rev/vector ', revolutions));
+  let seq = 0;
+  async function load() {
+    const mine = ++seq;
+    for (const c of [bode, polar]) setStatus(c, 'computing the vectors of every record…', 'loading');
+    const query = bodeQuery({channel: channel.value, rotor: rotor.value, order: order.value,
+      revolutions: revolutions.value.trim()});
+    const out = await Promise.all(sources.map((src) => api(`${src}/bode?${query}`, {signal}).catch((e) => e)));
+    if (mine !== seq) return;
+    const failed = out.map((o, i) => [o, names[i]]).filter(([o]) => o instanceof Error);
+    const ok = out.map((o, i) => [o, names[i]]).filter(([o]) => !(o instanceof Error));
+    const text = failed.length ? failed.map(([e, n]) => `${n}: ${e.message}`).join('; ')
+      : `${orderName(order.value)} of ${channel.value} against the ${rotor.value} keyphasor`;
+    for (const c of [bode, polar]) setStatus(c, text, failed.length ? 'error' : '');
+    await drawBode(bode.plot, ok.map(([o]) => o), ok.map(([, n]) => n));
+    await drawPolar(polar.plot, ok.map(([o]) => o), ok.map(([, n]) => n));
+  }
+  bode.controls.addEventListener('change', () => load().catch(() => {}));
+  load().catch(() => {});
+  return h('div', {class: 'columns', id: 'compare-vectors'}, bode.card, polar.card);
 }
 
 function differsFromFirst(a, b) {

@@ -10,6 +10,7 @@ import {queryEnum, queryMaximum} from '../schema.js';
 import {amplitude, convertFor, fingerprintConversion, fmtIn, frequency, position, titled} from '../units.js';
 import {defaultMaxFrequency, downloadLink, orbitAxes, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
   referenceMarks, warningBadge} from './common.js';
+import {orbitKeyphasorTraces, runupSection, timebaseKeyphasorTraces} from './runup.js';
 
 function jobHeader(job) {
   const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
@@ -58,9 +59,10 @@ export async function resultView(root, {args: [id]}, ctx) {
 async function showResult(body, id, job, ctx) {
   const {signal} = ctx;
   show(body, loading('Loading the result…'));
-  const [result, channels, stations, maxPoints] = await Promise.all([
+  const [result, channels, stations, maxPoints, runupChannels, runupStations] = await Promise.all([
     api(`/simulations/${id}/result`, {signal}),
-    queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station'), queryMaximum('/channels', 'max_points')]);
+    queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station'), queryMaximum('/channels', 'max_points'),
+    queryEnum('/bode', 'channel'), queryEnum('/centerline', 'station')]);
   const scenario = job.scenario || {};
   const omegaL = result.fingerprint.omega_L?.value ?? scenario.operating?.omega_L ?? 0;
   const omegaH = result.fingerprint.omega_H?.value ?? scenario.operating?.omega_H ?? 0;
@@ -72,6 +74,7 @@ async function showResult(body, id, job, ctx) {
     orbitSection(id, stations, signal),
     spectrumSection(id, channels, omegaL, omegaH, signal),
     fullSpectrumSection(id, stations, omegaL, omegaH, signal),
+    runupSection(`/simulations/${id}`, runupChannels, runupStations, signal, {name: `${job.name} (${shortId(id)})`}),
     fingerprintCard(result.fingerprint));
 }
 
@@ -152,6 +155,7 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
       const pos = position();
       const traces = chosen.map((c, i) => ({type: 'scatter', mode: 'lines', name: c, x: data.t,
         y: pos.convert(data.channels[c].values), line: {width: 1, color: COLORS[i % COLORS.length]}}));
+      traces.push(...timebaseKeyphasorTraces(data, chosen, pos.convert));
       await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis(titled('displacement', pos.unit)),
         margin: {l: 70, r: 20, t: 20, b: 50}});
       const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
@@ -198,6 +202,7 @@ function orbitSection(id, stations, signal) {
           {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x, y, line: {width: 1, color: COLORS[0]}},
           {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [x[n - 1]] : [], y: n ? [y[n - 1]] : [],
             marker: {color: COLORS[1], size: 7}, meta: {csv: false}},
+          ...orbitKeyphasorTraces(o),
         ], {...orbitAxes(), showlegend: false,
           margin: {l: 60, r: 10, t: 10, b: 45}});
       } catch (e) {
