@@ -116,7 +116,9 @@ def test_run_up_views_of_a_result_draw_its_vectors_spectra_and_centreline(tab, s
 
     # cascade in Hz with the order lines, then in orders; full cascade two-sided
     cascade = tab.wait_plot("plot-cascade", "gd.data[0].type === 'heatmap' && gd.data[0].z.length > 0")
-    assert cascade["x"] == "frequency [Hz]" and cascade["y"] == "LP speed [rpm]"
+    # a constant-speed record: its windows stand at one speed, so they are drawn against time
+    assert cascade["x"] == "frequency [Hz]" and cascade["y"] == "t [s] (constant speed)"
+    assert max(page.evaluate("() => document.getElementById('plot-cascade').data[0].x")) <= 300   # 6 x 38 Hz
     assert layout(tab, "plot-cascade")["colorbar"] == "amplitude [µm pk-pk]"
     assert [t["name"] for t in cascade["traces"][1:]] == ["0.5X LP", "1X LP", "2X LP"]
     full = tab.wait_plot("plot-full-cascade", "gd.data[0].z.length > 0")
@@ -146,7 +148,7 @@ def test_run_up_views_of_a_result_draw_its_vectors_spectra_and_centreline(tab, s
     page.select_option("#runup-order", "2")
     axes_ready = "gd.layout.yaxis.title.text === '2X amplitude [µm pk-pk]' && gd.layout.xaxis.title.text === 'HP speed [rpm]'"
     tab.wait_plot("plot-bode", axes_ready)
-    tab.wait_plot("plot-cascade", "gd.layout.yaxis.title.text === 'HP speed [rpm]'")
+    tab.wait_plot("plot-cascade", "gd.data[1].name === '0.5X HP'")
     page.locator("#runup").scroll_into_view_if_needed()
     tab.shot("runup-views")
 

@@ -67,6 +67,10 @@ async function showResult(body, id, job, ctx) {
   const omegaL = result.fingerprint.omega_L?.value ?? scenario.operating?.omega_L ?? 0;
   const omegaH = result.fingerprint.omega_H?.value ?? scenario.operating?.omega_H ?? 0;
   const rubOn = !!scenario.faults?.rub?.enabled;
+  // a run-up's spectra reach its highest speed: the profile's end or table values count too
+  const profile = scenario.operating?.profile || {};
+  const fastest = Math.max(Math.abs(omegaL), Math.abs(omegaH), ...[profile.omega_L_end, profile.omega_H_end,
+    ...(profile.omega_L || []), ...(profile.omega_H || [])].filter(Number.isFinite).map(Math.abs));
 
   show(body,
     summaryCard(id, result),
@@ -74,7 +78,8 @@ async function showResult(body, id, job, ctx) {
     orbitSection(id, stations, signal),
     spectrumSection(id, channels, omegaL, omegaH, signal),
     fullSpectrumSection(id, stations, omegaL, omegaH, signal),
-    runupSection(`/simulations/${id}`, runupChannels, runupStations, signal, {name: `${job.name} (${shortId(id)})`}),
+    runupSection(`/simulations/${id}`, runupChannels, runupStations, signal, {name: `${job.name} (${shortId(id)})`,
+      maxFrequencyHz: defaultMaxFrequency(fastest, fastest)}),
     fingerprintCard(result.fingerprint));
 }
 

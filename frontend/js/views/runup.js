@@ -36,6 +36,21 @@ export function polarConvention(speedRadS) {
     `increasing against rotation (rotation ${rotation} in this view, x up, y across)`;
 }
 
+/**
+ * A readable range for a speed axis whose speeds are all the same (a constant-speed record:
+ * its windows' mean speeds differ by rounding only); undefined (autorange) otherwise.
+ */
+export function steadyRange(values) {
+  const finite = values.filter(Number.isFinite);
+  if (!finite.length) return undefined;
+  const lo = Math.min(...finite);
+  const hi = Math.max(...finite);
+  const mid = (lo + hi) / 2;
+  if (hi - lo > 1e-6 * Math.abs(mid)) return undefined;
+  const half = Math.max(0.05 * Math.abs(mid), 1e-9);
+  return [mid - half, mid + half];
+}
+
 /** Bode of one or more answers of /bode: amplitude on top, phase lag below, one speed axis. */
 export function drawBode(div, answers, names) {
   const sp = speed();
@@ -51,8 +66,10 @@ export function drawBode(div, answers, names) {
       x, y: b.phase_lag_deg, yaxis: 'y2', marker: {size: 4, color}});
   });
   const order = answers[0] ? orderName(answers[0].order) : '';
+  const range = steadyRange(traces.flatMap((t) => t.x));
   return draw(div, traces, {
-    xaxis: axis(titled(`${answers[0]?.rotor ?? ''} speed`, sp.unit), {anchor: 'y2'}),
+    uirevision: answers.map((b) => `${b.channel}/${b.rotor}/${b.order}`).join(),
+    xaxis: axis(titled(`${answers[0]?.rotor ?? ''} speed`, sp.unit), {anchor: 'y2', ...(range ? {range} : {})}),
     yaxis: axis(titled(`${order} amplitude`, amp.unit), {domain: [0.55, 1], rangemode: 'tozero'}),
     yaxis2: axis(titled(`${order} phase lag`, PHASE_UNIT), {domain: [0, 0.45], range: [0, 360], dtick: 90, anchor: 'x'}),
     margin: {l: 75, r: 20, t: 20, b: 50}});
@@ -69,12 +86,14 @@ export function drawPolar(div, answers, names) {
     line: {width: 1.5, color: COLORS[i % COLORS.length]}, marker: {size: 4},
     hovertemplate: `%{r:.4g} ${amp.unit} ∠ %{theta:.1f}°<br>%{customdata:.4g} ${sp.unit}<extra>${names[i]}</extra>`}));
   return draw(div, traces, {
+    // a new channel, rotor or order starts from its own radial range
+    uirevision: answers.map((b) => `${b.channel}/${b.rotor}/${b.order}`).join(),
     polar: {angularaxis: {rotation: 90, direction: lagDirection(sign), dtick: 30, ticksuffix: '°'},
-      radialaxis: {title: {text: titled(`${first ? orderName(first.order) : ''} amplitude`, amp.unit)}, angle: 90,
-        exponentformat: 'SI'}},
-    annotations: [{text: polarConvention(sign), showarrow: false, xref: 'paper', yref: 'paper', x: 0, y: -0.12,
-      xanchor: 'left', font: {size: 10, color: '#6c757d'}}],
-    margin: {l: 40, r: 40, t: 30, b: 70}});
+      radialaxis: {title: {text: titled(`${first ? orderName(first.order) : ''} amplitude`, amp.unit)}, angle: 0,
+        tickangle: 0, exponentformat: 'SI'}},
+    annotations: [{text: polarConvention(sign).replace(', increasing', ',<br>increasing'), showarrow: false,
+      xref: 'paper', yref: 'paper', x: 0, y: -0.14, xanchor: 'left', align: 'left', font: {size: 10, color: '#6c757d'}}],
+    margin: {l: 40, r: 40, t: 30, b: 80}});
 }
 
 /** Order lines over a cascade: n x speed in Hz (axis hz) or the order itself (axis order). */
@@ -88,7 +107,10 @@ function orderLines(c, ys, rotor) {
 export function drawCascade(div, c, {log = false, full = false} = {}) {
   const sp = speed();
   const amp = convertFor(c.unit, 'amplitude');
-  const ys = sp.convert(c.speed_rad_s);
+  // at constant speed the rows stand at one speed: they are drawn against time instead
+  const steady = steadyRange(c.speed_rad_s) !== undefined;
+  const ys = steady ? c.time_s : sp.convert(c.speed_rad_s);
+  const yTitle = steady ? 't [s] (constant speed)' : titled(`${c.rotor} speed`, sp.unit);
   const bins = c.axis === 'order' ? c.order : c.frequency_hz;
   const values = amp.convert(c.amplitude);
   const z = log ? values.map((row) => row.map((v) => (v > 0 ? Math.log10(v) : null))) : values;
@@ -96,9 +118,10 @@ export function drawCascade(div, c, {log = false, full = false} = {}) {
   const xTitle = c.axis === 'order' ? `order of the ${c.rotor} rotor [-]` : 'frequency [Hz]';
   return draw(div, [{type: 'heatmap', name: c.channel || c.station, x: bins, y: ys, z, colorscale: 'Viridis',
     colorbar: {title: {text: titled(log ? `log10 ${what}` : what, amp.unit)}},
-    hovertemplate: `%{x:.4g}<br>%{y:.4g} ${sp.unit}<br>%{z:.4g}<extra></extra>`}, ...orderLines(c, ys, c.rotor)],
+    hovertemplate: `%{x:.4g}<br>%{y:.4g} ${steady ? 's' : sp.unit}<br>%{z:.4g}<extra></extra>`}, ...orderLines(c, ys, c.rotor)],
   {xaxis: axis(full ? `${xTitle} (negative = backward whirl)` : xTitle, {range: [bins[0], bins.at(-1)]}),
-    yaxis: axis(titled(`${c.rotor} speed`, sp.unit)), showlegend: false, margin: {l: 75, r: 20, t: 20, b: 50}});
+    yaxis: axis(yTitle), showlegend: false, uirevision: `${c.channel || c.station}/${c.rotor}/${c.axis}`,
+    margin: {l: 75, r: 20, t: 20, b: 50}});
 }
 
 /** Shaft centreline (answer of /centerline): the mean position, coloured by speed. */
@@ -137,7 +160,7 @@ export function keyphasorTraces(keyphasor, at) {
 }
 
 /** The control bar shared by the run-up plots; `onChange(state)` runs on every change. */
-function controls(channels, stations, onChange) {
+function controls(channels, stations, maxFrequencyHz, onChange) {
   const channel = select(channels, channels.includes('LP_turbine_disc.x') ? 'LP_turbine_disc.x' : channels[0],
     {id: 'runup-channel', 'aria-label': 'channel'});
   const station = select(stations, stations.includes('LP_turbine_disc') ? 'LP_turbine_disc' : stations[0],
@@ -148,12 +171,15 @@ function controls(channels, stations, onChange) {
     placeholder: 'auto', 'aria-label': 'revolutions per vector'});
   const cascadeAxis = select([['hz', 'Hz'], ['order', 'orders']], 'hz', {id: 'runup-axis', 'aria-label': 'cascade axis'});
   const scale = select([['linear', 'linear'], ['log', 'log']], 'linear', {id: 'runup-scale', 'aria-label': 'cascade scale'});
+  const maxF = h('input', {type: 'text', inputmode: 'decimal', size: 5, value: maxFrequencyHz, id: 'runup-max-f',
+    'aria-label': 'highest cascade frequency [Hz]'});
   const state = () => ({channel: channel.value, station: station.value, rotor: rotor.value, order: order.value,
-    revolutions: revolutions.value.trim(), axis: cascadeAxis.value, log: scale.value === 'log'});
+    revolutions: revolutions.value.trim(), axis: cascadeAxis.value, log: scale.value === 'log',
+    maxF: Number(maxF.value) > 0 ? Number(maxF.value) : maxFrequencyHz});
   const el = h('div', {class: 'plot-controls runup-controls', id: 'runup-controls'},
     h('label', {}, 'channel ', channel), h('label', {}, 'station ', station), h('label', {}, 'keyphasor ', rotor),
     h('label', {}, 'order ', order), h('label', {}, 'revolutions per vector ', revolutions),
-    h('label', {}, 'cascade axis ', cascadeAxis), h('label', {}, 'colour ', scale));
+    h('label', {}, 'cascade axis ', cascadeAxis), h('label', {}, 'up to ', maxF, ' Hz'), h('label', {}, 'colour ', scale));
   el.addEventListener('change', () => onChange(state()));
   return {el, state};
 }
@@ -179,7 +205,7 @@ const keyphasorText = (k) => `keyphasor: ${k.source} (${k.phase_reference})`;
  * The run-up section of a record: `src` is its API path ('/simulations/{id}' or
  * '/measurements/{id}'), `channels` and `stations` what its answers accept.
  */
-export function runupSection(src, channels, stations, signal, {name = 'this record'} = {}) {
+export function runupSection(src, channels, stations, signal, {name = 'this record', maxFrequencyHz = 300} = {}) {
   const bode = plotCard('plot-bode', 'Bode: amplitude and phase lag against speed', {csvName: 'bode', tall: true});
   const polar = plotCard('plot-polar', 'Polar: the order\'s vector', {csvName: 'polar', tall: true});
   const cascadeCard = plotCard('plot-cascade', 'Cascade: spectra against speed', {csvName: 'cascade', tall: true});
@@ -202,14 +228,16 @@ export function runupSection(src, channels, stations, signal, {name = 'this reco
       return vectors(b);
     }),
     loader(cascadeCard, 'cascade', async (s, stale) => {
-      const c = await api(`${src}/cascade?channel=${encodeURIComponent(s.channel)}&rotor=${s.rotor}&axis=${s.axis}`, {signal});
+      const c = await api(`${src}/cascade?channel=${encodeURIComponent(s.channel)}&rotor=${s.rotor}&axis=${s.axis}` +
+        `&max_frequency_hz=${s.maxF}`, {signal});
       if (stale()) return null;
       await drawCascade(cascadeCard.plot, c, {log: s.log});
       return `${c.channel} · ${c.n_windows} windows of ${fmt(c.window_s)} s (${c.window})` +
         `${c.downsampled ? ' · bins merged by peak hold' : ''} · dotted: 0.5X, 1X, 2X of ${c.rotor}`;
     }),
     loader(fullCard, 'full cascade', async (s, stale) => {
-      const c = await api(`${src}/full-cascade?station=${s.station}&rotor=${s.rotor}&axis=${s.axis}`, {signal});
+      const c = await api(`${src}/full-cascade?station=${s.station}&rotor=${s.rotor}&axis=${s.axis}` +
+        `&max_frequency_hz=${s.maxF}`, {signal});
       if (stale()) return null;
       await drawCascade(fullCard.plot, c, {log: s.log, full: true});
       const back = c.backward_share.filter((v) => v !== null);
@@ -223,7 +251,7 @@ export function runupSection(src, channels, stations, signal, {name = 'this reco
       return `${c.station} · ${c.n_points} means of ${c.revolutions_per_point} rev` + (c.note ? ` · note: ${c.note}` : '');
     }),
   ];
-  const bar = controls(channels, stations, (s) => loads.forEach((load) => load(s)));
+  const bar = controls(channels, stations, maxFrequencyHz, (s) => loads.forEach((load) => load(s)));
   loads.forEach((load) => load(bar.state()));
   return h('section', {class: 'section', id: 'runup'},
     h('header', {class: 'section-head'}, h('h2', {}, 'Run-up: Bode, polar, cascade, centreline')),
