@@ -132,6 +132,7 @@ export function drawCenterline(div, c) {
   return draw(div, [{type: 'scatter', mode: 'lines+markers', name: `${c.station} mean position`, x, y,
     line: {width: 1, color: '#adb5bd'},
     marker: {size: 6, color: sp.convert(c.speed_rad_s), colorscale: 'Viridis', showscale: true,
+      ...(steadyRange(c.speed_rad_s) ? (([cmin, cmax]) => ({cmin, cmax}))(steadyRange(sp.convert(c.speed_rad_s))) : {}),
       colorbar: {title: {text: titled(`${c.rotor} speed`, sp.unit)}}},
     customdata: sp.convert(c.speed_rad_s),
     hovertemplate: `y %{x:.4g} ${pos.unit}, x %{y:.4g} ${pos.unit}<br>%{customdata:.4g} ${sp.unit}<extra></extra>`}],
