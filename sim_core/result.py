@@ -3,7 +3,9 @@
 Channel names are ``{station}.{x|y}`` in metres for every station (``LP_turbine_disc.x``,
 ``inner_casing.y``, ``bearing3_pedestal.x``, ...) and, per turbine rotor ``L``/``H``,
 ``rub_L.force`` (magnitude of the resultant normal blade force on the disc, N) and
-``rub_L.contacts`` (blades in contact, -).  Channels are sampled at
+``rub_L.contacts`` (blades in contact, -), and per rotor ``speed_L`` (its speed, rad/s) and
+``keyphasor_L`` (once-per-turn pulse, -: 1.0 on the first sample at or after each turn of
+the rotor's angle, :mod:`sim_core.speed_profile`).  Channels are sampled at
 ``simulation.sample_rate`` after ``simulation.discard``.
 
 An ensemble run (``simulation.ensemble.size`` > 1) keeps member 1 in ``channels`` (so every
