@@ -10,6 +10,7 @@ import {campbellView} from './views/campbell.js';
 import {compareView} from './views/compare.js';
 import {diagnosisHomeView, diagnosisView} from './views/diagnosis.js';
 import {jobsView} from './views/jobs.js';
+import {measurementView} from './views/measurement.js';
 import {resultView} from './views/result.js';
 import {scenarioView} from './views/scenario.js';
 import {studyView} from './views/study.js';
@@ -25,6 +26,7 @@ const ROUTES = [
   [/^\/campbell$/, 'campbell', campbellView],
   [/^\/diagnosis$/, 'diagnosis', diagnosisHomeView],
   [/^\/diagnosis\/([A-Za-z0-9_-]+)$/, 'diagnosis', diagnosisView],
+  [/^\/measurement\/([A-Za-z0-9_-]+)$/, 'diagnosis', measurementView],
 ];
 
 const root = document.getElementById('view');

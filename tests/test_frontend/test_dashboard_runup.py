@@ -169,3 +169,40 @@ def test_compare_overlays_the_bode_and_polar_of_two_results(tab, server):
     assert means[0] != pytest.approx(means[1], rel=1e-3)
     tab.page.locator("#compare-vectors").scroll_into_view_if_needed()
     tab.shot("compare-runup")
+
+
+def test_a_measurement_gets_the_same_run_up_views(tab, server):
+    """A record uploaded as a measurement (the LP turbine disc probes of a paper run, at its
+    constant speeds) is read with the result's views: orbit and timebase with keyphasor dots,
+    Bode, polar, cascade, full cascade and centreline from /measurements/{id}/..."""
+    job = submit(server, "paper", STEADY)
+    wait_succeeded(server, job)
+    names = ["LP_turbine_disc.x", "LP_turbine_disc.y"]
+    r = httpx.get(f"{server.url}/api/v1/simulations/{job}/channels?names={','.join(names)}&max_points=10000", timeout=60)
+    assert r.status_code == 200, r.text
+    data = r.json()
+    assert not data["downsampled"]            # every sample (0.9 s at 10 kHz)
+    r = httpx.post(f"{server.url}/api/v1/measurements", timeout=60, json={
+        "name": "probe record", "omega_L": 200.0, "omega_H": 240.0, "t": data["t"],
+        "channels": {n: data["channels"][n]["values"] for n in names}})
+    assert r.status_code in (200, 201), r.text
+    measurement = r.json()["id"]
+    page = tab.page
+    tab.goto("#/diagnosis")
+    page.click(f'[data-measurement="{measurement}"]')
+    page.wait_for_url(f"**/#/measurement/{measurement}")
+    bode = tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 0")
+    assert bode["x"] == "LP speed [rpm]" and bode["y"] == "1X amplitude [µm pk-pk]"
+    expected = httpx.get(f"{server.url}/api/v1/measurements/{measurement}/bode?channel=LP_turbine_disc.x&rotor=LP&order=1",
+                         timeout=60).json()
+    assert page.evaluate("() => document.getElementById('plot-bode').data[0].y") == pytest.approx(
+        [2e6 * a for a in expected["amplitude"]], rel=1e-12)
+    tab.wait_plot("plot-polar", "gd.data[0].r.length > 0")
+    tab.wait_plot("plot-cascade", "gd.data[0].z.length > 0")
+    tab.wait_plot("plot-full-cascade", "gd.data[0].z.length > 0")
+    tab.wait_plot("plot-centerline", "gd.data[0].x.length > 0")
+    orbit = tab.wait_plot("orbit-LP_turbine_disc", "gd.data.some(t => t.name === 'keyphasor LP')")
+    assert orbit["x"] == "y, lateral [µm]"
+    timebase = tab.wait_plot("plot-time", "gd.data.some(t => t.name === 'keyphasor LP')")
+    assert "LP_turbine_disc.x" in {t["name"] for t in timebase["traces"]}
+    tab.shot("measurement-runup")

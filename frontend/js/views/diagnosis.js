@@ -106,7 +106,8 @@ export async function diagnosisHomeView(root, _route, ctx) {
       h('thead', {}, h('tr', {}, ['name', 'id', `ω_L / ω_H [${speed().unit}]`, 'channels', 'duration', 'uploaded', '']
         .map((t) => h('th', {}, t)))),
       h('tbody', {}, ms.items.map((m) => h('tr', {'data-id': m.id},
-        h('td', {}, m.name), h('td', {class: 'mono'}, shortId(m.id)),
+        h('td', {}, h('a', {href: `#/measurement/${m.id}`, 'data-measurement': m.id}, m.name)),
+        h('td', {class: 'mono'}, shortId(m.id)),
         h('td', {class: 'num'}, `${fmt(speed().convert(m.omega_L))} / ${fmt(speed().convert(m.omega_H))}`),
         h('td', {}, m.channels.length),
         h('td', {class: 'num'}, `${fmt(m.duration_s, 3)} s`), h('td', {}, fmtTime(m.created_at)),

@@ -74,8 +74,8 @@ async function showResult(body, id, job, ctx) {
 
   show(body,
     summaryCard(id, result),
-    timeSection(id, channels, rubOn, maxPoints, signal),
-    orbitSection(id, stations, signal),
+    timeSection(`/simulations/${id}`, channels, rubOn, maxPoints, signal),
+    orbitSection(`/simulations/${id}`, stations, signal),
     spectrumSection(id, channels, omegaL, omegaH, signal),
     fullSpectrumSection(id, stations, omegaL, omegaH, signal),
     runupSection(`/simulations/${id}`, runupChannels, runupStations, signal, {name: `${job.name} (${shortId(id)})`,
@@ -131,10 +131,14 @@ function channelPicker(channels, chosen, onChange) {
   return details;
 }
 
-function timeSection(id, channels, rubOn, maxPoints, signal) {
+/** Time histories of a record (`src`: '/simulations/{id}' or '/measurements/{id}') with keyphasor dots. */
+export function timeSection(src, channels, rubOn, maxPoints, signal) {
+  const id = src.split('/').pop();
   const displacement = plotCard('plot-time', 'Time histories: displacements', {csvName: `time-${shortId(id)}`});
   const force = plotCard('plot-force', 'Time histories: blade-casing rub', {csvName: `rub-${shortId(id)}`});
-  let chosen = ['LP_turbine_disc.x', 'HP_turbine_disc.x'];
+  const probes = channels.filter((c) => !c.startsWith('rub_'));
+  let chosen = ['LP_turbine_disc.x', 'HP_turbine_disc.x'].filter((c) => probes.includes(c));
+  if (!chosen.length) chosen = probes.slice(0, 2);
   let points = Math.min(4000, maxPoints || 4000);
   const pointsSelect = select([1000, 2000, 4000, 10000, 20000].filter((n) => !maxPoints || n <= maxPoints)
     .map((n) => [n, `${n} points`]), points, {'aria-label': 'points per channel'});
@@ -142,17 +146,17 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
   const forceScale = select([['linear', 'linear'], ['log', 'log']], 'linear', {id: 'force-scale', 'aria-label': 'force scale'});
   forceScale.addEventListener('change', load);
   force.controls.append(forceScale);
-  displacement.controls.append(channelPicker(channels.filter((c) => !c.startsWith('rub_')), chosen,
+  displacement.controls.append(channelPicker(probes, chosen,
     (picked) => { chosen = picked; load(); }), pointsSelect);
 
   let seq = 0;
   async function load() {
     const mine = ++seq;
     const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts', 'rub_H.contacts'];
-    const names = [...chosen, ...rubChannels];
+    const names = [...chosen, ...(rubOn ? rubChannels : [])];
     setStatus(displacement, 'loading…');
     try {
-      const data = await api(`/simulations/${id}/channels?names=${names.join(',')}&max_points=${points}`, {signal});
+      const data = await api(`${src}/channels?names=${names.join(',')}&max_points=${points}`, {signal});
       if (mine !== seq) return;
       setStatus(displacement, data.downsampled
         ? `${data.n_samples} samples shown as min/max of ${data.bucket_size}-sample buckets (every peak kept); zoom to inspect`
@@ -181,12 +185,15 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
     }
   }
   load();
-  return h('div', {class: 'section'}, displacement.card, rubOn ? force.card
+  // rubOn null: a record without rub channels (a measurement)
+  return h('div', {class: 'section'}, displacement.card, rubOn ? force.card : rubOn === null ? null
     : h('p', {class: 'hint'}, 'Blade-casing rub is off in this scenario: its force channels are zero (not plotted).'));
 }
 
 // ------------------------------------------------------------------ orbits
-function orbitSection(id, stations, signal) {
+/** Orbits of a record's stations (`src` as timeSection's) with the keyphasor dots of both rotors. */
+export function orbitSection(src, stations, signal) {
+  const id = src.split('/').pop();
   const filter = select([['raw', 'raw'], ['1X_L', '1X of the LP rotor'], ['1X_H', '1X of the HP rotor']], 'raw',
     {id: 'orbit-filter', 'aria-label': 'orbit filter'});
   const cards = ORBIT_STATIONS.filter((s) => !stations.length || stations.includes(s))
@@ -197,7 +204,7 @@ function orbitSection(id, stations, signal) {
     await Promise.all(cards.map(async ([station, c]) => {
       setStatus(c, 'loading…');
       try {
-        const o = await api(`/simulations/${id}/orbit?station=${station}&filter=${filter.value}`, {signal});
+        const o = await api(`${src}/orbit?station=${station}&filter=${filter.value}`, {signal});
         if (mine !== seq) return;
         // the semi-axes are amplitudes: pk-pk units show the whole axis
         setStatus(c, `${o.whirl} whirl · major ${fmtIn(amplitude(), o.major)} · minor ${fmtIn(amplitude(), o.minor)}`);
