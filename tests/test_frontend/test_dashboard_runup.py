@@ -206,3 +206,41 @@ def test_a_measurement_gets_the_same_run_up_views(tab, server):
     timebase = tab.wait_plot("plot-time", "gd.data.some(t => t.name === 'keyphasor LP')")
     assert "LP_turbine_disc.x" in {t["name"] for t in timebase["traces"]}
     tab.shot("measurement-runup")
+
+
+#: the issue-17 run-up (LP 150 to 350 rad/s, HP 180 to 420 rad/s) over 2 s, and its coast-down
+RAMP = {"operating.omega_L": 150.0, "operating.omega_H": 180.0, "operating.profile.kind": "ramp",
+        "operating.profile.omega_L_end": 350.0, "operating.profile.omega_H_end": 420.0,
+        "simulation.duration": 2.0, "simulation.discard": 0.1}
+COAST = {**RAMP, "operating.omega_L": 350.0, "operating.omega_H": 420.0, "operating.profile.omega_L_end": 150.0,
+         "operating.profile.omega_H_end": 180.0}
+
+
+def test_a_run_up_is_drawn_against_speed_and_overlaid_on_its_coast_down(tab, server):
+    page = tab.page
+    up, down = submit(server, "rub", RAMP), submit(server, "rub", COAST)
+    for job in (up, down):
+        wait_succeeded(server, job, timeout=400)
+    tab.goto(f"#/result/{up}")
+    tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 20")
+    speeds = page.evaluate("() => document.getElementById('plot-bode').data[0].x")
+    # the speed channel's keyphasor: vectors from about 1500 to 3300 rpm, rising
+    assert speeds[0] < 1600 and speeds[-1] > 3200 and speeds == sorted(speeds)
+    assert "speed channel" in page.inner_text('[data-for="plot-bode"]')
+    cascade = tab.wait_plot("plot-cascade", "gd.data[0].z.length > 2")
+    assert cascade["y"] == "LP speed [rpm]"
+    rows = page.evaluate("() => document.getElementById('plot-cascade').data[0].y")
+    assert rows[0] < rows[-1] and rows[-1] - rows[0] > 1000
+    tab.wait_plot("plot-full-cascade", "gd.data[0].z.length > 2")
+    tab.wait_plot("plot-centerline", "gd.data[0].x.length > 20")
+    page.locator("#runup").scroll_into_view_if_needed()
+    tab.shot("runup-rub")
+
+    tab.goto(f"#/compare?ids={up},{down}")
+    tab.wait_plot("compare-bode", "gd.data.length === 4 && gd.data.every(t => t.y.length > 20)")
+    drawn = page.evaluate("() => document.getElementById('compare-bode').data.map(t => t.x)")
+    assert drawn[0][0] < drawn[0][-1] and drawn[2][0] > drawn[2][-1]          # up, then down the same range
+    assert abs(min(drawn[0]) - min(drawn[2])) < 150 and abs(max(drawn[0]) - max(drawn[2])) < 150
+    tab.wait_plot("compare-polar", "gd.data.length === 2 && gd.data.every(t => t.r.length > 20)")
+    page.locator("#compare-vectors").scroll_into_view_if_needed()
+    tab.shot("compare-runup-coastdown")
