@@ -99,13 +99,17 @@ def test_run_up_views_of_a_result_draw_its_vectors_spectra_and_centreline(tab, s
     tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 0")
     axes = layout(tab, "plot-bode")
     assert axes["x"] == "LP speed [rpm]" and axes["y"] == "1X amplitude [µm pk-pk]" and axes["y2"] == "1X phase lag [deg]"
-    bode = httpx.get(f"{api}/bode?channel=LP_turbine_disc.x&rotor=LP&order=1", timeout=60).json()
+    # 5 revolutions per vector by default: (1.2 - 1) x 5 is whole, the HP 1X does not leak into the LP 1X
+    assert page.input_value("#runup-revolutions") == "5"
+    bode = httpx.get(f"{api}/bode?channel=LP_turbine_disc.x&rotor=LP&order=1&revolutions=5", timeout=60).json()
+    assert bode["revolutions_per_window"] == 5
     drawn = page.evaluate("() => document.getElementById('plot-bode').data.map(t => [t.x, t.y])")
     assert drawn[0][1] == pytest.approx([2e6 * a for a in bode["amplitude"]], rel=1e-12)
     assert drawn[0][0] == pytest.approx([RPM_PER_RAD_S * w for w in bode["speed_rad_s"]], rel=1e-12)
     assert drawn[1][1] == pytest.approx(bode["phase_lag_deg"])
     assert all(a > 0 for a in drawn[0][1]) and all(0 <= p < 360 for p in drawn[1][1])
-    assert "constant speed" in page.inner_text('[data-for="plot-bode"]')
+    # a simulated result carries its speed and keyphasor channels, constant speed or not
+    assert "keyphasor: speed channel" in page.inner_text('[data-for="plot-bode"]')
 
     # polar: the same vectors, the convention written on the plot, lag against (clockwise) rotation
     tab.wait_plot("plot-polar", "gd.data.length === 1 && gd.data[0].r.length > 0")
@@ -146,6 +150,7 @@ def test_run_up_views_of_a_result_draw_its_vectors_spectra_and_centreline(tab, s
     # the HP keyphasor and 2X: every run-up plot follows the choice
     page.select_option("#runup-rotor", "HP")
     page.select_option("#runup-order", "2")
+    assert page.input_value("#runup-revolutions") == "6"          # (1 / 1.2 - 2) x 6 = -7
     axes_ready = "gd.layout.yaxis.title.text === '2X amplitude [µm pk-pk]' && gd.layout.xaxis.title.text === 'HP speed [rpm]'"
     tab.wait_plot("plot-bode", axes_ready)
     tab.wait_plot("plot-cascade", "gd.data[1].name === '0.5X HP'")
@@ -193,8 +198,9 @@ def test_a_measurement_gets_the_same_run_up_views(tab, server):
     page.wait_for_url(f"**/#/measurement/{measurement}")
     bode = tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 0")
     assert bode["x"] == "LP speed [rpm]" and bode["y"] == "1X amplitude [µm pk-pk]"
-    expected = httpx.get(f"{server.url}/api/v1/measurements/{measurement}/bode?channel=LP_turbine_disc.x&rotor=LP&order=1",
-                         timeout=60).json()
+    assert page.input_value("#runup-revolutions") == "5"           # from the measurement's 240 / 200 rad/s
+    expected = httpx.get(f"{server.url}/api/v1/measurements/{measurement}/bode?channel=LP_turbine_disc.x&rotor=LP"
+                         "&order=1&revolutions=5", timeout=60).json()
     assert page.evaluate("() => document.getElementById('plot-bode').data[0].y") == pytest.approx(
         [2e6 * a for a in expected["amplitude"]], rel=1e-12)
     tab.wait_plot("plot-polar", "gd.data[0].r.length > 0")
@@ -222,10 +228,11 @@ def test_a_run_up_is_drawn_against_speed_and_overlaid_on_its_coast_down(tab, ser
     for job in (up, down):
         wait_succeeded(server, job, timeout=400)
     tab.goto(f"#/result/{up}")
-    tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 20")
+    tab.wait_plot("plot-bode", "gd.data.length === 2 && gd.data[0].y.length > 10")  # 5-revolution vectors of 80 LP revolutions
     speeds = page.evaluate("() => document.getElementById('plot-bode').data[0].x")
-    # the speed channel's keyphasor: vectors from about 1500 to 3300 rpm, rising
-    assert speeds[0] < 1600 and speeds[-1] > 3200 and speeds == sorted(speeds)
+    # the speed channel's keyphasor: vectors of 5 revolutions from about 1600 to 3200 rpm (the ramp
+    # runs 1432-3342 rpm; the first 0.1 s are discarded), rising
+    assert speeds[0] < 1700 and speeds[-1] > 3100 and speeds == sorted(speeds)
     assert "speed channel" in page.inner_text('[data-for="plot-bode"]')
     cascade = tab.wait_plot("plot-cascade", "gd.data[0].z.length > 2")
     assert cascade["y"] == "LP speed [rpm]"
@@ -237,10 +244,10 @@ def test_a_run_up_is_drawn_against_speed_and_overlaid_on_its_coast_down(tab, ser
     tab.shot("runup-rub")
 
     tab.goto(f"#/compare?ids={up},{down}")
-    tab.wait_plot("compare-bode", "gd.data.length === 4 && gd.data.every(t => t.y.length > 20)")
+    tab.wait_plot("compare-bode", "gd.data.length === 4 && gd.data.every(t => t.y.length > 10)")
     drawn = page.evaluate("() => document.getElementById('compare-bode').data.map(t => t.x)")
     assert drawn[0][0] < drawn[0][-1] and drawn[2][0] > drawn[2][-1]          # up, then down the same range
     assert abs(min(drawn[0]) - min(drawn[2])) < 150 and abs(max(drawn[0]) - max(drawn[2])) < 150
-    tab.wait_plot("compare-polar", "gd.data.length === 2 && gd.data.every(t => t.r.length > 20)")
+    tab.wait_plot("compare-polar", "gd.data.length === 2 && gd.data.every(t => t.r.length > 10)")
     page.locator("#compare-vectors").scroll_into_view_if_needed()
     tab.shot("compare-runup-coastdown")

@@ -7,7 +7,7 @@ import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum} from '../schema.js';
 import {convertFor, fingerprintConversion, titled} from '../units.js';
 import {defaultMaxFrequency, orbitAxes, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
-import {bodeQuery, drawBode, drawPolar, ORDERS, orderName, ROTORS} from './runup.js';
+import {bodeQuery, drawBode, drawPolar, ORDERS, orderName, revolutionsInput, ROTORS} from './runup.js';
 
 async function picker(root, chosen, ctx) {
   const page = await api('/simulations?status=succeeded&limit=200', {signal: ctx.signal});
@@ -71,7 +71,7 @@ export async function compareView(root, {params}, ctx) {
       h('a', {href: `#/compare?ids=${cmp.ids.join(',')}&pick=1`, class: 'btn btn-small'}, 'change the selection')),
     h('div', {class: 'columns'}, orbitOverlay(sources, names, stations, ctx.signal),
       spectrumOverlay(sources, names, channels, omegaL, omegaH, ctx.signal)),
-    vectorOverlay(sources, names, bodeChannels, ctx.signal),
+    vectorOverlay(sources, names, bodeChannels, omegaH / omegaL, ctx.signal),
     fingerprintTable(cmp, names));
 }
 
@@ -132,14 +132,14 @@ function spectrumOverlay(sources, names, channels, omegaL, omegaH, signal) {
 }
 
 /** Bode and polar of every record overlaid (run-up against coast-down, healthy against rubbing). */
-function vectorOverlay(sources, names, channels, signal) {
+function vectorOverlay(sources, names, channels, speedRatio, signal) {
   const bode = plotCard('compare-bode', 'Bode overlaid', {csvName: 'compare-bode', tall: true});
   const polar = plotCard('compare-polar', 'Polar overlaid', {csvName: 'compare-polar', tall: true});
   const channel = select(channels, 'LP_turbine_disc.x', {id: 'compare-bode-channel', 'aria-label': 'channel'});
   const rotor = select(ROTORS, 'LP', {id: 'compare-bode-rotor', 'aria-label': 'keyphasor rotor'});
   const order = select(ORDERS, '1', {id: 'compare-bode-order', 'aria-label': 'order'});
-  const revolutions = h('input', {type: 'text', inputmode: 'numeric', size: 4, placeholder: 'auto',
-    id: 'compare-bode-revolutions', 'aria-label': 'revolutions per vector'});
+  // the first record's speed ratio chooses the default revolutions per vector
+  const revolutions = revolutionsInput('compare-bode-revolutions', speedRatio, rotor, order);
   bode.controls.append(channel, rotor, order, h('label', {}, 'rev/vector ', revolutions));
   let seq = 0;
   async function load() {

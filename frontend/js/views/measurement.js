@@ -27,5 +27,6 @@ export async function measurementView(root, {args: [id]}, ctx) {
       h('div', {class: 'actions'}, h('a', {class: 'btn', href: '#/diagnosis'}, 'Diagnose it…'))),
     timeSection(src, probes, null, maxPoints, signal),
     stations.length ? orbitSection(src, stations, signal) : null,
-    runupSection(src, probes, stations, signal, {name: m.name, maxFrequencyHz: defaultMaxFrequency(fastest, fastest)}));
+    runupSection(src, probes, stations, signal, {name: m.name, maxFrequencyHz: defaultMaxFrequency(fastest, fastest),
+      speedRatio: m.omega_H / m.omega_L}));
 }

@@ -79,7 +79,7 @@ async function showResult(body, id, job, ctx) {
     spectrumSection(id, channels, omegaL, omegaH, signal),
     fullSpectrumSection(id, stations, omegaL, omegaH, signal),
     runupSection(`/simulations/${id}`, runupChannels, runupStations, signal, {name: `${job.name} (${shortId(id)})`,
-      maxFrequencyHz: defaultMaxFrequency(fastest, fastest)}),
+      maxFrequencyHz: defaultMaxFrequency(fastest, fastest), speedRatio: speedRatio(scenario)}),
     fingerprintCard(result.fingerprint));
 }
 
@@ -113,6 +113,19 @@ function summaryCard(id, result) {
       downloadLink(`/simulations/${id}/download?format=npz`, `dualrotor-${id}.npz`, 'Download NPZ', {id: 'download-npz'}),
       downloadLink(`/simulations/${id}/download?format=csv`, `dualrotor-${id}.csv`, 'Download CSV', {id: 'download-csv'}),
       h('a', {class: 'btn', href: `#/compare?ids=${id}`}, 'Compare with…')));
+}
+
+/**
+ * omega_H / omega_L of a scenario when it holds along the whole record (constant speeds, or a
+ * ramp or table keeping the ratio), else NaN.
+ */
+function speedRatio(scenario) {
+  const op = scenario.operating || {};
+  const p = op.profile || {};
+  const start = op.omega_H / op.omega_L;
+  const ends = p.kind === 'ramp' ? [p.omega_H_end / p.omega_L_end]
+    : p.kind === 'table' ? p.omega_L.map((w, i) => p.omega_H[i] / w) : [];
+  return ends.every((r) => Math.abs(r - start) < 1e-9 * Math.abs(start)) ? start : NaN;
 }
 
 // ------------------------------------------------------------------ time histories

@@ -18,6 +18,23 @@ const ORDER_LINES = [0.5, 1, 2];
 /** Orders as analysts write them: 1X, 2X, 0.5X. */
 export const orderName = (order) => `${fmt(Number(order))}X`;
 
+/**
+ * The fewest revolutions per vector N that keep the other rotor's 1X out of order n: its line
+ * sits at r = |omega_other / omega| orders and leaks |sinc((r - n) N)| into n, zero when
+ * (r - n) N is whole (docs/analyst-guide.md, "Order tracking a time signal"); N also holds
+ * whole cycles of n (even for 0.5X).  Null when no N up to `most` does it (the line sits on the
+ * order, or the ratio changes along the record): the API's default then.
+ */
+export function leakFreeRevolutions(ratio, order, most = 24) {
+  if (!Number.isFinite(ratio) || ratio <= 0 || Math.abs(ratio - order) < 1e-9) return null;
+  for (let n = 1; n <= most; n++) {
+    const cycles = n * order;
+    const offset = (ratio - order) * n;
+    if (Math.abs(cycles - Math.round(cycles)) < 1e-9 && Math.abs(offset - Math.round(offset)) < 1e-6) return n;
+  }
+  return null;
+}
+
 /** The query of a Bode/polar request from the controls' state. */
 export const bodeQuery = (s) => `channel=${encodeURIComponent(s.channel)}&rotor=${s.rotor}&order=${s.order}` +
   (Number(s.revolutions) > 0 ? `&revolutions=${Number(s.revolutions)}` : '');
@@ -161,15 +178,14 @@ export function keyphasorTraces(keyphasor, at) {
 }
 
 /** The control bar shared by the run-up plots; `onChange(state)` runs on every change. */
-function controls(channels, stations, maxFrequencyHz, onChange) {
+function controls(channels, stations, maxFrequencyHz, speedRatio, onChange) {
   const channel = select(channels, channels.includes('LP_turbine_disc.x') ? 'LP_turbine_disc.x' : channels[0],
     {id: 'runup-channel', 'aria-label': 'channel'});
   const station = select(stations, stations.includes('LP_turbine_disc') ? 'LP_turbine_disc' : stations[0],
     {id: 'runup-station', 'aria-label': 'station'});
   const rotor = select(ROTORS, 'LP', {id: 'runup-rotor', 'aria-label': 'keyphasor rotor'});
   const order = select(ORDERS, '1', {id: 'runup-order', 'aria-label': 'order'});
-  const revolutions = h('input', {type: 'text', inputmode: 'numeric', size: 4, id: 'runup-revolutions',
-    placeholder: 'auto', 'aria-label': 'revolutions per vector'});
+  const revolutions = revolutionsInput('runup-revolutions', speedRatio, rotor, order);
   const cascadeAxis = select([['hz', 'Hz'], ['order', 'orders']], 'hz', {id: 'runup-axis', 'aria-label': 'cascade axis'});
   const scale = select([['linear', 'linear'], ['log', 'log']], 'linear', {id: 'runup-scale', 'aria-label': 'cascade scale'});
   const maxF = h('input', {type: 'text', inputmode: 'decimal', size: 5, value: maxFrequencyHz, id: 'runup-max-f',
@@ -183,6 +199,27 @@ function controls(channels, stations, maxFrequencyHz, onChange) {
     h('label', {}, 'cascade axis ', cascadeAxis), h('label', {}, 'up to ', maxF, ' Hz'), h('label', {}, 'colour ', scale));
   el.addEventListener('change', () => onChange(state()));
   return {el, state};
+}
+
+/**
+ * The revolutions-per-vector field: filled with leakFreeRevolutions for the rotor and order
+ * chosen (omega_H / omega_L = `speedRatio`) until the user types a value of their own.
+ */
+export function revolutionsInput(id, speedRatio, rotor, order) {
+  const input = h('input', {type: 'text', inputmode: 'numeric', size: 4, id, placeholder: 'auto',
+    'aria-label': 'revolutions per vector', title: 'revolutions per vector: chosen so that the other rotor\'s 1X ' +
+      'does not leak into the order (empty: the API\'s default)'});
+  let typed = false;
+  input.addEventListener('input', () => { typed = true; });
+  const suggest = () => {
+    if (typed) return;
+    const ratio = rotor.value === 'HP' ? 1 / Math.abs(speedRatio) : Math.abs(speedRatio);
+    input.value = leakFreeRevolutions(ratio, Number(order.value)) ?? '';
+  };
+  // before the change handlers that read it (capture phase)
+  for (const el of [rotor, order]) el.addEventListener('change', suggest, true);
+  suggest();
+  return input;
 }
 
 /** A plot's loader: status while it loads, the error in the status line, stale answers dropped. */
@@ -206,7 +243,8 @@ const keyphasorText = (k) => `keyphasor: ${k.source} (${k.phase_reference})`;
  * The run-up section of a record: `src` is its API path ('/simulations/{id}' or
  * '/measurements/{id}'), `channels` and `stations` what its answers accept.
  */
-export function runupSection(src, channels, stations, signal, {name = 'this record', maxFrequencyHz = 300} = {}) {
+export function runupSection(src, channels, stations, signal,
+  {name = 'this record', maxFrequencyHz = 300, speedRatio = NaN} = {}) {
   const bode = plotCard('plot-bode', 'Bode: amplitude and phase lag against speed', {csvName: 'bode', tall: true});
   const polar = plotCard('plot-polar', 'Polar: the order\'s vector', {csvName: 'polar', tall: true});
   const cascadeCard = plotCard('plot-cascade', 'Cascade: spectra against speed', {csvName: 'cascade', tall: true});
@@ -252,13 +290,14 @@ export function runupSection(src, channels, stations, signal, {name = 'this reco
       return `${c.station} · ${c.n_points} means of ${c.revolutions_per_point} rev` + (c.note ? ` · note: ${c.note}` : '');
     }),
   ];
-  const bar = controls(channels, stations, maxFrequencyHz, (s) => loads.forEach((load) => load(s)));
+  const bar = controls(channels, stations, maxFrequencyHz, speedRatio, (s) => loads.forEach((load) => load(s)));
   loads.forEach((load) => load(bar.state()));
   return h('section', {class: 'section', id: 'runup'},
     h('header', {class: 'section-head'}, h('h2', {}, 'Run-up: Bode, polar, cascade, centreline')),
     h('div', {class: 'card'}, bar.el, h('p', {class: 'hint'}, 'Vectors are tracked against the chosen rotor\'s ' +
-      'keyphasor; on a dual-rotor run the other rotor\'s lines leak into an order over few revolutions per vector ' +
-      '(enter more, e.g. 5 for η = 1.2).')),
+      'keyphasor.  The other rotor\'s 1X leaks into an order unless each vector spans N revolutions with ' +
+      '(r − n) N whole (r: its line in orders, n: the order); N is filled in for this record\'s speed ratio ' +
+      '(5 for 1X at η = 1.2); empty: the API\'s default.')),
     h('div', {class: 'columns'}, bode.card, polar.card), cascadeCard.card, fullCard.card, centreCard.card);
 }
 
