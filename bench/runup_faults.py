@@ -10,7 +10,7 @@ Each preset (healthy `paper`, `loose`, `rub`, `loose_rub`) ramps from omega_L = 
 LP_turbine_disc.x against the LP keyphasor over 5 revolutions per vector (5 x (1.2 - 1) is whole:
 the HP 1X does not leak in), the 1X of HP_turbine_disc.x against the HP keyphasor over 6, the 2X
 and 0.5X of LP_turbine_disc.x over 10, the backward share of the LP turbine disc's full cascade,
-and the LP speed at the first blade contact.  `--cache` keeps each run's NPZ for a second reading.
+and the share of samples with a blade in contact.  `--cache` keeps each run's NPZ for a second reading.
 """
 
 from __future__ import annotations
@@ -52,30 +52,22 @@ def readings(result: SimulationResult) -> dict:
     hp_one = track_orders(result.t, result.channels["HP_turbine_disc.x"], hp.events, (1.0,), revolutions=6)[1.0]
     more = track_orders(result.t, x, lp.events, (2.0, 0.5), revolutions=10)
     k, kh = int(np.argmax(one.amplitude)), int(np.argmax(hp_one.amplitude))
-    lag = np.unwrap(np.radians(one.phase_lag_deg))
     full = full_cascade(result.t, x, result.channels["LP_turbine_disc.y"], result.sample_rate, lp,
                         16 * 2 * np.pi / 250.0, "hz", 200.0, 60, "hann")
     force = result.channels["rub_L.force"] + result.channels["rub_H.force"]
     touched = np.flatnonzero(force > 0)
-    speed_L = np.interp(result.t, *_speed_points(lp))
     return {
         "lp_peak_um": float(m_peak_to_um_pk_pk(one.amplitude[k])), "lp_peak_rpm": float(rad_s_to_rpm(one.speed[k])),
-        "lp_lag_swing_deg": float(np.degrees(lag.max() - lag.min())),
+        "lp_lag_at_peak": float(one.phase_lag_deg[k]),
         "lp_lag_start_end": (float(one.phase_lag_deg[0]), float(one.phase_lag_deg[-1])),
+        "lp_start_end_um": (float(m_peak_to_um_pk_pk(one.amplitude[0])), float(m_peak_to_um_pk_pk(one.amplitude[-1]))),
         "hp_peak_um": float(m_peak_to_um_pk_pk(hp_one.amplitude[kh])),
-        "hp_peak_lp_rpm": float(rad_s_to_rpm(np.interp(hp_one.time[kh], result.t, speed_L))),
+        "hp_peak_lp_rpm": float(rad_s_to_rpm(np.interp(hp_one.time[kh], result.t, result.channels["speed_L"]))),
         "x2_max_um": float(m_peak_to_um_pk_pk(more[2.0].amplitude.max())),
         "x05_max_um": float(m_peak_to_um_pk_pk(more[0.5].amplitude.max())),
         "backward_share_max": float(np.nanmax(full.backward_share)),
-        "first_contact_rpm": float(rad_s_to_rpm(speed_L[touched[0]])) if touched.size else None,
         "contact_share": float(touched.size / force.size),
     }
-
-
-def _speed_points(keyphasor) -> tuple[np.ndarray, np.ndarray]:
-    """(time, mean speed) of each revolution of a keyphasor [s, rad/s]."""
-    events = keyphasor.events
-    return 0.5 * (events[1:] + events[:-1]), 2 * np.pi / np.diff(events)
 
 
 def main() -> None:
@@ -83,17 +75,17 @@ def main() -> None:
     p.add_argument("--duration", type=float, default=10.0, help="ramp duration [s]")
     p.add_argument("--cache", type=pathlib.Path, help="folder keeping each run's NPZ")
     args = p.parse_args()
-    print("| preset | profile | 1X LP disc peak [um pk-pk] | at [rpm] | 1X lag swing [deg] | lag start / end [deg] "
-          "| 1X HP disc peak [um pk-pk] | at LP [rpm] | 2X max [um pk-pk] | 0.5X max [um pk-pk] "
-          "| backward share max [-] | first contact at LP [rpm] | contact share [-] |")
+    print("| preset | profile | 1X LP disc peak [um pk-pk] | at [rpm] | lag at peak [deg] | 1X first / last [um pk-pk] "
+          "| lag first / last [deg] | 1X HP disc peak [um pk-pk] | at LP [rpm] | 2X max [um pk-pk] "
+          "| 0.5X max [um pk-pk] | backward share max [-] | blades in contact [share of samples] |")
     print("|" + "---|" * 13)
     for preset, profile, overrides in CASES:
         r = readings(record(preset, overrides, args.duration, args.cache))
-        contact = "none" if r["first_contact_rpm"] is None else f"{r['first_contact_rpm']:.0f}"
-        print(f"| `{preset}` | {profile} | {r['lp_peak_um']:.1f} | {r['lp_peak_rpm']:.0f} | {r['lp_lag_swing_deg']:.0f} "
+        print(f"| `{preset}` | {profile} | {r['lp_peak_um']:.1f} | {r['lp_peak_rpm']:.0f} | {r['lp_lag_at_peak']:.0f} "
+              f"| {r['lp_start_end_um'][0]:.1f} / {r['lp_start_end_um'][1]:.1f} "
               f"| {r['lp_lag_start_end'][0]:.0f} / {r['lp_lag_start_end'][1]:.0f} | {r['hp_peak_um']:.1f} "
               f"| {r['hp_peak_lp_rpm']:.0f} | {r['x2_max_um']:.2f} | {r['x05_max_um']:.2f} "
-              f"| {r['backward_share_max']:.3f} | {contact} | {r['contact_share']:.3f} |", flush=True)
+              f"| {r['backward_share_max']:.3f} | {r['contact_share']:.3f} |", flush=True)
 
 
 if __name__ == "__main__":
