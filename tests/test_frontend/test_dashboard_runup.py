@@ -47,6 +47,7 @@ def test_unit_choice_changes_labels_and_values_everywhere_and_survives_a_reload(
     assert orbit["y"] == "x, vertical [mils]"
     time_plot = tab.wait_plot("plot-time", "gd.data.length >= 2")
     assert time_plot["y"] == "displacement [mils]"
+    assert "samples" in page.inner_text('[data-for="plot-time"]')         # the status line, not an error
     page.wait_for_selector('#fingerprint-table tr[data-key="omega_L"]')
     assert [omega.nth(i).inner_text() for i in range(3)] == ["omega_L", "200", "rad/s"]
     major = page.locator('#fingerprint-table tr[data-key="LP_turbine_disc.orbit.major"] td')
@@ -146,6 +147,7 @@ def test_run_up_views_of_a_result_draw_its_vectors_spectra_and_centreline(tab, s
     assert dots["keyphasor LP"] > 0 and dots["keyphasor HP"] > 0
     timebase = tab.wait_plot("plot-time", "gd.data.some(t => t.name === 'keyphasor HP')")
     assert {"keyphasor LP", "keyphasor HP"} <= {t["name"] for t in timebase["traces"]}
+    assert "error" not in page.get_attribute('[data-for="plot-time"]', "class")
 
     # the HP keyphasor and 2X: every run-up plot follows the choice
     page.select_option("#runup-rotor", "HP")
@@ -211,6 +213,7 @@ def test_a_measurement_gets_the_same_run_up_views(tab, server):
     assert orbit["x"] == "y, lateral [µm]"
     timebase = tab.wait_plot("plot-time", "gd.data.some(t => t.name === 'keyphasor LP')")
     assert "LP_turbine_disc.x" in {t["name"] for t in timebase["traces"]}
+    assert "error" not in page.get_attribute('[data-for="plot-time"]', "class")
     tab.shot("measurement-runup")
 
 

@@ -180,13 +180,13 @@ export function timeSection(src, channels, rubOn, maxPoints, signal) {
       traces.push(...timebaseKeyphasorTraces(data, chosen, pos.convert));
       await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis(titled('displacement', pos.unit)),
         margin: {l: 70, r: 20, t: 20, b: 50}});
+      if (!rubOn) return;
       const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
         name: `${c} [N]`, x: data.t, y: data.channels[c].values, line: {width: 1, color: COLORS[i + 1]}}));
       // blades in contact of both rotors (the HP blades are the ones that rub in most runs)
       const contacts = ['rub_L.contacts', 'rub_H.contacts'];
       contacts.forEach((c, i) => forceTraces.push({type: 'scatter', mode: 'lines', name: `${c} [-]`, x: data.t,
         yaxis: 'y2', y: data.channels[c].values, line: {width: 1, dash: 'dot', color: COLORS[i + 1]}}));
-      if (!rubOn) return;
       const most = Math.max(1, ...contacts.flatMap((c) => data.channels[c].values));
       await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]', {type: forceScale.value}),
         // whole blades: integer ticks, about five of them
