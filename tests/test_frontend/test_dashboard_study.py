@@ -50,9 +50,9 @@ def test_study_table_scatter_and_downloads(served):
         page.wait_for_selector("#points-table tbody tr")
         assert page.inner_text("#table-status") == "5 rows."
 
-        # headers carry units; every row links to its result
+        # headers carry units, the analyst's by default (the downloads stay SI); every row links to its result
         headers = page.locator("#points-table th").all_inner_texts()
-        assert "faults.rub.gap_H [m]" in headers and "operating.omega_H [rad/s]" in headers
+        assert "faults.rub.gap_H [µm]" in headers and "operating.omega_H [rpm]" in headers
         assert "rub_H.peak_force [N]" in headers
         links = page.locator("#points-table tbody a").evaluate_all("as => as.map(a => a.getAttribute('href'))")
         assert links == [f"#/result/{j}" for j in study["jobs"]]
@@ -62,9 +62,9 @@ def test_study_table_scatter_and_downloads(served):
         gap.click()
         gap.click()
         assert gap.get_attribute("aria-sort") == "descending"
-        column = headers.index("faults.rub.gap_H [m]")
+        column = headers.index("faults.rub.gap_H [µm]")
         cells = page.locator(f"#points-table tbody tr td:nth-child({column + 1})").all_inner_texts()
-        assert [float(c) for c in cells] == sorted([2e-5, 2e-5, *GAPS], reverse=True)
+        assert [float(c) for c in cells] == pytest.approx(sorted([20.0, 20.0, *(1e6 * g for g in GAPS)], reverse=True))
 
         # filter: by status, then by text
         page.select_option("#table-status-filter", "queued")
@@ -82,7 +82,7 @@ def test_study_table_scatter_and_downloads(served):
         page.select_option("#scatter-x", "faults.rub.gap_H")
         page.select_option("#scatter-y", "rub_H.peak_force")
         plot = scatter(page)
-        assert (plot["x"], plot["y"]) == ("faults.rub.gap_H [m]", "rub_H.peak_force [N]")
+        assert (plot["x"], plot["y"]) == ("faults.rub.gap_H [µm]", "rub_H.peak_force [N]")
         # the queued point has no fingerprint: 4 finished points, healthy 1 and rub 3
         assert dict(zip(plot["names"], plot["n"])) == {"fault_family = healthy": 1, "fault_family = rub": 3}
         page.select_option("#scatter-color", "rub_H.class")

@@ -7,6 +7,7 @@
 import {api} from '../api.js';
 import {card, empty, errorBox, field, fmt, h, select, shortId, show} from '../dom.js';
 import {COLORS, RUB_COLORS, axis, draw, plotCard, setStatus} from '../plots.js';
+import {fingerprintConversion} from '../units.js';
 import {downloadLink} from './common.js';
 
 const PAGE = 1000;
@@ -18,8 +19,11 @@ const DEFAULT_FEATURES = ['rub_H.class', 'rub_H.peak_force', 'rub_L.peak_force',
 const COLOR_BY = ['fault_family', 'rub_L.class', 'rub_H.class'];
 const FAMILY_COLORS = {healthy: '#2f9e44', loose: '#1f6feb', rub: '#e03131', loose_rub: '#ae3ec9'};
 
-const label = (c) => `${c.name} [${c.unit}]`;
 const numeric = (c) => c.type === 'number' || c.type === 'integer';
+// shown in the analyst's units (a gap in µm, a speed in rpm); the downloads stay SI
+const conversion = (c) => fingerprintConversion(c.name, numeric(c) ? c.unit : '', c.description);
+const label = (c) => `${c.name} [${numeric(c) ? conversion(c).unit : c.unit}]`;
+const shown = (c, v) => (numeric(c) ? conversion(c).convert(v) : v);
 
 async function loadRows(kind, id, signal, onProgress) {
   const path = `/${RESOURCES[kind]}/${id}/table`;
@@ -43,7 +47,7 @@ function cell(column, row) {
     return h('td', {}, (v || []).map((w) => (typeof w === 'object' ? w.code : w)).join('; '));
   }
   if (column.name === 'status') return h('td', {'data-status': v}, v);
-  return h('td', {class: numeric(column) ? 'num' : ''}, fmt(v));
+  return h('td', {class: numeric(column) ? 'num' : ''}, fmt(shown(column, v)));
 }
 
 function compare(a, b) {
@@ -153,7 +157,7 @@ export async function pointsView(root, kind, id, ctx) {
     }
     const traces = [...groups.entries()].map(([key, rows], i) => ({
       type: 'scatter', mode: 'markers', name: `${by} = ${key}`,
-      x: rows.map((r) => r[x.name]), y: rows.map((r) => r[y.name]), customdata: rows.map((r) => r.job_id),
+      x: rows.map((r) => shown(x, r[x.name])), y: rows.map((r) => shown(y, r[y.name])), customdata: rows.map((r) => r.job_id),
       text: rows.map((r) => shortId(r.job_id)),
       marker: {size: 8, color: palette[key] || COLORS[i % COLORS.length]},
       hovertemplate: `%{text}<br>${x.name} = %{x}<br>${y.name} = %{y}<extra>${key}</extra>`}));
