@@ -47,7 +47,7 @@ from .responses import NOT_FOUND
 
 router = APIRouter(tags=["diagnosis"])
 
-OPTION_FIELDS = ("name", "omega_L", "omega_H", "units", "channel_map", "gaps", "offsets")
+OPTION_FIELDS = ("name", "omega_L", "omega_H", "units", "channel_map", "gaps", "offsets", "speed")
 JSON_OPTIONS = ("units", "channel_map")
 FLOAT_OPTIONS = ("omega_L", "omega_H")
 UPLOAD = {413: {"description": "The upload exceeds a size limit (bytes, rows, columns)"},
@@ -102,7 +102,7 @@ def _loc(path: str, where: str) -> tuple[str | int, ...]:
         return (where, rest)
     if head in ("units", "channel_map") and rest:
         return (where, head, rest)
-    if path in ("gaps", "offsets"):
+    if path in ("gaps", "offsets", "speed"):
         return (where, path)
     return ("body", "file", path)
 
@@ -153,7 +153,8 @@ async def _parse(request: Request, settings) -> ingest.MeasuredRecord:
 def _run(read, options: MeasurementOptions, limits: ingest.Limits, where: str) -> ingest.MeasuredRecord:
     try:
         return read(name=options.name, units=options.units, channel_map=options.channel_map, omega_L=options.omega_L,
-                    omega_H=options.omega_H, gaps=options.gaps, offsets=options.offsets, limits=limits)
+                    omega_H=options.omega_H, gaps=options.gaps, offsets=options.offsets, speed=options.speed,
+                    limits=limits)
     except ingest.MeasurementTooLarge as exc:
         raise ApiError(413, str(exc), errors=[{"loc": list(_loc(p, where)), "msg": m} for p, m in exc.errors])
     except ingest.MeasurementError as exc:
@@ -224,9 +225,12 @@ def spectral_channel(row: Measurement, default: str) -> str:
                                       "example": {"name": "HP probes, bench run 3", "csv": ex.MEASURED_CSV}}}}})
 async def upload(request: Request, response: Response, st: StoreDep) -> dict:
     """Parse and validate probe data (CSV or NPZ, or JSON arrays), cut the longest
-    constant-speed segment when speed channels are given, compute its fingerprint (the
-    simulations' own code) and store it.  Channels must map to model stations
-    (`{station}.x`/`.y`, `channel_map` renames); displacement units (m, mm, um) must be stated."""
+    constant-speed segment when speed channels are given (unless `speed=varying`: a run-up
+    or coast-down is kept whole, its speed columns as channels `speed_L`/`speed_H` [rad/s]
+    and its once-per-turn pulse columns `keyphasor_L`/`keyphasor_H`, for the Bode, polar and
+    cascade answers), compute its fingerprint (the simulations' own code) and store it.
+    Channels must map to model stations (`{station}.x`/`.y`, `channel_map` renames);
+    displacement units (m, mm, um) must be stated."""
     record = await _parse(request, settings_of(request))
     row = store_measurement(st, record)
     response.headers["Location"] = f"{API}/measurements/{row.id}"
@@ -298,7 +302,8 @@ def get_measurement_orbit(st: StoreDep, request: Request, measurement_id: Measur
     """As `GET /simulations/{id}/orbit` (default station: a measured turbine disc)."""
     row = measurement_or_404(st, measurement_id)
     station = measured_station(row, station)
-    return orbit_answer(measurement_id, _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station"), station, filter,
+    record = _with_keyphasor(row, [f"{station}.x", f"{station}.y"], "station")
+    return orbit_answer(measurement_id, record, station, filter,
                         channel_points(max_points, settings_of(request), SERIES_POINTS))
 
 
@@ -332,7 +337,8 @@ def get_measurement_bode(st: StoreDep, request: Request, measurement_id: Measure
 @router.get("/measurements/{measurement_id}/polar", response_model=BodeOut, summary="Measured polar data",
             responses=NOT_FOUND)
 def get_measurement_polar(st: StoreDep, request: Request, measurement_id: MeasurementId,
-                          channel: Annotated[str | None, Query(max_length=100, description="a measured channel")] = None,
+                          channel: Annotated[str | None, Query(max_length=100,
+                                                               description="a measured channel")] = None,
                           rotor: RotorQuery = "LP", order: OrderQuery = 1.0, revolutions: RevolutionsQuery = None,
                           max_points: MaxPoints = None) -> dict:
     """As `GET /simulations/{id}/polar`: the vectors of `/bode`, `plot: polar`."""
