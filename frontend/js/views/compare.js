@@ -5,7 +5,9 @@ import {api} from '../api.js';
 import {card, empty, errorBox, fmt, h, loading, saveBlob, select, shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum} from '../schema.js';
-import {defaultMaxFrequency, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
+import {convertFor, fingerprintConversion, titled} from '../units.js';
+import {defaultMaxFrequency, orbitAxes, ORBIT_STATIONS, orbitXY, referenceLines, referenceMarks} from './common.js';
+import {bodeQuery, drawBode, drawPolar, ORDERS, orderName, revolutionsInput, ROTORS} from './runup.js';
 
 async function picker(root, chosen, ctx) {
   const page = await api('/simulations?status=succeeded&limit=200', {signal: ctx.signal});
@@ -55,7 +57,8 @@ export async function compareView(root, {params}, ctx) {
   const names = cmp.ids.map((id, i) => `${cmp.names[i]} (${cmp.kinds[i] === 'measurement' ? 'measured ' : ''}${shortId(id)})`);
   // a measurement overlays like a result, from its own endpoints
   const sources = cmp.ids.map((id, i) => `/${cmp.kinds[i] === 'measurement' ? 'measurements' : 'simulations'}/${id}`);
-  const [channels, stations] = await Promise.all([queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station')]);
+  const [channels, stations, bodeChannels] = await Promise.all([queryEnum('/spectrum', 'channel'),
+    queryEnum('/orbit', 'station'), queryEnum('/bode', 'channel')]);
   const fp = Object.fromEntries(cmp.keys.map((k) => [k.key, k]));
   const omegaL = fp.omega_L?.values.find((v) => v !== null) ?? 0;
   const omegaH = fp.omega_H?.values.find((v) => v !== null) ?? 0;
@@ -68,6 +71,7 @@ export async function compareView(root, {params}, ctx) {
       h('a', {href: `#/compare?ids=${cmp.ids.join(',')}&pick=1`, class: 'btn btn-small'}, 'change the selection')),
     h('div', {class: 'columns'}, orbitOverlay(sources, names, stations, ctx.signal),
       spectrumOverlay(sources, names, channels, omegaL, omegaH, ctx.signal)),
+    vectorOverlay(sources, names, bodeChannels, omegaH / omegaL, ctx.signal),
     fingerprintTable(cmp, names));
 }
 
@@ -88,8 +92,7 @@ function orbitOverlay(sources, names, stations, signal) {
     setStatus(c, failed.length ? failed.map((e) => e.message).join('; ') : '', failed.length ? 'error' : '');
     await draw(c.plot, out.map((o, i) => (o instanceof Error ? {type: 'scatter', x: [], y: [], name: names[i]} : {
       type: 'scatter', mode: 'lines', name: names[i], ...orbitXY(o), line: {width: 1, color: COLORS[i % COLORS.length]}})),
-    {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}),
-      yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+    {...orbitAxes(),
       margin: {l: 70, r: 20, t: 20, b: 90}});
   }
   station.addEventListener('change', () => load().catch(() => {}));
@@ -115,17 +118,48 @@ function spectrumOverlay(sources, names, channels, omegaL, omegaH, signal) {
     setStatus(c, failed.length ? failed.map((e) => e.message).join('; ') : '', failed.length ? 'error' : '');
     const first = out.find((o) => !(o instanceof Error));
     const marks = referenceMarks(referenceLines(first?.omega_L ?? omegaL, first?.omega_H ?? omegaH), {maxF});
-    const unit = first?.unit || 'm';
+    const amp = convertFor(first?.unit || 'm', 'amplitude');
     await draw(c.plot, out.map((o, i) => (o instanceof Error ? {type: 'scatter', x: [], y: [], name: names[i]} : {
-      type: 'scatter', mode: 'lines', name: names[i], x: o.frequency_hz, y: o.amplitude,
+      type: 'scatter', mode: 'lines', name: names[i], x: o.frequency_hz, y: amp.convert(o.amplitude),
       line: {width: 1, color: COLORS[i % COLORS.length]}})),
-    {xaxis: axis('frequency [Hz]'), yaxis: axis(`amplitude [${unit}]`, {type: scale.value}), shapes: marks.shapes,
+    {xaxis: axis('frequency [Hz]'), yaxis: axis(titled('amplitude', amp.unit), {type: scale.value}), shapes: marks.shapes,
       annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
   }
   channel.addEventListener('change', () => load().catch(() => {}));
   scale.addEventListener('change', () => load().catch(() => {}));
   load().catch(() => {});
   return c.card;
+}
+
+/** Bode and polar of every record overlaid (run-up against coast-down, healthy against rubbing). */
+function vectorOverlay(sources, names, channels, speedRatio, signal) {
+  const bode = plotCard('compare-bode', 'Bode overlaid', {csvName: 'compare-bode', tall: true});
+  const polar = plotCard('compare-polar', 'Polar overlaid', {csvName: 'compare-polar', tall: true});
+  const channel = select(channels, 'LP_turbine_disc.x', {id: 'compare-bode-channel', 'aria-label': 'channel'});
+  const rotor = select(ROTORS, 'LP', {id: 'compare-bode-rotor', 'aria-label': 'keyphasor rotor'});
+  const order = select(ORDERS, '1', {id: 'compare-bode-order', 'aria-label': 'order'});
+  // the first record's speed ratio chooses the default revolutions per vector
+  const revolutions = revolutionsInput('compare-bode-revolutions', speedRatio, rotor, order);
+  bode.controls.append(channel, rotor, order, h('label', {}, 'rev/vector ', revolutions));
+  let seq = 0;
+  async function load() {
+    const mine = ++seq;
+    for (const c of [bode, polar]) setStatus(c, 'computing the vectors of every record…', 'loading');
+    const query = bodeQuery({channel: channel.value, rotor: rotor.value, order: order.value,
+      revolutions: revolutions.value.trim()});
+    const out = await Promise.all(sources.map((src) => api(`${src}/bode?${query}`, {signal}).catch((e) => e)));
+    if (mine !== seq) return;
+    const failed = out.map((o, i) => [o, names[i]]).filter(([o]) => o instanceof Error);
+    const ok = out.map((o, i) => [o, names[i]]).filter(([o]) => !(o instanceof Error));
+    const text = failed.length ? failed.map(([e, n]) => `${n}: ${e.message}`).join('; ')
+      : `${orderName(order.value)} of ${channel.value} against the ${rotor.value} keyphasor`;
+    for (const c of [bode, polar]) setStatus(c, text, failed.length ? 'error' : '');
+    await drawBode(bode.plot, ok.map(([o]) => o), ok.map(([, n]) => n));
+    await drawPolar(polar.plot, ok.map(([o]) => o), ok.map(([, n]) => n));
+  }
+  bode.controls.addEventListener('change', () => load().catch(() => {}));
+  load().catch(() => {});
+  return h('div', {class: 'columns', id: 'compare-vectors'}, bode.card, polar.card);
 }
 
 function differsFromFirst(a, b) {
@@ -136,10 +170,14 @@ function differsFromFirst(a, b) {
 function fingerprintTable(cmp, names) {
   const only = h('input', {type: 'checkbox', id: 'only-differing'});
   const filter = h('input', {type: 'search', placeholder: 'filter keys', 'aria-label': 'filter keys'});
-  const rows = cmp.keys.map((k) => h('tr', {class: k.differs ? 'differs' : '', 'data-key': k.key, 'data-differs': String(k.differs)},
+  const shown = cmp.keys.map((k) => {
+    const conv = fingerprintConversion(k.key, k.unit, k.description);
+    return {...k, unit: conv.unit, values: conv.convert(k.values)};
+  });
+  const rows = shown.map((k, n) => h('tr', {class: k.differs ? 'differs' : '', 'data-key': k.key, 'data-differs': String(k.differs)},
     h('td', {class: 'mono'}, k.key), h('td', {}, k.unit),
     k.values.map((v, i) => h('td', {class: `num${i > 0 && k.differs && differsFromFirst(k.values[0], v) ? ' cell-diff' : ''}`,
-      title: v === null ? 'undefined' : String(v)}, fmt(v)))));
+      title: v === null ? 'undefined' : `${cmp.keys[n].values[i]} ${cmp.keys[n].unit} (SI)`}, fmt(v)))));
   const apply = () => {
     const q = filter.value.trim().toLowerCase();
     for (const r of rows) r.hidden = (only.checked && r.dataset.differs !== 'true') || (q && !r.dataset.key.toLowerCase().includes(q));
@@ -149,7 +187,7 @@ function fingerprintTable(cmp, names) {
   const downloadCsv = () => {
     const cell = (v) => (v === null || v === undefined ? '' : /[",\n]/.test(String(v)) ? `"${String(v).replace(/"/g, '""')}"` : String(v));
     const lines = [['key', 'unit', ...names, 'differs'].map(cell).join(',')];
-    for (const k of cmp.keys) lines.push([k.key, k.unit, ...k.values, k.differs].map(cell).join(','));
+    for (const k of shown) lines.push([k.key, k.unit, ...k.values, k.differs].map(cell).join(','));
     const blob = new Blob([lines.join('\n') + '\n'], {type: 'text/csv'});
     saveBlob(blob, 'compare-fingerprints.csv');
   };

@@ -7,8 +7,10 @@ import {card, empty, errorBox, factItems, fmt, fmtDuration, fmtTime, h, loading,
   shortId, show, statusBadge} from '../dom.js';
 import {axis, COLORS, draw, plotCard, setStatus} from '../plots.js';
 import {queryEnum, queryMaximum} from '../schema.js';
-import {defaultMaxFrequency, downloadLink, ORBIT_AXIS_TITLES, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
+import {amplitude, convertFor, fingerprintConversion, fmtIn, frequency, position, titled} from '../units.js';
+import {defaultMaxFrequency, downloadLink, orbitAxes, ORBIT_STATIONS, orbitXY, pretty, referenceLines,
   referenceMarks, warningBadge} from './common.js';
+import {orbitKeyphasorTraces, runupSection, timebaseKeyphasorTraces} from './runup.js';
 
 function jobHeader(job) {
   const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
@@ -57,20 +59,27 @@ export async function resultView(root, {args: [id]}, ctx) {
 async function showResult(body, id, job, ctx) {
   const {signal} = ctx;
   show(body, loading('Loading the result…'));
-  const [result, channels, stations, maxPoints] = await Promise.all([
+  const [result, channels, stations, maxPoints, runupChannels, runupStations] = await Promise.all([
     api(`/simulations/${id}/result`, {signal}),
-    queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station'), queryMaximum('/channels', 'max_points')]);
+    queryEnum('/spectrum', 'channel'), queryEnum('/orbit', 'station'), queryMaximum('/channels', 'max_points'),
+    queryEnum('/bode', 'channel'), queryEnum('/centerline', 'station')]);
   const scenario = job.scenario || {};
   const omegaL = result.fingerprint.omega_L?.value ?? scenario.operating?.omega_L ?? 0;
   const omegaH = result.fingerprint.omega_H?.value ?? scenario.operating?.omega_H ?? 0;
   const rubOn = !!scenario.faults?.rub?.enabled;
+  // a run-up's spectra reach its highest speed: the profile's end or table values count too
+  const profile = scenario.operating?.profile || {};
+  const fastest = Math.max(Math.abs(omegaL), Math.abs(omegaH), ...[profile.omega_L_end, profile.omega_H_end,
+    ...(profile.omega_L || []), ...(profile.omega_H || [])].filter(Number.isFinite).map(Math.abs));
 
   show(body,
     summaryCard(id, result),
-    timeSection(id, channels, rubOn, maxPoints, signal),
-    orbitSection(id, stations, signal),
+    timeSection(`/simulations/${id}`, channels, rubOn, maxPoints, signal),
+    orbitSection(`/simulations/${id}`, stations, signal),
     spectrumSection(id, channels, omegaL, omegaH, signal),
     fullSpectrumSection(id, stations, omegaL, omegaH, signal),
+    runupSection(`/simulations/${id}`, runupChannels, runupStations, signal, {name: `${job.name} (${shortId(id)})`,
+      maxFrequencyHz: defaultMaxFrequency(fastest, fastest), speedRatio: speedRatio(scenario)}),
     fingerprintCard(result.fingerprint));
 }
 
@@ -106,6 +115,19 @@ function summaryCard(id, result) {
       h('a', {class: 'btn', href: `#/compare?ids=${id}`}, 'Compare with…')));
 }
 
+/**
+ * omega_H / omega_L of a scenario when it holds along the whole record (constant speeds, or a
+ * ramp or table keeping the ratio), else NaN.
+ */
+function speedRatio(scenario) {
+  const op = scenario.operating || {};
+  const p = op.profile || {};
+  const start = op.omega_H / op.omega_L;
+  const ends = p.kind === 'ramp' ? [p.omega_H_end / p.omega_L_end]
+    : p.kind === 'table' ? p.omega_L.map((w, i) => p.omega_H[i] / w) : [];
+  return ends.every((r) => Math.abs(r - start) < 1e-9 * Math.abs(start)) ? start : NaN;
+}
+
 // ------------------------------------------------------------------ time histories
 function channelPicker(channels, chosen, onChange) {
   const boxes = channels.map((c) => h('label', {class: 'check'},
@@ -122,10 +144,14 @@ function channelPicker(channels, chosen, onChange) {
   return details;
 }
 
-function timeSection(id, channels, rubOn, maxPoints, signal) {
+/** Time histories of a record (`src`: '/simulations/{id}' or '/measurements/{id}') with keyphasor dots. */
+export function timeSection(src, channels, rubOn, maxPoints, signal) {
+  const id = src.split('/').pop();
   const displacement = plotCard('plot-time', 'Time histories: displacements', {csvName: `time-${shortId(id)}`});
   const force = plotCard('plot-force', 'Time histories: blade-casing rub', {csvName: `rub-${shortId(id)}`});
-  let chosen = ['LP_turbine_disc.x', 'HP_turbine_disc.x'];
+  const probes = channels.filter((c) => !c.startsWith('rub_'));
+  let chosen = ['LP_turbine_disc.x', 'HP_turbine_disc.x'].filter((c) => probes.includes(c));
+  if (!chosen.length) chosen = probes.slice(0, 2);
   let points = Math.min(4000, maxPoints || 4000);
   const pointsSelect = select([1000, 2000, 4000, 10000, 20000].filter((n) => !maxPoints || n <= maxPoints)
     .map((n) => [n, `${n} points`]), points, {'aria-label': 'points per channel'});
@@ -133,32 +159,34 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
   const forceScale = select([['linear', 'linear'], ['log', 'log']], 'linear', {id: 'force-scale', 'aria-label': 'force scale'});
   forceScale.addEventListener('change', load);
   force.controls.append(forceScale);
-  displacement.controls.append(channelPicker(channels.filter((c) => !c.startsWith('rub_')), chosen,
+  displacement.controls.append(channelPicker(probes, chosen,
     (picked) => { chosen = picked; load(); }), pointsSelect);
 
   let seq = 0;
   async function load() {
     const mine = ++seq;
     const rubChannels = ['rub_L.force', 'rub_H.force', 'rub_L.contacts', 'rub_H.contacts'];
-    const names = [...chosen, ...rubChannels];
+    const names = [...chosen, ...(rubOn ? rubChannels : [])];
     setStatus(displacement, 'loading…');
     try {
-      const data = await api(`/simulations/${id}/channels?names=${names.join(',')}&max_points=${points}`, {signal});
+      const data = await api(`${src}/channels?names=${names.join(',')}&max_points=${points}`, {signal});
       if (mine !== seq) return;
       setStatus(displacement, data.downsampled
         ? `${data.n_samples} samples shown as min/max of ${data.bucket_size}-sample buckets (every peak kept); zoom to inspect`
         : `${data.n_samples} samples at ${fmt(data.sample_rate)} Hz`);
+      const pos = position();
       const traces = chosen.map((c, i) => ({type: 'scatter', mode: 'lines', name: c, x: data.t,
-        y: data.channels[c].values, line: {width: 1, color: COLORS[i % COLORS.length]}}));
-      await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis('displacement [m]'),
+        y: pos.convert(data.channels[c].values), line: {width: 1, color: COLORS[i % COLORS.length]}}));
+      traces.push(...timebaseKeyphasorTraces(data, chosen, pos.convert));
+      await draw(displacement.plot, traces, {xaxis: axis('t [s]'), yaxis: axis(titled('displacement', pos.unit)),
         margin: {l: 70, r: 20, t: 20, b: 50}});
+      if (!rubOn) return;
       const forceTraces = ['rub_L.force', 'rub_H.force'].map((c, i) => ({type: 'scatter', mode: 'lines',
         name: `${c} [N]`, x: data.t, y: data.channels[c].values, line: {width: 1, color: COLORS[i + 1]}}));
       // blades in contact of both rotors (the HP blades are the ones that rub in most runs)
       const contacts = ['rub_L.contacts', 'rub_H.contacts'];
       contacts.forEach((c, i) => forceTraces.push({type: 'scatter', mode: 'lines', name: `${c} [-]`, x: data.t,
         yaxis: 'y2', y: data.channels[c].values, line: {width: 1, dash: 'dot', color: COLORS[i + 1]}}));
-      if (!rubOn) return;
       const most = Math.max(1, ...contacts.flatMap((c) => data.channels[c].values));
       await draw(force.plot, forceTraces, {xaxis: axis('t [s]'), yaxis: axis('normal force [N]', {type: forceScale.value}),
         // whole blades: integer ticks, about five of them
@@ -170,12 +198,15 @@ function timeSection(id, channels, rubOn, maxPoints, signal) {
     }
   }
   load();
-  return h('div', {class: 'section'}, displacement.card, rubOn ? force.card
+  // rubOn null: a record without rub channels (a measurement)
+  return h('div', {class: 'section'}, displacement.card, rubOn ? force.card : rubOn === null ? null
     : h('p', {class: 'hint'}, 'Blade-casing rub is off in this scenario: its force channels are zero (not plotted).'));
 }
 
 // ------------------------------------------------------------------ orbits
-function orbitSection(id, stations, signal) {
+/** Orbits of a record's stations (`src` as timeSection's) with the keyphasor dots of both rotors. */
+export function orbitSection(src, stations, signal) {
+  const id = src.split('/').pop();
   const filter = select([['raw', 'raw'], ['1X_L', '1X of the LP rotor'], ['1X_H', '1X of the HP rotor']], 'raw',
     {id: 'orbit-filter', 'aria-label': 'orbit filter'});
   const cards = ORBIT_STATIONS.filter((s) => !stations.length || stations.includes(s))
@@ -186,18 +217,18 @@ function orbitSection(id, stations, signal) {
     await Promise.all(cards.map(async ([station, c]) => {
       setStatus(c, 'loading…');
       try {
-        const o = await api(`/simulations/${id}/orbit?station=${station}&filter=${filter.value}`, {signal});
+        const o = await api(`${src}/orbit?station=${station}&filter=${filter.value}`, {signal});
         if (mine !== seq) return;
-        setStatus(c, `${o.whirl} whirl · major ${fmt(o.major)} m · minor ${fmt(o.minor)} m`);
+        // the semi-axes are amplitudes: pk-pk units show the whole axis
+        setStatus(c, `${o.whirl} whirl · major ${fmtIn(amplitude(), o.major)} · minor ${fmtIn(amplitude(), o.minor)}`);
         const n = o.x.length;
         const {x, y} = orbitXY(o);
         await draw(c.plot, [
           {type: 'scatter', mode: 'lines', name: `${station} (${o.filter})`, x, y, line: {width: 1, color: COLORS[0]}},
           {type: 'scatter', mode: 'markers', name: 'last sample', x: n ? [x[n - 1]] : [], y: n ? [y[n - 1]] : [],
             marker: {color: COLORS[1], size: 7}, meta: {csv: false}},
-        ], {xaxis: axis(ORBIT_AXIS_TITLES.horizontal, {automargin: false}), showlegend: false,
-          // equal scales; fixed margins (auto margins and a locked aspect ratio can chase each other)
-          yaxis: axis(ORBIT_AXIS_TITLES.vertical, {scaleanchor: 'x', scaleratio: 1, automargin: false}),
+          ...orbitKeyphasorTraces(o),
+        ], {...orbitAxes(), showlegend: false,
           margin: {l: 60, r: 10, t: 10, b: 45}});
       } catch (e) {
         if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
@@ -228,29 +259,31 @@ function spectrumSection(id, channels, omegaL, omegaH, signal) {
       const limit = Number(maxF.value) > 0 ? `&max_frequency_hz=${Number(maxF.value)}` : '';
       const s = await api(`/simulations/${id}/spectrum?channel=${channel.value}${limit}`, {signal});
       if (mine !== seq) return;
-      const unit = s.unit;
+      const amp = convertFor(s.unit, 'amplitude');
+      const hz = frequency();
+      const {unit} = amp;
       const top = [...s.peaks].sort((a, b) => b.amplitude - a.amplitude).slice(0, 8);
       const labelled = top.filter((p) => p.line_omega !== null);   // lines clear of the noise floor
       const marks = referenceMarks(referenceLines(s.omega_L, s.omega_H), {maxF: s.frequency_hz.at(-1)});
-      setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmt(s.noise_floor)} ${unit}` +
+      setStatus(c, `${s.channel} · ${s.n_samples} samples · ${s.window} window · noise floor ${fmtIn(amp, s.noise_floor)}` +
         (s.downsampled ? ' · bins merged by peak hold' : ''));
       await draw(c.plot, [
-        {type: 'scatter', mode: 'lines', name: `${s.channel} [${unit}]`, x: s.frequency_hz, y: s.amplitude,
+        {type: 'scatter', mode: 'lines', name: `${s.channel} [${unit}]`, x: s.frequency_hz, y: amp.convert(s.amplitude),
           line: {width: 1, color: COLORS[0]}},
         {type: 'scatter', mode: 'markers', name: 'peaks', x: s.peaks.map((p) => p.frequency_hz),
-          y: s.peaks.map((p) => p.amplitude), text: s.peaks.map((p) => p.label),
-          marker: {color: '#c92a2a', size: 6}, hovertemplate: '%{text}<br>%{x:.2f} Hz<br>%{y:.3e}<extra></extra>'},
+          y: amp.convert(s.peaks.map((p) => p.amplitude)), text: s.peaks.map((p) => p.label),
+          marker: {color: '#c92a2a', size: 6}, hovertemplate: `%{text}<br>%{x:.2f} Hz<br>%{y:.4g} ${unit}<extra></extra>`},
         {type: 'scatter', mode: 'text', name: 'peak labels', x: labelled.map((p) => p.frequency_hz),
-          y: labelled.map((p) => p.amplitude), text: labelled.map((p) => p.label), textposition: 'top center',
+          y: amp.convert(labelled.map((p) => p.amplitude)), text: labelled.map((p) => p.label), textposition: 'top center',
           textfont: {size: 11, color: '#c92a2a'}, hoverinfo: 'skip', showlegend: false, meta: {csv: false}},
       ], {xaxis: axis('frequency [Hz]'), yaxis: axis(`amplitude [${unit}]`, {type: scale.value}),
         shapes: marks.shapes, annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
       show(peaksTable, s.peaks.length ? h('table', {class: 'table compact'},
-        h('thead', {}, h('tr', {}, ['label', 'frequency [Hz]', 'ω [rad/s]', `amplitude [${unit}]`, 'line ω [rad/s]',
-          'deviation [rad/s]'].map((t) => h('th', {}, t)))),
+        h('thead', {}, h('tr', {}, ['label', 'frequency [Hz]', `amplitude [${unit}]`, 'line frequency [Hz]',
+          'deviation [Hz]'].map((t) => h('th', {}, t)))),
         h('tbody', {}, s.peaks.map((p) => h('tr', {}, h('td', {}, p.label), h('td', {}, fmt(p.frequency_hz)),
-          h('td', {}, fmt(p.omega)), h('td', {}, fmt(p.amplitude)), h('td', {}, fmt(p.line_omega)),
-          h('td', {}, fmt(p.deviation)))))) : empty('No peak above the threshold.'));
+          h('td', {}, fmt(amp.convert(p.amplitude))), h('td', {}, fmt(hz.convert(p.line_omega))),
+          h('td', {}, fmt(hz.convert(p.deviation))))))) : empty('No peak above the threshold.'));
     } catch (e) {
       if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
     }
@@ -282,10 +315,11 @@ function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
       const s = await api(`/simulations/${id}/full-spectrum?station=${station.value}&max_frequency_hz=${maxF}`, {signal});
       if (mine !== seq) return;
       const marks = referenceMarks(referenceLines(omegaL, omegaH).slice(0, 3), {mirror: true, maxF});
+      const amp = convertFor(s.unit, 'amplitude');
       setStatus(c, `${s.station} · forward share ${fmt(s.forward_share)} · backward share ${fmt(s.backward_share)}`);
-      await draw(c.plot, [{type: 'scatter', mode: 'lines', name: `${s.station} x + i y [${s.unit}]`, x: s.frequency_hz,
-        y: s.amplitude, line: {width: 1, color: COLORS[2]}}],
-      {xaxis: axis('frequency [Hz] (negative = backward whirl)'), yaxis: axis(`amplitude [${s.unit}]`, {type: scale.value}),
+      await draw(c.plot, [{type: 'scatter', mode: 'lines', name: `${s.station} x + i y [${amp.unit}]`, x: s.frequency_hz,
+        y: amp.convert(s.amplitude), line: {width: 1, color: COLORS[2]}}],
+      {xaxis: axis('frequency [Hz] (negative = backward whirl)'), yaxis: axis(titled('amplitude', amp.unit), {type: scale.value}),
         shapes: marks.shapes, annotations: marks.annotations, margin: {l: 70, r: 20, t: 25 + 13 * marks.levels, b: 50}});
     } catch (e) {
       if (e?.name !== 'AbortError') setStatus(c, e.message, 'error');
@@ -302,10 +336,12 @@ function fullSpectrumSection(id, stations, omegaL, omegaH, signal) {
 function fingerprintCard(fingerprint) {
   const filter = h('input', {type: 'search', placeholder: 'filter keys, e.g. rub_ or orbit', id: 'fingerprint-filter',
     'aria-label': 'filter fingerprint keys'});
-  const rows = Object.entries(fingerprint).map(([key, f]) => h('tr', {'data-key': key},
-    h('td', {class: 'mono'}, key),
-    h('td', {class: 'num', title: f.value === null ? 'undefined' : String(f.value)}, fmt(f.value)),
-    h('td', {}, f.unit), h('td', {class: 'hint'}, f.description)));
+  const rows = Object.entries(fingerprint).map(([key, f]) => {
+    const conv = fingerprintConversion(key, f.unit, f.description);
+    return h('tr', {'data-key': key}, h('td', {class: 'mono'}, key),
+      h('td', {class: 'num', title: f.value === null ? 'undefined' : `${f.value} ${f.unit} (SI)`}, fmt(conv.convert(f.value))),
+      h('td', {}, conv.unit), h('td', {class: 'hint'}, f.description));
+  });
   const tbody = h('tbody', {}, rows);
   filter.addEventListener('input', () => {
     const q = filter.value.trim().toLowerCase();
