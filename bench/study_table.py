@@ -9,10 +9,13 @@ point).  Printed:
 - the database growth per point: ``pg_database_size`` after the study minus before, over
   the points (with ``--storage fingerprint`` the arrays are not kept, see ``storage`` in
   docs/api.md; without it the server's default policy applies);
+- the artifact store's files and bytes per point (the folder ``artifacts/`` in the data dir:
+  nothing with ``fingerprint``, every channel with ``full``);
 - for each table format (json: every page of 1,000 rows; csv; parquet): the download time
   and size, and the API process's peak resident memory during the download above its
   resident memory before it (sampled from /proc every 10 ms), after one Parquet download that
-  loads pyarrow into the API process.
+  loads pyarrow into the API process;
+- the API process's resident memory at the end and its peak over the whole run (VmHWM).
 
 Usage: ``python bench/study_table.py [--points 2000] [--duration 0.06] [--storage fingerprint]
 [--concurrency 2] [--redis redis://127.0.0.1:6379/13]`` (PostgreSQL on 127.0.0.1:5432, trust
@@ -55,11 +58,22 @@ def database_size(name: str) -> int:
         return int(conn.execute("SELECT pg_database_size(%s)", (name,)).fetchone()[0])
 
 
-def resident_bytes(pid: int) -> int:
+def status_bytes(pid: int, field: str) -> int:
+    """``field`` (VmRSS, VmHWM) of /proc/<pid>/status [bytes]."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
+        if line.startswith(field + ":"):
             return int(line.split()[1]) * 1024
-    raise RuntimeError(f"no VmRSS for process {pid}")
+    raise RuntimeError(f"no {field} for process {pid}")
+
+
+def resident_bytes(pid: int) -> int:
+    return status_bytes(pid, "VmRSS")
+
+
+def folder_bytes(folder: Path) -> tuple[int, int]:
+    """(files, bytes) under ``folder`` (nothing yet: (0, 0))."""
+    sizes = [f.stat().st_size for f in folder.rglob("*") if f.is_file()] if folder.exists() else []
+    return len(sizes), sum(sizes)
 
 
 def free_port() -> int:
@@ -174,12 +188,15 @@ def main() -> None:
                 wall = time.perf_counter() - start
                 print(file=sys.stderr)
                 growth = database_size(db) - size_before
+                artifact_files, artifact_bytes = folder_bytes(Path(tmp) / "data" / "artifacts")
                 n = n1 * n2
                 print(f"study: {n} points ({n1} x {n2}), {args.duration} s simulated at {args.sample_rate:g} Hz, "
                       f"storage {args.storage or 'server default'}, {args.concurrency} worker processes")
                 print(f"  status {state['status']} ({c.get('failed', 0)} failed); wall time {wall:.1f} s "
                       f"({n / wall:.1f} points/s)")
                 print(f"  database growth {growth / 1e6:.1f} MB = {growth / n / 1e3:.1f} kB per point")
+                print(f"  artifact store {artifact_files} files, {artifact_bytes / 1e6:.1f} MB = "
+                      f"{artifact_bytes / n / 1e3:.1f} kB per point")
                 path = f"/studies/{study_id}/table"
                 # the first Parquet answer imports pyarrow in the API process (~2 s, ~80 MB once)
                 download(client, f"/sweeps/{state['sweeps'][0]}/table", "parquet")
@@ -187,6 +204,8 @@ def main() -> None:
                     seconds, size, peak = peak_during(server.pid, lambda: download(client, path, fmt))
                     print(f"  table {fmt:>7}: {seconds:6.2f} s, {size / 1e6:6.1f} MB, "
                           f"API peak memory +{peak / 1e6:.1f} MB")
+                print(f"  API process resident {resident_bytes(server.pid) / 1e6:.0f} MB, "
+                      f"peak over the whole run (VmHWM) {status_bytes(server.pid, 'VmHWM') / 1e6:.0f} MB")
         finally:
             server.terminate()
             try:

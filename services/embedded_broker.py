@@ -10,10 +10,20 @@ process waits half a poll on average for its next task (``bench/sweep.py --embed
 store by ``services.recovery.recover`` (this transport has no visibility timeout), so a
 delivered message is deleted, not kept invisible as kombu does: the broker file holds only
 the messages waiting, instead of growing by one row per task for good.
+
+A wiped broker file (deleted or replaced while the service runs) is followed and detected.
+Followed: every channel checks the file's identity (device, inode) before it uses its session,
+and opens the new file when it changed; pooled connections would otherwise go on using the
+old, unlinked file, so a process started later (a restarted worker) would never see what the
+running ones send.  Detected: the file holds a marker row (:func:`mark_broker_file`, the same
+idea as the Redis marker key in :mod:`services.recovery`); a new file lacks it, and recovery
+then sends every queued job again.
 """
 
 from __future__ import annotations
 
+import os
+import sqlite3
 from queue import Empty
 
 from kombu.transport import sqlalchemy as kombu_sqla
@@ -22,14 +32,75 @@ from kombu.utils.json import loads
 from sqlalchemy import create_engine, delete, text
 
 POLLING_INTERVAL_S = 0.1
+#: the table of the marker row whose absence tells that the broker file was wiped
+MARKER_TABLE = "dualrotor_broker_marker"
+#: (device, inode) of the file each cached engine (kombu keeps one per URL) was opened on
+_ENGINE_FILES: dict[str, tuple[int, int] | None] = {}
+
+
+def file_identity(path: str) -> tuple[int, int] | None:
+    """(device, inode) of the file at ``path``; None when there is none."""
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        return None
+    return st.st_dev, st.st_ino
+
+
+def mark_broker_file(path: str) -> bool:
+    """Set the marker row in the broker file; True when it was missing (a new or wiped file:
+    its queue is gone).  Reads only, unless the marker must be written."""
+    conn = sqlite3.connect(path, timeout=10)
+    try:
+        with conn:
+            if conn.execute("SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?",
+                            (MARKER_TABLE,)).fetchone():
+                if conn.execute(f"SELECT 1 FROM {MARKER_TABLE}").fetchone():
+                    return False
+            conn.execute(f"CREATE TABLE IF NOT EXISTS {MARKER_TABLE} (id INTEGER PRIMARY KEY)")
+            return conn.execute(f"INSERT OR IGNORE INTO {MARKER_TABLE} VALUES (1)").rowcount == 1
+    finally:
+        conn.close()
 
 
 class Channel(kombu_sqla.Channel):
     #: whether this channel removed the delivered rows an older transport left
     _swept = False
+    #: identity of the file this channel's session was opened on
+    _session_file: tuple[int, int] | None = None
+
+    @property
+    def _path(self) -> str:
+        return self.connection.client.hostname.removeprefix("sqlite:///")
 
     def _engine_from_config(self):
         return create_engine(self.connection.client.hostname, connect_args={"timeout": 30})
+
+    def _open(self):
+        """kombu's cached engine, opened again when the broker file was deleted or replaced."""
+        url = self.connection.client.hostname
+        with kombu_sqla._MUTEX:
+            cached = self._engines.get(url)
+            if cached is not None and _ENGINE_FILES.get(url) != file_identity(self._path):
+                del self._engines[url]
+                cached[0].dispose()
+            if url not in self._engines:
+                opened = super()._open()          # creates the file and kombu's tables
+                _ENGINE_FILES[url] = file_identity(self._path)
+                return opened
+            return self._engines[url]
+
+    @property
+    def session(self):
+        self._open()
+        current = _ENGINE_FILES.get(self.connection.client.hostname)
+        if self._session is not None and self._session_file != current:
+            self._session.close()           # bound to the old file's engine
+            self._session = None
+        if self._session is None:
+            self._session = self._open()[1]()
+            self._session_file = current
+        return self._session
 
     def _get(self, queue):
         """The oldest waiting message of ``queue``, deleted as it is taken."""

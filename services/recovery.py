@@ -2,9 +2,11 @@
 and diagnosis.  The API runs :func:`recover` at its start and every
 ``DUALROTOR_RECOVERY_INTERVAL`` seconds.
 
-Lost messages are found two ways.  A Redis broker holds a marker key (:data:`BROKER_MARKER`)
-set by the first recovery that finds it missing: when it is gone, the broker's data was reset
-(a restart without persistence, a flush) and every queued job is sent again at once.  On any
+Lost messages are found two ways.  The broker holds a marker set by the first recovery that
+finds it missing: a key (:data:`BROKER_MARKER`) in Redis, a row in the embedded broker's SQLite
+file (:func:`services.embedded_broker.mark_broker_file`).  When it is gone, the broker's data
+was reset (a Redis restart without persistence, a flush, a deleted or replaced broker file)
+and every queued job is sent again at once.  On any
 broker, a job queued longer than ``DUALROTOR_REQUEUE_AFTER`` while no job runs at all is sent
 again (its message is gone, or no worker is there: then one duplicate per that interval).
 """
@@ -28,10 +30,11 @@ BROKER_MARKER = "dualrotor:broker-marker"
 
 
 def broker_was_reset(settings: Settings) -> bool:
-    """True when the Redis broker lost its marker (and set it again now); False on the
-    embedded broker, whose file this machine keeps."""
+    """True when the broker lost its marker (and set it again now)."""
     if settings.embedded:
-        return False
+        from .embedded_broker import mark_broker_file
+
+        return mark_broker_file(settings.broker_url.removeprefix("sqlite:///"))
     import redis
 
     client = redis.Redis.from_url(settings.redis_url, socket_connect_timeout=2.0, socket_timeout=2.0)

@@ -37,14 +37,17 @@ class Settings(BaseSettings):
     task_soft_time_limit: float = Field(3300.0, gt=0, description="soft time limit of one task [s]")
     visibility_timeout: float = Field(7200.0, gt=0,
                                       description="Redis redelivers an unacknowledged task after this [s]")
-    stale_after: float = Field(15.0, gt=0,
+    # a lost worker's job shows `running` for at most stale_after + recovery_interval = 5 s; a
+    # live job beats 8 times in stale_after (tests/test_worker/test_work_bounds.py runs long
+    # jobs at these values and checks that none is taken for dead)
+    stale_after: float = Field(4.0, gt=0,
                                description="a running job without a heartbeat for this long is re-queued "
                                "(a live run writes one every DUALROTOR_PROGRESS_INTERVAL) [s]")
-    recovery_interval: float = Field(5.0, gt=0, description="how often the API looks for stale jobs [s]")
+    recovery_interval: float = Field(1.0, gt=0, description="how often the API looks for stale jobs [s]")
     requeue_after: float = Field(60.0, gt=0,
                                  description="a job queued this long while no job runs is sent again "
                                  "(its message was lost) [s]")
-    progress_interval: float = Field(1.0, gt=0, le=2.0, description="progress written at most this often [s]")
+    progress_interval: float = Field(0.5, gt=0, le=2.0, description="progress written at most this often [s]")
     # request limits (the API names the limit in its 422)
     max_duration: float = Field(30.0, gt=0, description="longest simulated time per scenario [s]")
     max_samples: int = Field(2_000_000, gt=0, description="most samples kept per channel [-]")

@@ -1,11 +1,14 @@
 """Self-healing queues: a job whose message the broker lost is sent
 again from the store's record: while no job runs, after ``DUALROTOR_REQUEUE_AFTER`` (both
-deployments), and at once when a Redis broker's data was reset (its marker key gone); the
-claim keeps every job run and stored once.  Real API, worker, Redis and PostgreSQL
-processes (a private redis-server for the wipe)."""
+deployments), and at once when the broker's data was reset (the marker gone: a Redis key, a
+row in the embedded broker's file); a lost worker's job is queued again within
+``DUALROTOR_STALE_AFTER`` + ``DUALROTOR_RECOVERY_INTERVAL``; the claim keeps every job run
+and stored once.  Real API, worker, Redis and PostgreSQL processes (a private redis-server
+for the wipe)."""
 
 from __future__ import annotations
 
+import os
 import sqlite3
 import subprocess
 import time
@@ -15,8 +18,10 @@ import pytest
 import redis
 
 from deployments import ApiServer, Deployment, ServiceEnv, create_postgres_database, drop_postgres_database, \
-    free_port, wait_until
-from services.store import SUCCEEDED
+    embedded_env, free_port, wait_until
+from services.store import RUNNING, SUCCEEDED
+from services.submission import submit_simulation
+from sim_core.presets import build_scenario
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 2000.0}
 
@@ -91,11 +96,20 @@ def wiped_broker_env(tmp_path):
     drop_postgres_database(name)
 
 
-def test_a_wiped_redis_strands_no_sweep_point(wiped_broker_env, monkeypatch):
-    """12 sweep points; Redis killed and started empty while most are queued: the next
-    recovery round sees the marker gone and sends them again; each point stored once.  The
-    idle bound is an hour here, so only the marker can recover them."""
-    senv, broker = wiped_broker_env
+def wipe_embedded_broker(senv: ServiceEnv):
+    """Delete the embedded broker's file (and its journal) under the running processes."""
+    for name in ("broker.sqlite", "broker.sqlite-journal"):
+        try:
+            os.remove(senv.data_dir / name)
+        except FileNotFoundError:
+            pass
+
+
+def wiped_sweep_is_stored_once(senv: ServiceEnv, monkeypatch, wipe) -> float:
+    """12 sweep points; ``wipe()`` while most are queued; the next recovery round sees the
+    marker gone and sends them again; each point stored once.  The idle bound is an hour
+    here, so only the marker can recover them.  Returns the seconds from the wipe to the
+    last point."""
     d = Deployment(senv, monkeypatch, DUALROTOR_REQUEUE_AFTER="3600", DUALROTOR_RECOVERY_INTERVAL="2")
     api = ApiServer(senv, **d.extra_env).wait_ready()
     try:
@@ -109,15 +123,67 @@ def test_a_wiped_redis_strands_no_sweep_point(wiped_broker_env, monkeypatch):
             return httpx.get(f"{api.url}/api/v1/sweeps/{sweep_id}", timeout=30).json()["counts"]
 
         wait_until(lambda: points()[SUCCEEDED] >= 1, 120, what="the first point")
-        broker.kill()
-        broker.start()                         # empty: its queue and the marker are gone
+        assert points()[SUCCEEDED] < 12
+        wipe()
         t0 = time.monotonic()
         wait_until(lambda: points()[SUCCEEDED] == 12, 180, what="every point after the wipe")
-        print(f"\nwiped broker: 12 points done {time.monotonic() - t0:.1f} s after Redis came back")
+        took = time.monotonic() - t0
         job_ids = [p["job_id"] for p in httpx.get(f"{api.url}/api/v1/sweeps/{sweep_id}", timeout=30)
                    .json()["points"]]
         assert len(set(job_ids)) == 12 and all(d.n_results(j) == 1 for j in job_ids)
         assert "the broker's data was reset" in api.log()
+        return took
     finally:
         api.stop_checked(forbidden=("internal error", "Traceback (most recent call last):\n  File \"/"))
+        d.close()
+
+
+def test_a_wiped_redis_strands_no_sweep_point(wiped_broker_env, monkeypatch):
+    senv, broker = wiped_broker_env
+
+    def wipe():
+        broker.kill()
+        broker.start()                         # empty: its queue and the marker are gone
+
+    took = wiped_sweep_is_stored_once(senv, monkeypatch, wipe)
+    print(f"\nwiped broker: 12 points done {took:.1f} s after Redis came back")
+
+
+def test_a_deleted_embedded_broker_file_strands_no_sweep_point(tmp_path, monkeypatch):
+    """The processes follow the new file (pooled connections would keep the unlinked one) and
+    recovery finds the marker row gone."""
+    senv = embedded_env(tmp_path)
+    took = wiped_sweep_is_stored_once(senv, monkeypatch, lambda: wipe_embedded_broker(senv))
+    print(f"\nwiped broker: 12 points done {took:.1f} s after the broker file was deleted")
+
+
+def test_a_lost_worker_s_job_shows_running_only_briefly(service_env, monkeypatch):
+    """Two workers nobody supervises, a long job on each; kill -9 of one: with the default
+    settings its job is queued again within DUALROTOR_STALE_AFTER + DUALROTOR_RECOVERY_INTERVAL
+    (5 s; the bound allows a second recovery round and 3 s for a loaded machine), so the
+    counts show two jobs running beside one live process only that long; each stored once."""
+    d = Deployment(service_env, monkeypatch)
+    api = ApiServer(service_env).wait_ready()
+    try:
+        d.worker("a")
+        d.worker("b")
+        jobs = [submit_simulation(d.store, build_scenario(preset="loose_rub", overrides={
+            **SHORT, "simulation.duration": 6.0, "simulation.step": 1e-5, "operating.omega_L": 200.0 + i}))[0]
+            for i in range(2)]
+        running = wait_until(lambda: all((j := d.job(job.id)).status == RUNNING and j.progress > 0.02
+                                         for job in jobs) and [d.job(job.id) for job in jobs], 120,
+                             what="both jobs running")
+        lost = next(j for j in running if j.worker.startswith("a@"))
+        d.workers[0].kill9()
+        t0 = time.monotonic()
+        wait_until(lambda: d.job(lost.id).status != RUNNING, 60, interval=0.1, what="the lost job re-queued")
+        shown = time.monotonic() - t0
+        print(f"\nlost worker ({service_env.kind}): its job showed running {shown:.1f} s after kill -9")
+        assert shown < d.settings.stale_after + 2 * d.settings.recovery_interval + 3.0, shown
+        done = [d.wait_final(job.id, 180) for job in jobs]
+        assert all(j.status == SUCCEEDED and d.n_results(j.id) == 1 for j in done)
+        again = next(j for j in done if j.id == lost.id)
+        assert again.attempts == 2 and again.worker.startswith("b@")
+    finally:
+        api.stop_checked()
         d.close()
