@@ -202,12 +202,23 @@ DELETE_RESPONSES = {204: {"description": "Deleted with its results and stored ar
                     409: {"description": "Held by a sweep, study or diagnosis, or running"}}
 
 
-def channel_span(st: Store, job: Job, row: Result, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
-    """Samples ``start .. stop - 1`` of one stored channel (``t`` included): the one read of
-    the streamed downloads, which ask for a block of one channel at a time (a copy, so that
-    the decoded channel is freed at once)."""
-    result = load_result(st, job, row, [] if name == "t" else [name])
-    return (result.t if name == "t" else result.channels[name])[start:stop].copy()
+class ChannelSpans:
+    """Spans of a stored result's ``t`` and ``channels`` for one streamed download, which asks
+    for a block of one channel at a time: ``t`` is decoded at once, each channel from the
+    artifact store at its first block, and both are kept for the rest of the request (decoding
+    per block cost O(blocks x channel length)).  The request holds at most the channels it
+    writes, so its memory is bounded by the result's size (DUALROTOR_MAX_RESULT_VALUES), and
+    the requests at once by DUALROTOR_MAX_ARRAY_ANSWERS."""
+
+    def __init__(self, st: Store, job: Job, row: Result, channels: list[str]):
+        self.result = load_result(st, job, row, channels)      # channels looked up lazily
+        self.decoded: dict[str, np.ndarray] = {"t": self.result.t}
+
+    def __call__(self, name: str, start: int = 0, stop: int | None = None) -> np.ndarray:
+        """Samples ``start .. stop - 1`` of ``name`` (``t`` or one of the channels)."""
+        if name not in self.decoded:
+            self.decoded[name] = self.result.channels[name]
+        return self.decoded[name][start:stop]
 
 
 # ------------------------------------------------------------------ conversions

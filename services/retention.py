@@ -2,7 +2,9 @@
 
 A job is shared by every sweep and study whose scenario it computes (one job per scenario
 hash), so deleting a sweep or study deletes the jobs (rows, results, arrays) that nothing else
-holds; a running job is left as a plain simulation (its worker still writes its result).
+holds; a running job is left as a plain simulation (its worker still writes its result).  A
+job a diagnosis ran as a calibration run (listed in the diagnosis' ``state``) is kept as well:
+the diagnosis reads its result.
 """
 
 from __future__ import annotations
@@ -21,15 +23,26 @@ class InUse(RuntimeError):
     """The row is held by another (one line for the user, answered 409)."""
 
 
+def _calibration_runs(s, job_ids: set[str]) -> dict[str, str]:
+    """{job id: diagnosis id} for the jobs of ``job_ids`` a diagnosis ran as calibration runs."""
+    held: dict[str, str] = {}
+    for diagnosis_id, state in s.execute(select(Diagnosis.id, Diagnosis.state)):
+        for run in (state or {}).get("calibration", []):
+            if run.get("job_id") in job_ids:
+                held.setdefault(run["job_id"], diagnosis_id)
+    return held
+
+
 def _delete_jobs(store: Store, artifacts: ArtifactStore, job_ids: set[str]) -> int:
-    """Delete the jobs of ``job_ids`` that no sweep point or study holds and that are not
-    running: arrays first (a row without arrays would answer nothing), then the rows."""
+    """Delete the jobs of ``job_ids`` that no sweep point, study or diagnosis holds and that
+    are not running: arrays first (a row without arrays would answer nothing), then the rows."""
     if not job_ids:
         return 0
     with store.session() as s:
         held = set(s.scalars(select(SweepPoint.job_id).where(SweepPoint.job_id.in_(job_ids))))
         held |= set(s.scalars(select(StudyJob.job_id).where(StudyJob.job_id.in_(job_ids))))
         held |= set(s.scalars(select(Job.id).where(Job.id.in_(job_ids), Job.status == RUNNING)))
+        held |= set(_calibration_runs(s, job_ids))
         free = sorted(job_ids - held)
         results = {r.job_id: r for r in s.execute(select(Result.job_id, Result.artifacts)
                                                   .where(Result.job_id.in_(free)))}
@@ -43,17 +56,20 @@ def _delete_jobs(store: Store, artifacts: ArtifactStore, job_ids: set[str]) -> i
 
 def delete_simulation(store: Store, artifacts: ArtifactStore, job_id: str) -> int | None:
     """Delete a job with its result and arrays (returns 1); None when there is none; InUse
-    when a sweep, a study or a running worker holds it."""
+    when a sweep, a study, a diagnosis (a calibration run) or a running worker holds it."""
     job = store.get_job(job_id)
     if job is None:
         return None
     with store.session() as s:
         sweep = s.scalar(select(SweepPoint.sweep_id).where(SweepPoint.job_id == job_id).limit(1))
         study = s.scalar(select(StudyJob.study_id).where(StudyJob.job_id == job_id).limit(1))
+        diagnosis = _calibration_runs(s, {job_id}).get(job_id)
     if sweep is not None:
         raise InUse(f"simulation {job_id} is a point of sweep {sweep}; delete the sweep")
     if study is not None:
         raise InUse(f"simulation {job_id} belongs to study {study}; delete the study")
+    if diagnosis is not None:
+        raise InUse(f"simulation {job_id} is a calibration run of diagnosis {diagnosis}")
     if job.status == RUNNING:
         raise InUse(f"simulation {job_id} is running; delete it once it has finished")
     return _delete_jobs(store, artifacts, {job_id})

@@ -7,6 +7,7 @@ database ``test``); ``.ci/run`` starts them when they are not answering.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -103,6 +104,11 @@ class ServiceEnv:
         env["PYTHONPATH"] = str(ROOT)
         env.update(extra)
         return env
+
+    def settings(self) -> Settings:
+        """The settings its processes read (data dir, database, broker)."""
+        return Settings(data_dir=self.data_dir, database_url=self.variables.get("DATABASE_URL"),
+                        redis_url=self.variables.get("REDIS_URL"))
 
 
 def embedded_env(tmp: Path) -> ServiceEnv:
@@ -215,6 +221,29 @@ class ApiServer(Process):
             except subprocess.TimeoutExpired:
                 self.kill9()
         self._log.close()
+
+
+@contextlib.contextmanager
+def live_api(senv: ServiceEnv, worker_name: str, concurrency: int = 1, timeout: float = 60.0):
+    """A worker and an API server on ``senv``, and an httpx client on the API's ``/api/v1``;
+    stopped afterwards, failing if the API logged an internal error."""
+    worker = Worker(senv, worker_name, concurrency=concurrency).wait_ready()
+    api = ApiServer(senv).wait_ready()
+    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=timeout)
+    try:
+        yield client
+    finally:
+        client.close()
+        api.stop_checked()
+        worker.stop()
+
+
+def add_calibration_diagnosis(store: Store, job_id: str):
+    """A diagnosis row whose state lists ``job_id`` as its calibration run (the layout
+    services.diagnosis writes), of a measurement row without arrays."""
+    m = store.add_measurement("rig", b"", {}, 200.0, 240.0, 5000.0, 4096, ["HP_turbine_disc.x"], {})
+    return store.add_diagnosis(m.id, {}, {"stage": "calibrating",
+                                          "calibration": [{"e_L": 1e-5, "e_H": 1e-5, "job_id": job_id}]})
 
 
 class Deployment:

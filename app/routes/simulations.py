@@ -19,7 +19,7 @@ from sim_core.signatures import FINGERPRINT_KEYS
 
 from .. import examples as ex
 from ..common import (API, DELETE_RESPONSES, ArraySlot, Limit, Offset, StatusFilter, StoreDep, channel_points,
-                      channel_span, deleted, job_links, job_or_404, job_out, jsonable, load_result, result_or_409,
+                      ChannelSpans, deleted, job_links, job_or_404, job_out, jsonable, load_result, result_or_409,
                       scenario_from, settings_of, storage_of)
 from ..errors import validation_error
 from ..schemas import (CHANNEL_LIST_PATTERN, CHANNELS, Channel, ChannelsOut, FullSpectrumOut, JobDetail, JobId,
@@ -235,12 +235,12 @@ def download(st: StoreDep, request: Request, job_id: JobId,
     columns = _csv_columns(channels)
     stored_rate = float(job.scenario["simulation"]["sample_rate"])
     change = _rate_change(stored_rate, sample_rate, job.scenario)
-    t = channel_span(st, job, row, "t")
+    spans = ChannelSpans(st, job, row, columns)
+    t = spans("t")
     start, stop = _window(t, t_start, t_end)
     operating = job.scenario["operating"]
     speeds = {"omega_L": operating["omega_L"], "omega_H": operating["omega_H"]}
-    text = ingest.result_csv(lambda name, a, b: channel_span(st, job, row, name, a, b), t.size, stored_rate, columns, speeds,
-                             change, start, stop)
+    text = ingest.result_csv(spans, t.size, stored_rate, columns, speeds, change, start, stop)
     return StreamingResponse(text, media_type="text/csv; charset=utf-8",
                              headers={"Content-Disposition": f'attachment; filename="dualrotor-{job_id}.csv"'})
 
@@ -264,5 +264,6 @@ def recompute_arrays(st: StoreDep, job_id: JobId,
                responses=DELETE_RESPONSES)
 def delete(job_id: JobId) -> Response:
     """Delete a simulation with its result and stored arrays.  A sweep's or study's point is
-    deleted with its sweep or study; a running one once it has finished."""
+    deleted with its sweep or study; a running one once it has finished; a diagnosis'
+    calibration run stays with its diagnosis (409 naming it)."""
     return deleted("simulation", job_id, delete_simulation)

@@ -16,7 +16,7 @@ import sys
 import httpx
 import numpy as np
 import pytest
-from deployments import ROOT, ApiServer, Worker, wait_until
+from deployments import ROOT, live_api, wait_until
 
 from services import ingest
 from sim_core.result import SimulationResult, channel_unit
@@ -27,15 +27,8 @@ SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.samp
 
 @pytest.fixture(scope="module")
 def live(module_service_env):
-    worker = Worker(module_service_env, "api-rt", concurrency=2).wait_ready()
-    api = ApiServer(module_service_env).wait_ready()
-    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=30)
-    try:
+    with live_api(module_service_env, "api-rt", concurrency=2, timeout=30) as client:
         yield client, module_service_env
-    finally:
-        client.close()
-        api.stop()
-        worker.stop()
 
 
 def finished(client: httpx.Client, url: str, timeout: float = 120.0, status: str = "succeeded") -> dict:
@@ -297,21 +290,28 @@ def test_impact_grid_of_a_map(live, sweeps):
     assert len(grid["grid"]["peak_force_N"]["H"]) == 2 and len(grid["grid"]["peak_force_N"]["H"][0]) == 2
 
 
+#: a dry backward whirl with the rub law beyond its range (docs/validation.md: loose_rub at
+#: 275/275 from the linear steady orbit), so the study has a flagged point
+WHIRLING = {**SHORT, "operating.omega_L": 275, "operating.omega_H": 275, "simulation.initial_state": "linear_steady"}
+
+
 def test_study_shares_a_point_with_a_sweep(live, sweeps):
-    """One simulation and a sweep that shares a point with the speed sweep."""
+    """Two simulations (one flagged) and a sweep that shares a point with the speed sweep."""
     client, _ = live
     r = client.post("/studies", json={"name": "rt study", "items": [
         {"kind": "simulation", "preset": "loose", "overrides": SHORT},
+        {"kind": "simulation", "preset": "loose_rub", "overrides": WHIRLING},
         {"kind": "sweep", "name": "rt study sweep", "preset": "rub", "overrides": SHORT,
          "axes": [{"path": "operating.omega_L", "values": [250, 275]}]}]})
     assert r.status_code == 202, r.text
     assert r.headers["location"] == f"/api/v1/studies/{r.json()['id']}"
     study = finished(client, f"/studies/{r.json()['id']}")
-    assert study["n_items"] == 3 and study["n_jobs"] == 3 and len(study["sweeps"]) == 1
+    assert study["n_items"] == 4 and study["n_jobs"] == 4 and len(study["sweeps"]) == 1
     assert sweeps["sweep"]["points"][2]["job_id"] in study["jobs"]            # the shared point is one job
-    for job_id, warnings in study["flagged"].items():
-        assert job_id in study["jobs"] and warnings
-        assert client.get(f"/simulations/{job_id}/result").json()["summary"]["warnings"] == warnings
+    # flagged: exactly the jobs whose results carry warnings, the whirling one among them
+    warnings = {j: client.get(f"/simulations/{j}/result").json()["summary"]["warnings"] for j in study["jobs"]}
+    assert study["flagged"] == {j: w for j, w in warnings.items() if w}
+    assert {w["code"] for ws in study["flagged"].values() for w in ws} >= {"dry_whirl", "contact_law_exceeded"}
     assert study["id"] in [s["id"] for s in client.get("/studies").json()["items"]]
     assert study["id"] in [s["id"] for s in client.get("/studies", params={"status": "succeeded"}).json()["items"]]
     assert client.get("/studies", params={"status": "running"}).json()["total"] == 0

@@ -12,14 +12,14 @@ import sys
 
 import httpx
 import pytest
-from deployments import ROOT, ApiServer, Worker, wait_until
+from deployments import ROOT, add_calibration_diagnosis, live_api, wait_until
+from services.store import Store
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
 
 
 @pytest.fixture(scope="module")
 def live(module_service_env, s3_server):
-    extra = {}
     if module_service_env.kind != "embedded":
         import boto3
 
@@ -27,18 +27,10 @@ def live(module_service_env, s3_server):
         boto3.client("s3", endpoint_url=s3_server, **{k.lower(): v for k, v in credentials.items()
                                                      if k != "AWS_DEFAULT_REGION"},
                      region_name="us-east-1").create_bucket(Bucket="dualrotor-test")
-        extra = {**credentials, "DUALROTOR_ARTIFACTS_URL": "s3://dualrotor-test/arrays",
-                 "DUALROTOR_S3_ENDPOINT_URL": s3_server}
-    module_service_env.variables.update(extra)
-    worker = Worker(module_service_env, "storage", concurrency=1).wait_ready()
-    api = ApiServer(module_service_env).wait_ready()
-    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=60)
-    try:
+        module_service_env.variables.update({**credentials, "DUALROTOR_ARTIFACTS_URL": "s3://dualrotor-test/arrays",
+                                             "DUALROTOR_S3_ENDPOINT_URL": s3_server})
+    with live_api(module_service_env, "storage") as client:
         yield client, module_service_env
-    finally:
-        client.close()
-        api.stop_checked()
-        worker.stop()
 
 
 def finished(client: httpx.Client, job_id: str) -> dict:
@@ -121,6 +113,25 @@ def test_a_study_keeps_fingerprints_by_default_and_is_deleted_with_its_points(li
     assert client.delete(f"/studies/{study}").status_code == 204
     assert client.get(f"/studies/{study}").status_code == 404
     assert all(client.get(f"/simulations/{j}").status_code == 404 for j in jobs)
+
+
+def test_a_diagnosis_calibration_run_is_not_deleted(live):
+    """API and CLI refuse, naming the diagnosis; the result stays readable."""
+    client, senv = live
+    job = submit(client, None, 204.0)
+    finished(client, job)
+    store = Store(senv.settings().store_url)
+    try:
+        diagnosis = add_calibration_diagnosis(store, job).id
+    finally:
+        store.engine.dispose()
+    refused = client.delete(f"/simulations/{job}")
+    assert refused.status_code == 409
+    assert refused.json()["detail"] == f"simulation {job} is a calibration run of diagnosis {diagnosis}"
+    out = subprocess.run([sys.executable, "-m", "dualrotor.cli", "delete", "simulation", job], env=senv.env(),
+                         cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1 and f"is a calibration run of diagnosis {diagnosis}" in out.stderr, out.stderr
+    assert client.get(f"/simulations/{job}/spectrum").status_code == 200
 
 
 @pytest.mark.parametrize("storage, loc, text", [

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from deployments import add_calibration_diagnosis
 from services.artifacts import DirectoryArtifacts, S3Artifacts, decode_array, encode_array
 from services.results import ArraysNotStored, kept_arrays, read_result, save_result, storage_errors
 from services.retention import InUse, delete_simulation, delete_study, delete_sweep, store_stats
@@ -209,6 +210,22 @@ def test_deleting_a_study_deletes_its_sweeps_and_jobs(store, tmp_path):
     assert artifacts.usage() == (0, 0)
     queued = add_job(store, QUEUED)
     assert delete_simulation(store, artifacts, queued.id) == 1 and delete_simulation(store, artifacts, queued.id) is None
+
+
+def test_a_diagnosis_calibration_run_is_kept(store, tmp_path):
+    """Deleting it names the diagnosis; a sweep holding it as a point leaves it in place."""
+    artifacts = DirectoryArtifacts(tmp_path / "artifacts")
+    calibration, other = stored(store, artifacts)[0], stored(store, artifacts)[0]
+    diagnosis = add_calibration_diagnosis(store, calibration.id)
+    with pytest.raises(InUse, match=f"simulation {calibration.id} is a calibration run of diagnosis {diagnosis.id}"):
+        delete_simulation(store, artifacts, calibration.id)
+    sweep = store.add_sweep("s", {}, [{"path": "a", "values": [0, 1]}], "batch")
+    _point(store, sweep.id, 0, calibration.id)
+    _point(store, sweep.id, 1, other.id)
+    assert delete_sweep(store, artifacts, sweep.id) == 1
+    assert store.get_job(other.id) is None and store.get_job(calibration.id) is not None
+    assert store.get_result(calibration.id, with_arrays=False) is not None
+    assert artifacts.usage()[0] == len(store.get_result(calibration.id, with_arrays=False).artifacts["bytes"])
 
 
 # ------------------------------------------------------------------ the embedded broker
