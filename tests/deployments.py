@@ -50,6 +50,34 @@ def wait_until(predicate, timeout: float, interval: float = 0.2, what: str = "co
         time.sleep(interval)
 
 
+# ------------------------------------------------------------------------- /proc (Linux)
+def pool_children(pid: int) -> list[int]:
+    """The processes whose parent is ``pid`` (a Celery worker's pool processes)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
+                        out.append(int(entry))
+            except (FileNotFoundError, ValueError):
+                pass
+    return out
+
+
+def memory_bytes(pid: int, field: str) -> int:
+    """``VmRSS`` (resident now) or ``VmHWM`` (its peak) of a process [bytes]."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(field + ":"):
+            return int(line.split()[1]) * 1024
+    raise KeyError(f"{field} of process {pid}")
+
+
+def reset_peak_memory(pid: int) -> None:
+    """Start a process's VmHWM again from its resident memory now."""
+    Path(f"/proc/{pid}/clear_refs").write_text("5")
+
+
 # ------------------------------------------------------------------------- databases
 _redis_db_counter = [1]
 

@@ -13,7 +13,7 @@ import time
 import httpx
 import pytest
 
-from deployments import ApiServer, Deployment, wait_until
+from deployments import ApiServer, Deployment, pool_children, wait_until
 from services.store import RUNNING, SUCCEEDED
 from services.submission import submit_simulation
 from sim_core.presets import build_scenario
@@ -31,19 +31,6 @@ def alive(pid: int) -> bool:
             return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
     except FileNotFoundError:
         return False
-
-
-def pool_children(pid: int) -> list[int]:
-    out = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    if int(fh.read().rsplit(")", 1)[1].split()[1]) == pid:
-                        out.append(int(entry))
-            except (FileNotFoundError, ValueError):
-                pass
-    return out
 
 
 @pytest.fixture
