@@ -15,20 +15,32 @@ point).  Printed:
   and size, and the API process's peak resident memory during the download above its
   resident memory before it (sampled from /proc every 10 ms), after one Parquet download that
   loads pyarrow into the API process;
+- one point's channel read back by ``GET .../channels`` (or the 409 of a fingerprint-only
+  point);
 - the API process's resident memory at the end and its peak over the whole run (VmHWM).
 
 Usage: ``python bench/study_table.py [--points 2000] [--duration 0.06] [--storage fingerprint]
 [--concurrency 2] [--redis redis://127.0.0.1:6379/13]`` (PostgreSQL on 127.0.0.1:5432, trust
 auth, as on the CI machine).
 
-Measured 2026-12-16 on the shared 2-core machine under heavy load (load average 12-19 from
-other jobs), before the storage policy existed (arrays kept in PostgreSQL), with
-``python bench/study_table.py --redis redis://127.0.0.1:6383/13``: 2,000 points (40 x 50),
-0.06 s at 5 kHz, all succeeded in 1418 s (1.4 points/s); database growth 140.8 MB = 70.4 kB
-per point; table json (2 pages) 4.6 s / 19.6 MB, csv 4.2 s / 8.1 MB, parquet 1.9 s / 3.4 MB;
-API resident memory above its level before each download: +24.5, +41.7 and +0.0 MB (the
-allocator keeps what the earlier downloads freed; the bound on the rows held is the
-tracemalloc test in tests/test_app/test_study_table.py).
+Measured 2026-12-20 on the shared 2-core machine (load average 10-13 from other jobs), on the
+artifact-store code, with ``PYTHONPATH=$PWD nice -n 10 python bench/study_table.py --points 2000
+--storage fingerprint --redis redis://127.0.0.1:6383/13`` and then ``--storage full``: 2,000
+points (40 x 50), 0.06 s at 5 kHz, all succeeded:
+
+- fingerprint: 510 s (3.9 points/s); database growth 24.2 MB = 12.1 kB per point; no
+  artifacts; table json (2 pages) 9.1 s / 19.4 MB, csv 5.0 s / 7.9 MB, parquet 3.7 s / 3.3 MB;
+  API peak during each download +18.9, +27.4, +0.4 MB; API resident 452 MB at the end, VmHWM
+  452 MB over the run;
+- full: 732 s (2.7 points/s); database growth 26.8 MB = 13.4 kB per point; artifacts 58,000
+  files, 94.6 MB = 47.3 kB per point; json 10.8 s, csv 4.7 s, parquet 4.2 s; API peak +18.8,
+  +27.4, +0.6 MB; API resident and VmHWM 464 MB; (100-point re-run with the channel check:
+  a point's ``LP_turbine_disc.x``, 240 samples, served in 0.05 s).
+
+Before the artifact store (2026-12-16, arrays in PostgreSQL, load 12-19): 1418 s, 70.4 kB
+per point; json 4.6 s, csv 4.2 s, parquet 1.9 s.  The allocator keeps what earlier
+downloads freed (so a later download can show +0); the bound on the rows held is the
+tracemalloc test in tests/test_app/test_study_table.py.
 """
 
 from __future__ import annotations
@@ -204,6 +216,14 @@ def main() -> None:
                     seconds, size, peak = peak_during(server.pid, lambda: download(client, path, fmt))
                     print(f"  table {fmt:>7}: {seconds:6.2f} s, {size / 1e6:6.1f} MB, "
                           f"API peak memory +{peak / 1e6:.1f} MB")
+                point = state["jobs"][0]
+                begin = time.perf_counter()
+                served = client.get(f"/simulations/{point}/channels", params={"names": "LP_turbine_disc.x"})
+                if served.status_code == 200:
+                    print(f"  a point's channel LP_turbine_disc.x served: {served.json()['n_samples']} samples in "
+                          f"{time.perf_counter() - begin:.3f} s")
+                else:
+                    print(f"  a point's channels answer {served.status_code}: {served.json()['detail'][:120]}")
                 print(f"  API process resident {resident_bytes(server.pid) / 1e6:.0f} MB, "
                       f"peak over the whole run (VmHWM) {status_bytes(server.pid, 'VmHWM') / 1e6:.0f} MB")
         finally:
