@@ -9,23 +9,38 @@ point).  Printed:
 - the database growth per point: ``pg_database_size`` after the study minus before, over
   the points (with ``--storage fingerprint`` the arrays are not kept, see ``storage`` in
   docs/api.md; without it the server's default policy applies);
+- the artifact store's files and bytes per point (the folder ``artifacts/`` in the data dir:
+  nothing with ``fingerprint``, every channel with ``full``);
 - for each table format (json: every page of 1,000 rows; csv; parquet): the download time
   and size, and the API process's peak resident memory during the download above its
   resident memory before it (sampled from /proc every 10 ms), after one Parquet download that
-  loads pyarrow into the API process.
+  loads pyarrow into the API process;
+- one point's channel read back by ``GET .../channels`` (or the 409 of a fingerprint-only
+  point);
+- the API process's resident memory at the end and its peak over the whole run (VmHWM).
 
 Usage: ``python bench/study_table.py [--points 2000] [--duration 0.06] [--storage fingerprint]
 [--concurrency 2] [--redis redis://127.0.0.1:6379/13]`` (PostgreSQL on 127.0.0.1:5432, trust
 auth, as on the CI machine).
 
-Measured 2026-12-16 on the shared 2-core machine under heavy load (load average 12-19 from
-other jobs), before the storage policy existed (arrays kept in PostgreSQL), with
-``python bench/study_table.py --redis redis://127.0.0.1:6383/13``: 2,000 points (40 x 50),
-0.06 s at 5 kHz, all succeeded in 1418 s (1.4 points/s); database growth 140.8 MB = 70.4 kB
-per point; table json (2 pages) 4.6 s / 19.6 MB, csv 4.2 s / 8.1 MB, parquet 1.9 s / 3.4 MB;
-API resident memory above its level before each download: +24.5, +41.7 and +0.0 MB (the
-allocator keeps what the earlier downloads freed; the bound on the rows held is the
-tracemalloc test in tests/test_app/test_study_table.py).
+Measured 2026-12-20 on the shared 2-core machine (load average 10-13 from other jobs), on the
+artifact-store code, with ``PYTHONPATH=$PWD nice -n 10 python bench/study_table.py --points 2000
+--storage fingerprint --redis redis://127.0.0.1:6383/13`` and then ``--storage full``: 2,000
+points (40 x 50), 0.06 s at 5 kHz, all succeeded:
+
+- fingerprint: 510 s (3.9 points/s); database growth 24.2 MB = 12.1 kB per point; no
+  artifacts; table json (2 pages) 9.1 s / 19.4 MB, csv 5.0 s / 7.9 MB, parquet 3.7 s / 3.3 MB;
+  API peak during each download +18.9, +27.4, +0.4 MB; API resident 452 MB at the end, VmHWM
+  452 MB over the run;
+- full: 732 s (2.7 points/s); database growth 26.8 MB = 13.4 kB per point; artifacts 58,000
+  files, 94.6 MB = 47.3 kB per point; json 10.8 s, csv 4.7 s, parquet 4.2 s; API peak +18.8,
+  +27.4, +0.6 MB; API resident and VmHWM 464 MB; (100-point re-run with the channel check:
+  a point's ``LP_turbine_disc.x``, 240 samples, served in 0.05 s).
+
+Before the artifact store (2026-12-16, arrays in PostgreSQL, load 12-19): 1418 s, 70.4 kB
+per point; json 4.6 s, csv 4.2 s, parquet 1.9 s.  The allocator keeps what earlier
+downloads freed (so a later download can show +0); the bound on the rows held is the
+tracemalloc test in tests/test_app/test_study_table.py.
 """
 
 from __future__ import annotations
@@ -55,11 +70,22 @@ def database_size(name: str) -> int:
         return int(conn.execute("SELECT pg_database_size(%s)", (name,)).fetchone()[0])
 
 
-def resident_bytes(pid: int) -> int:
+def status_bytes(pid: int, field: str) -> int:
+    """``field`` (VmRSS, VmHWM) of /proc/<pid>/status [bytes]."""
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
+        if line.startswith(field + ":"):
             return int(line.split()[1]) * 1024
-    raise RuntimeError(f"no VmRSS for process {pid}")
+    raise RuntimeError(f"no {field} for process {pid}")
+
+
+def resident_bytes(pid: int) -> int:
+    return status_bytes(pid, "VmRSS")
+
+
+def folder_bytes(folder: Path) -> tuple[int, int]:
+    """(files, bytes) under ``folder`` (nothing yet: (0, 0))."""
+    sizes = [f.stat().st_size for f in folder.rglob("*") if f.is_file()] if folder.exists() else []
+    return len(sizes), sum(sizes)
 
 
 def free_port() -> int:
@@ -174,12 +200,15 @@ def main() -> None:
                 wall = time.perf_counter() - start
                 print(file=sys.stderr)
                 growth = database_size(db) - size_before
+                artifact_files, artifact_bytes = folder_bytes(Path(tmp) / "data" / "artifacts")
                 n = n1 * n2
                 print(f"study: {n} points ({n1} x {n2}), {args.duration} s simulated at {args.sample_rate:g} Hz, "
                       f"storage {args.storage or 'server default'}, {args.concurrency} worker processes")
                 print(f"  status {state['status']} ({c.get('failed', 0)} failed); wall time {wall:.1f} s "
                       f"({n / wall:.1f} points/s)")
                 print(f"  database growth {growth / 1e6:.1f} MB = {growth / n / 1e3:.1f} kB per point")
+                print(f"  artifact store {artifact_files} files, {artifact_bytes / 1e6:.1f} MB = "
+                      f"{artifact_bytes / n / 1e3:.1f} kB per point")
                 path = f"/studies/{study_id}/table"
                 # the first Parquet answer imports pyarrow in the API process (~2 s, ~80 MB once)
                 download(client, f"/sweeps/{state['sweeps'][0]}/table", "parquet")
@@ -187,6 +216,16 @@ def main() -> None:
                     seconds, size, peak = peak_during(server.pid, lambda: download(client, path, fmt))
                     print(f"  table {fmt:>7}: {seconds:6.2f} s, {size / 1e6:6.1f} MB, "
                           f"API peak memory +{peak / 1e6:.1f} MB")
+                point = state["jobs"][0]
+                begin = time.perf_counter()
+                served = client.get(f"/simulations/{point}/channels", params={"names": "LP_turbine_disc.x"})
+                if served.status_code == 200:
+                    print(f"  a point's channel LP_turbine_disc.x served: {served.json()['n_samples']} samples in "
+                          f"{time.perf_counter() - begin:.3f} s")
+                else:
+                    print(f"  a point's channels answer {served.status_code}: {served.json()['detail'][:120]}")
+                print(f"  API process resident {resident_bytes(server.pid) / 1e6:.0f} MB, "
+                      f"peak over the whole run (VmHWM) {status_bytes(server.pid, 'VmHWM') / 1e6:.0f} MB")
         finally:
             server.terminate()
             try:
