@@ -147,8 +147,15 @@ _POINTS = [{"index": i, "values": [v], "job_id": f"{i:032x}"} for i, v in enumer
 _NOT_STATIONARY = {"code": "not_stationary", "message": "RMS of HP_turbine_disc.x grows 11.2 -> 14.9 -> 18.3 um "
                    "over the thirds of the kept window (flagged above +25%): still a transient",
                    "time_s": 1.0, "channel": "HP_turbine_disc.x"}
-#: finished points of an aggregate, the last one flagged
-_FINISHED = [{**p, "warnings": [_NOT_STATIONARY] if p["index"] == 2 else []} for p in _POINTS]
+#: finished points of an aggregate, the last one flagged; all run as 4-member ensembles
+_FINISHED = [{**p, "warnings": [_NOT_STATIONARY] if p["index"] == 2 else [], "ensemble_size": 4} for p in _POINTS]
+
+
+def _spread(values: list[float], share: float) -> list[dict[str, float]]:
+    """Example ensemble spreads around ``values`` (the plotted member-1 values)."""
+    return [{"mean": v, "std": share * v, "min": (1 - 2 * share) * v, "max": (1 + 2 * share) * v} for v in values]
+
+
 SWEEP_SUMMARY = {"id": SWEEP_ID, "name": "rub vs LP speed", "status": "running", "error": None,
                  "created_at": "2025-01-07T09:30:00Z", "study_id": None, "queue": "interactive", "axes": _AXES,
                  "n_points": 3, "counts": {"queued": 1, "running": 1, "succeeded": 1, "failed": 0},
@@ -167,6 +174,8 @@ IMPACT = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points
           "contact_fraction": {"L": [0.0, 0.01, 0.08], "H": [0.0, 0.05, 0.11]},
           "peak_force_N": {"L": [0.0, 12.5, 80.2], "H": [0.0, 102.9, 140.3]},
           "rub_class": {"L": ["none", "partial", "partial"], "H": ["none", "partial", "partial"]}, "grid": None}
+IMPACT["spread"] = {q: {r: _spread(IMPACT[q][r], 0.05) for r in ("L", "H")}
+                    for q in ("rms_force_N", "contact_fraction", "peak_force_N")}
 WATERFALL = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 3, "points": _FINISHED,
              "channel": "LP_turbine_disc.x", "unit": "m", "window": "hann", "frequency_hz": [0.0, 1.43, 2.86],
              "amplitude": [[0.0, 1e-09, 1e-09], [0.0, 2e-09, 1e-09], [0.0, 1e-09, 3e-09]]}
@@ -174,6 +183,7 @@ MAX_DISPLACEMENT = {"id": SWEEP_ID, "axes": _AXES, "n_points": 3, "n_finished": 
                     "direction": "x", "unit": "m",
                     "values": {"LP_turbine_disc": [2.1e-05, 3.0e-05, 4.2e-05],
                                "HP_turbine_disc": [1.8e-05, 2.2e-05, 2.9e-05]}}
+MAX_DISPLACEMENT["spread"] = {s: _spread(v, 0.02) for s, v in MAX_DISPLACEMENT["values"].items()}
 
 STUDY_SUMMARY = {"id": STUDY_ID, "name": "gap study", "status": "running", "error": None,
                  "created_at": "2025-01-07T21:00:00Z", "n_items": 4, "n_jobs": 4,

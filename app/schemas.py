@@ -275,10 +275,29 @@ class JobList(Page):
     items: list[JobOut]
 
 
+class Spread(BaseModel):
+    """A number over the members of an ensemble run (simulation.ensemble), in the number's unit."""
+
+    mean: float
+    std: float = Field(..., description="population standard deviation over the members")
+    min: float
+    max: float
+
+
+class TextSpread(BaseModel):
+    """A text value (label, class, whirl) over the members of an ensemble run."""
+
+    mode: str | None = Field(..., description="the most common value")
+    values: list[str | None] = Field(..., description="the distinct values the members gave")
+
+
 class FingerprintValue(BaseModel):
-    value: float | str | None
+    value: float | str | None = Field(..., description="the value of member 1 (the unperturbed run)")
     unit: str
     description: str
+    spread: Spread | TextSpread | None = Field(
+        None, description="over the members when simulation.ensemble.size > 1 (None: one member, or a member "
+                          "without a value)")
 
 
 class ChannelSummary(BaseModel):
@@ -312,6 +331,10 @@ class ResultSummary(BaseModel):
     method: str | None
     transient: dict[str, Any] | None
     reduction: dict[str, Any] | None
+    ensemble_size: int = Field(1, description="members of the run (simulation.ensemble.size)")
+    step_check: dict[str, Any] | None = Field(
+        None, description="with simulation.check_step: how every fingerprint value moved at half the step "
+                          "(differences, worst key, the values beyond the tolerance); None without")
     warnings: list[ValidityWarning] = Field(
         [], description="why this succeeded result is doubtful (empty: no validity check failed)")
 
@@ -446,45 +469,6 @@ class SweepOut(SweepSummary):
 
 class SweepList(Page):
     items: list[SweepSummary]
-
-
-class PointRef(BaseModel):
-    index: int
-    values: list[AxisValue]
-    job_id: str
-    warnings: list[ValidityWarning] = Field([], description="validity warnings of the point's result")
-
-
-class _SweepAggregate(BaseModel):
-    id: str
-    axes: list[AxisOut]
-    n_points: int
-    n_finished: int
-    points: list[PointRef] = Field(..., description="the finished points, in sweep order")
-
-
-class ImpactMapOut(_SweepAggregate):
-    units: dict[str, str]
-    rms_force_N: dict[str, list[Number]] = Field(..., description="rotor L/H -> RMS force per finished point [N]")
-    contact_fraction: dict[str, list[Number]]
-    peak_force_N: dict[str, list[Number]] = Field(..., description="rotor L/H -> peak force per finished point [N]")
-    rub_class: dict[str, list[str]]
-    grid: dict[str, dict[str, list[list[float | str | None]]]] | None = Field(
-        None, description="2-axis sweeps: quantity -> rotor -> [axis-1 index][axis-2 index], None if not done")
-
-
-class WaterfallOut(_SweepAggregate):
-    channel: str
-    unit: str
-    window: str | None
-    frequency_hz: list[float]
-    amplitude: list[list[float]] = Field(..., description="[point][frequency]")
-
-
-class MaxDisplacementOut(_SweepAggregate):
-    direction: Literal["x", "y"]
-    unit: str
-    values: dict[str, list[Number]] = Field(..., description="station -> max |displacement| per point [m]")
 
 
 class StudySummary(BaseModel):

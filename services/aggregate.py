@@ -20,6 +20,10 @@ from .results import ArraysNotStored, read_result
 from .store import FINAL, QUEUED, RUNNING, SUCCEEDED, Job, Store, Sweep, status_counts
 
 
+#: impact-map quantity -> the fingerprint key of each rotor's value (``rub_{rotor}.<key>``)
+IMPACT_KEYS = {"rms_force_N": "rms_force", "contact_fraction": "contact_fraction", "peak_force_N": "peak_force"}
+
+
 def _progress(jobs: list[Job], n_expected: int) -> float:
     if n_expected == 0:
         return 1.0
@@ -68,10 +72,20 @@ def _finished(store: Store, sweep: Sweep) -> tuple[list[Any], list[str]]:
 
 
 def _point_refs(store: Store, points: list[Any], job_ids: list[str]) -> list[dict[str, Any]]:
-    """The finished points with their job and validity warnings (a plot marks flagged points)."""
-    warnings = store.result_warnings(job_ids)
-    return [{"index": p.index, "values": p.values, "job_id": j, "warnings": warnings.get(j, [])}
+    """The finished points with their job, validity warnings (a plot marks flagged points) and
+    ensemble size."""
+    summaries = store.summaries(job_ids)
+    return [{"index": p.index, "values": p.values, "job_id": j, "warnings": summaries.get(j, {}).get("warnings", []),
+             "ensemble_size": summaries.get(j, {}).get("ensemble_size") or 1}
             for p, j in zip(points, job_ids)]
+
+
+def _spread(store: Store, job_ids: list[str], keys: dict[str, str]) -> dict[str, list[dict[str, float] | None]]:
+    """Series name -> per point the ensemble's ``{"mean", "std", "min", "max"}`` of the fingerprint
+    key behind that series (``info.ensemble_fingerprint``, sim_core.ensemble); None where the point
+    ran one member or a member has no value."""
+    ensembles = {j: s.get("ensemble_fingerprint") or {} for j, s in store.summaries(job_ids).items()}
+    return {name: [jsonable(ensembles.get(j, {}).get(key)) for j in job_ids] for name, key in keys.items()}
 
 
 def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
@@ -88,6 +102,8 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
         "peak_force_N": {r: jsonable(curve.peak_force[r]) for r in ROTORS},
         "contact_fraction": {r: jsonable(curve.contact_fraction[r]) for r in ROTORS},
         "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
+        "spread": {quantity: _spread(store, job_ids, {r: f"rub_{r}.{key}" for r in ROTORS})
+                   for quantity, key in IMPACT_KEYS.items()},
     }
     if len(sweep.axes) == 2:
         n1, n2 = len(sweep.axes[0]["values"]), len(sweep.axes[1]["values"])
@@ -106,7 +122,8 @@ def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[
     md = max_displacement([fps[j] for j in job_ids], np.arange(len(job_ids), dtype=float), STATIONS, direction)
     return {"axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids), "direction": direction,
             "unit": "m", "points": _point_refs(store, points, job_ids),
-            "values": {s: jsonable(v) for s, v in md.values.items()}}
+            "values": {s: jsonable(v) for s, v in md.values.items()},
+            "spread": _spread(store, job_ids, {s: f"{s}.{direction}.max_abs" for s in md.values})}
 
 
 def _with_channel(store: Store, points: list[Any], job_ids: list[str], channel: str

@@ -351,9 +351,13 @@ class Store:
 
     def result_warnings(self, job_ids: list[str]) -> dict[str, list[dict[str, Any]]]:
         """The validity warnings of each result (none for one stored before they were checked)."""
+        return {job_id: summary.get("warnings", []) for job_id, summary in self.summaries(job_ids).items()}
+
+    def summaries(self, job_ids: list[str]) -> dict[str, dict[str, Any]]:
+        """The summary of each result (SimulationResult.summary: warnings, ensemble fingerprint, ...)."""
         with self.session() as s:
             rows = s.execute(select(Result.job_id, Result.summary).where(Result.job_id.in_(job_ids)))
-            return {r.job_id: (r.summary or {}).get("warnings", []) for r in rows}
+            return {r.job_id: r.summary or {} for r in rows}
 
     # ---------------------------------------------------------------- sweeps and studies
     def add_sweep(self, name: str, base: dict[str, Any], axes: list[dict[str, Any]], queue: str,

@@ -13,6 +13,10 @@ Two warnings are raised here (``SimulationResult.warnings``):
   by more than 20 % of the largest value and 4x the spread inside either group;
 - ``step_not_converged``: with ``simulation.check_step`` the run is repeated at half the step
   and a fingerprint value moved by more than 1 % (:func:`statistic_differences`).
+
+Orbit inclinations are axes, defined modulo pi (-1.57 and +1.57 rad are one axis): their
+ensemble mean is the axial mean (half the angle of the mean of exp(2i theta)) and their
+differences are taken modulo pi (docs/validation.md, "Step convergence").
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from .result import SimulationResult
 from .signatures import FINGERPRINT_KEYS, fingerprint
@@ -37,8 +42,12 @@ FLOOR_SHARE = 0.01
 #: 1X is not what a looseness reading rests on, and its share moves with the step at the
 #: 1e-3 level (paper preset at h/2: 0.0069 -> 0.0065)
 RATIO_FLOOR = 0.05
-#: an ensemble-mean difference within this many combined standard errors is scatter
-SCATTER_SIGMAS = 2.0
+#: chance of calling at least one of the ~180 compared ensemble means "moved" when none did
+#: (family-wise false-alarm rate): each mean is tested at FAMILY_FALSE_ALARM / (number compared)
+#: against Student's t.  A fixed 2 sigma per value raised ~8 alarms per check by chance alone:
+#: two 8-member ensembles at the same step, differing only in a 3 nm initial offset, had 14
+#: (loose), 15 (rub) and 14 (loose_rub) of ~170 means beyond 2 standard errors, none beyond 3.3
+FAMILY_FALSE_ALARM = 0.01
 #: statistics tested for two groups of members (``multistable``)
 ROBUST_KEYS = ("rub_L.rms_force", "rub_H.rms_force", "rub_L.contact_fraction", "rub_H.contact_fraction",
                "LP_turbine_disc.x.rms", "HP_turbine_disc.x.rms")
@@ -63,10 +72,25 @@ def ensemble_fingerprint(fingerprints: list[dict[str, Any]]) -> dict[str, Any]:
             out[key] = {"mode": counts.most_common(1)[0][0], "values": sorted(counts)}
         elif any(v is None for v in values):
             out[key] = None
+        elif key.endswith(".inclination"):
+            out[key] = _axial_statistics(np.asarray(values, dtype=float))
         else:
             a = np.asarray(values, dtype=float)
             out[key] = {"mean": float(a.mean()), "std": float(a.std()), "min": float(a.min()), "max": float(a.max())}
     return out
+
+
+def axial_difference(a: float, b: float) -> float:
+    """``b - a`` for axis angles [rad], modulo pi into [-pi/2, pi/2)."""
+    return (b - a + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+
+
+def _axial_statistics(angles: np.ndarray) -> dict[str, float]:
+    """Mean, std, min and max of axis angles (modulo pi): the mean is half the angle of the mean
+    of exp(2i theta); each angle is taken within pi/2 of it for std, min and max."""
+    mean = 0.5 * math.atan2(float(np.sin(2.0 * angles).mean()), float(np.cos(2.0 * angles).mean()))
+    near = mean + np.array([axial_difference(mean, float(a)) for a in angles])
+    return {"mean": mean, "std": float(near.std()), "min": float(near.min()), "max": float(near.max())}
 
 
 def _two_groups(values: np.ndarray) -> bool:
@@ -124,23 +148,32 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) ->
     at h/2): ``{key: {"h", "h_half", "relative", "significant"}}``.
 
     ``relative = |b - a| / max(|a|, |b|, floor)`` (floors: :data:`FLOOR_SHARE`,
-    :data:`RATIO_FLOOR`); with more than
-    one member a difference is significant only beyond :data:`SCATTER_SIGMAS` combined
-    standard errors of the two means.
+    :data:`RATIO_FLOOR`; inclinations differ modulo pi); a difference is significant above
+    :data:`STEP_TOLERANCE` and, with more than one member, beyond Student's t quantile
+    (2 (members - 1) degrees of freedom) at :data:`FAMILY_FALSE_ALARM` shared by the compared
+    values (Bonferroni) in combined standard errors of the two means.  ``resolution`` is the
+    relative difference the check could detect there (threshold x standard error / scale; 0 for
+    one member): where it exceeds 1 % the ensemble is too small to show 1 %.
     """
-    out = {}
+    compared = {}
     for key, (unit, _) in FINGERPRINT_KEYS.items():
         va, vb = a.get(key), b.get(key)
         if not (isinstance(va, dict) and isinstance(vb, dict) and "mean" in va and "mean" in vb):
             continue
         scale = max(abs(va["mean"]), abs(vb["mean"]), _floor(key, unit, a))
-        if scale == 0.0:
-            continue
-        diff = abs(vb["mean"] - va["mean"])
+        if scale > 0.0:
+            compared[key] = (va, vb, scale)
+    threshold = (float(student_t.ppf(1.0 - FAMILY_FALSE_ALARM / (2.0 * len(compared)), 2 * (members - 1)))
+                 if members > 1 and compared else 0.0)
+    out = {}
+    for key, (va, vb, scale) in compared.items():
+        diff = abs(axial_difference(va["mean"], vb["mean"]) if key.endswith(".inclination")
+                   else vb["mean"] - va["mean"])
         relative = diff / scale
-        scatter = SCATTER_SIGMAS * math.hypot(va["std"], vb["std"]) / math.sqrt(max(members - 1, 1))
-        significant = relative > STEP_TOLERANCE and (members == 1 or diff > scatter)
-        out[key] = {"h": va["mean"], "h_half": vb["mean"], "relative": relative, "significant": significant}
+        standard_error = math.hypot(va["std"], vb["std"]) / math.sqrt(max(members - 1, 1))
+        significant = relative > STEP_TOLERANCE and (members == 1 or diff > threshold * standard_error)
+        out[key] = {"h": va["mean"], "h_half": vb["mean"], "relative": relative, "significant": significant,
+                    "resolution": threshold * standard_error / scale}
     return out
 
 
@@ -154,7 +187,8 @@ def check_step(result: SimulationResult, twin: SimulationResult) -> None:
     worst = max(diffs, key=lambda k: diffs[k]["relative"]) if diffs else None
     result.info["step_check"] = {
         "step_s": result.info.get("step"), "half_step_s": twin.info.get("step"),
-        "tolerance": STEP_TOLERANCE, "members": result.ensemble_size,
+        "tolerance": STEP_TOLERANCE, "members": result.ensemble_size, "family_false_alarm": FAMILY_FALSE_ALARM,
+        "resolved": sum(d["resolution"] <= STEP_TOLERANCE for d in diffs.values()),
         "max_relative": diffs[worst]["relative"] if worst else 0.0, "worst_key": worst,
         "not_converged": sorted(moved), "differences": diffs}
     if moved:

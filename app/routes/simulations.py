@@ -74,7 +74,9 @@ def get_result(st: StoreDep, job_id: JobId) -> dict:
     """Peak and RMS of every channel, rub facts, run facts, and the fingerprint: every
     signature with its unit and meaning."""
     job, row = result_or_409(st, job_id)
-    fingerprint = {key: {"value": row.fingerprint.get(key), "unit": unit, "description": description}
+    ensemble = (row.summary or {}).get("ensemble_fingerprint") or {}
+    fingerprint = {key: {"value": row.fingerprint.get(key), "unit": unit, "description": description,
+                         "spread": ensemble.get(key)}
                    for key, (unit, description) in FINGERPRINT_KEYS.items()}
     kept = {"policy": "full"} if row.artifacts is None else \
         {**row.artifacts["storage"], "kept_sample_rate": row.artifacts["sample_rate"]}

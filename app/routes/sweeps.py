@@ -16,8 +16,8 @@ from .. import examples as ex
 from ..common import (API, DELETE_RESPONSES, Limit, Offset, StatusFilter, StoreDep, checked_sweep, deleted, jsonable,
                       page_by_status, scenario_from, settings_of, storage_of, sweep_out)
 from ..errors import not_found
-from ..schemas import (Channel, ImpactMapOut, MaxDisplacementOut, SweepId, SweepList, SweepOut, SweepRequest,
-                       WaterfallOut)
+from ..schemas import Channel, SweepId, SweepList, SweepOut, SweepRequest
+from ..schemas_sweeps import ImpactMapOut, MaxDisplacementOut, WaterfallOut
 from .responses import NOT_FOUND
 
 router = APIRouter(prefix="/sweeps", tags=["sweeps"])

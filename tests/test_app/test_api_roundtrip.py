@@ -290,6 +290,54 @@ def test_sweep_aggregates(live, sweeps):
     assert sweep["id"] in [s["id"] for s in client.get("/sweeps", params={"status": "succeeded"}).json()["items"]]
 
 
+def test_ensemble_sweep_carries_the_spread_of_each_plotted_value(live):
+    """A sweep with simulation.ensemble.size > 1: each point's result gives every fingerprint value's
+    spread, and the impact map and the max displacement carry,
+    per point, the mean, std, min and max over the members of each plotted value (the point's
+    info.ensemble_fingerprint); the plotted value (member 1) lies within min..max."""
+    client, _ = live
+    overrides = {**SHORT, "simulation.ensemble.size": 3, "simulation.ensemble.spread": 2e-6}
+    r = client.post("/sweeps", json={"name": "rt ensemble", "preset": "rub", "overrides": overrides,
+                                     "axes": [{"path": "operating.omega_L", "values": [200, 250]}]})
+    assert r.status_code == 202, r.text
+    sweep = finished(client, f"/sweeps/{r.json()['id']}")
+    impact = client.get(f"/sweeps/{sweep['id']}/impact-map").json()
+    md = client.get(f"/sweeps/{sweep['id']}/max-displacement").json()
+    assert [p["ensemble_size"] for p in impact["points"]] == [p["ensemble_size"] for p in md["points"]] == [3, 3]
+    widths = []
+    for i, point in enumerate(impact["points"]):
+        result = client.get(f"/simulations/{point['job_id']}/result").json()
+        assert result["summary"]["ensemble_size"] == 3
+        ensemble = {key: v["spread"] for key, v in result["fingerprint"].items()}
+        assert ensemble["rub_H.class"]["mode"] == result["fingerprint"]["rub_H.class"]["value"] or \
+            len(ensemble["rub_H.class"]["values"]) > 1
+        for quantity, key in (("rms_force_N", "rms_force"), ("contact_fraction", "contact_fraction"),
+                              ("peak_force_N", "peak_force")):
+            for rotor in ("L", "H"):
+                spread = impact["spread"][quantity][rotor][i]
+                assert spread == pytest.approx(ensemble[f"rub_{rotor}.{key}"], rel=1e-12)
+                assert spread["min"] <= impact[quantity][rotor][i] <= spread["max"]
+                assert spread["min"] <= spread["mean"] <= spread["max"] and spread["std"] >= 0.0
+        for station in STATIONS:
+            spread = md["spread"][station][i]
+            assert spread == pytest.approx(ensemble[f"{station}.x.max_abs"], rel=1e-12)
+            assert spread["min"] <= md["values"][station][i] <= spread["max"]
+            widths.append(spread["max"] - spread["min"])
+    assert max(widths) > 1e-7          # members 2 and 3 start 2 um away: their orbits differ
+
+
+def test_a_single_member_sweep_has_no_spread(live, sweeps):
+    client, _ = live
+    impact = client.get(f"/sweeps/{sweeps['sweep']['id']}/impact-map").json()
+    assert impact["spread"]["rms_force_N"]["H"] == [None, None, None]
+    assert [p["ensemble_size"] for p in impact["points"]] == [1, 1, 1]
+    result = client.get(f"/simulations/{impact['points'][0]['job_id']}/result").json()
+    assert result["summary"]["ensemble_size"] == 1
+    assert {v["spread"] for v in result["fingerprint"].values()} == {None}
+    md = client.get(f"/sweeps/{sweeps['sweep']['id']}/max-displacement").json()
+    assert md["spread"]["LP_turbine_disc"] == [None, None, None]
+
+
 def test_impact_grid_of_a_map(live, sweeps):
     client, _ = live
     map_id = finished(client, f"/sweeps/{sweeps['map_id']}")["id"]

@@ -134,21 +134,20 @@ def test_mean_rub_force_converges_under_step_halving(grazing_velocity):
 
     From the default grazing floor (1e-3 m/s) up.  Below it the statistics are not
     step-converged: at 1e-4 m/s the mean HP rub force was 8.3 N at h and 12.4 N at h/2 (the
-    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).  From the
-    unlimited linear steady start (the HP disc ~5x beyond its gap at t = 0) the 1e-2 case was
-    not converged either (4-run means 11.04 -> 10.43 N); the default gap-limited start is.
+    grazing LN damper is stiffer than the step; see scenario.Rub.grazing_velocity).  8-member
+    means over a stationary window (0.6-1.3 s), within 1 %: measured 13.450 +- 0.015 ->
+    13.444 +- 0.011 N (1e-3 m/s) and 13.531 +- 0.009 -> 13.480 +- 0.019 N (1e-2 m/s, 0.38 %).
+    (Before the gap-limited start a 10 % tolerance was needed for single runs over 0.2-0.5 s;
+    from that start single runs there moved 1.2 % and 0.4 %.)
     """
     h = _default_step("loose_rub")
     means = []
     for step in (h, h / 2):
-        r = _sim("loose_rub", **{"simulation.duration": 0.5, "simulation.discard": 0.2,
+        r = _sim("loose_rub", **{"simulation.duration": 1.3, "simulation.discard": 0.6, "simulation.ensemble.size": 8,
                                  "simulation.step": step, "faults.rub.grazing_velocity": grazing_velocity})
-        means.append(r.channels["rub_H.force"].mean())
-    # single-run scatter of the 0.3 s mean HP rub force from rounding-level perturbations: the
-    # driver's chunk boundaries alone (CHUNK_STEPS 600, 1200, 2048, 4096) gave 11.47-11.81 N at h
-    # and 10.99-11.31 N at h/2 with a grazing floor of 1e-2 m/s, so two single runs differ by
-    # up to ~7 % without any step effect
-    assert means[1] == pytest.approx(means[0], rel=0.10)
+        means.append(np.mean([m["rub_H.force"].mean() for m in r.member_channels()]))
+    assert means[0] > 5.0                                  # the HP rub is engaged
+    assert means[1] == pytest.approx(means[0], rel=0.01)
 
 
 # ----------------------------------------------------------------------------- (b) spectral lines
@@ -605,29 +604,7 @@ def test_rub_attractor_from_default_start_matches_rest():
 
 
 # ----------------------------------------------------------------------------- (l) step halving per preset family
-def _halving(preset, members, **overrides):
-    """The default-step run with its h/2 twin (simulation.check_step), 1 s, 0.3 s discarded."""
-    return _sim(preset, **{"simulation.check_step": True, "simulation.ensemble.size": members, **overrides})
-
-
-def _moved(result, keys):
-    diffs = result.info["step_check"]["differences"]
-    return {k: round(diffs[k]["relative"], 4) for k in keys if diffs[k]["significant"]}
-
-
-@pytest.mark.slow
-def test_step_halving_paper_lines_and_amplitudes():
-    """paper (regular, one member): every line amplitude, RMS and orbit axis of the fingerprint
-    moves by < 1 % at h/2 (floors: ensemble.FLOOR_SHARE).  What does move at the default
-    step (measured: bearing3_ring.x.max_abs 1.8 %, two harmonic ratios below 1 % of 1X by 0.06
-    points) is reported by the check and listed in bench/simulate.py."""
-    r = _halving("paper", 1)
-    diffs = r.info["step_check"]["differences"]
-    keys = [k for k in diffs if k.endswith(("_amp", ".rms", ".major", ".minor"))]
-    assert len(keys) > 60
-    assert _moved(r, keys) == {}
-
-
+# every fingerprint value of each preset family under halving: tests/test_sim_core/test_step_convergence.py
 @pytest.mark.slow
 def test_step_halving_loose_within_the_ensemble_spread():
     """loose at 200/200 rad/s, 8 members: the loose pedestal's mean, 1X and 2X lines and the
@@ -651,19 +628,3 @@ def test_step_halving_loose_within_the_ensemble_spread():
     assert np.all(sem > 0.0)
     diff = np.abs(a.mean(0) - b.mean(0))
     assert np.all(diff <= np.maximum(3.0 * sem, 0.01 * np.abs(a.mean(0)))), (a.mean(0), b.mean(0), sem)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("preset,members,keys", [
-    # robust rub statistics (issue 15.3): RMS force and contact fraction
-    ("rub", 3, ["rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "LP_turbine_disc.x.rms"]),
-    ("loose_rub", 8, ["rub_H.rms_force", "rub_H.contact_fraction", "bearing3_pedestal.x.mean",
-                      "HP_turbine_disc.x.rms"]),
-])
-def test_step_halving_fault_ensembles(preset, members, keys):
-    """Rub presets: ensemble means of the robust statistics at h and h/2 differ by < 1 % or by
-    less than twice their combined standard error (measured: loose_rub HP RMS rub force
-    15.08 +- 0.05 -> 15.00 +- 0.07 N)."""
-    r = _halving(preset, members)
-    assert _moved(r, keys) == {}
-    assert r.info["ensemble_fingerprint"]["rub_H.rms_force"]["mean"] > 1.0      # the rub is engaged

@@ -37,6 +37,31 @@ function flaggedTrace(points, xy, extra = {}) {
     hovertemplate: 'flagged: %{text}<br>(click: open the result)<extra></extra>', ...extra};
 }
 
+/**
+ * Error bars from the members' min to max at the points run as ensembles (simulation.ensemble),
+ * around the plotted member-1 value `y`; none where no point has a spread.  The hover gives the
+ * members' mean +- std.
+ */
+function spreadBars(y, spread) {
+  if (!spread?.some((s) => s)) return {};
+  const at = (i, f) => (spread[i] && y[i] !== null && y[i] !== undefined ? f(spread[i], y[i]) : null);
+  return {
+    error_y: {type: 'data', symmetric: false, visible: true, thickness: 1.5, width: 5,
+      array: y.map((_, i) => at(i, (s, v) => Math.max(s.max - v, 0))),
+      arrayminus: y.map((_, i) => at(i, (s, v) => Math.max(v - s.min, 0)))},
+    meta: {spread: true},
+  };
+}
+
+const spreadHover = (spread, i) => (spread?.[i] ? `<br>members: mean ${spread[i].mean.toPrecision(4)} ± ` +
+  `${spread[i].std.toPrecision(2)} (std), ${spread[i].min.toPrecision(4)}–${spread[i].max.toPrecision(4)}` : '');
+
+/** ' · bars: min–max over N members' when some point ran as an ensemble. */
+function ensembleNote(points) {
+  const sizes = [...new Set(points.map((p) => p.ensemble_size || 1).filter((n) => n > 1))];
+  return sizes.length ? ` · bars: min–max over ${sizes.join('/')} ensemble members` : '';
+}
+
 export async function sweepView(root, {args: [id]}, ctx) {
   const {signal} = ctx;
   show(root, loading('Loading the sweep…'));
@@ -131,19 +156,21 @@ export async function sweepView(root, {args: [id]}, ctx) {
     const m = await api(`/sweeps/${id}/impact-map`, {signal});
     if (!m.n_finished) {
       setStatus(impactCard, 'no point finished yet');
-    } else setStatus(impactCard, `${m.n_finished} of ${m.n_points} points`);
+    } else setStatus(impactCard, `${m.n_finished} of ${m.n_points} points${ensembleNote(m.points)}`);
     const q = quantity.value;
     const title = IMPACT_QUANTITIES[q];
-    const hover = `%{fullData.name}<br>${sweep.axes[0].path} = %{x}${twoAxes ? '<br>%{hovertext}' : ''}` +
+    const hover = `%{fullData.name}<br>${sweep.axes[0].path} = %{x}%{hovertext}` +
       `<br>${title} %{y:.4g}<br>rub class %{text}<br>(click: open the result)<extra></extra>`;
     const traces = Object.entries(ROTORS).map(([r, style]) => ({
       type: 'scatter', mode: twoAxes ? 'markers' : 'lines+markers', name: style.name,
       x: m.points.map(xOf), y: m[q][r], text: m.rub_class[r], customdata: m.points.map((p) => p.job_id),
-      hovertext: twoAxes ? m.points.map((p) => `${sweep.axes[1].path} = ${p.values[1]}`) : undefined,
+      hovertext: m.points.map((p, i) => (twoAxes ? `<br>${sweep.axes[1].path} = ${p.values[1]}` : '') +
+        spreadHover(m.spread?.[q]?.[r], i)),
       line: {color: '#ced4da', width: 1},
       marker: {size: 11, symbol: style.symbol, color: m.rub_class[r].map((c) => RUB_COLORS[c] || '#000000'),
         line: {color: style.color, width: 2}},
       hovertemplate: hover,
+      ...spreadBars(m[q][r], m.spread?.[q]?.[r]),
     }));
     const log = impactScale.value === 'log';
     for (const r of Object.keys(ROTORS)) {
@@ -176,11 +203,12 @@ export async function sweepView(root, {args: [id]}, ctx) {
     const d = await api(`/sweeps/${id}/max-displacement?direction=${direction.value}`, {signal});
     const traces = Object.entries(d.values).map(([station, values], i) => ({type: 'scatter',
       mode: twoAxes ? 'markers' : 'lines+markers', name: station, x: d.points.map(xOf), y: values,
-      line: {width: 1, color: COLORS[i % COLORS.length]}, marker: {size: 6}}));
+      line: {width: 1, color: COLORS[i % COLORS.length]}, marker: {size: 6},
+      ...spreadBars(values, d.spread?.[station])}));
     // a flagged point is marked at its largest station value
     const flags = flaggedTrace(d.points, (p, i) => [xOf(p), Math.max(...Object.values(d.values).map((v) => v[i] ?? 0))]);
     if (flags) traces.push(flags);
-    setStatus(maxCard, d.n_finished ? '' : 'no point finished yet');
+    setStatus(maxCard, d.n_finished ? ensembleNote(d.points).replace(/^ · /, '') : 'no point finished yet');
     await draw(maxCard.plot, traces, {xaxis: axis(xTitle), yaxis: axis(`max |${d.direction}| [${d.unit}]`,
       {type: maxScale.value}),
       legend: {orientation: 'v', x: 1.02, y: 1}, margin: {l: 70, r: 170, t: 20, b: 50}});
