@@ -6,9 +6,12 @@
 Every number in docs/validation.md's generated section comes from this script.  Single runs
 are chaotic (docs/model.md section 16.5): every run is an ensemble of ``ENSEMBLE`` members
 (default start, ``simulation.ensemble``) and the tables report steady-window statistics as
-the members' mean +- standard deviation.  The sweep grid (impact force versus speed) also
-runs each point's h/2 twin (``simulation.check_step``) and reports how many fingerprint
-values move by more than 1 % and the move of the RMS force and contact fraction.
+the members' mean +- standard deviation.  The sweep grid (impact force versus speed) runs over
+a stationary window (``STATIONARY``: the start transient's remnant at 0.3 s moves values with
+the step, docs/validation.md "Step convergence"), each point with its h/2 twin
+(``simulation.check_step``), and reports how many fingerprint values moved (beyond 1 % and the
+members' scatter, sim_core.ensemble.statistic_differences), how many the ensemble resolves to
+1 %, and the move of the RMS force and contact fraction.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ from sim_core.simulate import simulate  # noqa: E402
 
 ENSEMBLE = 4
 STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3, "simulation.ensemble.size": ENSEMBLE}
+#: the step-convergence window of tests/test_sim_core/test_step_convergence.py
+STATIONARY = {"simulation.duration": 1.3, "simulation.discard": 0.6}
 
 
 def sim(preset: str, **overrides):
@@ -136,8 +141,8 @@ def impact_section(speeds: np.ndarray) -> str:
     for eta in (1.0, 1.2):
         for preset in ("rub", "loose_rub"):
             for wL in speeds:
-                r = sim(preset, **{"operating.omega_L": float(wL), "operating.eta": eta,
-                                   "simulation.duration": 1.0, "simulation.check_step": True})
+                r = sim(preset, **{"operating.omega_L": float(wL), "operating.eta": eta, **STATIONARY,
+                                   "simulation.check_step": True})
                 check = r.info["step_check"]
                 moved = [check["differences"].get(f"rub_H.{k}", {}).get("relative", 0.0)
                          for k in ("rms_force", "contact_fraction")]
@@ -147,11 +152,13 @@ def impact_section(speeds: np.ndarray) -> str:
                             over_members(r, lambda m, rotor=rotor: rub_facts(m, rotor).contact_fraction),
                             classes(r, rotor)]
                 rows.append(row + [over_members(r, lambda m: rub_facts(m, "H").peak_force),
-                                   len(check["not_converged"]), f"{100 * moved[0]:.2f} / {100 * moved[1]:.2f}",
+                                   f"{len(check['not_converged'])} of {len(check['differences'])}",
+                                   check["resolved"], f"{100 * moved[0]:.2f} / {100 * moved[1]:.2f}",
                                    warnings(r)])
     return table(["eta", "preset", "omega_L [rad/s]", "LP RMS force [N]", "LP contact fraction", "LP class",
                   "HP RMS force [N]", "HP contact fraction", "HP class", "HP peak force [N]",
-                  "values > 1 % at h/2", "HP RMS / contact fraction at h/2 [%]", "warnings"], rows)
+                  "values moved at h/2", "values resolved to 1 %", "HP RMS / contact fraction at h/2 [%]",
+                  "warnings"], rows)
 
 
 def gap_section() -> str:

@@ -42,11 +42,11 @@ function flaggedTrace(points, xy, extra = {}) {
  * around the plotted member-1 value `y`; none where no point has a spread.  The hover gives the
  * members' mean +- std.
  */
-function spreadBars(y, spread) {
+function spreadBars(y, spread, color) {
   if (!spread?.some((s) => s)) return {};
   const at = (i, f) => (spread[i] && y[i] !== null && y[i] !== undefined ? f(spread[i], y[i]) : null);
   return {
-    error_y: {type: 'data', symmetric: false, visible: true, thickness: 1.5, width: 5,
+    error_y: {type: 'data', symmetric: false, visible: true, thickness: 1.5, width: 5, ...(color ? {color} : {}),
       array: y.map((_, i) => at(i, (s, v) => Math.max(s.max - v, 0))),
       arrayminus: y.map((_, i) => at(i, (s, v) => Math.max(v - s.min, 0)))},
     meta: {spread: true},
@@ -170,7 +170,7 @@ export async function sweepView(root, {args: [id]}, ctx) {
       marker: {size: 11, symbol: style.symbol, color: m.rub_class[r].map((c) => RUB_COLORS[c] || '#000000'),
         line: {color: style.color, width: 2}},
       hovertemplate: hover,
-      ...spreadBars(m[q][r], m.spread?.[q]?.[r]),
+      ...spreadBars(m[q][r], m.spread?.[q]?.[r], style.color),
     }));
     const log = impactScale.value === 'log';
     for (const r of Object.keys(ROTORS)) {
@@ -204,7 +204,7 @@ export async function sweepView(root, {args: [id]}, ctx) {
     const traces = Object.entries(d.values).map(([station, values], i) => ({type: 'scatter',
       mode: twoAxes ? 'markers' : 'lines+markers', name: station, x: d.points.map(xOf), y: values,
       line: {width: 1, color: COLORS[i % COLORS.length]}, marker: {size: 6},
-      ...spreadBars(values, d.spread?.[station])}));
+      ...spreadBars(values, d.spread?.[station], COLORS[i % COLORS.length])}));
     // a flagged point is marked at its largest station value
     const flags = flaggedTrace(d.points, (p, i) => [xOf(p), Math.max(...Object.values(d.values).map((v) => v[i] ?? 0))]);
     if (flags) traces.push(flags);
