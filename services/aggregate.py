@@ -71,38 +71,38 @@ def _finished(store: Store, sweep: Sweep) -> tuple[list[Any], list[str]]:
     return [p for p, _ in points], [j.id for _, j in points]
 
 
-def _point_refs(store: Store, points: list[Any], job_ids: list[str]) -> list[dict[str, Any]]:
+def _point_refs(points: list[Any], job_ids: list[str], summaries: dict[str, dict[str, Any]]) -> list[dict[str, Any]]:
     """The finished points with their job, validity warnings (a plot marks flagged points) and
-    ensemble size."""
-    summaries = store.summaries(job_ids)
+    ensemble size, from their results' summaries (``Store.summaries``)."""
     return [{"index": p.index, "values": p.values, "job_id": j, "warnings": summaries.get(j, {}).get("warnings", []),
              "ensemble_size": summaries.get(j, {}).get("ensemble_size") or 1}
             for p, j in zip(points, job_ids)]
 
 
-def _spread(store: Store, job_ids: list[str], keys: dict[str, str]) -> dict[str, list[dict[str, float] | None]]:
+def _spread(summaries: dict[str, dict[str, Any]], job_ids: list[str],
+            keys: dict[str, str]) -> dict[str, list[dict[str, float] | None]]:
     """Series name -> per point the ensemble's ``{"mean", "std", "min", "max"}`` of the fingerprint
     key behind that series (``info.ensemble_fingerprint``, sim_core.ensemble); None where the point
     ran one member or a member has no value."""
-    ensembles = {j: s.get("ensemble_fingerprint") or {} for j, s in store.summaries(job_ids).items()}
-    return {name: [jsonable(ensembles.get(j, {}).get(key)) for j in job_ids] for name, key in keys.items()}
+    ensembles = {j: summaries.get(j, {}).get("ensemble_fingerprint") or {} for j in job_ids}
+    return {name: [jsonable(ensembles[j].get(key)) for j in job_ids] for name, key in keys.items()}
 
 
 def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
     """RMS rub force, contact fraction, peak force and rub class per rotor at every finished point;
     on a 2-axis sweep also as (axis1 x axis2) grids with ``None`` where a point is not done."""
     points, job_ids = _finished(store, sweep)
-    fps = store.fingerprints(job_ids)
+    fps, summaries = store.fingerprints(job_ids), store.summaries(job_ids)
     items = [fps[j] for j in job_ids]
     curve = impact_vs_axis(items, np.arange(len(items), dtype=float))
     out: dict[str, Any] = {
         "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(items),
-        "points": _point_refs(store, points, job_ids),
+        "points": _point_refs(points, job_ids, summaries),
         "rms_force_N": {r: jsonable(curve.rms_force[r]) for r in ROTORS},
         "peak_force_N": {r: jsonable(curve.peak_force[r]) for r in ROTORS},
         "contact_fraction": {r: jsonable(curve.contact_fraction[r]) for r in ROTORS},
         "rub_class": {r: list(curve.rub_class[r]) for r in ROTORS},
-        "spread": {quantity: _spread(store, job_ids, {r: f"rub_{r}.{key}" for r in ROTORS})
+        "spread": {quantity: _spread(summaries, job_ids, {r: f"rub_{r}.{key}" for r in ROTORS})
                    for quantity, key in IMPACT_KEYS.items()},
     }
     if len(sweep.axes) == 2:
@@ -118,12 +118,12 @@ def impact(store: Store, sweep: Sweep) -> dict[str, Any]:
 def max_displacements(store: Store, sweep: Sweep, direction: str = "x") -> dict[str, Any]:
     """Max |x| (or |y|) of each station at every finished point [m]."""
     points, job_ids = _finished(store, sweep)
-    fps = store.fingerprints(job_ids)
+    fps, summaries = store.fingerprints(job_ids), store.summaries(job_ids)
     md = max_displacement([fps[j] for j in job_ids], np.arange(len(job_ids), dtype=float), STATIONS, direction)
     return {"axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids), "direction": direction,
-            "unit": "m", "points": _point_refs(store, points, job_ids),
+            "unit": "m", "points": _point_refs(points, job_ids, summaries),
             "values": {s: jsonable(v) for s, v in md.values.items()},
-            "spread": _spread(store, job_ids, {s: f"{s}.{direction}.max_abs" for s in md.values})}
+            "spread": _spread(summaries, job_ids, {s: f"{s}.{direction}.max_abs" for s in md.values})}
 
 
 def _with_channel(store: Store, points: list[Any], job_ids: list[str], channel: str
@@ -150,7 +150,7 @@ def sweep_waterfall(store: Store, sweep: Sweep, channel: str, max_frequency_hz: 
                 "points": [], "frequency_hz": [], "amplitude": [], "unit": "m"}
     wf = waterfall(results, np.arange(len(results), dtype=float), channel, max_frequency_hz)
     return {"channel": channel, "axes": sweep.axes, "n_points": sweep.n_points, "n_finished": len(job_ids),
-            "points": _point_refs(store, points, job_ids),
+            "points": _point_refs(points, job_ids, store.summaries(job_ids)),
             "frequency_hz": wf.frequency_hz.tolist(), "amplitude": wf.amplitude.tolist(), "unit": "m",
             "window": wf.window}
 
