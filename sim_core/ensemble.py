@@ -196,4 +196,16 @@ def check_step(result: SimulationResult, twin: SimulationResult) -> None:
         result.add_warning("step_not_converged", (
             f"{len(moved)} fingerprint values move by more than {100 * STEP_TOLERANCE:.0f} % at half the step "
             f"({result.info.get('step'):.3g} s -> {twin.info.get('step'):.3g} s), largest: "
-            + ", ".join(f"{k} {100 * moved[k]['relative']:.1f} %" for k in top)))
+            + ", ".join(f"{k} {100 * moved[k]['relative']:.1f} %" for k in top) + _transient_hint(result)))
+
+
+def _transient_hint(result: SimulationResult) -> str:
+    """Why values may move although the step is fine: a window that starts before the start
+    transient has decayed keeps a step-dependent remnant of it (docs/validation.md, "Step
+    convergence": on paper at 0.3 s, none from 0.6 s)."""
+    transient = result.info.get("transient") or {}
+    discarded, decay = transient.get("discarded_s"), transient.get("slowest_linear_decay_to_1pct_s")
+    if discarded is None or not decay or discarded >= decay:
+        return ""
+    return (f"; the window starts at {discarded:g} s, before the slowest linear mode has decayed to 1 % "
+            f"({decay:.2f} s): a longer simulation.discard removes the start transient's remnant")
