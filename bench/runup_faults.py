@@ -16,6 +16,8 @@ and the share of samples with a blade in contact.  `--cache` keeps each run's NP
 from __future__ import annotations
 
 import argparse
+import hashlib
+import json
 import pathlib
 
 import numpy as np
@@ -35,7 +37,8 @@ CASES = (("paper", "run-up", RAMP), ("loose", "run-up", RAMP), ("rub", "run-up",
 
 
 def record(preset: str, overrides: dict, duration: float, cache: pathlib.Path | None) -> SimulationResult:
-    path = cache / f"{preset}-{overrides['operating.omega_L']:g}-{duration:g}.npz" if cache else None
+    key = hashlib.sha1(json.dumps([preset, overrides, duration], sort_keys=True).encode()).hexdigest()[:12]
+    path = cache / f"{preset}-{key}.npz" if cache else None
     if path is not None and path.exists():
         return SimulationResult.from_npz(str(path))
     result = simulate(build_scenario(preset=preset, overrides={**overrides, "simulation.duration": duration}))
