@@ -21,6 +21,7 @@ from deployments import ROOT, ApiServer, Worker, wait_until
 from services import ingest
 from sim_core.result import SimulationResult, channel_unit
 from sim_core.signatures import FINGERPRINT_KEYS, STATIONS
+from sim_core.stations import PROFILE_CHANNELS
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
 
@@ -133,12 +134,15 @@ def test_downloads_read_back(live, job, stored):
                                                                     "sample_rate": 5000})
     assert text.headers["content-type"].startswith("text/csv")
     rows = list(csv.reader(io.StringIO(text.text)))
-    assert rows[0] == ["t [s]", *(f"{n} [{channel_unit(n)}]" for n in stored.channels), "omega_L [rad/s]",
+    # "all" is every channel the API serves (app.schemas.CHANNELS): the stations and the rub; the
+    # stored speed and keyphasor channels are the speed columns' source, not columns of their own
+    served = [n for n in stored.channels if n not in PROFILE_CHANNELS]
+    assert rows[0] == ["t [s]", *(f"{n} [{channel_unit(n)}]" for n in served), "omega_L [rad/s]",
                        "omega_H [rad/s]"]
     table = np.array(rows[1:], dtype=float)
-    assert table.shape == (stored.t.size, 3 + len(stored.channels))
+    assert table.shape == (stored.t.size, 3 + len(served))
     np.testing.assert_array_equal(table[:, 0], stored.t)
-    for k, name in enumerate(stored.channels, start=1):
+    for k, name in enumerate(served, start=1):
         np.testing.assert_array_equal(table[:, k], stored.channels[name])
     assert np.all(table[:, -2] == 200.0) and np.all(table[:, -1] == 240.0)
 
