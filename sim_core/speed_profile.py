@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from .scenario import Operating
+
 #: the rotors of a profile, in the order of :meth:`Operating.profile_speeds`
 PROFILE_ROTORS = ("L", "H")
 
@@ -84,8 +86,6 @@ def rotor_profiles(operating, duration: float) -> dict[str, RotorProfile]:
 def scenario_profiles(scenario: dict) -> dict[str, RotorProfile]:
     """The rotor profiles of a result's scenario (JSON form; one stored before profiles
     existed is constant at its speeds)."""
-    from .scenario import Operating
-
     return rotor_profiles(Operating.model_validate(scenario["operating"]), float(scenario["simulation"]["duration"]))
 
 

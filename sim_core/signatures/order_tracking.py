@@ -53,6 +53,8 @@ from fractions import Fraction
 import numpy as np
 from scipy.interpolate import CubicSpline, make_interp_spline
 
+from ..speed_profile import scenario_profiles
+
 #: orders tracked by default: 1X, 2X and 0.5X [-]
 DEFAULT_ORDERS = (1.0, 2.0, 0.5)
 #: angle samples per revolution of the resampled signal (resolves orders up to 16X) [-]
@@ -148,8 +150,6 @@ def result_keyphasor(result, rotor: str) -> np.ndarray:
         raise ValueError(f"rotor: expected 'L' or 'H', got {rotor!r}")
     if "profile" not in result.scenario["operating"]:
         return steady_keyphasor(result, rotor)
-    from ..speed_profile import scenario_profiles
-
     events = scenario_profiles(result.scenario)[rotor].events(float(result.t[-1]))
     if events.size == 0:
         raise ValueError(f"rotor: the {rotor} rotor does not turn; it has no keyphasor")
