@@ -1,5 +1,7 @@
 """Reference measurements for the tests and the paper-claims bench: a line's amplitude by least
-squares at an exact frequency, and the period of a signal's strongest envelope modulation."""
+squares at an exact frequency, the period of a signal's strongest envelope modulation, and a
+synthetic run-up through one critical with known amplitude, phase and keyphasor
+(:class:`ResonanceRunup`)."""
 
 from __future__ import annotations
 
