@@ -7,6 +7,8 @@ Keyphasor of a record (:func:`rotor_keyphasor`)
     the first sample at or after each event in a simulated result, any pulse train of a
     measured keyphasor).  The events come from, in order of preference:
 
+    0. a simulated result's speed profile (:func:`~.order_tracking.result_keyphasor`: the closed
+       form of the angle its ``speed_L``/``speed_H`` channels sample; exact);
     1. the speed channel, integrated (:func:`~.order_tracking.rotation_angle`): sub-sample
        exact between samples; its angle at the first sample is set by the pulses of the
        keyphasor channel when there is one (the offset that puts every event inside the sample
@@ -48,8 +50,8 @@ from scipy.signal import savgol_filter
 
 from ..result import channel_unit
 from .order_tracking import (keyphasor_from_angle, keyphasor_from_pulses, keyphasor_from_speed, m_peak_to_mils_pk_pk,
-                             m_peak_to_um_pk_pk, rad_s_to_rpm, revolutions_per_window, rotation_angle,
-                             steady_keyphasor, track_orders)
+                             m_peak_to_um_pk_pk, rad_s_to_rpm, result_keyphasor, revolutions_per_window,
+                             rotation_angle, steady_keyphasor, track_orders)
 from .spectrum import amplitude_spectrum, full_spectrum
 
 ROTOR_KEYS = ("L", "H")
@@ -120,6 +122,12 @@ def _keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
         raise ValueError(f"rotor: expected 'L' or 'H', got {rotor!r}")
     t, channels = np.asarray(record.t, float), record.channels
     speed_name, pulse_name = speed_channel(rotor), keyphasor_channel(rotor)
+    if speed_name in channels and "profile" in (getattr(record, "scenario", None) or {}).get("operating", {}):
+        # a simulated result: its speed channel is the scenario's profile, whose angle is known
+        # in closed form (exact, where integrating the samples is exact only to their spacing)
+        return RotorKeyphasor(rotor, result_keyphasor(record, rotor), FROM_SPEED,
+                              f"the scenario's speed profile, the {speed_name} channel's exact integral (angle 0 "
+                              f"where the {rotor} imbalance of phase 0 points along +x)")
     pulse = np.asarray(channels[pulse_name], float) if pulse_name in channels else None
     if speed_name in channels:
         speed = np.asarray(channels[speed_name], float)
