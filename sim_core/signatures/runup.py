@@ -52,6 +52,7 @@ from ..result import channel_unit
 from .order_tracking import (keyphasor_from_angle, keyphasor_from_pulses, keyphasor_from_speed, m_peak_to_mils_pk_pk,
                              m_peak_to_um_pk_pk, rad_s_to_rpm, result_keyphasor, revolutions_per_window,
                              rotation_angle, steady_keyphasor, track_orders)
+from ..speed_profile import scenario_profiles
 from .spectrum import amplitude_spectrum, full_spectrum
 
 ROTOR_KEYS = ("L", "H")
@@ -117,12 +118,22 @@ def rotor_keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
     return keyphasor
 
 
+def _samples_profile(record: Any, rotor: str, speed: np.ndarray) -> bool:
+    """Whether ``speed`` is the record's scenario speed profile at its samples (a simulated
+    result's channel is; a record assembled otherwise may carry a scenario it was not run from)."""
+    scenario = getattr(record, "scenario", None) or {}
+    if "profile" not in scenario.get("operating", {}):
+        return False
+    profile = scenario_profiles(scenario)[rotor].speed(np.asarray(record.t, float))
+    return bool(np.allclose(profile, speed, rtol=1e-9, atol=1e-9 * max(float(np.abs(speed).max()), 1.0)))
+
+
 def _keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
     if rotor not in ROTOR_KEYS:
         raise ValueError(f"rotor: expected 'L' or 'H', got {rotor!r}")
     t, channels = np.asarray(record.t, float), record.channels
     speed_name, pulse_name = speed_channel(rotor), keyphasor_channel(rotor)
-    if speed_name in channels and "profile" in (getattr(record, "scenario", None) or {}).get("operating", {}):
+    if speed_name in channels and _samples_profile(record, rotor, np.asarray(channels[speed_name], float)):
         # a simulated result: its speed channel is the scenario's profile, whose angle is known
         # in closed form (exact, where integrating the samples is exact only to their spacing)
         return RotorKeyphasor(rotor, result_keyphasor(record, rotor), FROM_SPEED,
