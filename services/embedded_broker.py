@@ -30,6 +30,7 @@ from kombu.transport import sqlalchemy as kombu_sqla
 from kombu.utils.encoding import bytes_to_str
 from kombu.utils.json import loads
 from sqlalchemy import create_engine, delete, text
+from sqlalchemy.exc import IntegrityError
 
 POLLING_INTERVAL_S = 0.1
 #: the table of the marker row whose absence tells that the broker file was wiped
@@ -101,6 +102,16 @@ class Channel(kombu_sqla.Channel):
             self._session = self._open()[1]()
             self._session_file = current
         return self._session
+
+    def _get_or_create(self, queue):
+        """kombu's, also when another process inserts the same queue row at the same moment
+        (the API and a worker starting on a new broker file): kombu catches only
+        OperationalError, and the worker died of the UNIQUE constraint at start."""
+        try:
+            return super()._get_or_create(queue)
+        except IntegrityError:
+            self.session.rollback()
+            return self.session.query(self.queue_cls).filter(self.queue_cls.name == queue).one()
 
     def _get(self, queue):
         """The oldest waiting message of ``queue``, deleted as it is taken."""
