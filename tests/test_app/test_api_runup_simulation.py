@@ -1,8 +1,9 @@
 """Run-up answers of a simulated result through the live API and a real worker, on both
-deployments: a constant-speed `paper` run (until results carry speed channels, the keyphasor
-comes from the scenario's constant speeds), its Bode vectors against a least-squares fit per
+deployments: a constant-speed `paper` run (its keyphasor from the speed profile the speed_L/H
+channels sample), its Bode vectors against a least-squares fit per
 window, the cascade's largest line, keyphasor marks in the channels and orbit answers, the
-centreline's gravity note, 422 at the field, 409 for a result without arrays."""
+centreline's gravity note, 422 at the field, 409 for a result without arrays; and the run-up of
+issue 17 (shortened) answering its Bode in speeds, amplitudes and phases."""
 
 from __future__ import annotations
 
@@ -62,7 +63,8 @@ def test_bode_of_a_simulated_result_matches_least_squares_per_window(live, job):
                                                        "revolutions": 6})
     assert r.status_code == 200, r.text
     bode = r.json()
-    assert bode["keyphasor"]["source"] == "constant speed" and bode["revolutions_per_window"] == 6
+    assert bode["keyphasor"]["source"] == "speed channel" and "speed profile" in bode["keyphasor"]["phase_reference"]
+    assert bode["revolutions_per_window"] == 6
     assert bode["n_points"] == 3
     np.testing.assert_allclose(bode["speed_rad_s"], OMEGA_H, rtol=1e-9)
     np.testing.assert_allclose(bode["speed_rpm"], OMEGA_H * 30 / np.pi, rtol=1e-9)
@@ -96,7 +98,7 @@ def test_keyphasor_marks_in_the_channels_and_orbit_answers(live, job):
     channels = live.get(f"/simulations/{job}/channels", params={"names": "LP_turbine_disc.x"}).json()
     for rotor, omega in (("LP", OMEGA_L), ("HP", OMEGA_H)):
         marks = channels["keyphasor"][rotor]
-        assert marks["source"] == "constant speed"
+        assert marks["source"] == "speed channel"          # the constant profile, in closed form
         np.testing.assert_allclose(np.diff(marks["times_s"]), 2 * np.pi / omega, rtol=1e-9)
     orbit = live.get(f"/simulations/{job}/orbit", params={"max_points": 300}).json()
     dots = orbit["keyphasor"]["LP"]
@@ -121,3 +123,26 @@ def test_a_result_without_arrays_answers_409(live):
     job_id = _run(live, storage={"policy": "fingerprint"}, **{"operating.omega_L": 210.0})   # not the job's hash
     r = live.get(f"/simulations/{job_id}/bode")
     assert r.status_code == 409 and "recompute" in r.json()
+
+
+# issue 17's run-up (150 -> 350 rad/s LP, 180 -> 420 rad/s HP) over 1 s instead of 10: the
+# Bode of its LP turbine disc against the LP keyphasor follows the ramp in speed
+def test_bode_of_the_issue_run_up(live):
+    job_id = _run(live, **{"operating.omega_L": 150.0, "operating.omega_H": 180.0, "operating.profile.kind": "ramp",
+                           "operating.profile.omega_L_end": 350.0, "operating.profile.omega_H_end": 420.0,
+                           "simulation.duration": 1.0})
+    r = live.get(f"/simulations/{job_id}/bode", params={"channel": "LP_turbine_disc.x", "rotor": "LP", "order": 1})
+    assert r.status_code == 200, r.text
+    bode = r.json()
+    assert bode["keyphasor"]["source"] == "speed channel" and bode["n_points"] > 20
+    speed = np.array(bode["speed_rad_s"])
+    assert np.all(np.diff(speed) > 0) and 150.0 < speed[0] < 180.0 and 330.0 < speed[-1] < 350.0
+    # the ramp's speed at each vector's centre (omega_L = 150 + 200 t), within the window's half
+    np.testing.assert_allclose(speed, 150.0 + 200.0 * np.array(bode["time_s"]), rtol=2e-3)
+    np.testing.assert_allclose(bode["speed_rpm"], speed * 30 / np.pi, rtol=1e-12)
+    amplitude = np.array(bode["amplitude"])
+    assert np.all(amplitude > 0) and np.all(np.isfinite(amplitude))
+    np.testing.assert_allclose(bode["amplitude_um_pk_pk"], 2e6 * amplitude, rtol=1e-12)
+    phase = np.array(bode["phase_lag_deg"])
+    assert np.all((phase >= 0) & (phase < 360))
+    assert bode["units"]["speed_rpm"] == "rpm" and bode["units"]["phase_lag_deg"] == "deg"
