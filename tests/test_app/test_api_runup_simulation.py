@@ -146,3 +146,36 @@ def test_bode_of_the_issue_run_up(live):
     phase = np.array(bode["phase_lag_deg"])
     assert np.all((phase >= 0) & (phase < 360))
     assert bode["units"]["speed_rpm"] == "rpm" and bode["units"]["phase_lag_deg"] == "deg"
+
+
+# sweeps accept profiles (issue 17: "run-ups at several gaps"): two run-ups of `rub` at two HP
+# gaps, each point a run-up result whose Bode follows the ramp; a profile field is a sweep axis
+def test_a_sweep_of_run_ups_at_two_gaps(live):
+    ramp = {**RUN, "operating.omega_L": 150.0, "operating.omega_H": 180.0, "operating.profile.kind": "ramp",
+            "operating.profile.omega_L_end": 350.0, "operating.profile.omega_H_end": 420.0}
+    r = live.post("/sweeps", json={"preset": "rub", "overrides": ramp,
+                                   "axes": [{"path": "faults.rub.gap_H", "values": [1e-5, 3e-5]}]})
+    assert r.status_code == 202, r.text
+    sweep_id = r.json()["id"]
+    wait_until(lambda: live.get(f"/sweeps/{sweep_id}").json()["status"] in ("succeeded", "failed"), 300,
+               interval=0.5, what=f"sweep {sweep_id}")
+    points = live.get(f"/sweeps/{sweep_id}/impact-map").json()["points"]
+    assert len(points) == 2
+    rms = []
+    for point in points:
+        bode = live.get(f"/simulations/{point['job_id']}/bode",
+                        params={"channel": "HP_turbine_disc.x", "rotor": "HP", "order": 1}).json()
+        speed = np.array(bode["speed_rad_s"])
+        assert bode["keyphasor"]["source"] == "speed channel" and np.all(np.diff(speed) > 0)
+        result = live.get(f"/simulations/{point['job_id']}/result").json()
+        assert "speed_varies" in {w["code"] for w in result["summary"]["warnings"]}
+        rms.append(result["fingerprint"]["rub_H.rms_force"]["value"])
+    # both run-ups rub, each at its own gap (a different gap, a different rub)
+    assert sorted(p["values"][0] for p in points) == [1e-5, 3e-5]
+    assert min(rms) > 0.0 and rms[0] != rms[1]
+    axis = live.post("/sweeps", json={"preset": "paper", "overrides": ramp, "axes": [
+        {"path": "operating.profile.omega_L_end", "values": [300.0, 350.0]}]})
+    assert axis.status_code == 202, axis.text
+    refused = live.post("/sweeps", json={"preset": "paper", "overrides": ramp, "axes": [
+        {"path": "operating.eta", "values": [1.0, 1.2]}]})
+    assert refused.status_code == 422 and "operating" in refused.text, refused.text
