@@ -13,12 +13,12 @@ Printed, in one run:
    teardown is not counted.  Cold: a fresh ``NUMBA_CACHE_DIR`` (compiles every kernel);
    cached: further fresh processes on the same cache directory (the kernels' cache hits
    and misses are checked; median of 3 runs, target < 2 s).
-2. wall seconds per simulated second of the four presets (paper, loose, rub, loose_rub at
-   200/240 rad/s) at their default step, in-process after warm-up, side by side with the
-   previous integrator (commit ``BASELINE_COMMIT``, extracted from git history into a
-   temporary folder and run in a child process of its own); each figure is the best of
+2. wall and CPU seconds per simulated second of the four presets (paper, loose, rub,
+   loose_rub at 200/240 rad/s) at their default step, in-process after warm-up, side by side
+   with the previous integrator (``bench/baseline.py``: its commit extracted from git history
+   into a temporary folder and run in a child process of its own); each figure is the best of
    ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
-   (target <= 0.1).  Then the cost of an ensemble of ``ENSEMBLE_SIZE`` members in one run
+   (target <= 0.1 wall s; CPU s is what a run costs when other work shares the cores).  Then the cost of an ensemble of ``ENSEMBLE_SIZE`` members in one run
    against as many single runs (target <= 0.6), and the step-halving check
    (``simulation.check_step``) of each preset: how many fingerprint values move by more than
    1 % at half the default step, and the largest move.
@@ -49,7 +49,6 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import tempfile
 import time
@@ -57,17 +56,17 @@ import time
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if ROOT not in sys.path:
-    sys.path.insert(0, ROOT)
+for folder in (ROOT, os.path.join(ROOT, "bench")):
+    if folder not in sys.path:
+        sys.path.insert(0, folder)
 
+from baseline import BASELINE_COMMIT, baseline_tree, run_child  # noqa: E402
 from sim_core.forces import RUB_N  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.reference import numpy_state_derivative, numpy_update_contacts  # noqa: E402
 from sim_core.simulate import prepare, run  # noqa: E402
 
 SPEED_RATIO_TARGET = 50.0
-#: the integrator before the rewrite of the kernel (column-wise linear part, rotated angles)
-BASELINE_COMMIT = "de7516d"
 PRESETS = ("paper", "loose", "rub", "loose_rub")
 SPEED_TARGET = 0.1
 SPEED_REPEATS = 3
@@ -135,7 +134,8 @@ out = {}
 for preset in %r:
     prep = prepare(build_scenario(preset=preset, overrides={"simulation.duration": %r, "simulation.discard": 0.1}))
     result = run(prep)
-    out[preset] = {"wall_per_simulated_s": result.info["wall_per_simulated_s"], "step_s": prep.step}
+    out[preset] = {key: result.info[key] for key in ("wall_per_simulated_s", "cpu_per_simulated_s", "step",
+                                                     "coordinates", "highest_linearized_frequency_hz")}
 print(json.dumps(out))
 """
 
@@ -151,18 +151,10 @@ print(json.dumps({"maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrs
 """
 
 
-def _child(code: str, env: dict, cwd: str = ROOT) -> dict:
-    """Run ``code`` in a fresh interpreter; its last stdout line is JSON.  ``python -c`` puts the
-    working folder first on sys.path, so ``cwd`` chooses which sim_core is imported."""
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=cwd,
-                          check=True)
-    return json.loads(proc.stdout.strip().splitlines()[-1])
-
-
 def _start_child(env: dict) -> dict:
     """One fresh process of ``_START_CHILD``: the time of each phase and the spawn-to-result total."""
     t_spawn = time.monotonic()
-    out = _child(_START_CHILD, env)
+    out = run_child(_START_CHILD, env=env)
     phases, prev = [], t_spawn
     for name, t in out["marks"]:
         phases.append((name, t - prev))
@@ -236,39 +228,19 @@ def print_start(c: dict) -> str:
 
 
 # ----------------------------------------------------------------------------- 2. RK4 speed
-def _baseline_tree(folder: str) -> str:
-    """The previous integrator's ``sim_core`` from git history, extracted under ``folder``."""
-    archive = subprocess.run(["git", "archive", BASELINE_COMMIT, "sim_core"], cwd=ROOT, capture_output=True,
-                             check=True).stdout
-    subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
-    return folder
-
-
 def bench_speed(duration: float) -> dict:
-    """Best-of-repeats wall s per simulated s of each preset, this integrator and the previous one."""
+    """Best-of-repeats wall (and its run's CPU) s per simulated s of each preset, this integrator
+    and the previous one."""
     best = {"new": {}, "old": {}}
     with tempfile.TemporaryDirectory(prefix="baseline-") as folder:
-        trees = {"new": ROOT, "old": _baseline_tree(folder)}
+        trees = {"new": ROOT, "old": baseline_tree(folder)}
         for _ in range(SPEED_REPEATS):
             for label, tree in trees.items():
-                env = dict(os.environ, PYTHONPATH=tree)
-                for preset, r in _child(_SPEED_CHILD % (PRESETS, duration), env, cwd=tree).items():
+                for preset, r in run_child(_SPEED_CHILD % (PRESETS, duration), tree).items():
                     old = best[label].get(preset)
                     if old is None or r["wall_per_simulated_s"] < old["wall_per_simulated_s"]:
                         best[label][preset] = r
     return best
-
-
-def bench_rk4(duration: float) -> dict:
-    run(prepare(_scenario("loose_rub", **{"simulation.duration": 0.02, "simulation.discard": 0.0})))  # warm-up
-    t0 = time.perf_counter()
-    prep = prepare(_scenario("loose_rub", **{"simulation.duration": duration, "simulation.discard": 0.1}))
-    t1 = time.perf_counter()
-    result = run(prep)
-    return {"duration_s": duration, "prepare_s": t1 - t0, "wall_s": result.info["wall_time_s"],
-            "wall_per_simulated_s": result.info["wall_per_simulated_s"], "step_s": prep.step,
-            "steps": result.info["steps"], "coordinates": prep.n_coordinates,
-            "highest_linearized_frequency_hz": prep.info["highest_linearized_frequency_hz"]}
 
 
 def bench_ensemble_cost(duration: float) -> dict:
@@ -374,7 +346,7 @@ def bench_reduction(n_runs: int, duration: float, discard: float, with_paper: bo
 
 # ----------------------------------------------------------------------------- 5. memory
 def bench_memory(duration: float) -> dict:
-    return _child(_MEMORY_CHILD % duration, dict(os.environ))
+    return run_child(_MEMORY_CHILD % duration)
 
 
 # ----------------------------------------------------------------------------- main
@@ -397,24 +369,24 @@ def main(argv=None) -> int:
         print(verdicts[0])
         return 0
 
-    r = bench_rk4(cfg["rk4_duration"])
-    print(f"[rk4] loose_rub 200/240 rad/s, {r['duration_s']} s simulated after warm-up: "
-          f"{r['wall_per_simulated_s']:.2f} wall s per simulated s (run {r['wall_s']:.2f} s, prepare "
-          f"{r['prepare_s']:.2f} s), step {r['step_s']:.3e} s, {r['steps']} steps, {r['coordinates']} "
-          f"coordinates, highest linearised mode {r['highest_linearized_frequency_hz']:.0f} Hz", flush=True)
-
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     sp = bench_speed(cfg["rk4_duration"])
-    print(f"[speed] wall s per simulated s at the default step, best of {SPEED_REPEATS} (load average before "
-          f"{load:.2f} on {os.cpu_count()} cores):", flush=True)
+    first = sp["new"][PRESETS[0]]
+    print(f"[speed] {cfg['rk4_duration']} s simulated after warm-up, best of {SPEED_REPEATS} (load average before "
+          f"{load:.2f} on {os.cpu_count()} cores), {first['coordinates']} coordinates, highest linearised mode "
+          f"{first['highest_linearized_frequency_hz']:.0f} Hz; wall (cpu) s per simulated s at the default step:",
+          flush=True)
     for preset in PRESETS:
         new, old = sp["new"][preset], sp["old"][preset]
         ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
-        print(f"[speed]   {preset:9s} this {new['wall_per_simulated_s']:.3f} | previous ({BASELINE_COMMIT}) "
-              f"{old['wall_per_simulated_s']:.3f} | x{ratio:.1f} | step {new['step_s']:.3e} s", flush=True)
+        print(f"[speed]   {preset:9s} this {new['wall_per_simulated_s']:.3f} ({new['cpu_per_simulated_s']:.3f}) | "
+              f"previous ({BASELINE_COMMIT}) {old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | "
+              f"x{ratio:.2f} | step {new['step']:.3e} s", flush=True)
         verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed: "
-                        f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (previous integrator "
-                        f"{old['wall_per_simulated_s']:.3f}, x{ratio:.1f}; target <= {SPEED_TARGET})")
+                        f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (cpu "
+                        f"{new['cpu_per_simulated_s']:.3f}; previous integrator {old['wall_per_simulated_s']:.3f}, "
+                        f"x{ratio:.2f}; target <= {SPEED_TARGET})")
+    rk4_wall_per_s = sp["new"]["loose_rub"]["wall_per_simulated_s"]
 
     e = bench_ensemble_cost(cfg["rk4_duration"])
     print(f"[ensemble] loose_rub {ENSEMBLE_SIZE} members in one run {e['ensemble_s']:.2f} s vs one member "
@@ -430,35 +402,30 @@ def main(argv=None) -> int:
         verdicts.append(f"{_verdict(h['not_converged'] == 0)} {preset} step halving: {h['not_converged']} values "
                         f"> 1 %, largest {100 * h['max_relative']:.1f} % ({h['worst_key']})")
 
-    s = bench_solve_ivp(cfg["ivp_window"], r["wall_per_simulated_s"])
+    s = bench_solve_ivp(cfg["ivp_window"], rk4_wall_per_s)
     print(f"[solve_ivp] RK45 rtol 1e-6 atol 1e-12 on the numpy RHS over {s['window_s']} s: wall {s['wall_s']:.1f} s, "
           f"{s['nfev']} evaluations -> {s['wall_per_simulated_s']:.0f} wall s per simulated s", flush=True)
     print(f"[solve_ivp] max |x - x_RK4(h/16)| / peak of {CHANNEL} over the window: solve_ivp "
           f"{s['err_ivp_vs_rk4_h16']:.2e}, RK4 at the default step {s['err_rk4_vs_rk4_h16']:.2e}", flush=True)
     ok = s["ratio"] >= SPEED_RATIO_TARGET
     verdicts.append(f"{_verdict(ok)} speed ratio solve_ivp/RK4: {s['wall_per_simulated_s']:.1f} / "
-                    f"{r['wall_per_simulated_s']:.2f} wall s per simulated s = {s['ratio']:.0f} (target >= "
+                    f"{rk4_wall_per_s:.2f} wall s per simulated s = {s['ratio']:.0f} (target >= "
                     f"{SPEED_RATIO_TARGET:.0f})")
 
     red = bench_reduction(cfg["n_runs"], cfg["line_duration"], cfg["line_discard"], with_paper=not q)
     for preset, res in red.items():
+        rr, ff = res["reduced"], res["full"]
+        print(f"[reduction] {preset} wall: reduced {rr['wall_s']:.1f} s (step {rr['step']:.2e}), full "
+              f"{ff['wall_s']:.1f} s (step {ff['step']:.2e})", flush=True)
+        label = f"{len(rr['runs'])}-run ensemble means" if len(rr["runs"]) > 1 else "single runs"
         for k, name in enumerate(("omega_L", "omega_H")):
-            rr, ff = res["reduced"], res["full"]
             print(f"[reduction] {preset} {name} line of {CHANNEL}: reduced {rr['mean'][k] * 1e6:.4f} "
                   f"+- {rr['sem'][k] * 1e6:.4f} um, full {ff['mean'][k] * 1e6:.4f} +- {ff['sem'][k] * 1e6:.4f} um "
                   f"(runs reduced {np.round(rr['runs'][:, k] * 1e6, 4).tolist()}, full "
                   f"{np.round(ff['runs'][:, k] * 1e6, 4).tolist()})", flush=True)
-        print(f"[reduction] {preset} wall: reduced {res['reduced']['wall_s']:.1f} s (step "
-              f"{res['reduced']['step']:.2e}), full {res['full']['wall_s']:.1f} s (step {res['full']['step']:.2e})",
-              flush=True)
-        for k, name in enumerate(("omega_L", "omega_H")):
-            dev = abs(res["ratio"][k] - 1.0)
-            sem = math.hypot(res["reduced"]["sem"][k] / res["reduced"]["mean"][k],
-                             res["full"]["sem"][k] / res["full"]["mean"][k])
-            label = (f"{len(res['reduced']['runs'])}-run ensemble means" if len(res["reduced"]["runs"]) > 1
-                     else "single runs")
-            verdicts.append(f"{_verdict(dev <= LINE_TARGET)} {preset} {name} line reduced/full: "
-                            f"{res['reduced']['mean'][k] * 1e6:.4f} / {res['full']['mean'][k] * 1e6:.4f} um = "
+            sem = math.hypot(rr["sem"][k] / rr["mean"][k], ff["sem"][k] / ff["mean"][k])
+            verdicts.append(f"{_verdict(abs(res['ratio'][k] - 1.0) <= LINE_TARGET)} {preset} {name} line "
+                            f"reduced/full: {rr['mean'][k] * 1e6:.4f} / {ff['mean'][k] * 1e6:.4f} um = "
                             f"{res['ratio'][k]:.4f} ({label}, combined standard error {100 * sem:.1f} %; "
                             f"target within {100 * LINE_TARGET:.0f} %)")
 

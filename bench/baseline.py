@@ -1,0 +1,36 @@
+"""The previous integrator, from git history, for measurements side by side with this one.
+
+``BASELINE_COMMIT`` is the kernel before the blocked linear part (the dense ``A_T``/``B_T``
+column updates).  :func:`baseline_tree` extracts its ``sim_core`` into a folder and
+:func:`run_child` runs code in a fresh interpreter on either tree, so both integrators see
+the same machine and load in one run (``bench/simulate.py``) and the test of the kernel
+against its predecessor (``tests/test_sim_core/test_kernel_baseline.py``) compares them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+#: the integrator before the blocked linear part (issue 16, session 5)
+BASELINE_COMMIT = "0bf8fcb"
+
+
+def baseline_tree(folder: str) -> str:
+    """The previous integrator's ``sim_core`` from git history, extracted under ``folder``."""
+    archive = subprocess.run(["git", "archive", BASELINE_COMMIT, "sim_core"], cwd=ROOT, capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
+    return folder
+
+
+def run_child(code: str, tree: str = ROOT, env: dict | None = None) -> dict:
+    """Run ``code`` in a fresh interpreter importing ``sim_core`` from ``tree``; its last stdout
+    line is JSON.  ``python -c`` puts the working folder first on sys.path."""
+    env = dict(os.environ if env is None else env, PYTHONPATH=tree)
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=tree,
+                          check=True)
+    return json.loads(proc.stdout.strip().splitlines()[-1])
