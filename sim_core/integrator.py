@@ -11,10 +11,9 @@ boundary coordinates (physical DOFs; see :mod:`sim_core.reduction`).
 
 Cost per step (the integrator is what every sweep point pays for):
 
-- the linear part is applied by uncoupled blocks of coordinates (the shafts and the support
-  planes, which only nonlinear elements join; :func:`linear_part`), in each block as
-  ``sum += W[:, j] x_j`` over its stored columns (contiguous, so the update vectorises: 4.5x
-  faster than row dot products, whose strict summation order does not), four per pass;
+- the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
+  transposed, so each column is contiguous and the update vectorises: 4.5x faster than
+  row dot products, whose strict summation order does not), four columns per pass;
 - every rotating angle (bearing cages, first blades, imbalances) is carried as
   ``(cos, sin)`` and advanced by a fixed rotation per half step, re-evaluated exactly once
   per output sample, so force evaluations call no trigonometric function;
@@ -50,13 +49,8 @@ from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB
                      looseness_branch, looseness_force_in_branch)
 from .jit import kernel
 
-#: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n), and
-#: the kernel's layout of ``[-A | B]`` by uncoupled blocks of coordinates (:func:`linear_part`):
-#: ``blocks`` (blocks, 7) with ``BLOCK_*`` columns, ``block_rows`` (the coordinates of each block),
-#: ``block_inputs`` (each block's state indices, then its force columns) and ``block_weights``
-#: (each block's columns, one after another, ``BLOCK_LENGTH`` long each)
-LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "blocks", "block_rows", "block_inputs",
-                                       "block_weights"])
+#: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n)
+LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const"])
 ForceElements = namedtuple("ForceElements", [
     "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: BEARING_*
     "loose_dof", "loose_col", "loose_par",         # (nl,2) ped_x cas_x; par: LOOSE_*
@@ -73,20 +67,11 @@ Schedule = namedtuple("Schedule", ["t0", "step", "n_samples", "steps_per_sample"
 #: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
 #: ``bound_idx`` coordinates against ``bound`` [m]
 Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
-#: what one right-hand side evaluation fills besides the derivative: the force columns ``f``
-#: (members, n_forces), ``rub_out`` (members, rubs, 2) and ``block_sum`` (one block's rows)
-_Evaluation = namedtuple("_Evaluation", ["f", "rub_out", "block_sum"])
-_Work = namedtuple("_Work", ["ev", "k1", "k2", "k3", "k4", "tmp"])
+_Work = namedtuple("_Work", ["f", "rub_out", "k1", "k2", "k3", "k4", "tmp"])
 
 # columns of imb_par and angle_par
 IMB_ME = 0
 ANGLE_SPEED, ANGLE_PHASE = range(2)
-# columns of LinearPart.blocks: first row in block_rows, rows, length of each stored column (rows
-# rounded up to a multiple of 8 and zero-padded: the compiled loop runs 8 rows per pass, and a
-# remainder would run scalar), first entry in block_inputs, state inputs, force inputs, first
-# entry in block_weights
-(BLOCK_ROW0, BLOCK_ROWS, BLOCK_LENGTH, BLOCK_INPUT0, BLOCK_STATE_INPUTS, BLOCK_FORCE_INPUTS,
- BLOCK_WEIGHT0) = range(7)
 
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 #: a step is split at most this often at dead-zone crossings (two members or two edges)
@@ -95,48 +80,10 @@ MAX_SPLITS = 6
 MIN_SPLIT_SHARE = 1e-9
 
 
-def uncoupled_blocks(A: np.ndarray) -> list[np.ndarray]:
-    """The coordinates in groups that ``A = M^-1 [K | D]`` (n, 2n) does not couple: the connected
-    components of its nonzero pattern.  In the reduced model these are the LP shaft, the HP shaft
-    and each plane of the supports, which only the nonlinear elements join."""
-    n = A.shape[0]
-    pattern = (A[:, :n] != 0.0) | (A[:, n:] != 0.0)
-    coupled = pattern | pattern.T | np.eye(n, dtype=bool)
-    label = np.arange(n)
-    while True:            # each coordinate takes the lowest label among its neighbours until none changes
-        lowest = np.where(coupled, label[None, :], n).min(axis=1)
-        if (lowest == label).all():
-            return [np.flatnonzero(label == c) for c in np.unique(label)]
-        label = lowest
-
-
 def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray) -> LinearPart:
-    """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces) and ``a_const`` (n).
-
-    ``[-A | B]`` is stored by :func:`uncoupled_blocks`, each block as the dense columns of its
-    rows for the state entries and force columns that reach them: the 48-coordinate ``loose_rub``
-    model has blocks of 20, 12, 6, 8 and 2 coordinates, 1,608 of the 5,952 entries of the dense
-    form (1,984 with the padding).  Only exact zeros are skipped, so the result differs from the
-    dense product by the order of summation alone.
-    """
-    A = np.asarray(A, float)
-    B = np.asarray(B, float).reshape(A.shape[0], -1)
-    signed = np.hstack([-A, B])
-    n2 = A.shape[1]
-    blocks, rows, inputs, weights = [], [], [], []
-    for block in uncoupled_blocks(A):
-        used = np.flatnonzero((signed[block] != 0.0).any(axis=0))
-        length = -(-block.size // 8) * 8
-        columns = np.zeros((used.size, length))
-        columns[:, :block.size] = signed[np.ix_(block, used)].T
-        blocks.append([len(rows), block.size, length, len(inputs), int((used < n2).sum()), int((used >= n2).sum()),
-                       len(weights)])
-        rows.extend(block)
-        inputs.extend(np.where(used < n2, used, used - n2))
-        weights.extend(columns.ravel())
-    return LinearPart(np.ascontiguousarray(A.T), np.ascontiguousarray(B.T), np.ascontiguousarray(a_const, float),
-                      np.array(blocks, np.int64).reshape(-1, 7), np.array(rows, np.int64),
-                      np.array(inputs, np.int64), np.array(weights, float))
+    """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces) and ``a_const`` (n)."""
+    return LinearPart(np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T),
+                      np.ascontiguousarray(a_const, float))
 
 
 def contact_state(members: int, el: ForceElements) -> ContactState:
@@ -242,76 +189,44 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
 
 
 @kernel
-def _accumulate_columns(weights, w0, length, inputs, first, count, values, total):
-    """``total[:length] += W x``: the ``count`` columns of W stored one after another (each
-    ``length`` long) from ``weights[w0]``, ``x = values[inputs[first:first + count]]``; four
-    columns per pass over ``total`` (its loads and stores, not the multiplications, bound the
-    loop).  Returns the offset after the last column."""
-    j = first
-    end = first + count
-    while j + 4 <= end:
-        v0, v1, v2, v3 = values[inputs[j]], values[inputs[j + 1]], values[inputs[j + 2]], values[inputs[j + 3]]
-        c0 = weights[w0:w0 + length]
-        c1 = weights[w0 + length:w0 + 2 * length]
-        c2 = weights[w0 + 2 * length:w0 + 3 * length]
-        c3 = weights[w0 + 3 * length:w0 + 4 * length]
-        for i in range(length):
-            total[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
+def _accumulate_columns(columns, values, sign, acc):
+    """``acc += sign * columns.T @ values``, four columns per pass over ``acc`` (the loads and
+    stores of ``acc``, not the multiplications, bound this loop)."""
+    n = acc.shape[0]
+    count = columns.shape[0]
+    j = 0
+    while j + 4 <= count:
+        v0, v1, v2, v3 = sign * values[j], sign * values[j + 1], sign * values[j + 2], sign * values[j + 3]
+        c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
+        for i in range(n):
+            acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
         j += 4
-        w0 += 4 * length
-    while j < end:
-        v = values[inputs[j]]
-        c = weights[w0:w0 + length]
-        for i in range(length):
-            total[i] += c[i] * v
+    while j < count:
+        v = sign * values[j]
+        c = columns[j]
+        for i in range(n):
+            acc[i] += c[i] * v
         j += 1
-        w0 += length
-    return w0
 
 
 @kernel
-def _block_sum_buffer(lin):
-    """Scratch for the sums of the longest block."""
-    longest = 1
-    for b in range(lin.blocks.shape[0]):
-        longest = max(longest, lin.blocks[b, BLOCK_LENGTH])
-    return np.empty(longest)
-
-
-@kernel
-def _linear_acceleration(lin, s, f, total, acc):
-    """``acc = a_const - A s + B f`` block by block (:func:`linear_part`); ``total``: scratch."""
-    blocks = lin.blocks
-    for b in range(blocks.shape[0]):
-        length = blocks[b, BLOCK_LENGTH]
-        for i in range(length):
-            total[i] = 0.0
-        first = blocks[b, BLOCK_INPUT0]
-        state_inputs = blocks[b, BLOCK_STATE_INPUTS]
-        w0 = _accumulate_columns(lin.block_weights, blocks[b, BLOCK_WEIGHT0], length, lin.block_inputs, first,
-                                 state_inputs, s, total)
-        _accumulate_columns(lin.block_weights, w0, length, lin.block_inputs, first + state_inputs,
-                            blocks[b, BLOCK_FORCE_INPUTS], f, total)
-        row0 = blocks[b, BLOCK_ROW0]
-        for i in range(blocks[b, BLOCK_ROWS]):
-            r = lin.block_rows[row0 + i]
-            acc[r] = lin.a_const[r] + total[i]
-
-
-@kernel
-def _derivative(S, lin, el, ph, contacts, ev, dS):
-    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``; ``ev``
-    (:data:`_Evaluation`) gets the force columns and rub outputs."""
+def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
+    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``."""
     n = lin.A_T.shape[1]
     for m in range(S.shape[0]):
         s = S[m]
-        nonlinear_forces(s, n, el, ph, _member(contacts, m), ev.f[m], ev.rub_out[m])
+        nonlinear_forces(s, n, el, ph, _member(contacts, m), f[m], rub_out[m])
+        # views, so the loops index from 0 (an offset index defeats vectorisation)
+        velocity = s[n:]
         d = dS[m]
+        acc = d[n:]
         for i in range(n):
-            d[i] = s[n + i]
+            d[i] = velocity[i]
+            acc[i] = lin.a_const[i]
         # members one after another: loading a column once for two or four members measured
-        # no faster (0.70 against 0.72 us per member), the loop is bound by the sums' updates
-        _linear_acceleration(lin, s, ev.f[m], ev.block_sum, d[n:])
+        # no faster (0.70 against 0.72 us per member), the loop is bound by the acc updates
+        _accumulate_columns(lin.A_T, s, -1.0, acc)
+        _accumulate_columns(lin.B_T, f[m], 1.0, acc)
 
 
 @kernel
@@ -320,7 +235,7 @@ def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
     force columns and ``rub_out[m, r] = (|N|, contacts)``."""
     ph = np.empty((el.angle_par.shape[0], 2))
     angle_phases(el, t, ph)
-    _derivative(S, lin, el, ph, contacts, _Evaluation(f, rub_out, _block_sum_buffer(lin)), dS)
+    _derivative(S, lin, el, ph, contacts, f, rub_out, dS)
 
 
 @kernel
@@ -335,13 +250,13 @@ def _stage_state(S, factor, K, out):
 @kernel
 def _rk4(S, h, lin, el, ph3, contacts, work, out):
     """One classical RK4 step of every member; ``ph3`` = angle phases at t, t + h/2, t + h."""
-    _derivative(S, lin, el, ph3[0], contacts, work.ev, work.k1)
+    _derivative(S, lin, el, ph3[0], contacts, work.f, work.rub_out, work.k1)
     _stage_state(S, 0.5 * h, work.k1, work.tmp)
-    _derivative(work.tmp, lin, el, ph3[1], contacts, work.ev, work.k2)
+    _derivative(work.tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k2)
     _stage_state(S, 0.5 * h, work.k2, work.tmp)
-    _derivative(work.tmp, lin, el, ph3[1], contacts, work.ev, work.k3)
+    _derivative(work.tmp, lin, el, ph3[1], contacts, work.f, work.rub_out, work.k3)
     _stage_state(S, h, work.k3, work.tmp)
-    _derivative(work.tmp, lin, el, ph3[2], contacts, work.ev, work.k4)
+    _derivative(work.tmp, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k4)
     w = h / 6.0
     for m in range(S.shape[0]):
         s, o = S[m], out[m]
@@ -494,8 +409,8 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     nr = el.rub_dof.shape[0]
     nl = el.loose_dof.shape[0]
     na = el.angle_par.shape[0]
-    work = _Work(_Evaluation(np.zeros((members, nf)), np.zeros((members, max(nr, 1), 2)), _block_sum_buffer(lin)),
-                 np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
+    work = _Work(np.zeros((members, nf)), np.zeros((members, max(nr, 1), 2)), np.empty((members, m2)),
+                 np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
                  np.empty((members, m2)))
     trial = np.empty((members, m2))
     ph3 = np.empty((3, na, 2))
@@ -540,8 +455,8 @@ def advance(S, schedule, lin, el, contacts, probes, out):
         if nr > 0:
             angle_phases(el, t, ph3[0])
             for m in range(members):
-                nonlinear_forces(S[m], n, el, ph3[0], _member(contacts, m), work.ev.f[m], work.ev.rub_out[m])
+                nonlinear_forces(S[m], n, el, ph3[0], _member(contacts, m), work.f[m], work.rub_out[m])
                 for r in range(nr):
-                    out[m, k, n_out + 2 * r] = work.ev.rub_out[m, r, 0]
-                    out[m, k, n_out + 2 * r + 1] = work.ev.rub_out[m, r, 1]
+                    out[m, k, n_out + 2 * r] = work.rub_out[m, r, 0]
+                    out[m, k, n_out + 2 * r + 1] = work.rub_out[m, r, 1]
     return STATUS_OK, n_samples, 0, -1

@@ -2,8 +2,9 @@
 child process): a faster kernel must give today's channels within rounding.
 
 0.05 s from the start of each preset, before the chaotic presets amplify rounding (docs/model.md
-section 16.5: ~1e4 per 0.1 s).  The blocked linear part changes only the order of summation;
-measured worst relative difference of a channel's RMS 1.3e-13 (loose_rub, rub_H.force).
+section 16.5: ~1e4 per 0.1 s).  A kernel that only reorders sums stays far inside the bound: the
+linear part by uncoupled blocks (tried in session 5, not kept: slower inside the kernel) gave a
+worst relative difference of a channel's RMS of 1.3e-13 (loose_rub, rub_H.force).
 """
 
 from __future__ import annotations
