@@ -40,7 +40,7 @@ Printed, in one run:
    shown as well for a single-run comparison free of chaos scatter.
 5. peak memory (``ru_maxrss`` of a fresh subprocess) of a 2 s loose_rub run; target < 300 MB.
 
-``--start-only`` runs part 1 alone.
+``--start-only`` runs part 1 alone, ``--speed-only`` the speed comparison of part 2 alone.
 """
 
 from __future__ import annotations
@@ -49,6 +49,7 @@ import argparse
 import json
 import math
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -230,15 +231,21 @@ def print_start(c: dict) -> str:
 # ----------------------------------------------------------------------------- 2. RK4 speed
 def bench_speed(duration: float) -> dict:
     """Best-of-repeats wall (and its run's CPU) s per simulated s of each preset, this integrator
-    and the previous one."""
+    and the previous one, both from a copy in a temporary folder (like for like: one run measured
+    the same kernel from the work tree 1.35-1.44x faster in wall time than from an extracted copy).
+    On the shared 2 cores two copies of one kernel still measured 0.96-1.51x apart in wall time and
+    0.88-1.22x in CPU time (two runs, best of 3, load average 1-3): read the CPU ratio, and a kernel
+    change below ~20 % needs more repeats or a quiet machine."""
     best = {"new": {}, "old": {}}
-    with tempfile.TemporaryDirectory(prefix="baseline-") as folder:
-        trees = {"new": ROOT, "old": baseline_tree(folder)}
+    with tempfile.TemporaryDirectory(prefix="baseline-") as old, tempfile.TemporaryDirectory(prefix="this-") as new:
+        shutil.copytree(os.path.join(ROOT, "sim_core"), os.path.join(new, "sim_core"),
+                        ignore=shutil.ignore_patterns("__pycache__"))
+        trees = {"new": new, "old": baseline_tree(old)}
         for _ in range(SPEED_REPEATS):
             for label, tree in trees.items():
                 for preset, r in run_child(_SPEED_CHILD % (PRESETS, duration), tree).items():
-                    old = best[label].get(preset)
-                    if old is None or r["wall_per_simulated_s"] < old["wall_per_simulated_s"]:
+                    kept = best[label].get(preset)
+                    if kept is None or r["wall_per_simulated_s"] < kept["wall_per_simulated_s"]:
                         best[label][preset] = r
     return best
 
@@ -355,6 +362,7 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="shorter windows and 2-run ensembles (minutes less; verdicts less certain)")
     parser.add_argument("--start-only", action="store_true", help="only the start-up time (part 1)")
+    parser.add_argument("--speed-only", action="store_true", help="only the speed comparison (part 2)")
     args = parser.parse_args(argv)
     q = args.quick
     cfg = {"rk4_duration": 0.4 if q else 1.0, "ivp_window": 0.005 if q else 0.02,
@@ -363,7 +371,8 @@ def main(argv=None) -> int:
     print(f"bench/simulate.py {'--quick ' if q else ''}config: {json.dumps(cfg)}", flush=True)
     verdicts = []
 
-    verdicts.append(print_start(bench_start()))
+    if not args.speed_only:
+        verdicts.append(print_start(bench_start()))
     if args.start_only:
         print()
         print(verdicts[0])
@@ -379,14 +388,19 @@ def main(argv=None) -> int:
     for preset in PRESETS:
         new, old = sp["new"][preset], sp["old"][preset]
         ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
+        cpu_ratio = old["cpu_per_simulated_s"] / new["cpu_per_simulated_s"]
         print(f"[speed]   {preset:9s} this {new['wall_per_simulated_s']:.3f} ({new['cpu_per_simulated_s']:.3f}) | "
               f"previous ({BASELINE_COMMIT}) {old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | "
-              f"x{ratio:.2f} | step {new['step']:.3e} s", flush=True)
+              f"x{ratio:.2f} wall, x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)
         verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed: "
                         f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (cpu "
                         f"{new['cpu_per_simulated_s']:.3f}; previous integrator {old['wall_per_simulated_s']:.3f}, "
                         f"x{ratio:.2f}; target <= {SPEED_TARGET})")
     rk4_wall_per_s = sp["new"]["loose_rub"]["wall_per_simulated_s"]
+    if args.speed_only:
+        print()
+        print("\n".join(verdicts))
+        return 0
 
     e = bench_ensemble_cost(cfg["rk4_duration"])
     print(f"[ensemble] loose_rub {ENSEMBLE_SIZE} members in one run {e['ensemble_s']:.2f} s vs one member "
