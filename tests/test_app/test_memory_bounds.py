@@ -1,5 +1,5 @@
 """Memory on the largest accepted result (issue 18, finding 1), on a real API and worker of
-the embedded deployment, read from /proc: the worker's pool process peaks under 1 GB, one
+each deployment (embedded; Redis + PostgreSQL), read from /proc: the worker's pool process peaks under 1 GB, one
 ``GET .../channels`` of every channel takes the API under 300 MB above its warmed idle, four
 concurrent ``GET .../spectrum`` under 600 MB.
 
@@ -20,7 +20,8 @@ import concurrent.futures
 
 import httpx
 
-from deployments import ApiServer, Worker, embedded_env, memory_bytes, pool_children, reset_peak_memory, wait_until
+from deployments import ApiServer, Worker, memory_bytes, pool_children, reset_peak_memory, wait_until
+from app.schemas import CHANNELS
 from services.settings import Settings
 from services.submission import RESULT_ARRAYS
 
@@ -36,11 +37,11 @@ def finished(client: httpx.Client, job_id: str) -> dict:
     return body
 
 
-def test_memory_of_the_largest_accepted_result_stays_within_the_bounds(tmp_path):
+def test_memory_of_the_largest_accepted_result_stays_within_the_bounds(service_env):
     settings = Settings()
     rate = int(settings.max_result_values / RESULT_ARRAYS / settings.max_duration)
     duration = settings.max_duration / FRACTION
-    senv = embedded_env(tmp_path)
+    senv = service_env
     worker = Worker(senv, "memory").wait_ready()
     api = ApiServer(senv).wait_ready()
     client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=300)
@@ -70,7 +71,8 @@ def test_memory_of_the_largest_accepted_result_stays_within_the_bounds(tmp_path)
         api_idle = memory_bytes(api.pid, "VmRSS")
         reset_peak_memory(api.pid)
         r = client.get(f"/simulations/{job_id}/channels", params={"max_points": settings.max_channel_points})
-        assert r.status_code == 200 and len(r.json()["channels"]) == RESULT_ARRAYS - 1
+        # every probe and rub channel (the speed and keyphasor channels are read for its keyphasor marks)
+        assert r.status_code == 200 and len(r.json()["channels"]) == len(CHANNELS)
         one = memory_bytes(api.pid, "VmHWM") - api_idle
 
         reset_peak_memory(api.pid)
