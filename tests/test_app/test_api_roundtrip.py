@@ -229,7 +229,9 @@ def test_channels_raw_or_min_max(live, job, stored):
     assert max(values) == x.max() and min(values) == x.min()
     assert small["t"][0] == stored.t[0] and small["t"][-1] == stored.t[-1]
     everything = client.get(f"/simulations/{job['id']}/channels", params={"max_points": 50}).json()
-    assert set(everything["channels"]) == set(stored.channels)
+    # every stored channel but the speed and keyphasor ones, which the answer gives as keyphasor marks
+    assert set(everything["channels"]) == set(stored.channels) - set(PROFILE_CHANNELS)
+    assert set(everything["keyphasor"]) == {"LP", "HP"}
 
 
 def test_spectrum_and_full_spectrum(live, job):
