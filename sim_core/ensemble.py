@@ -16,7 +16,11 @@ Two warnings are raised here (``SimulationResult.warnings``):
 
 Orbit inclinations are axes, defined modulo pi (-1.57 and +1.57 rad are one axis): their
 ensemble mean is the axial mean (half the angle of the mean of exp(2i theta)) and their
-differences are taken modulo pi (docs/validation.md, "Step convergence").
+differences are taken modulo pi (docs/validation.md, "Step convergence").  Phase lags
+(``*_phase``, deg) are angles modulo 360 deg (359 and 1 deg are 2 deg apart): circular mean
+(the angle of the mean of exp(i phi)) and differences modulo 360 deg; the step check compares
+a phase change as the move ``A |dphi|`` of its line's vector (A the line's ``_amp``) against
+``max(A, metre floor of the station)`` (docs/model.md, step convergence).
 """
 
 from __future__ import annotations
@@ -51,6 +55,8 @@ FAMILY_FALSE_ALARM = 0.01
 #: statistics tested for two groups of members (``multistable``)
 ROBUST_KEYS = ("rub_L.rms_force", "rub_H.rms_force", "rub_L.contact_fraction", "rub_H.contact_fraction",
                "LP_turbine_disc.x.rms", "HP_turbine_disc.x.rms")
+#: phase lags are angles modulo this [deg]
+PHASE_PERIOD_DEG = 360.0
 BIMODAL_GAP_SHARE = 0.2
 BIMODAL_GAP_SPREADS = 4.0
 
@@ -74,23 +80,43 @@ def ensemble_fingerprint(fingerprints: list[dict[str, Any]]) -> dict[str, Any]:
             out[key] = None
         elif key.endswith(".inclination"):
             out[key] = _axial_statistics(np.asarray(values, dtype=float))
+        elif _is_phase(key):
+            out[key] = _circular_statistics(np.asarray(values, dtype=float), PHASE_PERIOD_DEG)
         else:
             a = np.asarray(values, dtype=float)
             out[key] = {"mean": float(a.mean()), "std": float(a.std()), "min": float(a.min()), "max": float(a.max())}
     return out
 
 
+def _is_phase(key: str) -> bool:
+    return key.endswith("_phase") and FINGERPRINT_KEYS[key][0] == "deg"
+
+
+def circular_difference(a: float, b: float, period: float) -> float:
+    """``b - a`` for angles defined modulo ``period``, into [-period/2, period/2)."""
+    return (b - a + 0.5 * period) % period - 0.5 * period
+
+
 def axial_difference(a: float, b: float) -> float:
     """``b - a`` for axis angles [rad], modulo pi into [-pi/2, pi/2)."""
-    return (b - a + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+    return circular_difference(a, b, math.pi)
+
+
+def _circular_statistics(angles: np.ndarray, period: float) -> dict[str, float]:
+    """Mean, std, min and max of angles modulo ``period``: the mean is the angle of the mean of
+    exp(2 pi i angle / period), scaled back; each angle is taken within period/2 of it for std,
+    min and max."""
+    w = 2.0 * math.pi / period
+    mean = math.atan2(float(np.sin(w * angles).mean()), float(np.cos(w * angles).mean())) / w
+    if period == PHASE_PERIOD_DEG:
+        mean %= period                   # phase lags are reported in [0, 360)
+    near = mean + np.array([circular_difference(mean, float(a), period) for a in angles])
+    return {"mean": mean, "std": float(near.std()), "min": float(near.min()), "max": float(near.max())}
 
 
 def _axial_statistics(angles: np.ndarray) -> dict[str, float]:
-    """Mean, std, min and max of axis angles (modulo pi): the mean is half the angle of the mean
-    of exp(2i theta); each angle is taken within pi/2 of it for std, min and max."""
-    mean = 0.5 * math.atan2(float(np.sin(2.0 * angles).mean()), float(np.cos(2.0 * angles).mean()))
-    near = mean + np.array([axial_difference(mean, float(a)) for a in angles])
-    return {"mean": mean, "std": float(near.std()), "min": float(near.min()), "max": float(near.max())}
+    """Statistics of axis angles [rad] (modulo pi): the mean is half the angle of the mean of exp(2i theta)."""
+    return _circular_statistics(angles, math.pi)
 
 
 def _two_groups(values: np.ndarray) -> bool:
@@ -143,12 +169,20 @@ def _floor(key: str, unit: str, means: dict[str, Any]) -> float:
     return 0.0
 
 
+def _line_amplitude(phase_key: str, a: dict[str, Any], b: dict[str, Any]) -> float:
+    """Largest mean amplitude [m] of a phase key's line at h and at h/2 (0 where undefined)."""
+    amp_key = phase_key.removesuffix("_phase") + "_amp"
+    return max([abs(v[amp_key]["mean"]) for v in (a, b) if isinstance(v.get(amp_key), dict)] + [0.0])
+
+
 def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) -> dict[str, dict[str, Any]]:
     """Relative differences of the numeric values of two ensemble fingerprints (run at h and
     at h/2): ``{key: {"h", "h_half", "relative", "significant"}}``.
 
     ``relative = |b - a| / max(|a|, |b|, floor)`` (floors: :data:`FLOOR_SHARE`,
-    :data:`RATIO_FLOOR`; inclinations differ modulo pi); a difference is significant above
+    :data:`RATIO_FLOOR`; inclinations differ modulo pi); a phase lag on a line of amplitude A
+    [m] is compared as ``A |dphi [rad]| / max(A, metre floor)`` (and so is its standard error),
+    its difference modulo 360 deg; a difference is significant above
     :data:`STEP_TOLERANCE` and, with more than one member, beyond Student's t quantile
     (2 (members - 1) degrees of freedom) at :data:`FAMILY_FALSE_ALARM` shared by the compared
     values (Bonferroni) in combined standard errors of the two means.  ``resolution`` is the
@@ -160,17 +194,27 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) ->
         va, vb = a.get(key), b.get(key)
         if not (isinstance(va, dict) and isinstance(vb, dict) and "mean" in va and "mean" in vb):
             continue
-        scale = max(abs(va["mean"]), abs(vb["mean"]), _floor(key, unit, a))
+        if _is_phase(key):
+            # a phase change dphi on a line of amplitude A moves its vector by about A |dphi|:
+            # compared in metres, as the line's amplitude is, against max(A, the station's floor)
+            amplitude = _line_amplitude(key, a, b)
+            per_unit, scale = amplitude * math.pi / 180.0, max(amplitude, _floor(key, "m", a))   # [m/deg], [m]
+        else:
+            per_unit, scale = 1.0, max(abs(va["mean"]), abs(vb["mean"]), _floor(key, unit, a))
         if scale > 0.0:
-            compared[key] = (va, vb, scale)
+            compared[key] = (va, vb, scale, per_unit)
     threshold = (float(student_t.ppf(1.0 - FAMILY_FALSE_ALARM / (2.0 * len(compared)), 2 * (members - 1)))
                  if members > 1 and compared else 0.0)
     out = {}
-    for key, (va, vb, scale) in compared.items():
-        diff = abs(axial_difference(va["mean"], vb["mean"]) if key.endswith(".inclination")
-                   else vb["mean"] - va["mean"])
+    for key, (va, vb, scale, per_unit) in compared.items():
+        if key.endswith(".inclination"):
+            diff = abs(axial_difference(va["mean"], vb["mean"]))
+        elif _is_phase(key):
+            diff = per_unit * abs(circular_difference(va["mean"], vb["mean"], PHASE_PERIOD_DEG))
+        else:
+            diff = abs(vb["mean"] - va["mean"])
         relative = diff / scale
-        standard_error = math.hypot(va["std"], vb["std"]) / math.sqrt(max(members - 1, 1))
+        standard_error = per_unit * math.hypot(va["std"], vb["std"]) / math.sqrt(max(members - 1, 1))
         significant = relative > STEP_TOLERANCE and (members == 1 or diff > threshold * standard_error)
         out[key] = {"h": va["mean"], "h_half": vb["mean"], "relative": relative, "significant": significant,
                     "resolution": threshold * standard_error / scale}

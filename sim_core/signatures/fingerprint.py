@@ -11,11 +11,13 @@ from ..json_safe import finite_or_none
 from ..result import SimulationResult
 from .beat import BEAT_CUTOFF_RATIO, beat
 from .channels import (BEAT_CHANNEL, DISPLACEMENT_CHANNELS, FINGERPRINT_LINES, LOOSENESS_CHANNELS, ORBIT_DISCS,
-                       RATIO_CHANNELS, ROTORS, SPECTRAL_CHANNELS)
+                       PHASE_LINES, RATIO_CHANNELS, ROTORS, SPECTRAL_CHANNELS)
 from .looseness import LOOSENESS_ORDERS, _crest_and_kurtosis, _harmonic_ratios, _steady_slice, order_name, reference_omega
 from .orbit import orbit
+from .order_tracking import line_vectors, phase_lag_deg, revolutions_at
 from .peaks import _combinations, _label, bearing_lines, line_name
 from .rub import blade_count, rotor_speed, rub_indicators
+from .runup import rotor_keyphasor
 from .spectrum import amplitude_spectrum, full_spectrum, label_tolerance
 
 
@@ -33,6 +35,14 @@ def _fingerprint_keys() -> dict[str, tuple[str, str]]:
         for m, n in FINGERPRINT_LINES:
             keys[f"{ch}.{line_name(m, n)}_amp"] = (
                 "m", f"amplitude of {ch} at |{m} omega_L + {n} omega_H| (Hann, interpolated); None at 0 Hz")
+        for m, n in PHASE_LINES:
+            rotor = "L" if n == 0 else "H"
+            keys[f"{ch}.{line_name(m, n)}_phase"] = (
+                "deg", f"phase lag of {ch} at {line_name(m, n)}: from the {rotor} keyphasor event to the next positive "
+                       "peak of that order, 0-360 (for a simulated rotor the event is the instant its imbalance of "
+                       "phase 0 points along +x); one least-squares fit of the 1X/2X lines over the window; None "
+                       "when the line's amplitude is 0, the rotor does not turn, there is no keyphasor, or another "
+                       "of these lines lies within 1 / window_duration of it")
         keys[f"{ch}.dominant_omega"] = ("rad/s", f"frequency of the largest line of {ch}")
         keys[f"{ch}.dominant_amp"] = ("m", f"amplitude of the largest line of {ch}")
         keys[f"{ch}.dominant_label"] = (
@@ -116,6 +126,11 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{name}.dominant_amp"] = amplitude
         out[f"{name}.dominant_label"] = _label(omega, tolerance, combinations, extra)[0] if amplitude > 0 else "none"
 
+    for name, vector in _phase_vectors(result, window, signals).items():
+        for line, c in vector.items():
+            if out[f"{name}.{line}_amp"]:
+                out[f"{name}.{line}_phase"] = float(phase_lag_deg(c))
+
     present = [name for name in LOOSENESS_CHANNELS if name in signals]
     if present:
         statistics = _crest_and_kurtosis(np.vstack([signals[name] - means[name] for name in present]))
@@ -164,3 +179,27 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{disc}.full.backward_share"] = full_spectrum(x, y, fs).backward_share
 
     return {key: out[key] if isinstance(out[key], str) else finite_or_none(out[key]) for key in FINGERPRINT_KEYS}
+
+
+def _phase_vectors(result: SimulationResult, window: slice,
+                   signals: dict[str, np.ndarray]) -> dict[str, dict[str, complex]]:
+    """Vector of each of PHASE_LINES per spectral channel (:func:`~.order_tracking.line_vectors`)
+    against the rotors' keyphasors (:func:`~.runup.rotor_keyphasor`), omitting a line whose
+    rotor has no keyphasor or which another line lies within the window's resolution of."""
+    t = np.asarray(result.t[window], dtype=float)
+    if t.size < 2:
+        return {}
+    angles, speeds = {}, {"L": abs(result.omega_L), "H": abs(result.omega_H)}
+    for rotor in ROTORS:
+        try:
+            angles[rotor] = 2.0 * np.pi * revolutions_at(rotor_keyphasor(result, rotor).events, t)
+        except ValueError:      # no keyphasor: the rotor does not turn, or no events
+            continue
+    lines = {(m, n): speeds["L" if n == 0 else "H"] * (m or n) for m, n in PHASE_LINES}
+    resolution = 2.0 * np.pi / (t[-1] - t[0])
+    fitted = {line_name(m, n): (m or n) * angles["L" if n == 0 else "H"] for (m, n), omega in lines.items()
+              if ("L" if n == 0 else "H") in angles and omega > 0
+              and all(abs(omega - other) >= resolution for line, other in lines.items() if line != (m, n))}
+    if not fitted:
+        return {}
+    return {name: line_vectors(signals[name], fitted) for name in SPECTRAL_CHANNELS if name in signals}

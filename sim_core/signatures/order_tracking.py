@@ -31,6 +31,12 @@ Order tracking (:func:`track_orders`)
     under the other's lines; a steady dual-rotor run needs it, a run-up trades it against
     speed resolution.
 
+Steady vectors (:func:`line_vectors`)
+    The rotation angle at any sample is ``2 pi`` times the inverse of the same interpolation
+    (:func:`revolutions_at`); one least-squares fit of a constant and the cos/sin of every
+    line's angle over a whole window gives each line's vector at once (the fingerprint's
+    1X/2X phases of both rotors).
+
 Phase convention (as in ADRE / System 1)
     **phase lag** = the angle, in degrees of the filtered order's own cycle, from the
     keyphasor event to the next positive peak of that order: ``phase = -arg(c_n)`` wrapped to
@@ -180,6 +186,57 @@ def _check_series(t: np.ndarray, values: np.ndarray, name: str) -> None:
         raise ValueError("t: needs at least two strictly increasing times")
 
 
+# ----------------------------------------------------------------------------- rotation angle from events
+def revolution_times(events: np.ndarray) -> CubicSpline:
+    """Time [s] as a smooth function of revolutions counted from the first event (event k at
+    k revolutions, angle 2 pi k): the cubic interpolation that follows a varying speed inside
+    each revolution, and continues at the ends with the end cubics."""
+    events = np.asarray(events, float)
+    return CubicSpline(np.arange(events.size, dtype=float), events)
+
+
+def revolutions_at(events: np.ndarray, t: np.ndarray, tolerance: float = 1e-13) -> np.ndarray:
+    """Revolutions from the first event [-] at times ``t`` [s]: the inverse of
+    :func:`revolution_times` (Newton steps from the linear interpolation between events), so
+    that ``2 pi revolutions_at(events, t)`` is the rotation angle every order here refers to.
+    ``tolerance`` is the accepted time error in revolutions [-]."""
+    events, t = np.asarray(events, float), np.asarray(t, float)
+    if events.size < 2 or np.any(np.diff(events) <= 0):
+        raise ValueError("keyphasor: needs at least two increasing event times")
+    time_of_rev = revolution_times(events)
+    k = np.arange(events.size, dtype=float)
+    rev = np.interp(t, events, k)
+    rev = np.where(t < events[0], (t - events[0]) / (events[1] - events[0]), rev)
+    rev = np.where(t > events[-1], k[-1] + (t - events[-1]) / (events[-1] - events[-2]), rev)
+    rev_speed = time_of_rev.derivative()
+    for _ in range(20):
+        step = (time_of_rev(rev) - t) / rev_speed(rev)
+        rev = rev - step
+        if np.max(np.abs(step), initial=0.0) < tolerance:
+            break
+    return rev
+
+
+def line_vectors(signal: np.ndarray, angles: dict[str, np.ndarray]) -> dict[str, complex]:
+    """Vector ``c`` [signal unit] of each line, by one least-squares fit of
+    ``x ~ c0 + sum_l Re(c_l exp(i phi_l))`` over the samples, where ``angles[l]`` holds the
+    line's angle ``phi_l`` [rad] at each sample (``n theta`` for order n of a rotor at angle
+    theta).  ``|c_l|`` is the amplitude [peak] and :func:`phase_lag_deg` of ``c_l`` its phase
+    lag: ``x ~ |c| cos(phi - phase)``.  Unlike one DFT window, the fit separates lines that do not
+    fit whole cycles in the samples (another rotor's 1X, a steady window of any length)."""
+    x = np.asarray(signal, float)
+    names = list(angles)
+    columns = [np.ones_like(x)]
+    for name in names:
+        phi = np.asarray(angles[name], float)
+        if phi.shape != x.shape:
+            raise ValueError(f"angles: {name} has shape {phi.shape}, the signal {x.shape}")
+        columns += [np.cos(phi), np.sin(phi)]
+    coefficients = np.linalg.lstsq(np.column_stack(columns), x, rcond=None)[0]
+    # a cos(phi) + b sin(phi) = Re((a - i b) exp(i phi))
+    return {name: complex(coefficients[1 + 2 * i], -coefficients[2 + 2 * i]) for i, name in enumerate(names)}
+
+
 # ----------------------------------------------------------------------------- order tracking
 @dataclass(frozen=True)
 class OrderTrack:
@@ -238,8 +295,7 @@ def track_orders(t: np.ndarray, signal: np.ndarray, keyphasor: np.ndarray,
     events = events[(events >= t[0]) & (events <= t[-1])]
     if events.size < max(3, N + 1) or np.any(np.diff(events) <= 0):
         raise ValueError(f"keyphasor: needs at least {max(3, N + 1)} increasing event times inside the signal")
-    # time as a smooth function of revolutions (event k at 2 pi k): follows a varying speed
-    time_of_rev = CubicSpline(np.arange(events.size, dtype=float), events)
+    time_of_rev = revolution_times(events)
     x_of_t = make_interp_spline(t, x, k=3)
     n_win = (events.size - 1) // N
     rev = np.arange(n_win * N * samples_per_rev) / samples_per_rev

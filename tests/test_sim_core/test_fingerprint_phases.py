@@ -1,0 +1,119 @@
+"""The fingerprint's 1X/2X phase lags (``{channel}.{line}_phase``) and how ensembles and the
+step check treat them as angles modulo 360 deg."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sim_core.ensemble import ensemble_fingerprint, statistic_differences
+from sim_core.result import SimulationResult
+from sim_core.signatures import FINGERPRINT_KEYS, SPECTRAL_CHANNELS, fingerprint
+from sim_core.signatures.order_tracking import keyphasor_from_speed, line_vectors, revolutions_at
+
+FS = 10_000.0                                        # [Hz]
+OMEGA_L, OMEGA_H = 200.0, -240.0                     # counter-rotating HP [rad/s]
+#: line -> (order, rotor speed [rad/s], amplitude [m peak], phase lag [deg])
+LINES = {"1X_L": (1, OMEGA_L, 2e-5, 30.0), "1X_H": (1, OMEGA_H, 1e-5, 355.0),
+         "2X_L": (2, OMEGA_L, 3e-6, 100.0), "2X_H": (2, OMEGA_H, 1e-6, 200.0)}
+PHASE_KEYS = [k for k, (unit, _) in FINGERPRINT_KEYS.items() if k.endswith("_phase")]
+
+
+def _phase_error(measured: float, expected: float) -> float:
+    return abs((measured - expected + 180.0) % 360.0 - 180.0)
+
+
+def _record(omega_L=OMEGA_L, omega_H=OMEGA_H, lines=LINES, duration=1.0) -> SimulationResult:
+    """A constant-speed record whose every x channel is 1e-6 + sum A cos(n |omega| t - phase):
+    against the scenario angle omega t (keyphasor at t = 0, +k turns) each line's phase lag is
+    its ``phase``.  It starts at 0.3 s, as a result after its discarded transient does."""
+    t = 0.3 + np.arange(int(FS * duration)) / FS
+    x = 1e-6 + sum((a * np.cos(n * abs(w) * t - math.radians(p)) for n, w, a, p in lines.values()),
+                   np.zeros_like(t))
+    channels = {name: x for name in SPECTRAL_CHANNELS}
+    scenario = {"operating": {"omega_L": omega_L, "omega_H": omega_H}, "simulation": {"sample_rate": FS},
+                "structure": {}}
+    return SimulationResult(t=t, channels=channels, scenario=scenario, info={})
+
+
+def test_phase_keys_name_every_spectral_channel_and_line_in_degrees():
+    assert len(PHASE_KEYS) == 4 * len(SPECTRAL_CHANNELS)
+    assert {FINGERPRINT_KEYS[k][0] for k in PHASE_KEYS} == {"deg"}
+    assert all("next positive peak" in FINGERPRINT_KEYS[k][1] for k in PHASE_KEYS)
+
+
+def test_fingerprint_recovers_the_phase_of_each_line_of_both_rotors():
+    """Lines at 200, 240, 400, 480 rad/s over 1 s: the least-squares fit holds each phase to
+    round-off (1e-6 deg is 1e-8 rad, far below any physical effect)."""
+    fp = fingerprint(_record())
+    for name in SPECTRAL_CHANNELS:
+        for line, (_, _, _, phase) in LINES.items():
+            assert _phase_error(fp[f"{name}.{line}_phase"], phase) < 1e-6, (name, line)
+
+
+def test_line_vectors_recover_amplitude_and_phase_from_keyphasor_events():
+    """The angle from the events alone (revolutions_at, the inverse of track_orders' spline)
+    gives amplitude and phase to round-off at constant speed, with a window of no whole turns."""
+    t = 0.3 + np.arange(7_777) / FS
+    x = 1e-6 + sum(a * np.cos(n * abs(w) * t - math.radians(p)) for n, w, a, p in LINES.values())
+    theta = {rotor: 2 * np.pi * revolutions_at(keyphasor_from_speed(t, w, angle0=w * t[0]), t)
+             for rotor, w in (("L", OMEGA_L), ("H", OMEGA_H))}
+    vectors = line_vectors(x, {line: n * theta[line[-1]] for line, (n, *_) in LINES.items()})
+    for line, (_, _, amplitude, phase) in LINES.items():
+        c = vectors[line]
+        assert abs(c) == pytest.approx(amplitude, rel=1e-9)
+        assert _phase_error(-math.degrees(np.angle(c)) % 360.0, phase) < 1e-6
+
+
+def test_phases_are_none_without_rotation_or_amplitude():
+    """An HP at rest has no keyphasor: its lines' phases are None, the LP's are still read; a
+    zero signal has no phase at all."""
+    lp_only = {k: v for k, v in LINES.items() if k.endswith("_L")}
+    fp = fingerprint(_record(omega_H=0.0, lines=lp_only))
+    name = SPECTRAL_CHANNELS[0]
+    assert fp[f"{name}.1X_H_phase"] is None and fp[f"{name}.2X_H_phase"] is None
+    assert _phase_error(fp[f"{name}.1X_L_phase"], 30.0) < 1e-6
+    silent = _record(lines={})
+    assert all(fingerprint(silent)[k] is None for k in PHASE_KEYS)
+
+
+def test_coincident_lines_have_no_phase():
+    """2X_L at 400 rad/s and 1X_H at 400 rad/s cannot be told apart in one channel: both None."""
+    fp = fingerprint(_record(omega_H=400.0, lines={"1X_L": LINES["1X_L"]}))
+    name = SPECTRAL_CHANNELS[0]
+    assert fp[f"{name}.2X_L_phase"] is None and fp[f"{name}.1X_H_phase"] is None
+    assert _phase_error(fp[f"{name}.1X_L_phase"], 30.0) < 1e-6
+
+
+def _members(key_values: dict[str, list[float]]) -> list[dict]:
+    n = len(next(iter(key_values.values())))
+    return [{**dict.fromkeys(FINGERPRINT_KEYS), **{k: v[i] for k, v in key_values.items()}} for i in range(n)]
+
+
+def test_ensemble_phase_mean_is_circular_across_the_wrap():
+    key = "HP_turbine_disc.x.1X_H_phase"
+    stats = ensemble_fingerprint(_members({key: [358.0, 2.0, 359.0, 1.0]}))[key]
+    assert _phase_error(stats["mean"], 0.0) < 1e-9 and 0.0 <= stats["mean"] < 360.0
+    assert stats["min"] == pytest.approx(-2.0) and stats["max"] == pytest.approx(2.0)
+    assert stats["std"] == pytest.approx(math.sqrt((4 + 4 + 1 + 1) / 4))
+    assert ensemble_fingerprint(_members({key: [10.0, 20.0]}))[key]["mean"] == pytest.approx(15.0)
+
+
+def _stat(mean: float) -> dict:
+    return {"mean": mean, "std": 0.0, "min": mean, "max": mean}
+
+
+def test_step_check_compares_a_phase_as_the_move_of_its_vector():
+    """359 -> 1 deg is 2 deg (0.0349 rad): on a 1e-5 m line that moves the vector by 3.5e-7 m,
+    3.5 % of the amplitude; on a 1e-9 m line under a 1e-5 m station RMS the floor (1e-7 m)
+    makes the same swing 0.035 %, not significant."""
+    phase, amp, rms = "HP_turbine_disc.x.1X_H_phase", "HP_turbine_disc.x.1X_H_amp", "HP_turbine_disc.x.rms"
+    a = {phase: _stat(359.0), amp: _stat(1e-5), rms: _stat(1e-5)}
+    b = {**a, phase: _stat(1.0)}
+    d = statistic_differences(a, b, 1)[phase]
+    assert d["relative"] == pytest.approx(math.radians(2.0)) and d["significant"]
+    weak_a, weak_b = {**a, amp: _stat(1e-9)}, {**b, amp: _stat(1e-9)}
+    d = statistic_differences(weak_a, weak_b, 1)[phase]
+    assert d["relative"] == pytest.approx(1e-9 * math.radians(2.0) / 1e-7) and not d["significant"]
