@@ -99,3 +99,18 @@ def test_healthy_peaks_carry_no_combination_labels_on_noise():
             order = abs(peak.m) + abs(peak.n) if peak.m is not None else 2.5
             assert order <= 4 and peak.floor_margin_db >= label_margin_db(order), (channel, peak.label)
     assert named_by_frequency > 100       # the bumps are there, named by their frequency
+
+
+def test_paper_1X_H_phase_equals_the_bode_phase_at_constant_speed():
+    """Both read the same keyphasor (the HP imbalance along +x).  The Bode window is the longest
+    multiple of 6 revolutions: with omega_L / omega_H = 5/6 the LP's 1X then fits whole cycles
+    and does not leak into the HP's 1X (order_tracking docstring); 0.5 deg leaves the
+    difference between that window and the fingerprint's (the whole result, by least squares)."""
+    from sim_core.signatures.runup import bode_data, rotor_keyphasor
+    result, channel = run("paper"), "HP_turbine_disc.x"
+    assert result.omega_L / result.omega_H == pytest.approx(5 / 6)
+    revolutions = 6 * ((rotor_keyphasor(result, "H").events.size - 1) // 6)
+    bode = bode_data(result, channel, "H", revolutions=revolutions)
+    assert bode["n_points"] == 1
+    phase = fp("paper")[f"{channel}.1X_H_phase"]
+    assert abs((phase - bode["phase_lag_deg"][0] + 180.0) % 360.0 - 180.0) < 0.5
