@@ -42,10 +42,12 @@ def _checked(preset: str, members: int) -> dict:
 
 @pytest.mark.slow
 def test_paper_every_value_within_one_percent_at_half_the_step():
-    """paper (regular, one member): every one of the ~181 numeric fingerprint values moves by
-    less than 1 % at h/2 (measured: largest 0.85 %, bearing3_ring.y.max_abs)."""
+    """paper (regular, one member): every one of the ~209 numeric fingerprint values moves by
+    less than 1 % at h/2 (measured: largest 0.85 %, bearing3_ring.y.max_abs), the 28 phase lags
+    among them as the move of their line's vector (largest 0.39 %, bearing3_pedestal.x.2X_H)."""
     check = _checked("paper", 1)
     assert len(check["differences"]) >= 175
+    assert sum(key.endswith("_phase") for key in check["differences"]) == 28
     worst = {k: round(d["relative"], 4) for k, d in check["differences"].items() if d["relative"] >= 0.01}
     assert worst == {}
     assert check["not_converged"] == [] and check["warnings"] == []
