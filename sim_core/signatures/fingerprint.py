@@ -195,11 +195,12 @@ def _phase_vectors(result: SimulationResult, window: slice,
             angles[rotor] = 2.0 * np.pi * revolutions_at(rotor_keyphasor(result, rotor).events, t)
         except ValueError:      # no keyphasor: the rotor does not turn, or no events
             continue
-    lines = {(m, n): speeds["L" if n == 0 else "H"] * (m or n) for m, n in PHASE_LINES}
+    # (m, n) -> (rotor, order, line frequency [rad/s])
+    lines = {(m, n): ("L", m, m * speeds["L"]) if n == 0 else ("H", n, n * speeds["H"]) for m, n in PHASE_LINES}
     resolution = 2.0 * np.pi / (t[-1] - t[0])
-    fitted = {line_name(m, n): (m or n) * angles["L" if n == 0 else "H"] for (m, n), omega in lines.items()
-              if ("L" if n == 0 else "H") in angles and omega > 0
-              and all(abs(omega - other) >= resolution for line, other in lines.items() if line != (m, n))}
+    fitted = {line_name(*line): order * angles[rotor] for line, (rotor, order, omega) in lines.items()
+              if rotor in angles and omega > 0
+              and all(abs(omega - other[2]) >= resolution for key, other in lines.items() if key != line)}
     if not fitted:
         return {}
     return {name: line_vectors(signals[name], fitted) for name in SPECTRAL_CHANNELS if name in signals}

@@ -4,6 +4,7 @@ step check treat them as angles modulo 360 deg."""
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -65,6 +66,18 @@ def test_line_vectors_recover_amplitude_and_phase_from_keyphasor_events():
         c = vectors[line]
         assert abs(c) == pytest.approx(amplitude, rel=1e-9)
         assert _phase_error(-math.degrees(np.angle(c)) % 360.0, phase) < 1e-6
+
+
+def test_a_measurement_without_keyphasor_refers_to_its_first_sample():
+    """No scenario, no speed or keyphasor channel, constant speeds (a measured record): the
+    keyphasor is the first sample (rotor_keyphasor's arbitrary reference)."""
+    t = 12.0 + np.arange(10_000) / FS
+    x = sum(a * np.cos(n * abs(w) * (t - t[0]) - math.radians(p)) for n, w, a, p in LINES.values())
+    record = SimpleNamespace(t=t, channels={name: x for name in SPECTRAL_CHANNELS}, omega_L=OMEGA_L,
+                             omega_H=OMEGA_H, sample_rate=FS, info={})
+    fp = fingerprint(record)
+    for line, (_, _, _, phase) in LINES.items():
+        assert _phase_error(fp[f"{SPECTRAL_CHANNELS[-1]}.{line}_phase"], phase) < 1e-6, line
 
 
 def test_phases_are_none_without_rotation_or_amplitude():
