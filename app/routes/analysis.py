@@ -16,6 +16,7 @@ from fastapi import APIRouter, Body, Query, Request
 
 from services.settings import Settings
 from services.store import SUCCEEDED
+from sim_core.ensemble import PHASE_PERIOD_DEG, circular_difference
 from sim_core.blas import single_threaded
 from sim_core.linear import campbell as campbell_diagram
 from sim_core.linear import modal_analysis
@@ -83,10 +84,15 @@ def campbell(request: Request, body: Annotated[CampbellRequest, Body(openapi_exa
         model, eta=body.eta, max_speed=body.max_speed, n_speeds=body.n_speeds, n_modes=body.n_modes))
 
 
-def _differs(values: list[Any], rtol: float, atol: float) -> bool:
+def _differs(values: list[Any], rtol: float, atol: float, period: float | None = None) -> bool:
+    """Beyond ``atol + rtol * max|value|``; angles of ``period`` (phase lags, 360 deg) by their
+    difference modulo the period, against ``atol + rtol * period / 2`` (359 and 1 deg are 2 apart)."""
     numbers = [v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
     if len(numbers) != len(values):             # strings or None: differ unless all equal
         return len({repr(v) for v in values}) > 1
+    if period is not None:
+        spread = max(abs(circular_difference(a, b, period)) for a in numbers for b in numbers)
+        return spread > atol + rtol * 0.5 * period
     low, high = min(numbers), max(numbers)
     return high - low > atol + rtol * max(abs(low), abs(high))
 
@@ -100,7 +106,8 @@ def compare(st: StoreDep, request: Request,
             atol: Annotated[float, Query(ge=0.0, le=1e9, description="absolute tolerance of 'differs' "
                                          "(in each key's unit)")] = 1e-12) -> dict:
     """Every fingerprint key of the given results with its unit, the values side by side, and
-    whether they differ (beyond `atol + rtol * max|value|`); `differing` lists those keys."""
+    whether they differ (beyond `atol + rtol * max|value|`; phase lags [deg] by their difference
+    modulo 360 deg, beyond `atol + rtol * 180`); `differing` lists those keys."""
     wanted = list(dict.fromkeys(i.strip() for i in ids.split(",") if i.strip()))
     settings = settings_of(request)
     if not wanted or len(wanted) > settings.max_compare_ids:
@@ -125,7 +132,8 @@ def compare(st: StoreDep, request: Request,
     for key, (unit, description) in FINGERPRINT_KEYS.items():
         values = [jsonable(fingerprints.get(i, {}).get(key)) for i in wanted]
         keys.append({"key": key, "unit": unit, "description": description, "values": values,
-                     "differs": len(values) > 1 and _differs(values, rtol, atol)})
+                     "differs": len(values) > 1 and _differs(values, rtol, atol,
+                                                             PHASE_PERIOD_DEG if unit == "deg" else None)})
     return {"ids": wanted, "names": names, "kinds": kinds, "rtol": rtol, "atol": atol, "keys": keys,
             "differing": [k["key"] for k in keys if k["differs"]]}
 
