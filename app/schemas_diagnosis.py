@@ -85,6 +85,12 @@ class DiagnosisRequest(RequestModel):
                           "(default 1.0, 0.3, 10000)", examples=[{"duration": 1.0}])
 
 
+class RunupSimulationRequest(RequestModel):
+    diagnosis_id: str = Field(..., min_length=1, max_length=64, description=(
+        "a diagnosis with a finished ranking; of this machine, typically of a constant-speed segment"))
+    candidate: int = Field(1, ge=1, description="rank of the candidate to simulate (1 = the best match) [-]")
+
+
 class RankedHypothesis(BaseModel):
     rank: int
     family: Family = Field(..., description="the family asked for")

@@ -12,16 +12,19 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Body, Query, Request, Response
 
 from services.diagnosis import diagnosis_state, submit_diagnosis as submit
+from services.runup import RunupRefused, submit_runup_simulation
 from services.store import Diagnosis
 from services.submission import limit_errors
 from sim_core import diagnosis as dg
 from sim_core.scenario import ScenarioError, parse_scenario
 
-from ..common import API, Limit, Offset, StoreDep, jsonable, settings_of, utc
-from ..errors import not_found, validation_error
-from ..schemas_diagnosis import DiagnosisId, DiagnosisList, DiagnosisOut, DiagnosisRequest
+from ..common import API, Limit, Offset, StoreDep, job_out, jsonable, settings_of, utc
+from ..errors import ApiError, not_found, validation_error
+from ..schemas import SubmittedJob
+from ..schemas_diagnosis import (DiagnosisId, DiagnosisList, DiagnosisOut, DiagnosisRequest, MeasurementId,
+                                RunupSimulationRequest)
 from .measurements import measured_station, measurement_or_404, spectral_channel
-from .responses import NOT_FOUND
+from .responses import NOT_FOUND, RUNUP_CONFLICT
 
 router = APIRouter(tags=["diagnosis"])
 
@@ -135,3 +138,33 @@ def get_diagnosis(st: StoreDep, diagnosis_id: DiagnosisId) -> dict:
     if d is None:
         raise not_found("diagnosis", diagnosis_id)
     return diagnosis_out(st, d)
+
+
+@router.post("/measurements/{measurement_id}/runup-simulation", status_code=202, response_model=SubmittedJob,
+             summary="Simulate a diagnosis candidate through a measured run-up",
+             responses={**NOT_FOUND, **RUNUP_CONFLICT,
+                        422: {"description": "Invalid body field, or the run-up exceeds a service limit"}})
+def submit_runup_simulation_of(st: StoreDep, request: Request, response: Response, measurement_id: MeasurementId,
+                               body: Annotated[RunupSimulationRequest, Body(openapi_examples={"best": {
+                                   "summary": "the best match", "value": {"diagnosis_id": "5e1d" * 8,
+                                                                          "candidate": 1}}})]) -> dict:
+    """The candidate's scenario (faults and imbalance kept) driven through this measurement's
+    speeds (a `table` profile from its speed channels, else its keyphasor events; at most
+    1000 knots over the record, `discard` 0, its sample rate when the limits allow) as an
+    ordinary simulation job; the scenario comes back with the job.  The diagnosis may be of
+    another (constant-speed) measurement of the same machine.  Overlay the job's `/bode` and
+    `/polar` on the measurement's."""
+    measurement = measurement_or_404(st, measurement_id)
+    d = st.get_diagnosis(body.diagnosis_id)
+    if d is None:
+        raise not_found("diagnosis", body.diagnosis_id)
+    try:
+        job, created = submit_runup_simulation(st, settings_of(request), measurement, d, body.candidate)
+    except RunupRefused as exc:
+        raise ApiError(409, str(exc)) from None
+    except ScenarioError as exc:
+        raise validation_error([(("body", "candidate") if p == "candidate" else ("body", "diagnosis_id"),
+                                 f"{p}: {m}" if p != "candidate" else m, "value_error")
+                                for p, m in exc.errors]) from None
+    response.headers["Location"] = f"{API}/simulations/{job.id}"
+    return {**job_out(job, detail=True), "cached": not created}

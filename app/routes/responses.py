@@ -32,6 +32,8 @@ UNAUTHORIZED = {401: _r(Error, "Missing or invalid bearer token (only when DUALR
                         ex.UNAUTHORIZED)}
 UNAVAILABLE = {503: _r(Unavailable, "The database or the broker is not reachable", ex.UNAVAILABLE)}
 NOT_FOUND = {404: _r(Error, "Unknown id", ex.NOT_FOUND)}
+RUNUP_CONFLICT = {409: _r(Error, "The measurement is not varying-speed, or the diagnosis has no finished ranking",
+                          {"detail": "diagnosis 5e1d has no finished ranking (its status is running)"})}
 NOT_READY = {409: _r(NotReady, "The simulation has not succeeded (yet): its status is given", ex.NOT_READY)}
 TOO_LARGE = {413: _r(Error, "Request body over DUALROTOR_MAX_BODY_BYTES", ex.TOO_LARGE)}
 UNSUPPORTED_BODY = {415: _r(Error, "The body of an operation taking JSON was sent without "

@@ -12,7 +12,8 @@ import {defaultMaxFrequency, downloadLink, orbitAxes, ORBIT_STATIONS, orbitXY, p
   referenceMarks, warningBadge} from './common.js';
 import {orbitKeyphasorTraces, runupSection, timebaseKeyphasorTraces} from './runup.js';
 
-function jobHeader(job) {
+/** A job's card: name, id, status badge, progress bar and facts; `update(job)` refreshes it. */
+export function jobHeader(job) {
   const bar = progressBar(job.progress, {id: 'job-progress', 'data-testid': 'job-progress'});
   const status = h('span', {id: 'job-status'});
   const facts = h('dl', {class: 'facts'});

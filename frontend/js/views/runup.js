@@ -251,19 +251,23 @@ export function runupSection(src, channels, stations, signal,
   const fullCard = plotCard('plot-full-cascade', 'Full cascade: forward (> 0) and backward (< 0) whirl against speed',
     {csvName: 'full-cascade', tall: true});
   const centreCard = plotCard('plot-centerline', 'Shaft centreline: mean position against speed', {csvName: 'centerline'});
+  // records drawn over this one's Bode and polar (section.overlay(src, name)), same query
+  const overlays = [];
+  const overlaid = (answer, s) => Promise.all([src, ...overlays.map((o) => o.src)]
+    .map((path) => api(`${path}/${answer}?${bodeQuery(s)}`, {signal})));
   const vectors = (b) => `${b.channel} · ${orderName(b.order)} of ${b.rotor} · ${b.n_points} vectors of ` +
     `${b.revolutions_per_window} rev · ${keyphasorText(b.keyphasor)}${b.note ? ` · ${b.note}` : ''}`;
   const loads = [
     loader(bode, 'Bode', async (s, stale) => {
-      const b = await api(`${src}/bode?${bodeQuery(s)}`, {signal});
+      const [b, ...more] = await overlaid('bode', s);
       if (stale()) return null;
-      await drawBode(bode.plot, [b], [name]);
+      await drawBode(bode.plot, [b, ...more], [name, ...overlays.map((o) => o.name)]);
       return vectors(b);
     }),
     loader(polar, 'polar plot', async (s, stale) => {
-      const b = await api(`${src}/polar?${bodeQuery(s)}`, {signal});
+      const [b, ...more] = await overlaid('polar', s);
       if (stale()) return null;
-      await drawPolar(polar.plot, [b], [name]);
+      await drawPolar(polar.plot, [b, ...more], [name, ...overlays.map((o) => o.name)]);
       return vectors(b);
     }),
     loader(cascadeCard, 'cascade', async (s, stale) => {
@@ -292,13 +296,19 @@ export function runupSection(src, channels, stations, signal,
   ];
   const bar = controls(channels, stations, maxFrequencyHz, speedRatio, (s) => loads.forEach((load) => load(s)));
   loads.forEach((load) => load(bar.state()));
-  return h('section', {class: 'section', id: 'runup'},
+  const section = h('section', {class: 'section', id: 'runup'},
     h('header', {class: 'section-head'}, h('h2', {}, 'Run-up: Bode, polar, cascade, centreline')),
     h('div', {class: 'card'}, bar.el, h('p', {class: 'hint'}, 'Vectors are tracked against the chosen rotor\'s ' +
       'keyphasor.  The other rotor\'s 1X leaks into an order unless each vector spans N revolutions with ' +
       '(r − n) N whole (r: its line in orders, n: the order); N is filled in for this record\'s speed ratio ' +
       '(5 for 1X at η = 1.2); empty: the API\'s default.')),
     h('div', {class: 'columns'}, bode.card, polar.card), cascadeCard.card, fullCard.card, centreCard.card);
+  /** Draw the record at API path `other` over the Bode and polar, named `otherName`. */
+  section.overlay = (other, otherName) => {
+    overlays.push({src: other, name: otherName});
+    loads.slice(0, 2).forEach((load) => load(bar.state()));
+  };
+  return section;
 }
 
 /** The keyphasor dots of an orbit answer (`o.keyphasor[rotor].x/y`), as orbit plot traces. */

@@ -1,0 +1,108 @@
+"""A measured run-up overlaid on a simulated run-up of a diagnosis candidate (issue 17,
+"Measured run-ups"), through ``dualrotor serve`` with its worker: a real simulated ramp,
+exported as CSV with its speed channels and uploaded with ``speed=varying``; a small
+constant-speed diagnosis of another record; ``POST /measurements/{id}/runup-simulation``,
+whose job's Bode speeds follow the measured profile; 404, 409 and 422 at the field."""
+
+from __future__ import annotations
+
+import httpx
+import numpy as np
+import pytest
+from deployments import ApiServer, embedded_env
+from measured_runups import (LIBRARY_RUN, MAX_BODY_BYTES, finished_diagnosis, finished_job, upload_measured_runup,
+                             upload_steady)
+
+
+@pytest.fixture(scope="module")
+def client(tmp_path_factory):
+    api = ApiServer(embedded_env(tmp_path_factory.mktemp("api-runup-overlay")), with_worker=True,
+                    DUALROTOR_MAX_BODY_BYTES=MAX_BODY_BYTES).wait_ready(timeout=120)
+    http = httpx.Client(base_url=f"{api.url}/api/v1", timeout=60)
+    yield http
+    http.close()
+    api.stop_checked(forbidden=("internal error",))
+
+
+@pytest.fixture(scope="module")
+def measured_runup(client):
+    return upload_measured_runup(client)
+
+
+@pytest.fixture(scope="module")
+def steady(client):
+    return upload_steady(client)
+
+
+@pytest.fixture(scope="module")
+def diagnosis(client, steady):
+    return finished_diagnosis(client, steady["id"])
+
+
+def test_the_simulated_run_up_follows_the_measured_speeds(client, measured_runup, diagnosis):
+    r = client.post(f"/measurements/{measured_runup['id']}/runup-simulation",
+                    json={"diagnosis_id": diagnosis["id"]})
+    assert r.status_code == 202, r.text
+    submitted = r.json()
+    scenario = submitted["scenario"]
+    best = diagnosis["ranking"]["best"]
+    candidate = client.get(f"/simulations/{best['job_id']}").json()["scenario"]
+    assert scenario["faults"] == candidate["faults"] and scenario["imbalance"] == candidate["imbalance"]
+    profile = scenario["operating"]["profile"]
+    assert profile["kind"] == "table" and len(profile["t"]) == 1000 and profile["t"][0] == 0.0
+    assert scenario["simulation"]["sample_rate"] == measured_runup["sample_rate"]
+    assert scenario["simulation"]["discard"] == 0.0
+    span = (measured_runup["n_samples"] - 1) / measured_runup["sample_rate"]
+    assert scenario["simulation"]["duration"] == pytest.approx(span, rel=1e-9)
+    finished_job(client, submitted["id"])
+
+    query = {"channel": "LP_turbine_disc.x", "rotor": "LP", "order": 1}
+    simulated = client.get(f"/simulations/{submitted['id']}/bode", params=query)
+    measured = client.get(f"/measurements/{measured_runup['id']}/bode", params=query)
+    assert simulated.status_code == measured.status_code == 200, (simulated.text, measured.text)
+    simulated, measured = simulated.json(), measured.json()
+    assert simulated["n_points"] > 10 and measured["n_points"] > 10
+    # the measured record's time axis starts at the source run's discard; the twin's at 0
+    t0 = client.get(f"/measurements/{measured_runup['id']}/channels",
+                    params={"names": "LP_turbine_disc.x", "max_points": 10}).json()["t"][0]
+    expected = np.interp(np.array(simulated["time_s"]) + t0, measured["time_s"], measured["speed_rad_s"])
+    np.testing.assert_allclose(simulated["speed_rad_s"], expected, rtol=1e-2)
+    assert np.all(np.diff(simulated["speed_rad_s"]) > 0)
+
+    # the same request again is the same job (dedup by scenario)
+    again = client.post(f"/measurements/{measured_runup['id']}/runup-simulation",
+                        json={"diagnosis_id": diagnosis["id"], "candidate": 1})
+    assert again.status_code == 202 and again.json()["id"] == submitted["id"] and again.json()["cached"]
+
+
+def test_unknown_ids_are_404(client, measured_runup, diagnosis):
+    r = client.post(f"/measurements/{'0' * 32}/runup-simulation", json={"diagnosis_id": diagnosis["id"]})
+    assert r.status_code == 404 and "measurement" in r.json()["detail"]
+    r = client.post(f"/measurements/{measured_runup['id']}/runup-simulation", json={"diagnosis_id": "0" * 32})
+    assert r.status_code == 404 and "diagnosis" in r.json()["detail"]
+
+
+def test_a_constant_speed_measurement_or_an_unfinished_diagnosis_is_409(client, measured_runup, steady, diagnosis):
+    r = client.post(f"/measurements/{steady['id']}/runup-simulation", json={"diagnosis_id": diagnosis["id"]})
+    assert r.status_code == 409 and "speed=varying" in r.json()["detail"], r.text
+    fresh = client.post("/diagnoses", json={"measurement_id": steady["id"], "simulation": LIBRARY_RUN,
+                                            "grid": {"families": ["loose"], "loose": {"k_p1_ratio": [0.0],
+                                                                                      "delta_1": [4e-5]}}})
+    assert fresh.status_code == 202, fresh.text
+    r = client.post(f"/measurements/{measured_runup['id']}/runup-simulation",
+                    json={"diagnosis_id": fresh.json()["id"]})
+    assert r.status_code == 409 and "no finished ranking" in r.json()["detail"], r.text
+
+
+@pytest.mark.parametrize("body, loc", [
+    ({"diagnosis_id": "D", "candidate": 0}, ["body", "candidate"]),
+    ({"diagnosis_id": "D", "candidate": 99}, ["body", "candidate"]),
+    ({"diagnosis_id": "D", "candidate": "best"}, ["body", "candidate"]),
+    ({"candidate": 1}, ["body", "diagnosis_id"]),
+    ({"diagnosis_id": "D", "rank": 1}, ["body", "rank"]),
+])
+def test_bad_body_fields_are_422_at_the_field(client, measured_runup, diagnosis, body, loc):
+    body = {k: (diagnosis["id"] if v == "D" else v) for k, v in body.items()}
+    r = client.post(f"/measurements/{measured_runup['id']}/runup-simulation", json=body)
+    assert r.status_code == 422, r.text
+    assert r.json()["detail"][0]["loc"] == loc
