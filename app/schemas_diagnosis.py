@@ -8,7 +8,7 @@ import datetime as dt
 from typing import Annotated, Any, Literal
 
 from fastapi import Path as FastApiPath
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, field_validator
 
 from .schemas import FingerprintValue, Page, RequestModel, ValidityWarning
 
@@ -89,6 +89,12 @@ class RunupSimulationRequest(RequestModel):
     diagnosis_id: str = Field(..., min_length=1, max_length=64, description=(
         "a diagnosis with a finished ranking; of this machine, typically of a constant-speed segment"))
     candidate: int = Field(1, ge=1, description="rank of the candidate to simulate (1 = the best match) [-]")
+
+    @field_validator("candidate", mode="before")
+    @classmethod
+    def _whole_float(cls, value: Any) -> Any:
+        # JSON Schema's "integer" includes 2.0; the strict model would refuse it
+        return int(value) if isinstance(value, float) and value.is_integer() else value
 
 
 class RankedHypothesis(BaseModel):

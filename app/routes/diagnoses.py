@@ -145,9 +145,7 @@ def get_diagnosis(st: StoreDep, diagnosis_id: DiagnosisId) -> dict:
              responses={**NOT_FOUND, **RUNUP_CONFLICT,
                         422: {"description": "Invalid body field, or the run-up exceeds a service limit"}})
 def submit_runup_simulation_of(st: StoreDep, request: Request, response: Response, measurement_id: MeasurementId,
-                               body: Annotated[RunupSimulationRequest, Body(openapi_examples={"best": {
-                                   "summary": "the best match", "value": {"diagnosis_id": "5e1d" * 8,
-                                                                          "candidate": 1}}})]) -> dict:
+                               body: RunupSimulationRequest) -> dict:
     """The candidate's scenario (faults and imbalance kept) driven through this measurement's
     speeds (a `table` profile from its speed channels, else its keyphasor events; at most
     1000 knots over the record, `discard` 0, its sample rate when the limits allow) as an
