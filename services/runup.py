@@ -93,8 +93,8 @@ def submit_runup_simulation(store: Store, settings: Settings, measurement: Measu
     record = record_of(measurement, names)
     try:
         scenario = runup_scenario(job.scenario, record, f"run-up of {measurement.name} as {entry['label']}", settings)
+    except ScenarioError:
+        raise
     except ValueError as exc:         # a rotor without speed channel or keyphasor events
-        if isinstance(exc, ScenarioError):
-            raise
         raise RunupRefused(f"measurement {measurement.id}: {exc}") from None
     return submit_simulation(store, scenario)

@@ -39,7 +39,8 @@ def test_a_simulated_run_up_of_a_diagnosis_is_drawn_over_the_measured_one(tab, s
     bode = tab.wait_plot("plot-bode", "gd.data.length === 4 && gd.data.every(t => t.y.length > 0)")
     names = [t["name"] for t in bode["traces"]]
     assert names[0] == "run-up of the test rig amplitude" and names[2].startswith("simulated: run-up of")
-    assert all(t["finite"] > 10 for t in bode["traces"])
+    # 25 LP revolutions in vectors of 5 (the field's default at this speed ratio)
+    assert all(t["finite"] >= 3 for t in bode["traces"]), bode["traces"]
     polar = tab.wait_plot("plot-polar", "gd.data.length === 2 && gd.data.every(t => t.r.length > 0)")
     assert polar["traces"][1]["name"].startswith("simulated: run-up of")
     tab.shot("measurement-runup-overlay")
