@@ -13,6 +13,7 @@ import sys
 import httpx
 import pytest
 from deployments import ROOT, add_calibration_diagnosis, live_api, wait_until
+from services.submission import RESULT_ARRAYS
 from services.store import Store
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
@@ -92,7 +93,7 @@ def test_storage_policies_end_to_end(live):
     assert client.delete(f"/simulations/{full}").status_code == 204
     assert client.get(f"/simulations/{full}").status_code == 404
     assert client.delete(f"/simulations/{full}").status_code == 404
-    assert stats(senv)["artifacts"]["objects"] == objects - 29
+    assert stats(senv)["artifacts"]["objects"] == objects - RESULT_ARRAYS      # one object per array
 
 
 def test_a_study_keeps_fingerprints_by_default_and_is_deleted_with_its_points(live):
