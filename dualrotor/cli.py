@@ -167,13 +167,20 @@ def _fingerprint(result) -> dict[str, Any]:
     return fingerprint(result)
 
 
-def cmd_signature(args: argparse.Namespace) -> int:
+def _read_result(path: str):
+    """The saved result at ``path``, or None after a one-line error naming FILE."""
     from sim_core.result import SimulationResult
 
     try:
-        result = SimulationResult.from_npz(args.file)
+        return SimulationResult.from_npz(path)
     except (OSError, ValueError, KeyError) as exc:
-        print(f"error: FILE: cannot read {args.file} as a dualrotor result: {exc}", file=sys.stderr)
+        print(f"error: FILE: cannot read {path} as a dualrotor result: {exc}", file=sys.stderr)
+        return None
+
+
+def cmd_signature(args: argparse.Namespace) -> int:
+    result = _read_result(args.file)
+    if result is None:
         return 2
     _print_json(_fingerprint(result))
     return 0
@@ -181,14 +188,11 @@ def cmd_signature(args: argparse.Namespace) -> int:
 
 def cmd_bode(args: argparse.Namespace) -> int:
     """Bode/polar vectors of one order of a saved result against a rotor's keyphasor."""
-    from sim_core.result import SimulationResult
     from sim_core.json_safe import jsonable
     from sim_core.signatures.runup import bode_data
 
-    try:
-        result = SimulationResult.from_npz(args.file)
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"error: FILE: cannot read {args.file} as a dualrotor result: {exc}", file=sys.stderr)
+    result = _read_result(args.file)
+    if result is None:
         return 2
     try:
         data = bode_data(result, args.channel, {"LP": "L", "HP": "H"}[args.rotor], args.order, args.revolutions)

@@ -7,10 +7,9 @@ issue 17 (shortened) answering its Bode in speeds, amplitudes and phases."""
 
 from __future__ import annotations
 
-import httpx
 import numpy as np
 import pytest
-from deployments import ApiServer, Worker, wait_until
+from deployments import live_api, wait_until
 
 OMEGA_L, OMEGA_H = 200.0, 240.0
 RUN = {"simulation.duration": 0.6, "simulation.discard": 0.1, "simulation.sample_rate": 5000}
@@ -18,15 +17,8 @@ RUN = {"simulation.duration": 0.6, "simulation.discard": 0.1, "simulation.sample
 
 @pytest.fixture(scope="module")
 def live(module_service_env):
-    worker = Worker(module_service_env, "runup", concurrency=1).wait_ready()
-    api = ApiServer(module_service_env).wait_ready()
-    client = httpx.Client(base_url=f"{api.url}/api/v1", timeout=60)
-    try:
+    with live_api(module_service_env, "runup") as client:
         yield client
-    finally:
-        client.close()
-        api.stop_checked()
-        worker.stop()
 
 
 def _run(client, storage=None, **overrides) -> str:
