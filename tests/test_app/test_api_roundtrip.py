@@ -202,7 +202,9 @@ def test_default_csv_download_uploads_as_a_measurement(live):
     assert upload.status_code == 201, upload.text
     measured = {k: v["value"] for k, v in upload.json()["fingerprint"].items()}
     simulated = {k: v["value"] for k, v in client.get(f"/simulations/{job['id']}/result").json()["fingerprint"].items()}
-    compared = [k for k, v in measured.items() if v is not None]
+    # phase lags aside: a CSV carries no keyphasor, so a measurement's phase reference is its first
+    # sample (an arbitrary one, as rotor_keyphasor states), not the simulated rotor's angle 0
+    compared = [k for k, v in measured.items() if v is not None and not k.endswith("_phase")]
     assert len(compared) >= 120 and measured["window_duration"] == simulated["window_duration"]
     for key in compared:
         if isinstance(simulated[key], str):

@@ -24,7 +24,10 @@ def test_decimated_pulses_mark_the_first_kept_sample_after_each_event():
     np.testing.assert_array_equal(marked, first_after)
     # from the decimated speed and pulses, the events are found again within one original sample
     decimated = SimulationResult(t=kept["t"], channels=kept, scenario=result.scenario)
+    # (matched by time: an event within a sample of the record's start may be seen in one record
+    # and not the other, as their angle integrations start at slightly different phases)
     found = rotor_keyphasor(decimated, "L").events
     true = rotor_keyphasor(result, "L").events
-    n = min(found.size, true.size)
-    assert np.abs(found[:n] - true[:n]).max() < 1.0 / 10_000.0
+    nearest = found[np.abs(found[:, None] - true[None, :]).argmin(axis=0)]
+    assert np.abs(nearest - true).max() < 1.0 / 10_000.0
+    assert abs(found.size - true.size) <= 1 and min(found[0], true[0]) < 1.0 / 2000.0 or found.size == true.size
