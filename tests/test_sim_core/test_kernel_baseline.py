@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from sim_core.stations import PROFILE_CHANNELS
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 from baseline import baseline_tree, run_child  # noqa: E402
@@ -46,6 +47,7 @@ def channel_rms(tmp_path_factory):
 @pytest.mark.parametrize("preset", PRESETS)
 def test_channels_equal_the_previous_kernel(channel_rms, preset):
     new, old = (rms[preset] for rms in channel_rms)
-    assert new.keys() == old.keys()
+    # every channel of the previous kernel, plus the speed and keyphasor channels it did not store
+    assert set(new) - set(old) <= set(PROFILE_CHANNELS) and set(old) <= set(new)
     for name, value in old.items():
         assert abs(new[name] - value) <= 1e-9 * abs(value), (name, new[name], value)
