@@ -1,6 +1,6 @@
 """Run-up against coast-down of the `rub` preset over the same speed range: is there hysteresis?
 
-    python bench/runup_hysteresis.py [--ramp 10 20] [--cache DIR]    # table + docs/images/runup_rub_hysteresis.png
+    python bench/runup_hysteresis.py [--ramp 10 20] [--cache DIR] [--step S]   # table + docs/images/runup_rub_hysteresis.png
 
 Each pair ramps omega_L between 150 and 350 rad/s (omega_H between 180 and 420 rad/s, eta = 1.2
 held), up and down, over ``--ramp`` seconds, after a 1 s dwell at the starting speed that is
@@ -106,15 +106,18 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ramp", type=float, nargs="+", default=[10.0, 20.0], help="ramp durations [s]")
     p.add_argument("--cache", type=pathlib.Path, help="folder keeping each run's NPZ")
+    p.add_argument("--step", type=float, help="simulation.step [s] (default: the scenario's; half of it checks "
+                   "the step)")
     args = p.parse_args()
+    step = {} if args.step is None else {"simulation.step": args.step}
     pairs = {}
     print("| ramp [s] | LP 1X up-down max [um pk-pk] | LP lag max diff [deg] | HP 1X up-down max [um pk-pk] "
           "| HP RMS rub up / down mean [N] | HP RMS rub max diff [N] | LP RMS rub up / down mean [N] "
           "| HP contact share up / down |")
     print("|" + "---|" * 8)
     for ramp in args.ramp:
-        up = readings(record("rub", profile(LOW, HIGH, ramp), DWELL + ramp, args.cache))
-        down = readings(record("rub", profile(HIGH, LOW, ramp), DWELL + ramp, args.cache))
+        up = readings(record("rub", {**profile(LOW, HIGH, ramp), **step}, DWELL + ramp, args.cache))
+        down = readings(record("rub", {**profile(HIGH, LOW, ramp), **step}, DWELL + ramp, args.cache))
         pairs[ramp] = (up, down)
         print(f"| {ramp:g} | {np.nanmax(np.abs(up['lp_um'] - down['lp_um'])):.2f} "
               f"| {np.nanmax(lag_difference(up['lp_lag'], down['lp_lag'])):.0f} "
