@@ -28,8 +28,10 @@ from sim_core.signatures.order_tracking import m_peak_to_um_pk_pk, rad_s_to_rpm,
 from sim_core.signatures.runup import full_cascade, rotor_keyphasor
 from sim_core.simulate import simulate
 
+# the first 0.3 s of the record discarded, as for the figures of docs/analyst-guide.md (the scenario
+# default is 0.6 s, where a steady run's start transient has decayed; a run-up's record starts with the ramp)
 RAMP = {"operating.omega_L": 150.0, "operating.omega_H": 180.0, "operating.profile.kind": "ramp",
-        "operating.profile.omega_L_end": 350.0, "operating.profile.omega_H_end": 420.0}
+        "operating.profile.omega_L_end": 350.0, "operating.profile.omega_H_end": 420.0, "simulation.discard": 0.3}
 COAST = {**RAMP, "operating.omega_L": 350.0, "operating.omega_H": 420.0,
          "operating.profile.omega_L_end": 150.0, "operating.profile.omega_H_end": 180.0}
 CASES = (("paper", "run-up", RAMP), ("loose", "run-up", RAMP), ("rub", "run-up", RAMP), ("rub", "coast-down", COAST),

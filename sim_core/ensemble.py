@@ -244,12 +244,13 @@ def check_step(result: SimulationResult, twin: SimulationResult) -> None:
 
 
 def _transient_hint(result: SimulationResult) -> str:
-    """Why values may move although the step is fine: a window that starts before the start
-    transient has decayed keeps a step-dependent remnant of it (docs/validation.md, "Step
-    convergence": on paper at 0.3 s, none from 0.6 s)."""
+    """Why values may move although the step is fine: a window that starts before the slowest
+    linear mode has decayed to 10 % (half its 1 % time, ``info.transient``; the rule of the
+    default ``simulation.discard``) keeps a step-dependent remnant of the start transient
+    (docs/validation.md, "Step convergence": on paper at 0.3 s, none from 0.6 s)."""
     transient = result.info.get("transient") or {}
     discarded, decay = transient.get("discarded_s"), transient.get("slowest_linear_decay_to_1pct_s")
-    if discarded is None or not decay or discarded >= decay:
+    if discarded is None or not decay or discarded >= 0.5 * decay:
         return ""
-    return (f"; the window starts at {discarded:g} s, before the slowest linear mode has decayed to 1 % "
-            f"({decay:.2f} s): a longer simulation.discard removes the start transient's remnant")
+    return (f"; the window starts at {discarded:g} s, before the slowest linear mode has decayed to 10 % "
+            f"({0.5 * decay:.2f} s): a longer simulation.discard removes the start transient's remnant")

@@ -39,7 +39,6 @@ _PAPER: dict[str, Any] = {
         },
     },
     "operating": {"omega_L": 200.0, "omega_H": 240.0},
-    "simulation": {"duration": 1.0, "discard": 0.3, "sample_rate": 10000.0},
 }
 
 PRESETS: dict[str, tuple[str, dict[str, Any]]] = {

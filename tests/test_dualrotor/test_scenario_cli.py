@@ -61,8 +61,8 @@ def errors_of(overrides: dict) -> list[tuple[str, str]]:
     ("faults.rub.gap_L", -1e-6, "greater than or equal to 0"),
     ("faults.rub.gap_H", -1e-6, "greater than or equal to 0"),
     ("faults.looseness.delta_1", -1e-6, "greater than or equal to 0"),
-    ("simulation.discard", 1.0, "must be < simulation.duration = 1.0 s"),
-    ("simulation.discard", 3.0, "must be < simulation.duration = 1.0 s"),
+    ("simulation.discard", 1.3, "must be < simulation.duration = 1.3 s"),
+    ("simulation.discard", 3.0, "must be < simulation.duration = 1.3 s"),
 ])
 def test_invalid_value_refused_with_path_and_bound(path, value, fragment):
     errors = errors_of({path: value})
@@ -340,7 +340,7 @@ def test_cli_output_into_a_closed_pipe_ends_quietly():
     (["modes", "--set", "structure.LP.shaft.lenght=1"],
      "error: structure.LP.shaft.lenght: unknown key 'lenght'"),
     (["modes", "--set", "simulation.discard=5"],
-     "error: simulation.discard: must be < simulation.duration = 1.0 s"),
+     "error: simulation.discard: must be < simulation.duration = 1.3 s"),
     (["modes", "--set", "structure.ring.mass=-1"], "error: structure.ring.mass: Input should be greater than 0"),
     (["modes", "--set", "structure.LP.turbine_disc.node=30"], "error: structure.LP.turbine_disc.node: must be <= 20"),
     (["modes", "--set", "operating.omega_H"], "error: operating.omega_H: expected path=value"),

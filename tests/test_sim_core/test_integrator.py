@@ -545,7 +545,7 @@ def test_check_step_reports_differences_and_warns():
     assert codes == ["step_not_converged"]
     assert set(r.warnings[0]) == {"code", "message", "time_s", "channel"}
     # its window starts at 0.1 s, long before the start transient has decayed: the message says so
-    assert "before the slowest linear mode has decayed to 1 % (1.08 s)" in r.warnings[0]["message"]
+    assert "before the slowest linear mode has decayed to 10 % (0.54 s)" in r.warnings[0]["message"]
     d = check["differences"]["LP_turbine_disc.x.rms"]
     assert d["relative"] == pytest.approx(abs(d["h_half"] - d["h"]) / max(abs(d["h"]), abs(d["h_half"])))
 

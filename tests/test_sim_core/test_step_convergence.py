@@ -1,11 +1,12 @@
 """Step convergence per preset family (issue 15; docs/validation.md, "Step convergence"):
-the default step's run and its h/2 twin (``simulation.check_step``) over a stationary window.
+the default step's run and its h/2 twin (``simulation.check_step``) at the default window.
 
-Stationary: 0.6 s discarded.  The default 0.3 s keeps a remnant of the start transient (the
-slowest linearised mode decays to 1 % in 1.08 s, ``info.transient``) whose size depends on the
+The default window starts at 0.6 s, when the slowest linearised mode (the 30.5 Hz backward
+mode, 2.2 % damping) has decayed to 10 % (``info.transient`` gives its 1 % time, 1.08 s).  From
+the former 0.3 s the window kept a remnant of the start transient whose size depends on the
 step through the first ~30 ms, where the start amplifies step-level differences ~1000-fold;
-on ``paper`` it moved 4 of 181 values by > 1 % (bearing3_ring.x.max_abs 1.8 %, 1.1 % at h/4)
-and none once the window starts at 0.6 s.  A smaller step does not remove it.
+on ``paper`` it moved 4 of 181 values by > 1 % (bearing3_ring.x.max_abs 1.8 %, 1.1 % at h/4),
+which a smaller step does not remove; from 0.6 s none moves by 1 %.
 
 Chaotic presets are compared as 8-member ensemble means with the family-wise test of
 :func:`sim_core.ensemble.statistic_differences`; a value within 1 % or within that scatter has
@@ -26,7 +27,6 @@ from sim_core.signatures import FINGERPRINT_KEYS
 from sim_core.signatures.fingerprint import FINGERPRINT_TEXT_KEYS
 from sim_core.simulate import simulate
 
-STATIONARY = {"simulation.discard": 0.6, "simulation.duration": 1.3}
 #: members of the chaotic presets' ensembles
 MEMBERS = 8
 #: rub statistics an analyst reads first (issue 15.3) and the turbine disc's response: in the rub
@@ -35,7 +35,7 @@ MEMBERS = 8
 RESOLVED = ("rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "HP_turbine_disc.x.1X_H_amp")
 
 def _checked(preset: str, members: int) -> dict:
-    r = simulate(build_scenario(preset=preset, overrides={**STATIONARY, "simulation.check_step": True,
+    r = simulate(build_scenario(preset=preset, overrides={"simulation.check_step": True,
                                                           "simulation.ensemble.size": members}))
     return r.info["step_check"] | {"warnings": [w["code"] for w in r.warnings]}
 
