@@ -14,13 +14,19 @@ from typing import Any
 import numpy as np
 
 from sim_core.scenario import MAX_PROFILE_POINTS, Scenario, ScenarioError, parse_scenario
-from sim_core.signatures.runup import keyphasor_inputs, rotor_keyphasor, speed_channel
+from sim_core.signatures.runup import keyphasor_channel, keyphasor_inputs, rotor_keyphasor, speed_channel
 
 from .diagnosis import diagnosis_state
 from .measurements import record_of
 from .settings import Settings
 from .store import Diagnosis, Job, Measurement, Store
 from .submission import limit_errors, submit_simulation
+
+
+#: the path of a ScenarioError that the measured record caused (its speeds, span or sample rate
+#: broke a profile rule or a service limit): the API places it at the measurement, whose record
+#: is what a user can correct, not at the diagnosis or candidate of the request
+MEASURED = "measurement"
 
 
 class RunupRefused(Exception):
@@ -48,19 +54,46 @@ def measured_profile(record: Any) -> dict[str, Any]:
 def runup_scenario(candidate: dict[str, Any], record: Any, name: str, settings: Settings) -> Scenario:
     """``candidate`` (a scenario dict) with the speeds of ``record``'s run-up over its whole
     span (``discard`` 0: the simulated time axis is the measured one) and, when the service
-    limits allow, its sample rate.  ScenarioError at ``operating...`` / ``simulation...`` paths."""
+    limits allow, its sample rate.  ScenarioError at :data:`MEASURED` when the record's speeds,
+    span or sample rate break a rule of the scenario or a service limit (:func:`measured_errors`)."""
     profile = measured_profile(record)
     data = {**candidate, "name": name[:200]}
     data["operating"] = {"omega_L": profile["omega_L"][0], "omega_H": profile["omega_H"][0], "profile": profile}
     simulation = dict(candidate["simulation"], duration=profile["t"][-1], discard=0.0)
     measured_rate = dict(simulation, sample_rate=float(record.sample_rate))
-    scenario = parse_scenario(dict(data, simulation=measured_rate))
-    if limit_errors(scenario, settings):
-        scenario = parse_scenario(dict(data, simulation=simulation))    # the candidate's own rate
-    errors = limit_errors(scenario, settings)
-    if errors:
-        raise ScenarioError(errors)
+    try:
+        scenario = parse_scenario(dict(data, simulation=measured_rate))
+        if limit_errors(scenario, settings):
+            scenario = parse_scenario(dict(data, simulation=simulation))    # the candidate's own rate
+        errors = limit_errors(scenario, settings)
+        if errors:
+            raise ScenarioError(errors)
+    except ScenarioError as exc:
+        raise measured_errors(exc.errors, profile, record) from None
     return scenario
+
+
+def measured_errors(errors: list[tuple[str, str]], profile: dict[str, Any], record: Any) -> ScenarioError:
+    """The run-up scenario's errors as the record's: each names the scenario field and rule it
+    broke, and what of the record made that field (a rotor's speed channel, or its keyphasor
+    events, with the record time of the offending knot; else its span and sample rate)."""
+    out = []
+    for path, message in errors:
+        parts = path.split(".")
+        rotor = next((p[-1] for p in parts if p in ("omega_L", "omega_H")), None)
+        if rotor is None:
+            cause = (f"the record's span ({profile['t'][-1]:.6g} s) and sample rate ({record.sample_rate:g} Hz) "
+                     f"give {path}")
+            remedy = "upload a shorter part of the run-up"
+        else:
+            source = (f"its speed channel {speed_channel(rotor)}" if speed_channel(rotor) in record.channels
+                      else f"its {keyphasor_channel(rotor)} events")
+            knot = int(parts[-1]) if parts[-1].isdigit() else 0
+            cause = (f"the measured speed of rotor {rotor} ({source}) at t = {profile['t'][knot]:.6g} s from the "
+                     f"record's start gives {path}")
+            remedy = f"correct {source} [rad/s] and upload the record again"
+        out.append((MEASURED, f"{cause}: {message}; the simulated run-up follows the measured speeds: {remedy}"))
+    return ScenarioError(out)
 
 
 def ranked_candidate(store: Store, diagnosis: Diagnosis, rank: int) -> dict[str, Any]:

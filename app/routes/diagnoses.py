@@ -143,7 +143,9 @@ def get_diagnosis(st: StoreDep, diagnosis_id: DiagnosisId) -> dict:
 @router.post("/measurements/{measurement_id}/runup-simulation", status_code=202, response_model=SubmittedJob,
              summary="Simulate a diagnosis candidate through a measured run-up",
              responses={**NOT_FOUND, **RUNUP_CONFLICT,
-                        422: {"description": "Invalid body field, or the run-up exceeds a service limit"}})
+                        422: {"description": "Invalid body field (at the field), or the measured speeds, span or "
+                                             "sample rate break a profile rule or a service limit (at "
+                                             "path.measurement_id, naming the record's channel and the rule)"}})
 def submit_runup_simulation_of(st: StoreDep, request: Request, response: Response, measurement_id: MeasurementId,
                                body: RunupSimulationRequest) -> dict:
     """The candidate's scenario (faults and imbalance kept) driven through this measurement's
@@ -161,8 +163,9 @@ def submit_runup_simulation_of(st: StoreDep, request: Request, response: Respons
     except RunupRefused as exc:
         raise ApiError(409, str(exc)) from None
     except ScenarioError as exc:
-        raise validation_error([(("body", "candidate") if p == "candidate" else ("body", "diagnosis_id"),
-                                 f"{p}: {m}" if p != "candidate" else m, "value_error")
-                                for p, m in exc.errors]) from None
+        # a rank beyond the ranking is the body's candidate; the rest the measured record made
+        # (services.runup.MEASURED): the measurement named by the path is what to correct
+        raise validation_error([(("body", "candidate") if p == "candidate" else ("path", "measurement_id"), m,
+                                 "value_error") for p, m in exc.errors]) from None
     response.headers["Location"] = f"{API}/simulations/{job.id}"
     return {**job_out(job, detail=True), "cached": not created}

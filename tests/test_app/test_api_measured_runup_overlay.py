@@ -2,16 +2,20 @@
 "Measured run-ups"), through ``dualrotor serve`` with its worker: a real simulated ramp,
 exported as CSV with its speed channels and uploaded with ``speed=varying``; a small
 constant-speed diagnosis of another record; ``POST /measurements/{id}/runup-simulation``,
-whose job's Bode speeds follow the measured profile; 404, 409 and 422 at the field."""
+whose job's Bode speeds follow the measured profile; 404, 409 and 422 at the field, the
+measured speeds that break a profile rule at the measurement."""
 
 from __future__ import annotations
+
+import csv
+import io
 
 import httpx
 import numpy as np
 import pytest
 from deployments import ApiServer, embedded_env
-from measured_runups import (LIBRARY_RUN, MAX_BODY_BYTES, finished_diagnosis, finished_job, upload_measured_runup,
-                             upload_steady)
+from measured_runups import (LIBRARY_RUN, MAX_BODY_BYTES, RAMP, finished_diagnosis, finished_job, upload,
+                             upload_measured_runup, upload_steady)
 
 
 @pytest.fixture(scope="module")
@@ -106,3 +110,27 @@ def test_bad_body_fields_are_422_at_the_field(client, measured_runup, diagnosis,
     r = client.post(f"/measurements/{measured_runup['id']}/runup-simulation", json=body)
     assert r.status_code == 422, r.text
     assert r.json()["detail"][0]["loc"] == loc
+
+
+def test_measured_speeds_that_break_a_profile_rule_are_422_at_the_measurement(client, measured_runup, diagnosis):
+    """The ramp's record with its LP speed channel 300 rad/s higher from mid-record on (a jump
+    the ingest accepts, but 4e5 rad/s^2 between two profile knots, beyond the 1e4 a profile
+    may ask for): 422 at the measurement named by the path, not at a body field, and the
+    message names the speed channel, the record time, the profile field and the rule."""
+    job = client.post("/simulations", json={"preset": "paper", "overrides": RAMP}).json()   # the ramp's job again
+    rows = list(csv.reader(io.StringIO(client.get(f"/simulations/{job['id']}/download",
+                                                  params={"format": "csv"}).text)))
+    column = rows[0].index("omega_L [rad/s]")
+    for row in rows[1 + (len(rows) - 1) // 2:]:
+        row[column] = repr(float(row[column]) + 300.0)
+    text = io.StringIO()
+    csv.writer(text, lineterminator="\n").writerows(rows)
+    jumping = upload(client, text.getvalue(), speed="varying", name="run-up with a speed jump")
+    r = client.post(f"/measurements/{jumping['id']}/runup-simulation", json={"diagnosis_id": diagnosis["id"]})
+    assert r.status_code == 422, r.text
+    [error] = r.json()["detail"]
+    assert error["loc"] == ["path", "measurement_id"]
+    message = error["msg"]
+    assert "rotor L (its speed channel speed_L) at t = 0.3" in message, message
+    assert "operating.profile.omega_L." in message and "angular acceleration" in message, message
+    assert "correct its speed channel speed_L [rad/s] and upload the record again" in message, message
