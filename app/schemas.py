@@ -574,4 +574,6 @@ class TableOut(BaseModel):
     total: int = Field(..., description="rows in the whole table")
     limit: int
     offset: int
-    rows: list[dict[str, Any]] = Field(..., description="column name -> value (null when none)")
+    rows: list[dict[str, Any]] = Field(..., description=(
+        "column name -> value (null when none); with the `spread` query also `spread`: fingerprint key -> "
+        "{mean, std, min, max} over the point's ensemble members (null for one member)"))

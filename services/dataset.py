@@ -152,8 +152,12 @@ class Table:
     def total(self) -> int:
         return sum(source.count(self.store) for source in self.sources)
 
-    def batches(self, offset: int = 0, limit: int | None = None) -> Iterator[list[dict[str, Any]]]:
-        """Rows ``offset`` .. ``offset + limit`` (all when ``limit`` is None), ``self.batch`` at a time."""
+    def batches(self, offset: int = 0, limit: int | None = None,
+                spread: tuple[str, ...] = ()) -> Iterator[list[dict[str, Any]]]:
+        """Rows ``offset`` .. ``offset + limit`` (all when ``limit`` is None), ``self.batch`` at a
+        time; with ``spread`` (numeric fingerprint keys) each row also carries ``spread``: per key
+        the ensemble's ``{"mean", "std", "min", "max"}`` over its members (None where the point ran
+        one member or is not finished; ``info.ensemble_fingerprint``, sim_core.ensemble)."""
         wanted = limit
         for source in self.sources:
             n = source.count(self.store)
@@ -163,7 +167,7 @@ class Table:
             after: int | None = None
             while wanted is None or wanted > 0:
                 size = self.batch if wanted is None else min(self.batch, wanted)
-                rows = self._read(source, after, offset if after is None else 0, size)
+                rows = self._read(source, after, offset if after is None else 0, size, spread)
                 if not rows:
                     break
                 after = rows[-1]["_index"]
@@ -178,9 +182,11 @@ class Table:
             if wanted is not None and wanted <= 0:
                 return
 
-    def _read(self, source: _Source, after: int | None, skip: int, size: int) -> list[dict[str, Any]]:
+    def _read(self, source: _Source, after: int | None, skip: int, size: int,
+              spread: tuple[str, ...]) -> list[dict[str, Any]]:
+        ensemble = [Result.summary["ensemble_fingerprint"].label("ensemble")] if spread else []
         query, index = source.query([Job.id, Job.status, Job.error, Result.fingerprint,
-                                     Result.summary["warnings"].label("warnings")])
+                                     Result.summary["warnings"].label("warnings"), *ensemble])
         if after is not None:
             query = query.where(index > after)
         with self.store.session() as s:
@@ -202,6 +208,9 @@ class Table:
                        fault_family=fault_family(at("faults.looseness.enabled"), at("faults.rub.enabled")))
             row.update((c.name, at(c.name)) for c in self.parameters)
             row.update((key, fingerprint.get(key)) for key in FINGERPRINT_KEYS)
+            if spread:
+                members = r.ensemble or {}
+                row["spread"] = {key: members.get(key) for key in spread}
             out.append(row)
         return out
 

@@ -1,5 +1,6 @@
 """A small study written straight into a store (no simulation is needed to read a table):
-two simulations and a three-point sweep, with synthetic fingerprints."""
+two simulations and a three-point sweep, with synthetic fingerprints; two of the sweep's points
+ran as 3-member ensembles (a synthetic spread of every numeric value)."""
 
 from __future__ import annotations
 
@@ -22,14 +23,30 @@ def synthetic_fingerprint(seed: float) -> dict:
             for i, key in enumerate(FINGERPRINT_KEYS)}
 
 
-def add_job(store: Store, scenario: dict, fingerprint: dict | None, warnings: list | None = None) -> str:
+def synthetic_spread(fingerprint: dict) -> dict:
+    """An ensemble fingerprint around ``fingerprint`` (taken as member 1): for every numeric
+    value v, mean 1.05 v, std 0.1 v, min 0.8 v and max 1.3 v (asymmetric, so bars above and
+    below differ)."""
+    return {key: {"mean": 1.05 * v, "std": 0.1 * v, "min": 0.8 * v, "max": 1.3 * v}
+            for key, v in fingerprint.items() if key not in FINGERPRINT_TEXT_KEYS}
+
+
+def add_job(store: Store, scenario: dict, fingerprint: dict | None, warnings: list | None = None,
+            ensemble: dict | None = None) -> str:
+    """A job (succeeded with a result when it has a ``fingerprint``, else queued); ``ensemble``:
+    the result's ensemble fingerprint (3 members).  The summary has the fields a result's
+    answer needs (a click in a plot opens the result view), no channel."""
     job_id = uuid.uuid4().hex
+    summary = {"scenario": "t", "channels": {}, "rub": {}, "wall_time_s": None, "steps": None, "step_s": None,
+               "method": None, "transient": None, "reduction": None, "warnings": warnings or []}
+    if ensemble is not None:
+        summary.update(ensemble_size=3, ensemble_fingerprint=ensemble)
     with store.session() as s:
         s.execute(insert(Job).values(id=job_id, scenario_hash=job_id, name="t", scenario=scenario, queue="batch",
                                      status=SUCCEEDED if fingerprint else "queued"))
         if fingerprint:
             s.execute(insert(Result).values(job_id=job_id, npz=b"", fingerprint=fingerprint, size_bytes=0,
-                                            summary={} if warnings is None else {"warnings": warnings}))
+                                            summary=summary))
     return job_id
 
 
@@ -47,8 +64,11 @@ def make_study(store: Store) -> dict:
                     [{"code": "short_window", "message": "kept window under a beat", "time_s": None, "channel": None}]), add_job(store, rubbing, None)]
     store.add_study_jobs(row.id, [(0, jobs[0]), (1, jobs[1])])
     sweep = store.add_sweep("gaps", rubbing, items[2]["axes"], "batch", study_id=row.id, study_index=2)
+    # the first two points ran as ensembles; the last is not flagged
     points = [add_job(store, rubbing, synthetic_fingerprint(10.0 + i),
-                      [{"code": "few_revolutions", "message": "under 5 revolutions", "time_s": None, "channel": None}]) for i in range(3)]
+                      [{"code": "few_revolutions", "message": "under 5 revolutions", "time_s": None, "channel": None}]
+                      if i < 2 else [], synthetic_spread(synthetic_fingerprint(10.0 + i)) if i < 2 else None)
+              for i in range(3)]
     store.add_sweep_points(sweep.id, [(i, [g], j) for i, (g, j) in enumerate(zip(GAPS, points))])
     return {"id": row.id, "sweep": sweep.id, "jobs": jobs + points}
 

@@ -16,7 +16,7 @@ import pytest
 from deployments import create_postgres_database, drop_postgres_database
 from fastapi.testclient import TestClient
 from sqlalchemy import insert, update
-from table_helpers import GAPS, make_study, synthetic_fingerprint
+from table_helpers import GAPS, make_study, synthetic_fingerprint, synthetic_spread
 
 from app import common
 from app.main import create_app
@@ -115,9 +115,31 @@ def test_parquet_read_back_by_pyarrow(client, study):
     assert table.schema.metadata[b"kind"] == b"study"
     data = table.to_pydict()
     assert data["job_id"] == study["jobs"] and data["faults.rub.gap_H"] == [2e-5, 2e-5, *GAPS]
-    assert data["warnings"] == [["short_window"], [], ["few_revolutions"]] + [["few_revolutions"]] * 2
+    assert data["warnings"] == [["short_window"], [], ["few_revolutions"], ["few_revolutions"], []]
     assert data["rub_H.class"][2] == "label10" and data["rub_H.peak_force"][1] is None
     assert math.isclose(data["rub_H.peak_force"][4], synthetic_fingerprint(12.0)["rub_H.peak_force"], rel_tol=0)
+
+
+def test_json_rows_with_the_ensemble_spread_of_the_asked_keys(client, study):
+    """``spread`` adds, per asked key, the members' mean, std, min and max of the points that ran
+    as ensembles (the sweep's first two) and null elsewhere; no ``spread`` without the query, and
+    a text or unknown key is 422 at ``query.spread``."""
+    keys = ["rub_H.rms_force", "HP_turbine_disc.x.max_abs"]
+    r = client.get(f"/api/v1/studies/{study['id']}/table", params={"spread": ",".join(keys)})
+    assert r.status_code == 200, r.text
+    rows = r.json()["rows"]
+    assert [set(row["spread"]) for row in rows] == [set(keys)] * 5
+    ensemble = synthetic_spread(synthetic_fingerprint(11.0))
+    assert rows[3]["spread"] == {k: ensemble[k] for k in keys}
+    assert [row["spread"]["rub_H.rms_force"] is None for row in rows] == [True, True, False, False, True]
+    assert "spread" not in client.get(f"/api/v1/studies/{study['id']}/table").json()["rows"][3]
+    assert client.get(f"/api/v1/sweeps/{study['sweep']}/table",
+                      params={"spread": "rub_H.rms_force"}).json()["rows"][0]["spread"]["rub_H.rms_force"] \
+        == synthetic_spread(synthetic_fingerprint(10.0))["rub_H.rms_force"]
+    for bad in ("rub_H.class", "rub_H.rms_force,no.such.key"):
+        r = client.get(f"/api/v1/studies/{study['id']}/table", params={"spread": bad})
+        assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["query", "spread"], r.text
+        assert bad.split(",")[-1] in r.json()["detail"][0]["msg"]
 
 
 def test_sweep_table(client, study):

@@ -1,4 +1,4 @@
-// Pieces shared by the result, compare and sweep views.
+// Pieces shared by the result, compare, sweep and study views.
 
 import {api, download, token} from '../api.js';
 import {h} from '../dom.js';
@@ -99,3 +99,45 @@ export function warningBadge(warnings, attrs = {}) {
   return h('span', {class: 'badge badge-warning', title: warnings.map((w) => w.message).join('\n'), ...attrs},
     `⚠ ${warningCodes(warnings)}`);
 }
+
+/** The colour of the markers over flagged points (sweep and study plots). */
+export const FLAG_COLOR = '#e8590c';
+
+/**
+ * Markers over the points flagged by a validity warning (one outlier outside the model's
+ * validity should be seen as such, not flatten the plot unnoticed); null when none is.
+ * `xy(point, i)` gives a point's coordinates, `extra` the trace's axes (3-D: z).
+ */
+export function flaggedTrace(points, xy, extra = {}) {
+  const flagged = points.map((p, i) => [p, i]).filter(([p]) => p.warnings?.length);
+  if (!flagged.length) return null;
+  const coords = flagged.map(([p, i]) => xy(p, i));
+  return {type: 'scatter', mode: 'markers', name: 'flagged (validity warning)', meta: {csv: false, flagged: true},
+    x: coords.map((c) => c[0]), y: coords.map((c) => c[1]), ...(coords[0].length > 2 ? {z: coords.map((c) => c[2])} : {}),
+    text: flagged.map(([p]) => warningCodes(p.warnings)), customdata: flagged.map(([p]) => p.job_id),
+    marker: {symbol: 'x-thin-open', size: 18, color: FLAG_COLOR, line: {color: FLAG_COLOR, width: 3}},
+    hovertemplate: 'flagged: %{text}<br>(click: open the result)<extra></extra>', ...extra};
+}
+
+/**
+ * Error bars from the members' min to max at the points run as ensembles (simulation.ensemble),
+ * around the plotted member-1 value `y`; none where no point has a spread.  The hover gives the
+ * members' mean +- std.
+ */
+export function spreadBars(y, spread, color) {
+  if (!spread?.some((s) => s)) return {};
+  const at = (i, f) => (spread[i] && y[i] !== null && y[i] !== undefined ? f(spread[i], y[i]) : null);
+  return {
+    error_y: {type: 'data', symmetric: false, visible: true, thickness: 1.5, width: 5, ...(color ? {color} : {}),
+      array: y.map((_, i) => at(i, (s, v) => Math.max(s.max - v, 0))),
+      arrayminus: y.map((_, i) => at(i, (s, v) => Math.max(v - s.min, 0)))},
+    meta: {spread: true},
+  };
+}
+
+/** A point's member spread (mean, std, min, max) in the units a conversion shows. */
+export const convertedSpread = (spread, c) => spread?.map((s) => (s ? {mean: c.convert(s.mean), std: c.convert(s.std),
+  min: c.convert(s.min), max: c.convert(s.max)} : s));
+
+export const spreadHover = (spread, i) => (spread?.[i] ? `<br>members: mean ${spread[i].mean.toPrecision(4)} ± ` +
+  `${spread[i].std.toPrecision(2)} (std), ${spread[i].min.toPrecision(4)}–${spread[i].max.toPrecision(4)}` : '');

@@ -1,14 +1,16 @@
 // The points of a study (or sweep) as a table and a scatter, from GET /studies/{id}/table (or /sweeps/…):
 // the rows are loaded page by page (1,000 each, up to MAX_ROWS), then sorted, filtered and
 // paged here; the scatter draws any feature against any parameter (or feature), coloured by
-// fault family or rub class; a click on a point opens its result.  The whole table downloads
-// as CSV (headers `name [unit]`) or Parquet (units in the field metadata).
+// fault family or rub class, with the members' min–max as error bars at the points run as
+// ensembles (the plotted feature's spread, loaded once per feature) and flagged points
+// marked, as in the sweep plots; a click on a point opens its result.  The whole table
+// downloads as CSV (headers `name [unit]`) or Parquet (units in the field metadata).
 
 import {api} from '../api.js';
 import {card, empty, errorBox, field, fmt, h, select, shortId, show} from '../dom.js';
 import {COLORS, RUB_COLORS, axis, draw, plotCard, setStatus} from '../plots.js';
 import {fingerprintConversion} from '../units.js';
-import {downloadLink} from './common.js';
+import {convertedSpread, downloadLink, flaggedTrace, spreadBars, spreadHover} from './common.js';
 
 const PAGE = 1000;
 const RESOURCES = {study: 'studies', sweep: 'sweeps'};
@@ -25,14 +27,15 @@ const conversion = (c) => fingerprintConversion(c.name, numeric(c) ? c.unit : ''
 const label = (c) => `${c.name} [${numeric(c) ? conversion(c).unit : c.unit}]`;
 const shown = (c, v) => (numeric(c) ? conversion(c).convert(v) : v);
 
-async function loadRows(kind, id, signal, onProgress) {
+/** The table's rows page by page; `query` is added to every page's request (e.g. `&spread=key`). */
+async function loadRows(kind, id, signal, onProgress, query = '') {
   const path = `/${RESOURCES[kind]}/${id}/table`;
-  const first = await api(`${path}?format=json&limit=${PAGE}`, {signal});
+  const first = await api(`${path}?format=json&limit=${PAGE}${query}`, {signal});
   const rows = [...first.rows];
   const wanted = Math.min(first.total, MAX_ROWS);
   onProgress(rows.length, first.total);
   while (rows.length < wanted && first.rows.length) {
-    const page = await api(`${path}?format=json&offset=${rows.length}&limit=${PAGE}`, {signal});
+    const page = await api(`${path}?format=json&offset=${rows.length}&limit=${PAGE}${query}`, {signal});
     if (!page.rows.length) break;
     rows.push(...page.rows);
     onProgress(rows.length, first.total);
@@ -95,11 +98,11 @@ export async function pointsView(root, kind, id, ctx) {
   const next = h('button', {type: 'button', class: 'btn btn-small', id: 'table-next',
     onclick: () => { state.page += 1; render(); }}, 'Next ›');
 
-  const shown = () => [...FIXED.map((n) => byName[n]).filter(Boolean), ...params,
+  const shownColumns = () => [...FIXED.map((n) => byName[n]).filter(Boolean), ...params,
     ...state.features.map((n) => byName[n])];
 
   function visibleRows() {
-    const cols = shown();
+    const cols = shownColumns();
     let rows = data.rows.filter((r) => (!state.status || r.status === state.status)
       && (!state.filter || cols.some((c) => String(r[c.name] ?? '').toLowerCase().includes(state.filter))));
     if (state.sort) {
@@ -110,7 +113,7 @@ export async function pointsView(root, kind, id, ctx) {
   }
 
   function render() {
-    const cols = shown();
+    const cols = shownColumns();
     const rows = visibleRows();
     const pages = Math.max(1, Math.ceil(rows.length / ROWS_PER_PAGE));
     state.page = Math.min(Math.max(state.page, 0), pages - 1);
@@ -142,27 +145,65 @@ export async function pointsView(root, kind, id, ctx) {
   const colorSelect = select(COLOR_BY.filter((n) => byName[n]), 'fault_family', {id: 'scatter-color'});
   scatter.controls.append(field('x', xSelect), field('y', ySelect), field('colour', colorSelect));
 
-  function drawScatter() {
+  // per fingerprint key (loaded when first plotted): each row's ensemble spread in row order
+  // (SI; null for a one-member or unfinished point)
+  const spreads = new Map();
+  function spreadOf(column) {
+    if (column.group !== 'fingerprint') return Promise.resolve(null);
+    if (!spreads.has(column.name)) {
+      const pending = loadRows(kind, id, ctx.signal, () => {}, `&spread=${encodeURIComponent(column.name)}`)
+        .then(({rows}) => rows.map((r, i) => (r.job_id === data.rows[i]?.job_id ? r.spread[column.name] : null)));
+      pending.catch(() => spreads.delete(column.name));      // tried again at the next draw
+      spreads.set(column.name, pending);
+    }
+    return spreads.get(column.name);
+  }
+
+  let latestDraw = 0;      // the latest draw wins when the choices change while a spread loads
+  async function drawScatter() {
     const x = byName[xSelect.value];
     const y = byName[ySelect.value];
     if (!x || !y) { setStatus(scatter, 'No numeric column to plot.'); return; }
+    const ticket = ++latestDraw;
+    let ySpread = null;
+    try {
+      ySpread = await spreadOf(y);
+    } catch (e) {
+      if (e?.name === 'AbortError') return;
+      console.warn('the members\' spread could not be loaded:', e);
+    }
+    if (ticket !== latestDraw) return;
     const by = colorSelect.value;
     const palette = by === 'fault_family' ? FAMILY_COLORS : RUB_COLORS;
     const groups = new Map();
-    for (const r of data.rows) {
-      if (typeof r[x.name] !== 'number' || typeof r[y.name] !== 'number') continue;
+    const plotted = [];
+    data.rows.forEach((r, i) => {
+      if (typeof r[x.name] !== 'number' || typeof r[y.name] !== 'number') return;
       const key = String(r[by] ?? 'not finished');
       if (!groups.has(key)) groups.set(key, []);
-      groups.get(key).push(r);
-    }
-    const traces = [...groups.entries()].map(([key, rows], i) => ({
-      type: 'scatter', mode: 'markers', name: `${by} = ${key}`,
-      x: rows.map((r) => shown(x, r[x.name])), y: rows.map((r) => shown(y, r[y.name])), customdata: rows.map((r) => r.job_id),
-      text: rows.map((r) => shortId(r.job_id)),
-      marker: {size: 8, color: palette[key] || COLORS[i % COLORS.length]},
-      hovertemplate: `%{text}<br>${x.name} = %{x}<br>${y.name} = %{y}<extra>${key}</extra>`}));
-    const n = traces.reduce((s, t) => s + t.x.length, 0);
-    setStatus(scatter, n ? `${n} finished points; click one to open its result.` : 'No finished point yet.');
+      groups.get(key).push([r, ySpread?.[i] ?? null]);
+      plotted.push(r);
+    });
+    const traces = [...groups.entries()].map(([key, members], i) => {
+      const rows = members.map(([r]) => r);
+      const ys = rows.map((r) => shown(y, r[y.name]));
+      const spread = convertedSpread(members.map(([, s]) => s), conversion(y));
+      const color = palette[key] || COLORS[i % COLORS.length];
+      return {
+        type: 'scatter', mode: 'markers', name: `${by} = ${key}`,
+        x: rows.map((r) => shown(x, r[x.name])), y: ys, customdata: rows.map((r) => r.job_id),
+        text: rows.map((r) => shortId(r.job_id)), hovertext: rows.map((_, k) => spreadHover(spread, k)),
+        marker: {size: 8, color},
+        hovertemplate: `%{text}<br>${x.name} = %{x}<br>${y.name} = %{y}%{hovertext}<extra>${key}</extra>`,
+        ...spreadBars(ys, spread, color)};
+    });
+    const flags = flaggedTrace(plotted, (r) => [shown(x, r[x.name]), shown(y, r[y.name])]);
+    if (flags) traces.push(flags);
+    const n = plotted.length;
+    const withBars = traces.some((t) => t.meta?.spread) ? ' · bars: min–max over the ensemble members' : '';
+    const nFlagged = plotted.filter((r) => r.warnings?.length).length;
+    setStatus(scatter, n ? `${n} finished points${withBars}${nFlagged ? ` · ${nFlagged} flagged (✕)` : ''}; ` +
+      'click one to open its result.' : 'No finished point yet.');
     draw(scatter.plot, traces, {xaxis: axis(label(x)), yaxis: axis(label(y))}).then(() => {
       if (scatter.plot.dataset.linked) return;
       scatter.plot.dataset.linked = '1';
