@@ -205,7 +205,9 @@ def test_default_csv_download_uploads_as_a_measurement(live):
     # phase lags aside: a CSV carries no keyphasor, so a measurement's phase reference is its first
     # sample (an arbitrary one, as rotor_keyphasor states), not the simulated rotor's angle 0
     compared = [k for k, v in measured.items() if v is not None and not k.endswith("_phase")]
-    assert len(compared) >= 120 and measured["window_duration"] == simulated["window_duration"]
+    # the measured rate is (n - 1) / (t[-1] - t[0]) of the CSV's time stamps: equal up to their rounding
+    assert len(compared) >= 120 and measured["window_duration"] == pytest.approx(simulated["window_duration"],
+                                                                                 rel=1e-12)
     for key in compared:
         if isinstance(simulated[key], str):
             assert measured[key] == simulated[key], key
