@@ -82,16 +82,18 @@ def measured_errors(errors: list[tuple[str, str]], profile: dict[str, Any], reco
         parts = path.split(".")
         rotor = next((p[-1] for p in parts if p in ("omega_L", "omega_H")), None)
         if rotor is None:
+            # a service limit (its message names the DUALROTOR_ setting), or the sampling rule
             cause = (f"the record's span ({profile['t'][-1]:.6g} s) and sample rate ({record.sample_rate:g} Hz) "
                      f"give {path}")
-            remedy = "upload a shorter part of the run-up"
+            remedy = ("upload a shorter part of the run-up" if "DUALROTOR_" in message
+                      else "upload the record sampled faster")
         else:
-            source = (f"its speed channel {speed_channel(rotor)}" if speed_channel(rotor) in record.channels
+            source = (f"its speed channel {speed_channel(rotor)} [rad/s]" if speed_channel(rotor) in record.channels
                       else f"its {keyphasor_channel(rotor)} events")
             knot = int(parts[-1]) if parts[-1].isdigit() else 0
             cause = (f"the measured speed of rotor {rotor} ({source}) at t = {profile['t'][knot]:.6g} s from the "
                      f"record's start gives {path}")
-            remedy = f"correct {source} [rad/s] and upload the record again"
+            remedy = f"correct {source} and upload the record again"
         out.append((MEASURED, f"{cause}: {message}; the simulated run-up follows the measured speeds: {remedy}"))
     return ScenarioError(out)
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import io
+from types import SimpleNamespace
 
 import httpx
 import numpy as np
@@ -16,6 +17,11 @@ import pytest
 from deployments import ApiServer, embedded_env
 from measured_runups import (LIBRARY_RUN, MAX_BODY_BYTES, RAMP, finished_diagnosis, finished_job, upload,
                              upload_measured_runup, upload_steady)
+
+from services.runup import MEASURED, runup_scenario
+from services.settings import Settings
+from sim_core.presets import preset_dict
+from sim_core.scenario import ScenarioError
 
 
 @pytest.fixture(scope="module")
@@ -131,6 +137,34 @@ def test_measured_speeds_that_break_a_profile_rule_are_422_at_the_measurement(cl
     [error] = r.json()["detail"]
     assert error["loc"] == ["path", "measurement_id"]
     message = error["msg"]
-    assert "rotor L (its speed channel speed_L) at t = 0.3" in message, message
+    assert "rotor L (its speed channel speed_L [rad/s]) at t = 0.3" in message, message
     assert "operating.profile.omega_L." in message and "angular acceleration" in message, message
     assert "correct its speed channel speed_L [rad/s] and upload the record again" in message, message
+
+
+def _ramp_record(sample_rate: float, seconds: float) -> SimpleNamespace:
+    """A record of speed channels only, ramping 150 -> 300 rad/s (LP) and 180 -> 360 rad/s (HP)."""
+    t = np.arange(int(seconds * sample_rate)) / sample_rate
+    share = t / t[-1]
+    return SimpleNamespace(t=t, sample_rate=sample_rate,
+                           channels={"speed_L": 150.0 + 150.0 * share, "speed_H": 180.0 + 180.0 * share})
+
+
+@pytest.mark.parametrize("sample_rate, seconds, limit, fragments", [
+    # a record longer than the service allows: the span, the limit, and what to upload instead
+    (5000.0, 1.0, 0.5, ["the record's span (0.9998 s)", "simulation.duration", "DUALROTOR_MAX_DURATION",
+                        "upload a shorter part of the run-up"]),
+    # sampled too slowly for its top speeds (2X_H of 360 rad/s is 115 Hz): the sampling rule
+    (200.0, 1.0, 30.0, ["sample rate (200 Hz)", "simulation.sample_rate", "below the minimum",
+                        "upload the record sampled faster"]),
+])
+def test_a_record_beyond_a_limit_or_the_sampling_rule_is_refused_at_the_measurement(tmp_path, sample_rate, seconds,
+                                                                                   limit, fragments):
+    """The other errors the record can cause name it too (services.runup.MEASURED), with the remedy."""
+    settings = Settings(data_dir=tmp_path, max_duration=limit)
+    with pytest.raises(ScenarioError) as refused:
+        runup_scenario(preset_dict("paper"), _ramp_record(sample_rate, seconds), "ramp", settings)
+    [(path, message)] = refused.value.errors
+    assert path == MEASURED
+    for fragment in fragments:
+        assert fragment in message, message
