@@ -367,11 +367,11 @@ MIN_KEPT_SAMPLES = 8
 class Simulation(_Strict):
     duration: float = _f(1.3, "s", "simulated time (the default keeps 0.7 s after the default discard)",
                          gt=0.0, le=600.0)
-    discard: float = _f(0.6, "s", "initial time not stored: the start transient.  The default is the time the "
-                        "slowest linearised mode needs to decay to 10 % over the paper's operating points "
-                        "(0.52-0.60 s; info.transient gives the 1 % time, twice that); from 0.3 s the step check "
-                        "found the start's step-dependent remnant, not the stationary response (docs/model.md "
-                        "section 13, initial state)", ge=0.0, le=600.0)
+    discard: float = _f(0.6, "s", "initial time not stored: the start transient, whose step-dependent remnant a "
+                        "shorter discard keeps in the statistics.  The default is the time the slowest linearised "
+                        "mode needs to decay to 10 % over the paper's operating points (0.52-0.60 s; info.transient "
+                        "gives its 1 % time, twice that; docs/model.md section 13, discarded start)",
+                        ge=0.0, le=600.0)
     sample_rate: float = _f(10000.0, "Hz", "rate of the stored channels; at least 2.5 x the highest labelled line "
                             "(2X of a shaft, X_L+X_H, the bearings' ball-pass lines)", gt=10.0, le=1e6)
     step_safety: float = _f(0.8, "-", "time step as a share of the RK4 stability limit 2.83/omega_max",
