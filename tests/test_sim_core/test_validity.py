@@ -10,7 +10,7 @@ from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
 from sim_core.signatures.validity import (CONTACT_LAW_MAX_PENETRATION_SHARE, NOT_STATIONARY_GROWTH,
                                           validity_warnings)
-from sim_core.simulate import simulate
+from sim_core.simulate import prepare, simulate
 from sim_core.stations import OUTPUT_STATIONS
 
 FS = 2000.0
@@ -61,6 +61,19 @@ def test_growing_orbit_is_not_stationary_and_a_beat_is_not():
     beat = 1e-5 * (np.sin(2 * np.pi * 38.2 * t) + np.sin(2 * np.pi * 31.8 * t))
     assert validity_warnings(_result("paper", {"HP_turbine_disc.x": beat})) == []
     assert NOT_STATIONARY_GROWTH == pytest.approx(0.25)
+
+
+def test_the_default_window_starts_after_the_start_transient_and_is_judged():
+    """The default discard (0.6 s) lets the slowest linear mode decay below 10 % (its 1 % time is
+    1.08 s at 200/240 rad/s), and the default window keeps 0.7 s, whose thirds span the beat:
+    growth over it is flagged (docs/model.md section 13, discarded start)."""
+    prep = prepare(build_scenario(preset="paper"))
+    sim = prep.scenario.simulation
+    assert prep.slowest_decay_time == pytest.approx(1.08, abs=0.01)
+    assert 0.5 * prep.slowest_decay_time <= sim.discard
+    t = np.arange(round((sim.duration - sim.discard) * FS)) / FS
+    growing = 1e-5 * (1.0 + t / t[-1]) * np.sin(2 * np.pi * 40.0 * t)
+    assert [w["code"] for w in validity_warnings(_result("paper", {"HP_turbine_disc.x": growing}))] == ["not_stationary"]
 
 
 def test_a_window_shorter_than_three_beat_periods_is_not_judged():
