@@ -18,8 +18,9 @@ Printed, in one run:
    with the previous integrator (``bench/baseline.py``: its commit extracted from git history
    into a temporary folder and run in a child process of its own); each figure is the best of
    ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
-   (target <= 0.1 wall s; CPU s is what a run costs when other work shares the cores).  Then the cost of an ensemble of ``ENSEMBLE_SIZE`` members in one run
-   against as many single runs (target <= 0.6), and the step-halving check
+   (target <= 0.1 wall s; CPU s is what a run costs when other work shares the cores).
+   Then the CPU time of an ensemble of N members in one run (N in ``ENSEMBLE_SIZES``)
+   against as many single runs, the two alternating (target <= 0.6), and the step-halving check
    (``simulation.check_step``) of each preset: how many fingerprint values move by more than
    1 % at half the default step, and the largest move.
 3. the same model through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12) on
@@ -71,7 +72,8 @@ SPEED_RATIO_TARGET = 50.0
 PRESETS = ("paper", "loose", "rub", "loose_rub")
 SPEED_TARGET = 0.1
 SPEED_REPEATS = 3
-ENSEMBLE_SIZE = 4
+ENSEMBLE_SIZES = (4, 8)
+ENSEMBLE_REPEATS = 3
 ENSEMBLE_COST_TARGET = 0.6
 LINE_TARGET = 0.02
 MEMORY_TARGET_MB = 300.0
@@ -250,13 +252,20 @@ def bench_speed(duration: float) -> dict:
     return best
 
 
-def bench_ensemble_cost(duration: float) -> dict:
-    """Wall time of one ENSEMBLE_SIZE-member run over ENSEMBLE_SIZE single runs (loose_rub)."""
+def bench_ensemble_cost(duration: float) -> dict[int, dict]:
+    """CPU time of one N-member loose_rub run over N single runs, for each N of ENSEMBLE_SIZES:
+    the two runs alternate ENSEMBLE_REPEATS times (both see the same load), best of each."""
     common = {"simulation.duration": duration, "simulation.discard": 0.1}
-    single = min(run(prepare(_scenario("loose_rub", **common))).info["wall_time_s"] for _ in range(2))
-    ensemble = min(run(prepare(_scenario("loose_rub", **common, **{"simulation.ensemble.size": ENSEMBLE_SIZE})))
-                   .info["wall_time_s"] for _ in range(2))
-    return {"single_s": single, "ensemble_s": ensemble, "ratio": ensemble / (ENSEMBLE_SIZE * single)}
+    single_prep = prepare(_scenario("loose_rub", **common))
+    costs = {}
+    for size in ENSEMBLE_SIZES:
+        prep = prepare(_scenario("loose_rub", **common, **{"simulation.ensemble.size": size}))
+        single, ensemble = math.inf, math.inf
+        for _ in range(ENSEMBLE_REPEATS):
+            single = min(single, run(single_prep).info["cpu_time_s"])
+            ensemble = min(ensemble, run(prep).info["cpu_time_s"])
+        costs[size] = {"single_s": single, "ensemble_s": ensemble, "ratio": ensemble / (size * single)}
+    return costs
 
 
 def bench_step_halving(duration: float, members: int) -> dict:
@@ -402,11 +411,11 @@ def main(argv=None) -> int:
         print("\n".join(verdicts))
         return 0
 
-    e = bench_ensemble_cost(cfg["rk4_duration"])
-    print(f"[ensemble] loose_rub {ENSEMBLE_SIZE} members in one run {e['ensemble_s']:.2f} s vs one member "
-          f"{e['single_s']:.2f} s", flush=True)
-    verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost: {ENSEMBLE_SIZE} members = "
-                    f"{e['ratio']:.2f} x {ENSEMBLE_SIZE} single runs (target <= {ENSEMBLE_COST_TARGET})")
+    for size, e in bench_ensemble_cost(cfg["rk4_duration"]).items():
+        print(f"[ensemble] loose_rub {size} members in one run {e['ensemble_s']:.2f} CPU s vs one member "
+              f"{e['single_s']:.2f} CPU s", flush=True)
+        verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost: {size} members = "
+                        f"{e['ratio']:.2f} x {size} single runs (target <= {ENSEMBLE_COST_TARGET})")
 
     halving = bench_step_halving(cfg["halving_duration"], cfg["n_runs"])
     for preset, h in halving.items():

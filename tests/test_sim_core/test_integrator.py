@@ -471,17 +471,22 @@ def loose_ensemble():
     return _sim("loose", **ENSEMBLE_RUN, **{"simulation.ensemble.size": 3})
 
 
-def test_ensemble_member_one_is_the_single_run(loose_ensemble):
-    """Member 1 starts unperturbed and is integrated in the same kernel call as the others.
-    Without looseness it equals the single run exactly (the same operations); with looseness
-    every member's step is split where any member crosses a dead-zone edge, so member 1
-    follows the single run only until the chaotic response separates them."""
+@pytest.mark.parametrize("preset", ["rub", "loose"])
+def test_ensemble_member_one_is_the_single_run(preset):
+    """Member 1 starts unperturbed and is integrated in the same kernel call as the others,
+    yet exactly as the single run: the same operations, and a step split at a dead-zone
+    crossing is redone for the crossing member alone (with looseness every member crosses
+    edges at its own instants)."""
     common = {"simulation.duration": 0.05, "simulation.discard": 0.0}
-    single = _sim("rub", **common)
-    ensemble = _sim("rub", **common, **{"simulation.ensemble.size": 2})
+    single = _sim(preset, **common)
+    ensemble = _sim(preset, **common, **{"simulation.ensemble.size": 3})
     for name, values in single.channels.items():
         np.testing.assert_array_equal(ensemble.channels[name], values)
-    assert np.abs(ensemble.members[0]["HP_turbine_disc.x"] - single.channels["HP_turbine_disc.x"]).max() > 0.0
+    for member in ensemble.members:
+        assert np.abs(member["HP_turbine_disc.x"] - single.channels["HP_turbine_disc.x"]).max() > 0.0
+
+
+def test_loose_ensemble_members_separate(loose_ensemble):
     # the perturbed loose members separate (chaotic response) but stay of one size
     x = [m["bearing3_pedestal.x"] for m in loose_ensemble.member_channels()]
     assert np.abs(x[1] - x[0]).max() > 1e-3 * np.abs(x[0]).max()
