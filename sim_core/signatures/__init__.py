@@ -21,6 +21,10 @@ Conventions
 Modules: :mod:`.spectrum`, :mod:`.peaks`, :mod:`.orbit`, :mod:`.beat`, :mod:`.rub`,
 :mod:`.looseness`, :mod:`.fingerprint`, :mod:`.sweep`, :mod:`.validity` (the warnings every
 result carries); the channels they read are in :mod:`.channels`.  Thresholds are module constants; every result object has ``to_dict()``.
+
+The modules import ``scipy`` alone and reach ``scipy.signal``, ``scipy.fft``, ... through it: scipy
+loads a submodule on its first use.  Every run imports this package for its validity warnings, and
+importing scipy.signal (with scipy.stats) would add ~1 s to the start of a run.
 """
 
 from __future__ import annotations

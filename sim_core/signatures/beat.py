@@ -8,8 +8,7 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-import scipy.fft
-import scipy.signal
+import scipy  # its submodules load on first use (see the package docstring)
 
 from ..json_safe import JsonRecord
 from .spectrum import _as_signal, amplitude_spectrum

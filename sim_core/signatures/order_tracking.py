@@ -57,7 +57,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
-from scipy.interpolate import CubicSpline, make_interp_spline
+import scipy  # its submodules load on first use (see the package docstring)
 
 from ..speed_profile import scenario_profiles
 
@@ -187,12 +187,12 @@ def _check_series(t: np.ndarray, values: np.ndarray, name: str) -> None:
 
 
 # ----------------------------------------------------------------------------- rotation angle from events
-def revolution_times(events: np.ndarray) -> CubicSpline:
+def revolution_times(events: np.ndarray) -> scipy.interpolate.CubicSpline:
     """Time [s] as a smooth function of revolutions counted from the first event (event k at
     k revolutions, angle 2 pi k): the cubic interpolation that follows a varying speed inside
     each revolution, and continues at the ends with the end cubics."""
     events = np.asarray(events, float)
-    return CubicSpline(np.arange(events.size, dtype=float), events)
+    return scipy.interpolate.CubicSpline(np.arange(events.size, dtype=float), events)
 
 
 def revolutions_at(events: np.ndarray, t: np.ndarray, tolerance: float = 1e-13) -> np.ndarray:
@@ -296,7 +296,7 @@ def track_orders(t: np.ndarray, signal: np.ndarray, keyphasor: np.ndarray,
     if events.size < max(3, N + 1) or np.any(np.diff(events) <= 0):
         raise ValueError(f"keyphasor: needs at least {max(3, N + 1)} increasing event times inside the signal")
     time_of_rev = revolution_times(events)
-    x_of_t = make_interp_spline(t, x, k=3)
+    x_of_t = scipy.interpolate.make_interp_spline(t, x, k=3)
     n_win = (events.size - 1) // N
     rev = np.arange(n_win * N * samples_per_rev) / samples_per_rev
     windows = x_of_t(np.clip(time_of_rev(rev), t[0], t[-1])).reshape(n_win, N * samples_per_rev)

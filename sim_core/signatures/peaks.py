@@ -14,8 +14,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
-import scipy.ndimage
-import scipy.signal
+import scipy  # its submodules load on first use (see the package docstring)
 
 from ..json_safe import JsonRecord, finite_or_none
 from .spectrum import TOLERANCE_BINS, TOLERANCE_RELATIVE, Spectrum, _interpolate, label_tolerance

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 import numpy as np
-from scipy.signal import savgol_filter
+import scipy  # its submodules load on first use (see the package docstring)
 
 from ..result import channel_unit
 from .order_tracking import (keyphasor_from_angle, keyphasor_from_pulses, keyphasor_from_speed, m_peak_to_mils_pk_pk,
@@ -156,7 +156,7 @@ def _keyphasor(record: Any, rotor: str) -> RotorKeyphasor:
     if pulse is not None:
         events = keyphasor_from_pulses(t, pulse)
         if events.size >= DEJITTER_REVOLUTIONS:
-            events = savgol_filter(events, DEJITTER_REVOLUTIONS, 3)
+            events = scipy.signal.savgol_filter(events, DEJITTER_REVOLUTIONS, 3)
         return RotorKeyphasor(rotor, events, FROM_PULSES,
                               f"the rising edges of the {pulse_name} pulses (within half a sample interval)")
     if hasattr(record, "scenario"):

@@ -9,8 +9,7 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
-import scipy.fft
-import scipy.signal
+import scipy  # its submodules load on first use (see the package docstring)
 
 from ..json_safe import JsonRecord
 
