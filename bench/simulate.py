@@ -7,12 +7,15 @@ Printed, in one run:
 1. start-up time, cold and cached.  "Start" is measured in a fresh ``python -c`` process,
    from the parent's spawn (so interpreter start-up and ``site`` count) to the first
    result of a tiny loose_rub scenario (0.01 s simulated): imports (numpy, scipy.linalg,
-   numba, pydantic, sim_core), scenario validation, ``prepare`` (model, Craig-Bampton,
-   eigenvalues, static equilibrium), numba's one-off runtime initialisation, loading
-   ``advance`` from the on-disk cache plus type dispatch, and the run itself.  Process
-   teardown is not counted.  Cold: a fresh ``NUMBA_CACHE_DIR`` (compiles every kernel);
-   cached: further fresh processes on the same cache directory (the kernels' cache hits
-   and misses are checked; median of 3 runs, target < 2 s).
+   numba, pydantic, sim_core), scenario validation, numba's one-off runtime initialisation,
+   ``prepare`` (model, Craig-Bampton, eigenvalues, static equilibrium), loading ``advance``
+   from the on-disk cache plus type dispatch, and the run itself (wall and CPU time of
+   each).  Process teardown is not counted.  Cold: a fresh ``NUMBA_CACHE_DIR`` (compiles
+   every kernel) and a fresh copy of ``sim_core`` (compiles its Python bytecode); cached:
+   further fresh processes on the same cache directory and copy (the kernels' cache hits and
+   misses are checked; median of 3 runs, target < 2 s).  The children write bytecode
+   whatever ``PYTHONDONTWRITEBYTECODE`` says, so that a cached start reads sim_core's
+   bytecode as it reads an installed package's (pip compiles it at install), in every shell.
 2. wall and CPU seconds per simulated second of the four presets (paper, loose, rub,
    loose_rub at 200/240 rad/s) at their default step, in-process after warm-up, side by side
    with the previous integrator (``bench/baseline.py``: its commit extracted from git history
@@ -80,13 +83,15 @@ CHANNEL = "LP_turbine_disc.x"
 START_TARGET_S = 2.0
 START_CACHED_RUNS = 3
 
-# Times are time.monotonic() (CLOCK_MONOTONIC, system-wide), so the parent can subtract
-# its own spawn instant from the child's marks.
+# Wall times are time.monotonic() (CLOCK_MONOTONIC, system-wide), so the parent can subtract
+# its own spawn instant from the child's marks; CPU times are the child's own (its start-up
+# up to the first mark is in the total only).  numba's runtime is set up before prepare, whose
+# first kernel call (a force parameter row) would otherwise do it and be charged for it.
 _START_CHILD = """
 import time
-marks = [("python start-up", time.monotonic())]
+marks = [("python start-up", time.monotonic(), time.process_time())]
 def mark(name):
-    marks.append((name, time.monotonic()))
+    marks.append((name, time.monotonic(), time.process_time()))
 import json
 import numpy
 mark("import numpy")
@@ -102,14 +107,14 @@ from sim_core.integrator import advance
 mark("import sim_core")
 scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.01, "simulation.discard": 0.0})
 mark("scenario")
-prep = prepare(scenario)
-mark("prepare")
-try:   # numba's one-off runtime set-up, otherwise done inside the first call (internal API)
+try:   # numba's one-off runtime set-up, otherwise done inside the first kernel call (internal API)
     from numba.core.registry import cpu_target
     cpu_target.target_context.refresh()
     mark("numba runtime init")
 except Exception:
     pass
+prep = prepare(scenario)
+mark("prepare")
 run(prep)
 mark("first run")
 import resource
@@ -152,21 +157,32 @@ print(json.dumps({"maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrs
 """
 
 
-def _start_child(env: dict) -> dict:
-    """One fresh process of ``_START_CHILD``: the time of each phase and the spawn-to-result total."""
+def _start_child(env: dict, tree: str) -> dict:
+    """One fresh process of ``_START_CHILD`` on the sim_core in ``tree``: the wall and CPU
+    time of each phase and the spawn-to-result total."""
     t_spawn = time.monotonic()
-    out = run_child(_START_CHILD, env=env)
-    phases, prev = [], t_spawn
-    for name, t in out["marks"]:
+    out = run_child(_START_CHILD, tree, env)
+    phases, cpu_phases, prev, prev_cpu = [], {}, t_spawn, None
+    for name, t, cpu in out["marks"]:
         phases.append((name, t - prev))
-        prev = t
+        if prev_cpu is not None:
+            cpu_phases[name] = cpu - prev_cpu
+        prev, prev_cpu = t, cpu
     # the first run = cache load + dispatch of advance (or compilation, cold) + the run itself
-    _, first = phases[-1]
+    name, first = phases[-1]
     phases[-1:] = [("advance: load/compile + dispatch", max(first - out["run_compute_s"], 0.0)),
                    ("run 0.01 s simulated", out["run_compute_s"])]
-    return {"phases": phases, "total_s": prev - t_spawn, "cpu_s": out["cpu_s"],
+    cpu_phases["advance: load/compile + dispatch"] = max(cpu_phases.pop(name) - out["run_compute_s"], 0.0)
+    return {"phases": phases, "cpu_phases": cpu_phases, "total_s": prev - t_spawn, "cpu_s": out["cpu_s"],
             "blas_threads": out["blas_threads"],
             "cache_hits": out["cache_hits"], "cache_misses": out["cache_misses"]}
+
+
+def copy_sim_core(folder: str) -> str:
+    """This work tree's ``sim_core`` copied (without bytecode) under ``folder``."""
+    shutil.copytree(os.path.join(ROOT, "sim_core"), os.path.join(folder, "sim_core"),
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    return folder
 
 
 def _scenario(preset: str, **overrides):
@@ -189,17 +205,20 @@ def _verdict(ok: bool) -> str:
 # ----------------------------------------------------------------------------- 1. start-up time
 def bench_start(n_cached: int = START_CACHED_RUNS) -> dict:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-        cold = _start_child(env)
-        cached = [_start_child(env) for _ in range(n_cached)]
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache, tempfile.TemporaryDirectory(prefix="this-") as tree:
+        copy_sim_core(tree)
+        env = {key: value for key, value in os.environ.items() if key != "PYTHONDONTWRITEBYTECODE"}
+        env["NUMBA_CACHE_DIR"] = cache
+        cold = _start_child(env, tree)
+        cached = [_start_child(env, tree) for _ in range(n_cached)]
     median = sorted(cached, key=lambda c: c["total_s"])[len(cached) // 2]
-    return {"cold": cold, "cached": cached, "median": median, "load_1min": load,
-            "bytecode_cache": not (sys.flags.dont_write_bytecode or os.environ.get("PYTHONDONTWRITEBYTECODE"))}
+    return {"cold": cold, "cached": cached, "median": median, "load_1min": load}
 
 
 def _phase_line(run: dict) -> str:
-    return ", ".join(f"{name} {dt:.3f}" for name, dt in run["phases"])
+    """Each phase's wall seconds, with its CPU seconds in brackets where the child measured them."""
+    return ", ".join(f"{name} {dt:.3f}" + (f" ({run['cpu_phases'][name]:.3f})" if name in run["cpu_phases"] else "")
+                     for name, dt in run["phases"])
 
 
 def print_start(c: dict) -> str:
@@ -207,11 +226,9 @@ def print_start(c: dict) -> str:
     cold, med = c["cold"], c["median"]
     print(f"[start] fresh process, spawn -> first result of a 0.01 s loose_rub run (teardown not counted); "
           f"BLAS threads in prepare: {med['blas_threads']}; load average before: {c['load_1min']:.2f} on "
-          f"{os.cpu_count()} cores; Python bytecode cache: "
-          f"{'on' if c['bytecode_cache'] else 'off (PYTHONDONTWRITEBYTECODE: sim_core compiled at each start)'}",
-          flush=True)
+          f"{os.cpu_count()} cores; sim_core from a temporary copy whose bytecode the cold start writes", flush=True)
     for label, start in [("cold cache ", cold)] + [(f"cached #{k + 1}  ", r) for k, r in enumerate(c["cached"])]:
-        print(f"[start] {label}: {start['total_s']:.2f} s, cpu {start['cpu_s']:.2f} s ({_phase_line(start)}) | "
+        print(f"[start] {label}: {start['total_s']:.2f} s, cpu {start['cpu_s']:.2f} s (wall (cpu): {_phase_line(start)}) | "
               f"kernel cache {start['cache_hits']} hit / {start['cache_misses']} miss", flush=True)
     imports = sum(dt for name, dt in med["phases"] if name.startswith("import"))
     phase = dict(med["phases"])
@@ -238,9 +255,7 @@ def bench_speed(duration: float) -> dict:
     change below ~20 % needs more repeats or a quiet machine."""
     best = {"new": {}, "old": {}}
     with tempfile.TemporaryDirectory(prefix="baseline-") as old, tempfile.TemporaryDirectory(prefix="this-") as new:
-        shutil.copytree(os.path.join(ROOT, "sim_core"), os.path.join(new, "sim_core"),
-                        ignore=shutil.ignore_patterns("__pycache__"))
-        trees = {"new": new, "old": baseline_tree(old)}
+        trees = {"new": copy_sim_core(new), "old": baseline_tree(old)}
         for _ in range(SPEED_REPEATS):
             for label, tree in trees.items():
                 for preset, r in run_child(_SPEED_CHILD % (PRESETS, duration), tree).items():
