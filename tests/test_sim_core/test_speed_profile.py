@@ -45,8 +45,9 @@ def test_default_profile_is_constant_and_dotted_overrides_set_a_ramp_and_a_table
     assert ramp.profile_speeds(10.0) == ([0.0, 10.0], [150.0, 350.0], [180.0, 420.0])
     table = build_scenario("paper", overrides={
         "operating.omega_L": 150.0, "operating.omega_H": 150.0, "operating.profile.kind": "table",
-        "operating.profile.t": TABLE_T, "operating.profile.omega_L": TABLE_W, "operating.profile.omega_H": TABLE_W})
-    assert table.operating.profile_speeds(1.0)[1] == TABLE_W
+        "operating.profile.t": TABLE_T, "operating.profile.omega_L": TABLE_W, "operating.profile.omega_H": TABLE_W,
+        "simulation.duration": TABLE_T[-1]})
+    assert table.operating.profile_speeds(TABLE_T[-1])[1] == TABLE_W
 
 
 @pytest.mark.parametrize(("overrides", "path", "fragment"), [
