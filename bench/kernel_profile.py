@@ -49,7 +49,7 @@ def _forces(S, n, el, ph, contacts, f, rub_out, calls):
 @njit
 def _columns(columns, values, dS, n, calls):
     for _ in range(calls):
-        kernel._accumulate_columns(columns, values, 0, -1.0, dS, n)
+        kernel._accumulate_members(columns, values, 0, -1.0, dS, n)
     return dS[0, n]
 
 

@@ -272,31 +272,40 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
 
 
 @kernel
-def _accumulate_columns(columns, values, first, sign, out, offset):
-    """``out[m, offset:offset + n] += sign * columns.T @ values[m, first:first + count]`` for
-    every member m.  Four columns per pass over a member's accumulator (its loads and stores,
-    not the multiplications, bound the loop), each block of four applied to every member while
-    it is in L1: 20 % less time per member than one member at a time (8 members, 96 columns)."""
-    n = columns.shape[1]
+def _accumulate_columns(columns, values, sign, acc):
+    """``acc += sign * columns.T @ values``, four columns per pass over ``acc`` (the loads and
+    stores of ``acc``, not the multiplications, bound this loop)."""
+    n = acc.shape[0]
     count = columns.shape[0]
     j = 0
     while j + 4 <= count:
+        v0, v1, v2, v3 = sign * values[j], sign * values[j + 1], sign * values[j + 2], sign * values[j + 3]
         c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
-        for m in range(values.shape[0]):
-            v = values[m]
-            acc = out[m, offset:]                  # a view, so the loop indexes from 0 and vectorises
-            v0, v1, v2, v3 = sign * v[first + j], sign * v[first + j + 1], sign * v[first + j + 2], sign * v[first + j + 3]
-            for i in range(n):
-                acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
+        for i in range(n):
+            acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
         j += 4
     while j < count:
+        v = sign * values[j]
         c = columns[j]
-        for m in range(values.shape[0]):
-            acc = out[m, offset:]
-            v = sign * values[m, first + j]
-            for i in range(n):
-                acc[i] += c[i] * v
+        for i in range(n):
+            acc[i] += c[i] * v
         j += 1
+
+
+@kernel
+def _accumulate_members(columns, values, first, sign, out, offset):
+    """:func:`_accumulate_columns` of every member m: ``out[m, offset:] += sign * columns.T @
+    values[m, first:first + count]``.  Several members take each block of four columns in
+    turn while it is in L1 (20 % less time per member with 8 members); one member takes all
+    columns at once (the views per block cost a single run 15 %).  The sums are the same."""
+    count = columns.shape[0]
+    if values.shape[0] == 1:
+        _accumulate_columns(columns, values[0, first:first + count], sign, out[0, offset:])
+        return
+    for j in range(0, count, 4):
+        block = columns[j:j + 4]
+        for m in range(values.shape[0]):
+            _accumulate_columns(block, values[m, first + j:first + j + block.shape[0]], sign, out[m, offset:])
 
 
 @kernel
@@ -312,11 +321,11 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
         for i in range(n):
             d[i] = velocity[i]
             acc[i] = lin.a_const[i]
-    _accumulate_columns(lin.A_T, S, 0, -1.0, dS, n)
-    _accumulate_columns(lin.B_T, f, 0, 1.0, dS, n)
+    _accumulate_members(lin.A_T, S, 0, -1.0, dS, n)
+    _accumulate_members(lin.B_T, f, 0, 1.0, dS, n)
     rotors = ph.shape[0] - lin.G_T.shape[0]
     for r in range(lin.G_T.shape[0]):              # varying speeds only: the velocities' columns
-        _accumulate_columns(lin.G_T[r], S, n, -ph[rotors + r, KIN_SPEED], dS, n)
+        _accumulate_members(lin.G_T[r], S, n, -ph[rotors + r, KIN_SPEED], dS, n)
 
 
 @kernel
