@@ -114,6 +114,34 @@ def _circular_statistics(angles: np.ndarray, period: float) -> dict[str, float]:
     return {"mean": mean, "std": float(near.std()), "min": float(near.min()), "max": float(near.max())}
 
 
+def circular_standard_error(angles: np.ndarray, period: float) -> float:
+    """Standard error of the mean direction of angles modulo ``period`` (Fisher 1993, eq. 4.21:
+    ``sqrt((1 - rho_2) / (2 N R^2))``, R the mean resultant length, rho_2 the mean cosine of
+    twice the deviations from the mean), in the angles' unit.  Angles spread round the circle
+    have no meaningful mean: std / sqrt(N - 1) of the unwrapped angles stays finite there and
+    made large ensembles flag such phase lags as moved; this is infinite for R = 0."""
+    w = 2.0 * math.pi / period
+    z = np.exp(1j * w * np.asarray(angles, dtype=float))
+    resultant = complex(z.mean())
+    length = abs(resultant)
+    if length <= 1e-12:                  # no resultant beyond rounding
+        return math.inf
+    rho_2 = float((z ** 2 * (resultant.conjugate() / length) ** 2).real.mean())
+    return math.sqrt(max(1.0 - rho_2, 0.0) / (2.0 * z.size * length ** 2)) / w
+
+
+def angle_standard_errors(fingerprints: list[dict[str, Any]]) -> dict[str, float]:
+    """:func:`circular_standard_error` of every phase lag [deg] and orbit inclination [rad]
+    defined in all members."""
+    out = {}
+    for key in FINGERPRINT_KEYS:
+        period = PHASE_PERIOD_DEG if _is_phase(key) else math.pi if key.endswith(".inclination") else None
+        values = [fp[key] for fp in fingerprints]
+        if period is not None and all(isinstance(v, float) for v in values):
+            out[key] = circular_standard_error(np.asarray(values), period)
+    return out
+
+
 def _axial_statistics(angles: np.ndarray) -> dict[str, float]:
     """Statistics of axis angles [rad] (modulo pi): the mean is half the angle of the mean of exp(2i theta)."""
     return _circular_statistics(angles, math.pi)
@@ -175,7 +203,8 @@ def _line_amplitude(phase_key: str, a: dict[str, Any], b: dict[str, Any]) -> flo
     return max([abs(v[amp_key]["mean"]) for v in (a, b) if isinstance(v.get(amp_key), dict)] + [0.0])
 
 
-def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) -> dict[str, dict[str, Any]]:
+def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int,
+                          angle_errors: tuple[dict[str, float], dict[str, float]] = ({}, {})) -> dict[str, dict[str, Any]]:
     """Relative differences of the numeric values of two ensemble fingerprints (run at h and
     at h/2): ``{key: {"h", "h_half", "relative", "significant"}}``.
 
@@ -185,7 +214,9 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) ->
     its difference modulo 360 deg; a difference is significant above
     :data:`STEP_TOLERANCE` and, with more than one member, beyond Student's t quantile
     (2 (members - 1) degrees of freedom) at :data:`FAMILY_FALSE_ALARM` shared by the compared
-    values (Bonferroni) in combined standard errors of the two means.  ``resolution`` is the
+    values (Bonferroni) in combined standard errors of the two means (of a phase lag or an
+    inclination, the circular ones of ``angle_errors``, :func:`angle_standard_errors` of the
+    members at h and at h/2, where given).  ``resolution`` is the
     relative difference the check could detect there (threshold x standard error / scale; 0 for
     one member): where it exceeds 1 % the ensemble is too small to show 1 %.
     """
@@ -214,7 +245,9 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) ->
         else:
             diff = abs(vb["mean"] - va["mean"])
         relative = diff / scale
-        standard_error = per_unit * math.hypot(va["std"], vb["std"]) / math.sqrt(max(members - 1, 1))
+        naive = math.sqrt(max(members - 1, 1))
+        standard_error = per_unit * math.hypot(angle_errors[0].get(key, va["std"] / naive),
+                                               angle_errors[1].get(key, vb["std"] / naive))
         significant = relative > STEP_TOLERANCE and (members == 1 or diff > threshold * standard_error)
         out[key] = {"h": va["mean"], "h_half": vb["mean"], "relative": relative, "significant": significant,
                     "resolution": threshold * standard_error / scale}
@@ -224,9 +257,10 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int) ->
 def check_step(result: SimulationResult, twin: SimulationResult) -> None:
     """Record in ``result`` how its fingerprint moves at half the step (``info["step_check"]``)
     and warn ``step_not_converged`` if a value moved significantly by more than 1 %."""
-    fine = ensemble_fingerprint(member_fingerprints(twin))
-    coarse = ensemble_fingerprint(member_fingerprints(result))
-    diffs = statistic_differences(coarse, fine, result.ensemble_size)
+    fine_members, coarse_members = member_fingerprints(twin), member_fingerprints(result)
+    diffs = statistic_differences(ensemble_fingerprint(coarse_members), ensemble_fingerprint(fine_members),
+                                  result.ensemble_size,
+                                  (angle_standard_errors(coarse_members), angle_standard_errors(fine_members)))
     moved = {k: d for k, d in diffs.items() if d["significant"]}
     worst = max(diffs, key=lambda k: diffs[k]["relative"]) if diffs else None
     result.info["step_check"] = {

@@ -9,7 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from sim_core.ensemble import ensemble_fingerprint, statistic_differences
+from sim_core.ensemble import (angle_standard_errors, circular_standard_error, ensemble_fingerprint,
+                               statistic_differences)
 from sim_core.result import SimulationResult
 from sim_core.signatures import FINGERPRINT_KEYS, SPECTRAL_CHANNELS, fingerprint
 from sim_core.signatures.order_tracking import keyphasor_from_speed, line_vectors, revolutions_at
@@ -130,3 +131,33 @@ def test_step_check_compares_a_phase_as_the_move_of_its_vector():
     weak_a, weak_b = {**a, amp: _stat(1e-9)}, {**b, amp: _stat(1e-9)}
     d = statistic_differences(weak_a, weak_b, 1)[phase]
     assert d["relative"] == pytest.approx(1e-9 * math.radians(2.0) / 1e-7) and not d["significant"]
+
+
+def test_circular_standard_error_of_the_mean_direction():
+    """Concentrated angles: the error of their mean direction is std / sqrt(N) (von Mises,
+    large concentration); angles spread evenly round the circle have no mean direction."""
+    rng = np.random.default_rng(3)
+    tight = 40.0 + 2.0 * rng.standard_normal(400)
+    assert circular_standard_error(tight, 360.0) == pytest.approx(2.0 / math.sqrt(400), rel=0.1)
+    assert circular_standard_error(np.arange(8) * 45.0, 360.0) == math.inf
+    # an inclination (modulo pi): the same rule on the doubled angle
+    assert circular_standard_error(np.array([0.1, -0.1, 0.1, -0.1]), math.pi) == pytest.approx(0.1 / 2, rel=0.02)
+
+
+def test_step_check_does_not_flag_phases_spread_round_the_circle():
+    """64 members whose 2X phase lags are spread round the circle (a chaotic line's phase):
+    the means at h and h/2 differ by tens of degrees, but the circular standard error of each
+    mean is large, so the move is not significant; the same shift of tightly grouped phases is."""
+    phase, amp, rms = "HP_turbine_disc.x.2X_H_phase", "HP_turbine_disc.x.2X_H_amp", "HP_turbine_disc.x.rms"
+    rng = np.random.default_rng(5)
+    line = [1e-5] * 64
+
+    def members(phases):
+        return _members({phase: list(phases % 360.0), amp: line, rms: line})
+
+    for spread, significant in ((150.0, False), (2.0, True)):
+        coarse = members(100.0 + spread * rng.standard_normal(64))
+        fine = members(130.0 + spread * rng.standard_normal(64))
+        d = statistic_differences(ensemble_fingerprint(coarse), ensemble_fingerprint(fine), 64,
+                                  (angle_standard_errors(coarse), angle_standard_errors(fine)))[phase]
+        assert d["significant"] is significant, (spread, d)
