@@ -8,8 +8,9 @@ N members with ``simulation.check_step`` (one kernel call runs all members, the 
 the same members), compared by :func:`sim_core.ensemble.statistic_differences`.  Printed per
 preset: how many numeric fingerprint values are compared, how many are resolved to 1 %
 (``resolution`` <= 1 %: the ensemble could detect a 1 % move), how many of those moved by more
-than 1 % (and which), how many moved significantly at all, and the analyst's robust statistics
-with mean +- standard error at h and h/2, the move and the resolution.
+than 1 % (and which), how many moved significantly at all; then one table of the analyst's
+robust statistics, a column per preset: mean +- standard error at h and h/2, the move and the
+resolution.
 
 tests/test_sim_core/test_step_convergence.py checks the same with 8 members, which resolve
 most values only to 3-10 %; this script shows "within 1 %" where an affordable ensemble can.
@@ -72,7 +73,8 @@ def converge(preset: str, members: int) -> dict:
     with keeping_twins(twins):
         r = simulate(build_scenario(preset=preset, overrides={"simulation.check_step": True,
                                                               "simulation.ensemble.size": members}))
-    assert len(twins) == 1, "simulate no longer passes its twin through sim_core.ensemble.check_step"
+    if len(twins) != 1:
+        raise RuntimeError("simulate no longer passes its twin through sim_core.ensemble.check_step")
     fine = ensemble.ensemble_fingerprint(ensemble.member_fingerprints(twins[0]))
     return {"check": r.info["step_check"], "h": r.info["ensemble_fingerprint"], "h_half": fine,
             "warnings": sorted({w["code"] for w in r.warnings}), "cpu_s": time.process_time() - cpu}
