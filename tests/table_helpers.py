@@ -15,6 +15,9 @@ from sim_core.presets import preset_dict
 from sim_core.signatures.fingerprint import FINGERPRINT_KEYS, FINGERPRINT_TEXT_KEYS
 
 GAPS = [1e-5, 2e-5, 3e-5]
+#: the artifact manifest of a result that keeps no arrays (storage policy "fingerprint")
+FINGERPRINT_ONLY = {"store": "folder", "storage": {"policy": "fingerprint"}, "sample_rate": None, "n_samples": 0,
+                    "t0": None, "bytes": {}, "info": {}}
 
 
 def synthetic_fingerprint(seed: float) -> dict:
@@ -35,7 +38,8 @@ def add_job(store: Store, scenario: dict, fingerprint: dict | None, warnings: li
             ensemble: dict | None = None) -> str:
     """A job (succeeded with a result when it has a ``fingerprint``, else queued); ``ensemble``:
     the result's ensemble fingerprint (3 members).  The summary has the fields a result's
-    answer needs (a click in a plot opens the result view), no channel."""
+    answer needs (a click in a plot opens the result view), no channel: its channel answers
+    are the 409 of a fingerprint-only result."""
     job_id = uuid.uuid4().hex
     summary = {"scenario": "t", "channels": {}, "rub": {}, "wall_time_s": None, "steps": None, "step_s": None,
                "method": None, "transient": None, "reduction": None, "warnings": warnings or []}
@@ -45,8 +49,9 @@ def add_job(store: Store, scenario: dict, fingerprint: dict | None, warnings: li
         s.execute(insert(Job).values(id=job_id, scenario_hash=job_id, name="t", scenario=scenario, queue="batch",
                                      status=SUCCEEDED if fingerprint else "queued"))
         if fingerprint:
+            # stored as a study stores its points: fingerprint and summary, no arrays
             s.execute(insert(Result).values(job_id=job_id, npz=b"", fingerprint=fingerprint, size_bytes=0,
-                                            summary=summary))
+                                            summary=summary, artifacts=FINGERPRINT_ONLY))
     return job_id
 
 
