@@ -283,14 +283,15 @@ def bench_ensemble_cost(duration: float) -> dict[int, dict]:
     return costs
 
 
-def bench_step_halving(duration: float, members: int) -> dict:
-    """check_step of each preset at its default step: values moving > 1 % at h/2."""
+def bench_step_halving(members: int) -> dict:
+    """check_step of each preset at its default step and window (the window starts after the
+    start transient's slowest mode has decayed to 10 %, docs/model.md section 13): values
+    moving > 1 % at h/2."""
     from sim_core.simulate import simulate
 
     out = {}
     for preset in PRESETS:
-        r = simulate(_scenario(preset, **{"simulation.duration": duration, "simulation.discard": 0.3,
-                                          "simulation.check_step": True,
+        r = simulate(_scenario(preset, **{"simulation.check_step": True,
                                           "simulation.ensemble.size": 1 if preset == "paper" else members}))
         check = r.info["step_check"]
         top = sorted(check["not_converged"], key=lambda k: -check["differences"][k]["relative"])[:3]
@@ -391,7 +392,7 @@ def main(argv=None) -> int:
     q = args.quick
     cfg = {"rk4_duration": 0.4 if q else 1.0, "ivp_window": 0.005 if q else 0.02,
            "n_runs": 2 if q else 4, "line_duration": 0.4 if q else 0.6, "line_discard": 0.15 if q else 0.2,
-           "memory_duration": 2.0, "halving_duration": 0.6 if q else 1.0}
+           "memory_duration": 2.0}
     print(f"bench/simulate.py {'--quick ' if q else ''}config: {json.dumps(cfg)}", flush=True)
     verdicts = []
 
@@ -432,7 +433,7 @@ def main(argv=None) -> int:
         verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost: {size} members = "
                         f"{e['ratio']:.2f} x {size} single runs (target <= {ENSEMBLE_COST_TARGET})")
 
-    halving = bench_step_halving(cfg["halving_duration"], cfg["n_runs"])
+    halving = bench_step_halving(cfg["n_runs"])
     for preset, h in halving.items():
         print(f"[halving] {preset}: {h['not_converged']} of {h['compared']} fingerprint values move > 1 % at h/2 "
               f"({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded); largest "
