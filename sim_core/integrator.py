@@ -568,7 +568,9 @@ def advance(S, schedule, lin, el, contacts, probes, out):
                 _rotate(ph3[1], rot, 0.5 * h, ph3[2])
                 _rk4(S, h, lin, el, ph3, contacts, work, trial)
             crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
-            if crossing[0] < 1.0:
+            if crossing[0] < 1.0 and members == 1:
+                _split_step(S, (t, h), crossing, lin, el, contacts, work, trial)
+            elif crossing[0] < 1.0:
                 _split_members(S, (t, h), lin, el, ph3, contacts, work, trial)
             else:
                 _accept(S, trial, el, ph3, contacts)
