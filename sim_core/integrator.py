@@ -511,11 +511,16 @@ def _member_rows(contacts, work, m):
 
 
 @kernel
-def _split_members(S, span, lin, el, ph3, contacts, work, trial):
-    """Finish the step ``span = (t, h)`` member by member: a member whose loose pedestal crosses
-    a dead-zone edge is redone alone (:func:`_split_step`), the others take their trial step.
+def _split_members(S, span, crossing, lin, el, ph3, contacts, work, trial):
+    """Finish the step ``span = (t, h)``, in which ``crossing`` (:func:`_first_crossing`) is the
+    first dead-zone crossing of any member, member by member: a member whose loose pedestal
+    crosses an edge is redone alone (:func:`_split_step`), the others take their trial step.
     Each member is thus integrated exactly as it would be on its own, and a split costs one
-    member's steps, not the ensemble's."""
+    member's steps, not the ensemble's.  A single run is split at once (its one-member
+    records would cost it 10 %)."""
+    if S.shape[0] == 1:
+        _split_step(S, span, crossing, lin, el, contacts, work, trial)
+        return
     for m in range(S.shape[0]):
         rows, member_work = _member_rows(contacts, work, m)
         S_m, trial_m = S[m:m + 1], trial[m:m + 1]
@@ -568,10 +573,8 @@ def advance(S, schedule, lin, el, contacts, probes, out):
                 _rotate(ph3[1], rot, 0.5 * h, ph3[2])
                 _rk4(S, h, lin, el, ph3, contacts, work, trial)
             crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
-            if crossing[0] < 1.0 and members == 1:
-                _split_step(S, (t, h), crossing, lin, el, contacts, work, trial)
-            elif crossing[0] < 1.0:
-                _split_members(S, (t, h), lin, el, ph3, contacts, work, trial)
+            if crossing[0] < 1.0:
+                _split_members(S, (t, h), crossing, lin, el, ph3, contacts, work, trial)
             else:
                 _accept(S, trial, el, ph3, contacts)
             t = t0 + (k * steps_per_sample + step + 1) * h
