@@ -78,10 +78,8 @@ def ensemble_fingerprint(fingerprints: list[dict[str, Any]]) -> dict[str, Any]:
             out[key] = {"mode": counts.most_common(1)[0][0], "values": sorted(counts)}
         elif any(v is None for v in values):
             out[key] = None
-        elif key.endswith(".inclination"):
-            out[key] = _axial_statistics(np.asarray(values, dtype=float))
-        elif _is_phase(key):
-            out[key] = _circular_statistics(np.asarray(values, dtype=float), PHASE_PERIOD_DEG)
+        elif _angle_period(key):
+            out[key] = _circular_statistics(np.asarray(values, dtype=float), _angle_period(key))
         else:
             a = np.asarray(values, dtype=float)
             out[key] = {"mean": float(a.mean()), "std": float(a.std()), "min": float(a.min()), "max": float(a.max())}
@@ -92,14 +90,17 @@ def _is_phase(key: str) -> bool:
     return key.endswith("_phase") and FINGERPRINT_KEYS[key][0] == "deg"
 
 
+def _angle_period(key: str) -> float | None:
+    """The period of an angle key: 360 deg for a phase lag, pi for an orbit inclination (an
+    axis); None for any other key."""
+    if _is_phase(key):
+        return PHASE_PERIOD_DEG
+    return math.pi if key.endswith(".inclination") else None
+
+
 def circular_difference(a: float, b: float, period: float) -> float:
     """``b - a`` for angles defined modulo ``period``, into [-period/2, period/2)."""
     return (b - a + 0.5 * period) % period - 0.5 * period
-
-
-def axial_difference(a: float, b: float) -> float:
-    """``b - a`` for axis angles [rad], modulo pi into [-pi/2, pi/2)."""
-    return circular_difference(a, b, math.pi)
 
 
 def _circular_statistics(angles: np.ndarray, period: float) -> dict[str, float]:
@@ -135,16 +136,10 @@ def angle_standard_errors(fingerprints: list[dict[str, Any]]) -> dict[str, float
     defined in all members."""
     out = {}
     for key in FINGERPRINT_KEYS:
-        period = PHASE_PERIOD_DEG if _is_phase(key) else math.pi if key.endswith(".inclination") else None
         values = [fp[key] for fp in fingerprints]
-        if period is not None and all(isinstance(v, float) for v in values):
-            out[key] = circular_standard_error(np.asarray(values), period)
+        if _angle_period(key) and all(isinstance(v, float) for v in values):
+            out[key] = circular_standard_error(np.asarray(values), _angle_period(key))
     return out
-
-
-def _axial_statistics(angles: np.ndarray) -> dict[str, float]:
-    """Statistics of axis angles [rad] (modulo pi): the mean is half the angle of the mean of exp(2i theta)."""
-    return _circular_statistics(angles, math.pi)
 
 
 def _two_groups(values: np.ndarray) -> bool:
@@ -238,12 +233,9 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int,
                  if members > 1 and compared else 0.0)
     out = {}
     for key, (va, vb, scale, per_unit) in compared.items():
-        if key.endswith(".inclination"):
-            diff = abs(axial_difference(va["mean"], vb["mean"]))
-        elif _is_phase(key):
-            diff = per_unit * abs(circular_difference(va["mean"], vb["mean"], PHASE_PERIOD_DEG))
-        else:
-            diff = abs(vb["mean"] - va["mean"])
+        period = _angle_period(key)
+        diff = per_unit * abs(circular_difference(va["mean"], vb["mean"], period) if period
+                              else vb["mean"] - va["mean"])
         relative = diff / scale
         naive = math.sqrt(max(members - 1, 1))
         standard_error = per_unit * math.hypot(angle_errors[0].get(key, va["std"] / naive),

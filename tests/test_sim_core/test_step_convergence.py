@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pytest
 
-from sim_core.ensemble import _axial_statistics, axial_difference, statistic_differences
+from sim_core.ensemble import _circular_statistics, circular_difference, statistic_differences
 from sim_core.presets import build_scenario
 from sim_core.signatures import FINGERPRINT_KEYS
 from sim_core.signatures.fingerprint import FINGERPRINT_TEXT_KEYS
@@ -97,9 +97,9 @@ def test_the_check_flags_a_shift_beyond_the_scatter_and_not_the_scatter():
 def test_inclinations_are_axes_modulo_pi():
     """-1.56 and +1.56 rad are nearly one axis: they differ by 0.02 rad, not 3.12, and their
     ensemble mean is near +-pi/2, not 0."""
-    assert axial_difference(1.56, -1.56) == pytest.approx(math.pi - 3.12)
-    assert axial_difference(0.3, 0.5) == pytest.approx(0.2)
-    stats = _axial_statistics(np.array([1.56, -1.56, 1.55]))
+    assert circular_difference(1.56, -1.56, math.pi) == pytest.approx(math.pi - 3.12)
+    assert circular_difference(0.3, 0.5, math.pi) == pytest.approx(0.2)
+    stats = _circular_statistics(np.array([1.56, -1.56, 1.55]), math.pi)
     assert abs(abs(stats["mean"]) - math.pi / 2) < 0.02
     assert stats["max"] - stats["min"] == pytest.approx((math.pi - 1.56) - 1.55, abs=1e-9)   # -1.56 is pi - 1.56
     a = {"LP_turbine_disc.orbit_1X_L.inclination": {"mean": 1.56, "std": 0.0, "min": 1.56, "max": 1.56},
