@@ -294,10 +294,9 @@ def _accumulate_columns(columns, values, sign, acc):
 
 @kernel
 def _accumulate_members(columns, values, first, sign, out, offset):
-    """:func:`_accumulate_columns` of every member m: ``out[m, offset:] += sign * columns.T @
-    values[m, first:first + count]``.  Several members take each block of four columns in
-    turn while it is in L1 (20 % less time per member with 8 members); one member takes all
-    columns at once (the views per block cost a single run 15 %).  The sums are the same."""
+    """``out[m, offset:] += sign * columns.T @ values[m, first:first + count]`` of every member:
+    several take each block of four columns in turn while it is in L1 (8 members: 20 % less
+    time each), one all at once (views per block cost it 15 %); the same sums."""
     count = columns.shape[0]
     if values.shape[0] == 1:
         _accumulate_columns(columns, values[0, first:first + count], sign, out[0, offset:])
@@ -512,11 +511,9 @@ def _member_rows(contacts, work, m):
 
 @kernel
 def _split_members(S, span, crossing, lin, el, ph3, contacts, work, trial):
-    """Finish the step ``span = (t, h)``, in which ``crossing`` (:func:`_first_crossing`) is the
-    first dead-zone crossing of any member, member by member: a member whose loose pedestal
-    crosses an edge is redone alone (:func:`_split_step`), the others take their trial step.
-    Each member is thus integrated exactly as it would be on its own, and a split costs one
-    member's steps, not the ensemble's.  A single run is split at once (its one-member
+    """Finish the step ``span = (t, h)`` (``crossing``: the first of any member) member by member:
+    one whose pedestal crosses a dead-zone edge is redone alone (:func:`_split_step`), as on its
+    own; the others take their trial step.  A single run is split at once (its one-member
     records would cost it 10 %)."""
     if S.shape[0] == 1:
         _split_step(S, span, crossing, lin, el, contacts, work, trial)
