@@ -31,6 +31,7 @@ from kombu.utils.encoding import bytes_to_str
 from kombu.utils.json import loads
 from sqlalchemy import create_engine, delete, text
 from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import sessionmaker
 
 POLLING_INTERVAL_S = 0.1
 #: the table of the marker row whose absence tells that the broker file was wiped
@@ -70,31 +71,39 @@ class Channel(kombu_sqla.Channel):
     #: identity of the file this channel's session was opened on
     _session_file: tuple[int, int] | None = None
 
+    def __init__(self, connection, **kwargs):
+        # Kept, not read from ``self.connection`` at each use: kombu's retry of a failed queue
+        # declaration closes this channel (``connection`` becomes None), and the publish that
+        # declared it then goes on with it.
+        self._url = connection.client.hostname
+        super().__init__(connection, **kwargs)
+
     @property
     def _path(self) -> str:
-        return self.connection.client.hostname.removeprefix("sqlite:///")
+        return self._url.removeprefix("sqlite:///")
 
     def _engine_from_config(self):
-        return create_engine(self.connection.client.hostname, connect_args={"timeout": 30})
+        return create_engine(self._url, connect_args={"timeout": 30})
 
     def _open(self):
         """kombu's cached engine, opened again when the broker file was deleted or replaced."""
-        url = self.connection.client.hostname
+        url = self._url
         with kombu_sqla._MUTEX:
             cached = self._engines.get(url)
             if cached is not None and _ENGINE_FILES.get(url) != file_identity(self._path):
                 del self._engines[url]
                 cached[0].dispose()
             if url not in self._engines:
-                opened = super()._open()          # creates the file and kombu's tables
+                engine = self._engine_from_config()
+                kombu_sqla.metadata.create_all(engine)      # creates the file and kombu's tables
+                self._engines[url] = engine, sessionmaker(bind=engine)
                 _ENGINE_FILES[url] = file_identity(self._path)
-                return opened
             return self._engines[url]
 
     @property
     def session(self):
         self._open()
-        current = _ENGINE_FILES.get(self.connection.client.hostname)
+        current = _ENGINE_FILES.get(self._url)
         if self._session is not None and self._session_file != current:
             self._session.close()           # bound to the old file's engine
             self._session = None

@@ -19,8 +19,10 @@ import redis
 
 from deployments import ApiServer, Deployment, ServiceEnv, create_postgres_database, drop_postgres_database, \
     embedded_env, free_port, wait_until
+from services import dispatch, embedded_broker
 from services.store import RUNNING, SUCCEEDED
 from services.submission import submit_simulation
+from sqlalchemy.exc import OperationalError
 from sim_core.presets import build_scenario
 
 SHORT = {"simulation.duration": 0.3, "simulation.discard": 0.1, "simulation.sample_rate": 2000.0}
@@ -155,6 +157,33 @@ def test_a_deleted_embedded_broker_file_strands_no_sweep_point(tmp_path, monkeyp
     senv = embedded_env(tmp_path)
     took = wiped_sweep_is_stored_once(senv, monkeypatch, lambda: wipe_embedded_broker(senv))
     print(f"\nwiped broker: 12 points done {took:.1f} s after the broker file was deleted")
+
+
+def test_a_send_whose_queue_declaration_met_a_locked_broker_file_is_kept(tmp_path, monkeypatch):
+    """kombu retries a failed queue declaration on a new connection and closes the channel the
+    publish then goes on with (the CI failure of 2026-12-20: AttributeError in ``_open``); the
+    message must still reach the broker file, once."""
+    senv = embedded_env(tmp_path)
+    d = Deployment(senv, monkeypatch)
+    declare = embedded_broker.Channel._new_queue
+    failures = []
+
+    def locked_once(channel, queue, **kwargs):
+        if not failures:
+            failures.append(queue)
+            raise OperationalError("INSERT INTO kombu_queue", {}, sqlite3.OperationalError("database is locked"))
+        return declare(channel, queue, **kwargs)
+
+    monkeypatch.setattr(embedded_broker.Channel, "_new_queue", locked_once)
+    try:
+        dispatch.send("simulate", "a-job-id", dispatch.INTERACTIVE)
+        conn = sqlite3.connect(senv.data_dir / "broker.sqlite")
+        with conn:
+            waiting = conn.execute("SELECT count(*) FROM kombu_message").fetchone()[0]
+        conn.close()
+        assert failures == [dispatch.INTERACTIVE] and waiting == 1
+    finally:
+        d.close()
 
 
 def test_a_lost_worker_s_job_shows_running_only_briefly(service_env, monkeypatch):
