@@ -1,11 +1,13 @@
 #!/usr/bin/env python
 """Do the chaotic presets' ensemble means converge under step halving? (issue 15)
 
-    python bench/chaotic_convergence.py [--members N] [--write]
+    python bench/chaotic_convergence.py [--members N] [--batches PRESET=COUNT ...] [--processes P] [--write]
 
 For ``rub``, ``loose_rub`` and ``loose`` at their defaults (window 0.6-1.3 s): one ensemble of
 N members with ``simulation.check_step`` (one kernel call runs all members, the h/2 twin runs
-the same members), compared by :func:`sim_core.ensemble.statistic_differences`.  Printed per
+the same members), compared by :func:`sim_core.ensemble.statistic_differences`.  ``--batches
+loose=16`` pools 16 such ensembles of ``loose``, each started ``BATCH_OFFSET`` further out
+(16 x N members; the batches run in P processes at once).  Printed per
 preset: how many numeric fingerprint values are compared, how many are resolved to 1 %
 (``resolution`` <= 1 %: the ensemble could detect a 1 % move), how many of those moved by more
 than 1 % (and which), how many moved significantly at all; then one table of the analyst's
@@ -21,10 +23,12 @@ from __future__ import annotations
 
 import argparse
 import math
+import multiprocessing
 import os
 import pathlib
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from contextlib import contextmanager
 
 import sim_core.ensemble as ensemble
@@ -36,6 +40,9 @@ PRESETS = ("rub", "loose_rub", "loose")
 #: the largest ensemble one run takes (``simulation.ensemble.size``); 64 members of the three
 #: presets with their twins cost about 3.5 CPU-minutes here (1 CPU s per member and preset)
 MEMBERS = Ensemble.model_fields["size"].metadata[-1].le
+#: the initial offset between pooled batches [m] (``--batches``): far below the response
+#: (~10 um), far above the members' 1 nm perturbation's growth at the first impacts
+BATCH_OFFSET = 1e-8
 #: the statistics an analyst reads first (issue 15.3): rub force and contact, the 1X lines of
 #: the discs and pedestals, the pedestals' and casings' RMS
 ROBUST = (["rub_L.rms_force", "rub_L.contact_fraction", "rub_H.rms_force", "rub_H.contact_fraction"]
@@ -66,18 +73,36 @@ def keeping_twins(twins: list):
         ensemble.check_step = check
 
 
-def converge(preset: str, members: int) -> dict:
-    """The preset's check at N members: the step check, both ensemble fingerprints and the CPU s."""
+def _batch(preset: str, members: int, batch: int) -> dict:
+    """One ensemble of the preset with its h/2 twin: both members' fingerprints and the CPU s.
+    Batch b starts every member ``b * BATCH_OFFSET`` further out (``simulation.initial_offset``),
+    so the batches' members are further independent realisations to pool."""
     twins: list = []
     cpu = time.process_time()
     with keeping_twins(twins):
         r = simulate(build_scenario(preset=preset, overrides={"simulation.check_step": True,
-                                                              "simulation.ensemble.size": members}))
+                                                              "simulation.ensemble.size": members,
+                                                              "simulation.initial_offset": batch * BATCH_OFFSET}))
     if len(twins) != 1:
         raise RuntimeError("simulate no longer passes its twin through sim_core.ensemble.check_step")
-    fine = ensemble.ensemble_fingerprint(ensemble.member_fingerprints(twins[0]))
-    return {"check": r.info["step_check"], "h": r.info["ensemble_fingerprint"], "h_half": fine,
-            "warnings": sorted({w["code"] for w in r.warnings}), "cpu_s": time.process_time() - cpu}
+    return {"coarse": ensemble.member_fingerprints(r), "fine": ensemble.member_fingerprints(twins[0]),
+            "steps": (r.info["step"], twins[0].info["step"]), "warnings": {w["code"] for w in r.warnings},
+            "cpu_s": time.process_time() - cpu}
+
+
+def pooled(parts: list[dict]) -> dict:
+    """The step check of the batches' members pooled (the members at h against the same members
+    at h/2), both pooled ensemble fingerprints and the CPU s."""
+    coarse = [fp for part in parts for fp in part["coarse"]]
+    fine = [fp for part in parts for fp in part["fine"]]
+    differences = ensemble.member_differences(coarse, fine)
+    step, half_step = parts[0]["steps"]
+    check = {"step_s": step, "half_step_s": half_step, "differences": differences,
+             "not_converged": sorted(k for k, d in differences.items() if d["significant"])}
+    return {"check": check, "members": len(coarse), "batches": len(parts),
+            "h": ensemble.ensemble_fingerprint(coarse), "h_half": ensemble.ensemble_fingerprint(fine),
+            "warnings": sorted(set().union(*(part["warnings"] for part in parts))),
+            "cpu_s": sum(part["cpu_s"] for part in parts)}
 
 
 def _with_error(stats: dict, members: int) -> str:
@@ -89,13 +114,14 @@ def _percent(share: float) -> str:
     return f"{100 * share:.2f}"
 
 
-def summary(preset: str, members: int, run: dict) -> str:
+def summary(preset: str, run: dict) -> str:
     """How many values are compared, resolved to 1 %, moved by > 1 % where resolved, moved significantly."""
     check, d = run["check"], run["check"]["differences"]
     resolved = {k for k, v in d.items() if v["resolution"] <= ensemble.STEP_TOLERANCE}
     moved = sorted((k for k in resolved if d[k]["relative"] > ensemble.STEP_TOLERANCE), key=lambda k: -d[k]["relative"])
     significant = check["not_converged"]
-    return (f"**{preset}** ({members} members, step {check['step_s']:.3g} s -> {check['half_step_s']:.3g} s, "
+    pooling = f" in {run['batches']} pooled ensembles" if run["batches"] > 1 else ""
+    return (f"**{preset}** ({run['members']} members{pooling}, step {check['step_s']:.3g} s -> {check['half_step_s']:.3g} s, "
             f"{run['cpu_s']:.0f} CPU s; warnings: {', '.join(run['warnings']) or 'none'}): "
             f"{len(d)} values compared, {len(resolved)} resolved to 1 %, {len(moved)} of those moved by > 1 %"
             + (" (" + ", ".join(f"`{k}` {_percent(d[k]['relative'])} %" for k in moved) + ")" if moved else "")
@@ -106,7 +132,7 @@ def summary(preset: str, members: int, run: dict) -> str:
             + ".  " + _resolved_by_kind(d, resolved))
 
 
-def robust_table(runs: dict[str, dict], members: int) -> str:
+def robust_table(runs: dict[str, dict]) -> str:
     """The robust statistics of each preset: mean +- standard error at h -> at h/2 (move / resolution [%])."""
     out = ["| value | " + " | ".join(f"{p}: h -> h/2 (move / resolution [%])" for p in runs) + " |",
            "|---|" + "---|" * len(runs)]
@@ -115,7 +141,7 @@ def robust_table(runs: dict[str, dict], members: int) -> str:
         for run in runs.values():
             d = run["check"]["differences"].get(key)
             cells.append("zero" if d is None or d["h"] == d["h_half"] == 0.0 else
-                         f"{_with_error(run['h'][key], members)} -> {_with_error(run['h_half'][key], members)} "
+                         f"{_with_error(run['h'][key], run['members'])} -> {_with_error(run['h_half'][key], run['members'])} "
                          f"({_percent(d['relative'])} / {_percent(d['resolution'])})")
         if any(c != "zero" for c in cells):
             out.append(f"| `{key}` | " + " | ".join(cells) + " |")
@@ -143,23 +169,46 @@ def write(block: str) -> None:
     DOC.write_text(head + BEGIN + "\n\n" + block + "\n\n" + END + rest.split(END, 1)[1])
 
 
+def _batch_counts(specs: list[str]) -> dict[str, int]:
+    """``preset=count`` pairs of ``--batches`` over the default of one batch per preset."""
+    counts = dict.fromkeys(PRESETS, 1)
+    for spec in specs:
+        preset, _, count = spec.partition("=")
+        if preset not in counts or not count.isdigit() or int(count) < 1:
+            raise ValueError(f"--batches takes preset=count with a preset of {', '.join(PRESETS)}, not {spec!r}")
+        counts[preset] = int(count)
+    return counts
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--members", type=int, default=MEMBERS, help=f"ensemble size, 2-{MEMBERS} (default %(default)s)")
+    parser.add_argument("--batches", nargs="*", default=[], metavar="PRESET=COUNT",
+                        help="ensembles of --members to pool for a preset (default 1 each)")
+    parser.add_argument("--processes", type=int, default=os.cpu_count(), help="batches run at once (default %(default)s)")
     parser.add_argument("--write", action="store_true", help="write the tables into docs/validation.md")
     args = parser.parse_args(argv)
     if not 2 <= args.members <= MEMBERS:
         parser.error(f"--members must be 2-{MEMBERS}")
+    try:
+        counts = _batch_counts(args.batches)
+    except ValueError as exc:
+        parser.error(str(exc))
     warm_up()                           # compiling the kernels is no preset's cost
     load = os.getloadavg()[0]
-    runs = {}
-    for preset in PRESETS:
-        print(f"running: {preset}", file=sys.stderr, flush=True)
-        runs[preset] = converge(preset, args.members)
-    parts = [f"`python bench/chaotic_convergence.py --members {args.members}` (load average {load:.1f} "
-             f"on {os.cpu_count()} cores at the start):"]
-    parts += [summary(preset, args.members, run) for preset, run in runs.items()]
-    parts.append(robust_table(runs, args.members))
+    wall = time.monotonic()
+    with ProcessPoolExecutor(max(1, args.processes), mp_context=multiprocessing.get_context("fork")) as pool:
+        futures = {p: [pool.submit(_batch, p, args.members, b) for b in range(n)] for p, n in counts.items()}
+        runs = {}
+        for preset, batch_futures in futures.items():
+            runs[preset] = pooled([f.result() for f in batch_futures])
+            print(f"done: {preset} ({time.monotonic() - wall:.0f} s)", file=sys.stderr, flush=True)
+    command = " ".join(["python bench/chaotic_convergence.py", f"--members {args.members}"]
+                       + (["--batches", *args.batches] if args.batches else []))
+    parts = [f"`{command}` (load average {load:.1f} on {os.cpu_count()} cores at the start, "
+             f"{args.processes} processes, {time.monotonic() - wall:.0f} s):"]
+    parts += [summary(preset, run) for preset, run in runs.items()]
+    parts.append(robust_table(runs))
     print("\n\n".join(parts))
     if args.write:
         write("\n\n".join(parts))

@@ -246,13 +246,16 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int,
     return out
 
 
+def member_differences(coarse: list[dict[str, Any]], fine: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """:func:`statistic_differences` of the same members' fingerprints at h (``coarse``) and at h/2."""
+    return statistic_differences(ensemble_fingerprint(coarse), ensemble_fingerprint(fine), len(coarse),
+                                 (angle_standard_errors(coarse), angle_standard_errors(fine)))
+
+
 def check_step(result: SimulationResult, twin: SimulationResult) -> None:
     """Record in ``result`` how its fingerprint moves at half the step (``info["step_check"]``)
     and warn ``step_not_converged`` if a value moved significantly by more than 1 %."""
-    fine_members, coarse_members = member_fingerprints(twin), member_fingerprints(result)
-    diffs = statistic_differences(ensemble_fingerprint(coarse_members), ensemble_fingerprint(fine_members),
-                                  result.ensemble_size,
-                                  (angle_standard_errors(coarse_members), angle_standard_errors(fine_members)))
+    diffs = member_differences(member_fingerprints(result), member_fingerprints(twin))
     moved = {k: d for k, d in diffs.items() if d["significant"]}
     worst = max(diffs, key=lambda k: diffs[k]["relative"]) if diffs else None
     result.info["step_check"] = {
