@@ -315,8 +315,8 @@ class RubSummary(BaseModel):
 
 
 class ValidityWarning(BaseModel):
-    code: str = Field(..., description="contact_law_exceeded, not_stationary, dry_whirl, multistable, "
-                                       "step_not_converged (docs/model.md, 'Validity warnings')")
+    code: str = Field(..., description="contact_law_exceeded, not_stationary, dry_whirl, speed_varies, multistable, "
+                                       "step_not_converged, step_reduced (docs/model.md, 'Validity warnings')")
     message: str
     time_s: float | None = Field(None, description="when it was seen [s]; None if it concerns the whole window")
     channel: str | None = Field(None, description="the channel it was seen in, if one")

@@ -26,8 +26,9 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 from numba import njit  # noqa: E402
 from sim_core import integrator as kernel  # noqa: E402
+from sim_core.angles import exact_stage_phases, kinematics_rows  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
-from sim_core.simulate import prepare, run  # noqa: E402
+from sim_core.simulate import planned_steps, prepare, run  # noqa: E402
 
 REPEATS = 5
 CALLS = 20000
@@ -89,13 +90,14 @@ def profile(preset: str, members: int) -> dict[str, float]:
     contacts = kernel.contact_state(members, prep.el)
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
-    samples = int(round(SETTLE * prep.scenario.simulation.sample_rate))
-    out = np.zeros((members, samples, n_out + 2 * max(n_rub, 1)))
-    kernel.advance(S, kernel.Schedule(0.0, prep.step, samples, prep.steps_per_sample), prep.lin, prep.el, contacts,
+    fs = prep.scenario.simulation.sample_rate
+    out = np.zeros((members, int(round(SETTLE * fs)), n_out + 2 * max(n_rub, 1)))
+    steps = planned_steps(SETTLE, fs, prep.step)
+    kernel.advance(S, kernel.Schedule(0.0, prep.step, steps, fs, 0, 0), prep.lin, prep.el, contacts,
                    kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx), out)
     n = prep.lin.A_T.shape[1]
-    ph3 = np.empty((3, kernel.kinematics_rows(prep.el), 4))
-    kernel._exact_stage_phases(prep.el, SETTLE, prep.step, ph3)
+    ph3 = np.empty((3, kinematics_rows(prep.el.angles), 4))
+    exact_stage_phases(prep.el.angles, steps * prep.step, prep.step, ph3)
     f = np.zeros((members, prep.lin.B_T.shape[0]))
     rub_out = np.zeros((members, max(n_rub, 1), 2))
     dS = np.zeros_like(S)

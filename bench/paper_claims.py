@@ -33,7 +33,8 @@ from sim_core.signatures import rub_indicators  # noqa: E402
 from sim_core.simulate import simulate  # noqa: E402
 
 ENSEMBLE = 4
-STEADY = {"simulation.duration": 1.5, "simulation.discard": 0.3, "simulation.ensemble.size": ENSEMBLE}
+#: the claims' steady window: 1.2 s after the default discard (the slowest linear mode at 10 %)
+STEADY = {"simulation.duration": 1.8, "simulation.discard": 0.6, "simulation.ensemble.size": ENSEMBLE}
 #: the step-convergence window of tests/test_sim_core/test_step_convergence.py
 STATIONARY = {"simulation.duration": 1.3, "simulation.discard": 0.6}
 

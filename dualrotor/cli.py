@@ -128,7 +128,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     scenario = _scenario_from_args(args)
     prep = prepare(scenario)
-    check_steps(prep.steps_per_sample, scenario, get_settings(), prefix="")
+    check_steps(prep.step, scenario, get_settings(), prefix="")
     with tqdm(total=100, unit="%", desc="simulating", file=sys.stderr, disable=args.quiet,
               bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}") as bar:
         def progress(share: float) -> None:

@@ -55,7 +55,7 @@ class Settings(BaseSettings):
                                    "arrays (t and every channel); bounds the worker's memory and what a result can store "
                                    "[-]")
     max_steps: int = Field(10_000_000, gt=0, description="most RK4 steps of one simulation, "
-                           "duration x sample_rate x steps per sample (~4 min of one core) [-]")
+                           "duration / step (~4 min of one core) [-]")
     max_sweep_points: int = Field(2000, gt=0, description="most points in one sweep [-]")
     max_study_items: int = Field(1000, gt=0, description="most scenarios and sweep points in one study [-]")
     max_body_bytes: int = Field(1_000_000, gt=0, description="largest request body [bytes]")

@@ -15,7 +15,7 @@ from typing import Any
 from sim_core import code_version
 from sim_core.scenario import Scenario, ScenarioError, apply_overrides, parse_scenario
 from sim_core.stations import OUTPUT_STATIONS, PROFILE_CHANNELS
-from sim_core.simulate import explicit_steps_per_sample, planned_steps
+from sim_core.simulate import planned_steps
 
 from . import dispatch
 from .dispatch import BATCH, INTERACTIVE
@@ -46,26 +46,26 @@ def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario
                        f"values; must be <= {settings.max_result_values} (limit DUALROTOR_MAX_RESULT_VALUES; "
                        "lower sample_rate or duration - discard)"))
     if sim.step is not None:
-        errors += step_errors(explicit_steps_per_sample(sim.sample_rate, sim.step), scenario, settings, prefix)
+        errors += step_errors(sim.step, scenario, settings, prefix)
     return errors
 
 
-def step_errors(steps_per_sample: int, scenario: Scenario, settings: Settings,
+def step_errors(step: float, scenario: Scenario, settings: Settings,
                 prefix: str = "scenario") -> list[tuple[str, str]]:
-    """The work bound: RK4 steps of the run (an explicit ``simulation.step`` is known at once;
-    the automatic one once the worker has the model)."""
+    """The work bound: RK4 steps of the run at ``step`` [s] (an explicit ``simulation.step`` is
+    known at once; the automatic one once the worker has the model)."""
     sim = scenario.simulation
-    steps = planned_steps(sim.duration, sim.sample_rate, steps_per_sample)
+    steps = planned_steps(sim.duration, sim.sample_rate, step)
     if steps <= settings.max_steps:
         return []
     return [(f"{prefix}.simulation.step".lstrip("."),
-             f"needs {steps:.3g} RK4 steps (duration x sample_rate x {steps_per_sample} steps per sample); "
+             f"needs {steps:.3g} RK4 steps (duration / step of {step:.3g} s); "
              f"must be <= {settings.max_steps} (limit DUALROTOR_MAX_STEPS; a larger step or a shorter "
              "duration)")]
 
 
-def check_steps(steps_per_sample: int, scenario: Scenario, settings: Settings, prefix: str = "scenario") -> None:
-    errors = step_errors(steps_per_sample, scenario, settings, prefix)
+def check_steps(step: float, scenario: Scenario, settings: Settings, prefix: str = "scenario") -> None:
+    errors = step_errors(step, scenario, settings, prefix)
     if errors:
         raise ScenarioError(errors)
 

@@ -131,8 +131,6 @@ FAMILY_PARAMS = {"healthy": (), "loose": ("k_p1_ratio", "delta_1"), "rub": ("gap
 PARAM_BOUNDS = {"k_p1_ratio": (0.0, 10.0), "delta_1": (1e-7, 1e-3), "gap": (1e-7, 1e-3)}
 #: at most this many library points (grid limit)
 MAX_HYPOTHESES = 200
-#: simulation settings of the library runs
-DEFAULT_SIMULATION = {"duration": 1.0, "discard": 0.3, "sample_rate": 10000.0}
 
 # ------------------------------------------------------------------- imbalance calibration
 NOMINAL_E = 1e-5
@@ -260,13 +258,14 @@ def hypotheses(grid: Mapping[str, Any]) -> list[Hypothesis]:
 
 
 def base_scenario(omega_L: float, omega_H: float, simulation: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The ``paper`` preset at the measured speeds with the library's simulation settings."""
+    """The ``paper`` preset at the measured speeds, at the scenario format's simulation defaults
+    (the window 0.6-1.3 s: the start transient's step-dependent remnant discarded) unless
+    ``simulation`` overrides them."""
     data = preset_dict("paper")
     data["name"] = "diagnosis"
     data["operating"]["omega_L"] = float(omega_L)
     data["operating"]["omega_H"] = float(omega_H)
     data["operating"]["eta"] = None
-    data["simulation"].update(DEFAULT_SIMULATION)
     data["simulation"].update(simulation or {})
     return parse_scenario(data).model_dump(mode="json")
 

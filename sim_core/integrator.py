@@ -14,14 +14,10 @@ Cost per step (the integrator is what every sweep point pays for):
 - the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
   transposed, so each column is contiguous and the update vectorises: 4.5x faster than
   row dot products, whose strict summation order does not), four columns per pass;
-- every rotating angle (bearing cages, first blades, imbalances, and the two rotors) is
-  carried as ``(cos, sin)`` with its speed and acceleration (:data:`AngleTable`: a
-  piecewise-quadratic of the speed profile's knots, docs/model.md section 17) and advanced
-  by rotation: on a segment of constant acceleration alpha the half-step increment
-  ``w h/2 + alpha h^2/8`` itself grows by ``alpha h^2/4`` per half step, so it is advanced by
-  a fixed rotation too (the identity at constant speed).  The angles are re-evaluated
-  exactly once per output sample and for every step that reaches a knot, so force
-  evaluations call no trigonometric function;
+- every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
+  (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
+  sample and for every step that reaches a knot of the speed profile, so force evaluations
+  call no trigonometric function;
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
   applied to the velocities (``LinearPart.G_T``, projected once); a constant profile folds
   them into ``A`` and carries none, so it costs nothing extra;
@@ -40,6 +36,11 @@ Non-smooth events:
   has its onset instant located inside the step by linear interpolation of its
   penetration, and the approach velocity at that instant is recorded for eqs. 27-28.
 
+Output: the step follows the stability limit alone, not the sample rate.  A sample instant
+inside a step gets the cubic Hermite interpolant of the positions and velocities at the step's
+two ends (error O(h^4), the step's own order; :func:`_write_sample`), so no step is shortened
+to divide the sample interval.
+
 Inputs are named records (namedtuples of arrays, columns named in :mod:`sim_core.forces`);
 the driver in :mod:`sim_core.simulate` calls :func:`advance` in chunks so progress can be
 reported between chunks at no cost inside the loop.
@@ -55,17 +56,14 @@ import numpy as np
 from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB_OFFY, RUB_SIN_PITCH,
                      RUB_VGRAZE, ball_bearing_force_rotated, blade_penetration, blade_rub_force_rotated,
                      looseness_branch, looseness_force_in_branch)
-from . import speed_profile
+from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, exact_stage_phases, half_step_rotations, kinematics_rows,
+                     next_knot, rotate)
 from .jit import kernel
 
 #: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n);
 #: ``G_T[r] = (M^-1 G_r).T`` (n, n) per rotor LP, HP of a varying speed (none at constant speed,
 #: where ``A`` holds them)
 LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T"])
-#: every rotating angle at the speed profile's knots ``knot_t`` (K,): ``angle``, ``speed`` and
-#: ``accel`` (K, na + 2) [rad, rad/s, rad/s^2], columns: bearing cages, first blades,
-#: imbalances, then the LP and HP rotors; the acceleration holds until the next knot
-AngleTable = namedtuple("AngleTable", ["knot_t", "angle", "speed", "accel"])
 ForceElements = namedtuple("ForceElements", [
     "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: BEARING_*
     "loose_dof", "loose_col", "loose_par",         # (nl,2) ped_x cas_x; par: LOOSE_*
@@ -77,8 +75,10 @@ ForceElements = namedtuple("ForceElements", [
 #: the branch each loose pedestal is held in next to a located crossing, -1 = from its
 #: deformation (members, loose pedestals)
 ContactState = namedtuple("ContactState", ["onset", "touching", "loose_branch"])
-#: ``n_samples`` output samples of ``steps_per_sample`` steps of ``step`` [s] from ``t0`` [s]
-Schedule = namedtuple("Schedule", ["t0", "step", "n_samples", "steps_per_sample"])
+#: ``n_steps`` steps of ``step`` [s] from ``t0`` [s]; output sample j is the instant (j + 1) /
+#: ``sample_rate`` [s], ``next_sample`` the first after t0, written to row j - ``first_row``
+#: of the output (none before ``first_row``: the discarded start)
+Schedule = namedtuple("Schedule", ["t0", "step", "n_steps", "sample_rate", "next_sample", "first_row"])
 #: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
 #: ``bound_idx`` coordinates against ``bound`` [m]
 Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
@@ -86,7 +86,6 @@ _Work = namedtuple("_Work", ["f", "rub_out", "k1", "k2", "k3", "k4", "tmp"])
 
 # columns of imb_par and of the angle kinematics rows ``ph[a]`` the force loops read
 IMB_ME = 0
-KIN_COS, KIN_SIN, KIN_SPEED, KIN_ACCEL = range(4)
 #: angle rows after the force elements' ones: the LP and HP rotors (gyroscopic speeds)
 ROTOR_ROWS = 2
 
@@ -114,96 +113,6 @@ def contact_state(members: int, el: ForceElements) -> ContactState:
     return ContactState(np.zeros((members, max(n_rub, 1), width)),
                         np.zeros((members, max(n_rub, 1), width), dtype=np.bool_),
                         np.full((members, max(el.loose_dof.shape[0], 1)), -1, dtype=np.int64))
-
-
-def angle_table(knot_t, speeds, phases) -> AngleTable:
-    """The kernel's :data:`AngleTable` from each angle's ``speeds`` (K, na + 2) at the knots
-    and its value ``phases`` (na + 2) at t = 0 (:func:`sim_core.speed_profile.angle_table`)."""
-    angle, speed, accel = speed_profile.angle_table(knot_t, speeds, phases)
-    return AngleTable(np.ascontiguousarray(knot_t, float), np.ascontiguousarray(angle),
-                      np.ascontiguousarray(speed), np.ascontiguousarray(accel))
-
-
-def constant_angles(speeds, phases) -> AngleTable:
-    """The :data:`AngleTable` of angles turning at constant ``speeds`` from ``phases``."""
-    return angle_table([0.0], np.asarray(speeds, float)[None, :], np.asarray(phases, float))
-
-
-@kernel
-def kinematics_rows(el):
-    """Rows of the angle kinematics ``ph``: the force elements' angles and the two rotors."""
-    return el.angles.angle.shape[1]
-
-
-@kernel
-def _segment(angles, t):
-    """Index of the knot starting the profile segment that holds t (the last one after it)."""
-    k = np.searchsorted(angles.knot_t, t, side="right") - 1
-    return min(max(k, 0), angles.knot_t.shape[0] - 1)
-
-
-@kernel
-def _next_knot(angles, t):
-    """The first knot after t [s] (infinity after the last)."""
-    k = _segment(angles, t) + 1
-    return angles.knot_t[k] if k < angles.knot_t.shape[0] else np.inf
-
-
-@kernel
-def angle_phases(el, t, ph):
-    """``ph[a] = (cos, sin, speed, acceleration)`` of every rotating angle at time t (exact:
-    the quadratic of its profile segment, docs/model.md section 17)."""
-    angles = el.angles
-    k = _segment(angles, t)
-    tau = t - angles.knot_t[k]
-    for a in range(ph.shape[0]):
-        w = angles.speed[k, a]
-        alpha = angles.accel[k, a]
-        angle = angles.angle[k, a] + w * tau + 0.5 * alpha * tau * tau
-        ph[a, KIN_COS] = math.cos(angle)
-        ph[a, KIN_SIN] = math.sin(angle)
-        ph[a, KIN_SPEED] = w + alpha * tau
-        ph[a, KIN_ACCEL] = alpha
-
-
-@kernel
-def _half_step_rotations(ph, h, rot):
-    """``rot[a] = (cos, sin)`` of angle a's increment over the half step from ``ph``'s time
-    (``w h/2 + alpha h^2/8``) in columns 0-1 and of the growth of that increment per half
-    step (``alpha h^2/4``) in columns 2-3."""
-    half = 0.5 * h
-    for a in range(ph.shape[0]):
-        alpha = ph[a, KIN_ACCEL]
-        increment = ph[a, KIN_SPEED] * half + 0.5 * alpha * half * half
-        growth = alpha * half * half
-        rot[a, 0] = math.cos(increment)
-        rot[a, 1] = math.sin(increment)
-        rot[a, 2] = math.cos(growth)
-        rot[a, 3] = math.sin(growth)
-
-
-@kernel
-def _rotate(ph, rot, half, out):
-    """``out`` = the kinematics half a step (``half`` [s]) after ``ph``; advances ``rot`` to
-    the next half step's increment."""
-    for a in range(ph.shape[0]):
-        c, s = ph[a, KIN_COS], ph[a, KIN_SIN]
-        rc, rs = rot[a, 0], rot[a, 1]
-        out[a, KIN_COS] = c * rc - s * rs
-        out[a, KIN_SIN] = s * rc + c * rs
-        alpha = ph[a, KIN_ACCEL]
-        out[a, KIN_SPEED] = ph[a, KIN_SPEED] + alpha * half
-        out[a, KIN_ACCEL] = alpha
-        gc, gs = rot[a, 2], rot[a, 3]
-        rot[a, 0] = rc * gc - rs * gs
-        rot[a, 1] = rs * gc + rc * gs
-
-
-@kernel
-def _exact_stage_phases(el, t, h, ph3):
-    angle_phases(el, t, ph3[0])
-    angle_phases(el, t + 0.5 * h, ph3[1])
-    angle_phases(el, t + h, ph3[2])
 
 
 @kernel
@@ -331,8 +240,8 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
 def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
     """``dS[m] = [p', B f - A s + a_const]`` of every member at time t; ``f[m]`` gets the
     force columns and ``rub_out[m, r] = (|N|, contacts)``."""
-    ph = np.empty((kinematics_rows(el), 4))
-    angle_phases(el, t, ph)
+    ph = np.empty((kinematics_rows(el.angles), 4))
+    angle_phases(el.angles, t, ph)
     _derivative(S, lin, el, ph, contacts, f, rub_out, dS)
 
 
@@ -469,19 +378,19 @@ def _split_step(S, span, crossing, lin, el, contacts, work, trial):
     point lies on the edge, where the deformation alone would pick either branch.
     """
     t, h = span
-    ph3 = np.empty((3, kinematics_rows(el), 4))
+    ph3 = np.empty((3, kinematics_rows(el.angles), 4))
     t_end = t + h
     for _ in range(MAX_SPLITS):
         share, m, k, before, after = crossing
         part = share * (t_end - t)
         contacts.loose_branch[m, k] = before
-        _exact_stage_phases(el, t, part, ph3)
+        exact_stage_phases(el.angles, t, part, ph3)
         _rk4(S, part, lin, el, ph3, contacts, work, trial)
         update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
         S[:] = trial
         contacts.loose_branch[m, k] = after
         t += part
-        _exact_stage_phases(el, t, t_end - t, ph3)
+        exact_stage_phases(el.angles, t, t_end - t, ph3)
         _rk4(S, t_end - t, lin, el, ph3, contacts, work, trial)
         crossing = _first_crossing(S, trial, t_end - t, el, contacts)
         if crossing[0] >= 1.0:
@@ -529,72 +438,117 @@ def _split_members(S, span, crossing, lin, el, ph3, contacts, work, trial):
 
 
 @kernel
-def advance(S, schedule, lin, el, contacts, probes, out):
-    """Integrate ``n_samples * steps_per_sample`` RK4 steps of every member from (t0, S) in place.
+def _diverged(S, probes):
+    """(status, member, coordinate index) of the first member with a non-finite state or a
+    ``bound_idx`` coordinate beyond ``bound``; STATUS_OK if none."""
+    for m in range(S.shape[0]):
+        for i in range(S.shape[1]):
+            if not math.isfinite(S[m, i]):
+                return STATUS_NONFINITE, m, i
+        for i in probes.bound_idx:
+            if abs(S[m, i]) > probes.bound:
+                return STATUS_BOUND, m, i
+    return STATUS_OK, 0, -1
 
-    After every ``steps_per_sample`` steps row k of ``out[m]`` gets member m's station
-    channels followed by (|N|, contacts) of each rub.  Returns (status, sample index,
-    member, coordinate index); the status flags a non-finite state or a displacement of a
-    ``bound_idx`` coordinate beyond ``bound``.
+
+@kernel
+def _write_sample(S0, S1, h, tau, theta, el, contacts, probes, ph, work, out, row):
+    """Row ``row`` of ``out[m]``: member m's station channels, then (|N|, contacts) of each rub,
+    at the instant tau [s], the share ``theta`` of the step S0 -> S1 of h [s].  The state there
+    is the cubic Hermite interpolant of the ends' positions and velocities (the velocities
+    its derivative): at theta = 1 exactly S1."""
+    n = S0.shape[1] // 2
+    t2, t3 = theta * theta, theta * theta * theta
+    p0w, v0w, p1w, v1w = 2 * t3 - 3 * t2 + 1.0, (t3 - 2 * t2 + theta) * h, 3 * t2 - 2 * t3, (t3 - t2) * h
+    dpw, dv0w, dv1w = 6 * (t2 - theta) / h, 3 * t2 - 4 * theta + 1.0, 3 * t2 - 2 * theta
+    s = work.tmp
+    for m in range(S0.shape[0]):
+        for i in range(n):
+            p0, p1, v0, v1 = S0[m, i], S1[m, i], S0[m, n + i], S1[m, n + i]
+            s[m, i] = p0w * p0 + v0w * v0 + p1w * p1 + v1w * v1
+            s[m, n + i] = dpw * (p0 - p1) + dv0w * v0 + dv1w * v1
+    R_T = probes.R_T
+    n_out = R_T.shape[1]
+    for m in range(S0.shape[0]):
+        channels = out[m, row]
+        channels[:n_out] = 0.0
+        for i in range(n):
+            pi = s[m, i]
+            if pi != 0.0:
+                for j in range(n_out):
+                    channels[j] += R_T[i, j] * pi
+    nr = el.rub_dof.shape[0]
+    if nr > 0:
+        angle_phases(el.angles, tau, ph)
+        for m in range(S0.shape[0]):
+            nonlinear_forces(s[m], n, el, ph, _member(contacts, m), work.f[m], work.rub_out[m])
+            for r in range(nr):
+                out[m, row, n_out + 2 * r] = work.rub_out[m, r, 0]
+                out[m, row, n_out + 2 * r + 1] = work.rub_out[m, r, 1]
+
+
+@kernel
+def advance(S, schedule, lin, el, contacts, probes, out):
+    """Integrate ``n_steps`` RK4 steps of every member from (t0, S) in place and write the
+    output samples inside them (:data:`Schedule`, :func:`_write_sample`) until ``out`` is full.
+
+    Returns (status, next sample, steps taken, member, coordinate index); the status flags a
+    non-finite state or a displacement of a ``bound_idx`` coordinate beyond ``bound``, looked
+    for after every step that holds a sample and after the last.
     """
-    t0, h, n_samples, steps_per_sample = schedule
+    t0, h, n_steps, fs, j, first_row = schedule
     members, m2 = S.shape
-    n = m2 // 2
     nf = lin.B_T.shape[0]
     nr = el.rub_dof.shape[0]
     nl = el.loose_dof.shape[0]
-    na = kinematics_rows(el)
+    na = kinematics_rows(el.angles)
     work = _Work(np.zeros((members, nf)), np.zeros((members, max(nr, 1), 2)), np.empty((members, m2)),
                  np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
                  np.empty((members, m2)))
     trial = np.empty((members, m2))
+    start = np.empty((members, m2))
     ph3 = np.empty((3, na, 4))
+    ph = np.empty((na, 4))
     rot = np.empty((na, 4))
-    R_T = probes.R_T
-    n_out = R_T.shape[1]
-    t = t0
-    for k in range(n_samples):
-        angle_phases(el, t, ph3[0])                      # exact once per sample, rotated in between
-        _half_step_rotations(ph3[0], h, rot)
-        knot = _next_knot(el.angles, t)
-        for step in range(steps_per_sample):
-            if knot <= t + h * (1.0 + 1e-9):
-                # the step reaches a knot, where the acceleration changes: exact stage angles,
-                # then the rotations of the next segment
-                _exact_stage_phases(el, t, h, ph3)
-                _half_step_rotations(ph3[2], h, rot)
-                _rk4(S, h, lin, el, ph3, contacts, work, trial)
-                knot = _next_knot(el.angles, t + h * (1.0 + 1e-9))
-            else:
-                _rotate(ph3[0], rot, 0.5 * h, ph3[1])
-                _rotate(ph3[1], rot, 0.5 * h, ph3[2])
-                _rk4(S, h, lin, el, ph3, contacts, work, trial)
-            crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
-            if crossing[0] < 1.0:
-                _split_members(S, (t, h), crossing, lin, el, ph3, contacts, work, trial)
-            else:
-                _accept(S, trial, el, ph3, contacts)
-            t = t0 + (k * steps_per_sample + step + 1) * h
-            ph3[0] = ph3[2]
-        for m in range(members):
-            for i in range(m2):
-                if not math.isfinite(S[m, i]):
-                    return STATUS_NONFINITE, k, m, i
-            for i in probes.bound_idx:
-                if abs(S[m, i]) > probes.bound:
-                    return STATUS_BOUND, k, m, i
-            row = out[m, k]
-            row[:n_out] = 0.0
-            for i in range(n):
-                pi = S[m, i]
-                if pi != 0.0:
-                    for j in range(n_out):
-                        row[j] += R_T[i, j] * pi
-        if nr > 0:
-            angle_phases(el, t, ph3[0])
-            for m in range(members):
-                nonlinear_forces(S[m], n, el, ph3[0], _member(contacts, m), work.f[m], work.rub_out[m])
-                for r in range(nr):
-                    out[m, k, n_out + 2 * r] = work.rub_out[m, r, 0]
-                    out[m, k, n_out + 2 * r + 1] = work.rub_out[m, r, 1]
-    return STATUS_OK, n_samples, 0, -1
+    end = first_row + out.shape[1]
+    tau = (j + 1) / fs
+    exact = True
+    knot = next_knot(el.angles, t0)
+    for i in range(n_steps):
+        t = t0 + i * h
+        reach = t + h * (1.0 + 1e-9)
+        if exact:
+            angle_phases(el.angles, t, ph3[0])
+            half_step_rotations(ph3[0], h, rot)
+            exact = False
+        sampled = j < end and tau <= reach
+        if sampled:
+            start[:] = S
+        if knot <= reach:
+            # the step reaches a knot, where the acceleration changes: exact stage angles,
+            # then the rotations of the next segment
+            exact_stage_phases(el.angles, t, h, ph3)
+            half_step_rotations(ph3[2], h, rot)
+            _rk4(S, h, lin, el, ph3, contacts, work, trial)
+            knot = next_knot(el.angles, reach)
+        else:
+            rotate(ph3[0], rot, 0.5 * h, ph3[1])
+            rotate(ph3[1], rot, 0.5 * h, ph3[2])
+            _rk4(S, h, lin, el, ph3, contacts, work, trial)
+        crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
+        if crossing[0] < 1.0:
+            _split_members(S, (t, h), crossing, lin, el, ph3, contacts, work, trial)
+        else:
+            _accept(S, trial, el, ph3, contacts)
+        ph3[0] = ph3[2]
+        if sampled or i == n_steps - 1:
+            status, member, idx = _diverged(S, probes)
+            if status != STATUS_OK:
+                return status, j, i + 1, member, idx
+        while j < end and tau <= reach:
+            if j >= first_row:
+                _write_sample(start, S, h, tau, (tau - t) / h, el, contacts, probes, ph, work, out, j - first_row)
+            j += 1
+            tau = (j + 1) / fs
+            exact = True
+    return STATUS_OK, j, n_steps, 0, -1

@@ -7,8 +7,8 @@ its gap at t = 0, and those first impacts selected the attractor), so the discar
 transient only has to absorb the nonlinear mismatch; the slowest linear decay time is
 reported with the result.  The time step is a
 share (``simulation.step_safety``) of the RK4 stability limit ``2 sqrt(2) / |lambda|_max``
-of the linearised reduced system, then shortened so that a whole number of steps fits one
-output sample.
+of the linearised reduced system, whatever the sample rate: the output samples between step
+ends are interpolated (:func:`sim_core.integrator._write_sample`).
 """
 
 from __future__ import annotations
@@ -16,15 +16,16 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.linalg as sla
 
 from .blas import single_threaded
 from .forces import bearing_parameters, rub_parameters
-from .integrator import (STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes, Schedule,
-                         advance, angle_table, contact_state, linear_part)
+from .angles import angle_table
+from .integrator import (STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes, Schedule, advance,
+                         contact_state, linear_part)
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import ROTORS, RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
@@ -46,10 +47,16 @@ GAP_LIMITED_SHARE = 0.9
 #: progress is reported (and the caller may stop the run) after chunks of at most this many RK4
 #: steps: ~0.1 s of wall time, whatever the step, so heartbeats and time limits keep working [-]
 CHUNK_STEPS = 2048
+#: an automatic step that diverges is tried again at this share of itself, at most STEP_RETRIES
+#: times (``loose_rub`` at 275/275 rad/s from the linear steady orbit: a dry whirl driving the
+#: LP disc 1.2 mm through its 20 um gap diverges at 0.75 and 0.8 of the limit, not at 0.7, 0.6)
+STEP_RETRY_SHARE = 0.75
+STEP_RETRIES = 2
 
 METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; steps split at "
           "looseness dead-zone crossings (cubic Hermite location); blade contact onsets located "
-          "inside the step by linear interpolation")
+          "inside the step by linear interpolation; output samples from the cubic Hermite interpolant of each "
+          "step's end states")
 
 
 class SimulationDiverged(RuntimeError):
@@ -74,7 +81,6 @@ class PreparedRun:
     s0: np.ndarray                # initial state of member 1
     S0: np.ndarray                # initial states of every ensemble member (members, 2n)
     step: float
-    steps_per_sample: int
     omega_max: float
     slowest_decay_time: float
     info: dict = field(default_factory=dict)
@@ -82,6 +88,11 @@ class PreparedRun:
     @property
     def n_coordinates(self) -> int:
         return self.lin.A_T.shape[1]
+
+    def with_step(self, step: float) -> "PreparedRun":
+        """The same run at another step [s] (nothing else depends on it)."""
+        return replace(self, step=step, info={**self.info, "step": step,
+                                              "stability_share": step * self.omega_max / RK4_STABILITY})
 
 
 def _coordinate_map(red: Reduction, bnd: np.ndarray) -> dict[int, int]:
@@ -178,10 +189,7 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     lam_slow = sla.eigvals(state_matrix(Mr, K_lin, D_lin))
     decay_rates = -lam_slow.real[np.abs(lam_slow.imag) > 1e-6]
     slowest_decay = float(math.log(100.0) / decay_rates.min()) if decay_rates.size else 0.0
-    dt_sample = 1.0 / sim.sample_rate
-    h_target = sim.step if sim.step is not None else sim.step_safety * RK4_STABILITY / omega_max
-    steps_per_sample = max(1, math.ceil(dt_sample / h_target - 1e-9))
-    step = dt_sample / steps_per_sample
+    step = sim.step if sim.step is not None else sim.step_safety * RK4_STABILITY / omega_max
 
     # force elements
     def dof_pairs(stations):
@@ -279,12 +287,11 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         scenario=scenario, model=model, reduction=red, lin=lin, el=el,
         R=np.ascontiguousarray(np.array(rows)), channel_names=names,
         coordinate_names=[full_names.get(inv_coord.get(i, -1), f"coordinate {i}") for i in range(n)],
-        bound_idx=bound_idx, s0=s0, S0=S0, step=step, steps_per_sample=steps_per_sample,
+        bound_idx=bound_idx, s0=s0, S0=S0, step=step,
         omega_max=omega_max, slowest_decay_time=slowest_decay,
         info={
             "method": METHOD,
             "step": step,
-            "steps_per_sample": steps_per_sample,
             "highest_linearized_frequency_hz": omega_max / (2 * math.pi),
             "stability_share": step * omega_max / RK4_STABILITY,
             "coordinates": n,
@@ -309,14 +316,10 @@ def _prepare(scenario: Scenario) -> PreparedRun:
 ProgressCallback = Callable[[float], None]
 
 
-def planned_steps(duration: float, sample_rate: float, steps_per_sample: int) -> int:
-    """RK4 steps of a run: whole output samples of ``steps_per_sample`` steps each."""
-    return int(round(duration * sample_rate)) * steps_per_sample
-
-
-def explicit_steps_per_sample(sample_rate: float, step: float) -> int:
-    """Steps per output sample for a fixed ``simulation.step`` (as :func:`prepare` shortens it)."""
-    return max(1, math.ceil(1.0 / (sample_rate * step) - 1e-9))
+def planned_steps(duration: float, sample_rate: float, step: float) -> int:
+    """RK4 steps of a run: up to its last output sample, the instant round(duration x
+    sample_rate) / sample_rate [s] (a step reaching it to within 1e-9 of a step holds it)."""
+    return max(1, math.ceil(round(duration * sample_rate) / sample_rate / step - 1e-9))
 
 
 def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> SimulationResult:
@@ -327,53 +330,35 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     fs = sim.sample_rate
     n_total = int(round(sim.duration * fs))
     n_discard = int(round(sim.discard * fs))
-    spp = prep.steps_per_sample
-    chunk = max(1, CHUNK_STEPS // spp)        # whole samples per chunk
-    sub_steps = min(spp, CHUNK_STEPS)         # a sample longer than a chunk runs in pieces of this
+    n_steps = planned_steps(sim.duration, fs, prep.step)
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
     S = prep.S0.copy()
     members = S.shape[0]
     contacts = contact_state(members, prep.el)
     probes = Probes(np.ascontiguousarray(prep.R.T), DIVERGENCE_BOUND, prep.bound_idx)
+    # the kernel writes the kept samples straight into this (one compiled signature for any size)
     stored = np.zeros((members, n_total - n_discard, n_out + 2 * n_rub))
-    # the kernel writes a contiguous buffer (one compiled signature for any ensemble size)
-    scratch = np.zeros((members, chunk, n_out + 2 * n_rub))
     wall0 = time.perf_counter()
     cpu0 = time.process_time()
-
-    def advance_checked(t0: float, count: int, steps: int, buf: np.ndarray, sample: int) -> None:
-        status, k, member, idx = advance(S, Schedule(t0, prep.step, count, steps), prep.lin, prep.el, contacts,
-                                         probes, buf)
+    done, next_sample = 0, 0
+    while done < n_steps:
+        count = min(CHUNK_STEPS, n_steps - done)
+        status, next_sample, taken, member, idx = advance(
+            S, Schedule(done * prep.step, prep.step, count, fs, next_sample, n_discard), prep.lin, prep.el,
+            contacts, probes, stored)
         if status != STATUS_OK:
             reason = ("non-finite state" if status == STATUS_NONFINITE
                       else f"displacement beyond {DIVERGENCE_BOUND} m")
             if members > 1:
                 reason += f" (ensemble member {member + 1})"
-            raise SimulationDiverged((sample + k + 1) / fs, prep.coordinate_names[idx % prep.n_coordinates], reason)
-
-    done = 0
-    while done < n_total:
-        # chunks end at the discard instant, so each one is either all discarded or all kept
-        end = n_discard if done < n_discard else n_total
-        count = min(chunk, end - done)
-        buf = scratch if count == chunk else np.zeros((members, count, scratch.shape[2]))
-        if spp <= CHUNK_STEPS:
-            advance_checked(done / fs, count, spp, buf, done)
-        else:
-            # one sample in pieces (chunk is then one sample, so scratch is one row): the leading
-            # pieces write scratch, the last one the sample
-            for first in range(0, spp - sub_steps, sub_steps):
-                advance_checked(done / fs + first * prep.step, 1, sub_steps, scratch, done)
-                if progress is not None:
-                    progress((done + first / spp) / n_total)
-            rest = spp - (spp - 1) // sub_steps * sub_steps
-            advance_checked(done / fs + (spp - rest) * prep.step, 1, rest, buf, done)
-        if done >= n_discard:
-            stored[:, done - n_discard:done - n_discard + count] = buf
+            raise SimulationDiverged((done + taken) * prep.step, prep.coordinate_names[idx % prep.n_coordinates],
+                                     reason)
         done += count
         if progress is not None:
-            progress(done / n_total)
+            progress(done / n_steps)
+    if next_sample != n_total:
+        raise RuntimeError(f"the kernel wrote {next_sample} of {n_total} samples")
     wall = time.perf_counter() - wall0
     cpu = time.process_time() - cpu0              # what the run cost when the cores are shared
     t = (np.arange(n_discard, n_total) + 1) / fs
@@ -391,12 +376,39 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
         channels.update(speed_channels)
         return channels
 
-    info = dict(prep.info, steps=n_total * prep.steps_per_sample, wall_time_s=wall,
+    info = dict(prep.info, steps=n_steps, wall_time_s=wall,
                 wall_per_simulated_s=wall / sim.duration, cpu_time_s=cpu, cpu_per_simulated_s=cpu / sim.duration)
     result = SimulationResult(t=t, channels=member_channels(0), scenario=scenario_json,
                             info=info, members=[member_channels(m) for m in range(1, members)])
     result.warnings.extend(validity_warnings(result))
     return result
+
+
+def _run_at_a_stable_step(prep: PreparedRun, progress: ProgressCallback | None) -> tuple[SimulationResult, PreparedRun]:
+    """``run(prep)``, and the run it was; an automatic step that diverges is tried again at
+    :data:`STEP_RETRY_SHARE` of itself (at most :data:`STEP_RETRIES` times; progress starts
+    again), the result then warns ``step_reduced``.  The automatic step holds every linearised
+    mode with the blades pressed to the contact law's limit (docs/model.md section 13); a disc
+    driven far past it (``contact_law_exceeded``) stiffens its contact beyond what that saw."""
+    failures: list[tuple[float, SimulationDiverged]] = []
+    while True:
+        try:
+            result = run(prep, progress)
+            break
+        except SimulationDiverged as exc:
+            if prep.scenario.simulation.step is not None or len(failures) == STEP_RETRIES:
+                raise
+            failures.append((prep.step, exc))
+            prep = prep.with_step(prep.step * STEP_RETRY_SHARE)
+    if failures:
+        first = failures[0][1]
+        result.add_warning("step_reduced", (
+            "the automatic step diverged: " + "; ".join(f"{step:.3g} s at t = {exc.time_s:.4f} s ({exc.reason} in "
+                                                        f"{exc.channel})" for step, exc in failures)
+            + f"; the run is at {prep.step:.3g} s ({prep.info['stability_share']:.2f} of the linearised stability "
+            "limit).  A contact pressed far beyond the contact law's limit is stiffer than the step was chosen for; "
+            "see contact_law_exceeded"), first.time_s, first.channel)
+    return result, prep
 
 
 def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
@@ -413,9 +425,9 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
     sim = scenario.simulation
     prep = prepared if prepared is not None else prepare(scenario)
     if not sim.check_step:
-        result = run(prep, progress)
+        result, prep = _run_at_a_stable_step(prep, progress)
     else:
-        result = run(prep, None if progress is None else (lambda share: progress(share / 3.0)))
+        result, prep = _run_at_a_stable_step(prep, None if progress is None else (lambda share: progress(share / 3.0)))
         half = scenario.model_copy(update={"simulation": sim.model_copy(
             update={"step": prep.step / 2.0, "check_step": False})})
         twin = run(prepare(half), None if progress is None else (lambda share: progress((1.0 + 2.0 * share) / 3.0)))

@@ -119,7 +119,7 @@ def _run_job(task, job_id: str) -> str:
             check_limits(scenario, settings)
             t0 = time.perf_counter()
             prep = prepare(scenario)
-            check_steps(prep.steps_per_sample, scenario, settings)
+            check_steps(prep.step, scenario, settings)
             result = run_simulation(scenario, beat.check, prepared=prep)
             duration = time.perf_counter() - t0
             save_result(store, get_artifacts(), job, task_id, result, fingerprint(result), result.summary(), duration)

@@ -14,9 +14,8 @@ import numpy as np
 import pytest
 
 from sim_core import forces, forces_numpy
-from sim_core.integrator import (IMB_ME, ContactState, ForceElements, angle_phases, kinematics_rows, nonlinear_forces,
-                                 state_derivative,
-                                 update_contacts)
+from sim_core.angles import angle_phases, kinematics_rows
+from sim_core.integrator import IMB_ME, ContactState, ForceElements, nonlinear_forces, state_derivative, update_contacts
 from sim_core.linear import boundary_dofs
 from sim_core.model import build_model
 from sim_core.presets import build_scenario
@@ -362,9 +361,9 @@ def test_contact_bookkeeping_matches_numpy_twin(loose_rub_prep, seed):
     s1 = s0 + np.concatenate([rng.normal(0.0, 1e-5, n), rng.normal(0.0, 1e-2, n)])
     t0, h = rng.uniform(0.0, 1.0), 3e-5
     S0, contacts = _members(s0, onset, contact)
-    ph0, ph1 = (np.zeros((kinematics_rows(prep.el), 4)) for _ in range(2))
-    angle_phases(prep.el, t0, ph0)
-    angle_phases(prep.el, t0 + h, ph1)
+    ph0, ph1 = (np.zeros((kinematics_rows(prep.el.angles), 4)) for _ in range(2))
+    angle_phases(prep.el.angles, t0, ph0)
+    angle_phases(prep.el.angles, t0 + h, ph1)
     update_contacts(S0, s1[None, :].copy(), prep.el, ph0, ph1, contacts)
     numpy_update_contacts(t0, h, s0, s1, prep, onset, contact)
     np.testing.assert_array_equal(contacts.touching[0], contact)
@@ -399,7 +398,7 @@ def _only(el, kind, prep):
             fields[name] = np.ascontiguousarray(getattr(el, name)[keep[name.split("_")[0]]])
     # angle columns: bearings, rubs, imbalances, rotors, in that order
     nb, nr, ni = el.bearing_dof.shape[0], el.rub_dof.shape[0], el.imb_col.shape[0]
-    rows = np.arange(kinematics_rows(el))
+    rows = np.arange(kinematics_rows(el.angles))
     groups = (rows[:nb][keep["bearing"]], rows[nb:nb + nr][keep["rub"]], rows[nb + nr:nb + nr + ni][keep["imb"]],
               rows[nb + nr + ni:])
     columns = np.concatenate(groups)
@@ -418,8 +417,8 @@ def test_internal_forces_sum_to_zero(balanced_prep, kind, seed):
     s, onset, contact = _random_state(prep, rng)
     f = np.zeros(prep.lin.B_T.shape[0])
     rub_out = np.zeros((2, 2))
-    ph = np.zeros((kinematics_rows(el), 4))
-    angle_phases(el, rng.uniform(0, 2), ph)
+    ph = np.zeros((kinematics_rows(el.angles), 4))
+    angle_phases(el.angles, rng.uniform(0, 2), ph)
     nonlinear_forces(s, prep.n_coordinates, el, ph, ContactState(onset, contact, np.full(1, -1, np.int64)), f,
                      rub_out)
     # force column j acts on full DOF bnd[j]: group them by direction

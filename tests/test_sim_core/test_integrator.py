@@ -20,12 +20,13 @@ import numpy as np
 import pytest
 
 from sim_core.forces import RUB_N
-from sim_core.integrator import (KIN_SPEED, STATUS_BOUND, ForceElements, Probes, Schedule, _hermite_root, advance,
-                                 angle_phases, constant_angles, contact_state, kinematics_rows, linear_part)
+from sim_core.angles import KIN_SPEED, angle_phases, constant_angles, kinematics_rows
+from sim_core.integrator import (STATUS_BOUND, ForceElements, Probes, Schedule, _hermite_root, advance, contact_state,
+                                 linear_part)
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
-from sim_core.simulate import (OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, prepare, run,
-                               simulate)
+from sim_core.simulate import (CHUNK_STEPS, OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, planned_steps,
+                               prepare, run, simulate)
 from sim_core.stations import PROFILE_CHANNELS
 
 TURBINE_CHANNELS = ["LP_turbine_disc.x", "LP_turbine_disc.y", "HP_turbine_disc.x", "HP_turbine_disc.y"]
@@ -80,10 +81,9 @@ def paper_with_progress():
 
 # ----------------------------------------------------------------------------- (a) convergence
 @pytest.mark.xfail(strict=True, reason=(
-    "infeasible as specified: measured max|x_h - x_h/2| / peak = 0.57 (LP) and 0.48 (HP) over "
-    "0.1 s. Two causes: (1) the default step (0.605 of the RK4 stability limit after rounding to "
-    "whole steps per sample) is only "
-    "~1e-2 accurate pointwise even before chaos acts (2e-2 after 10 ms, also 1e-2 on the healthy "
+    "infeasible as specified: measured max|x_h - x_h/2| / peak = 0.12 (LP) and 0.06 (HP) over "
+    "0.1 s. Two causes: (1) the default step (0.8 of the RK4 stability limit) is only "
+    "~5e-3 accurate pointwise even before chaos acts (4e-3 after 10 ms, 5e-3 on the healthy "
     "paper preset); (2) chaos amplifies ~1e4 per 0.1 s (a 1e-12 m offset becomes 4e-4 of the "
     "peak at 0.1 s). See test_pointwise_convergence_order for what does hold."))
 def test_step_halving_pointwise_over_first_tenth(loose_rub_short, loose_rub_short_result):
@@ -91,7 +91,7 @@ def test_step_halving_pointwise_over_first_tenth(loose_rub_short, loose_rub_shor
         "simulation.duration": 0.12, "simulation.discard": 0.0, "simulation.sample_rate": 10000.0,
         "simulation.step": loose_rub_short.step / 2})
     fine = simulate(half)
-    assert fine.info["steps_per_sample"] == 2 * loose_rub_short.steps_per_sample
+    assert fine.info["step"] == loose_rub_short.step / 2
     for ch in TURBINE_CHANNELS:
         assert _peak_relative_difference(loose_rub_short_result, fine, ch, 0.1) <= 1e-4
 
@@ -189,11 +189,12 @@ def _no_elements(imb_col, imb_speed_me_phase):
 
 
 def _advance(s, h, n_samples, steps_per_sample, lin, el, bound, out):
-    """One member, no rub: the kernel's records around plain arrays."""
+    """One member, no rub: the kernel's records around plain arrays; a sample every
+    ``steps_per_sample`` steps (on a step's end)."""
     n = s.size // 2
     S = s[None, :].copy()
     buf = np.zeros((1,) + out.shape)
-    status = advance(S, Schedule(0.0, h, n_samples, steps_per_sample), lin, el,
+    status = advance(S, Schedule(0.0, h, n_samples * steps_per_sample, 1.0 / (h * steps_per_sample), 0, 0), lin, el,
                      contact_state(1, el),
                      Probes(np.eye(n, out.shape[1]), bound, np.arange(n, dtype=np.int64)), buf)
     out[:] = buf[0]
@@ -246,6 +247,26 @@ def test_rk4_fourth_order_on_linear_oscillator():
     np.testing.assert_allclose(ratios, 16.0, rtol=0.1)
 
 
+def test_samples_inside_steps_keep_fourth_order():
+    """Samples that fall inside steps (3.7 steps per sample interval, so at every share of a
+    step) come from the cubic Hermite interpolant of the ends' positions and velocities: their
+    error still falls 16-fold per halving of the step, as the step ends' own."""
+    osc = IsotropicOscillator()
+    fs, ns = 1000.0, 100
+    z = osc.exact((np.arange(ns) + 1) / fs)
+    errors = []
+    for per_sample in (3.7, 7.4, 14.8, 29.6):
+        h = 1.0 / (fs * per_sample)
+        S = np.array([[osc.z0.real, osc.z0.imag, osc.v0.real, osc.v0.imag]])
+        buf = np.zeros((1, ns, 2))
+        status = advance(S, Schedule(0.0, h, planned_steps(ns / fs, fs, h), fs, 0, 0), osc.lin, osc.el,
+                         contact_state(1, osc.el), Probes(np.eye(2), 1e3, np.arange(2, dtype=np.int64)), buf)
+        assert status[:2] == (0, ns)
+        errors.append(np.abs(buf[0, :, 0] + 1j * buf[0, :, 1] - z).max() / np.abs(z).max())
+    assert errors[0] < 1e-5
+    np.testing.assert_allclose(np.array(errors[:-1]) / np.array(errors[1:]), 16.0, rtol=0.15)
+
+
 @pytest.mark.parametrize("share,bounded", [(0.98, True), (1.03, False)])
 def test_rk4_stability_limit_on_imaginary_axis(share, bounded):
     """Undamped oscillator at h wn = share * 2 sqrt(2), the limit the driver's step uses."""
@@ -254,7 +275,7 @@ def test_rk4_stability_limit_on_imaginary_axis(share, bounded):
     el = _no_elements(np.zeros((0, 2)), np.zeros((0, 3)))
     s = np.array([1e-5, 0.0])
     out = np.zeros((400, 1))
-    status, _, _, _ = _advance(s, share * RK4_STABILITY / wn, 400, 1, lin, el, 1e-3, out)
+    status = _advance(s, share * RK4_STABILITY / wn, 400, 1, lin, el, 1e-3, out)[0]
     if bounded:
         # |R(i h wn)| = 0.87 < 1 and R(hA) is normal in (x, v/wn): |x| never exceeds its start
         assert status == 0 and np.abs(out).max() <= 1e-5
@@ -269,7 +290,7 @@ def test_divergence_names_time_and_channel():
         "simulation.duration": 0.1, "simulation.discard": 0.0, "simulation.sample_rate": 1000.0,
         "simulation.step": 1e-3})                 # ~30x the stable step: |R| ~ 1e5 per step
     prep = prepare(scenario)
-    assert prep.step == 1e-3 and prep.steps_per_sample == 1
+    assert prep.step == 1e-3
     with pytest.raises(SimulationDiverged) as info:
         run(prep)
     exc = info.value
@@ -281,9 +302,9 @@ def test_divergence_names_time_and_channel():
 
 # ----------------------------------------------------------------------------- (e) progress
 def test_progress_shares_increase_to_one(paper_with_progress):
-    _, shares = paper_with_progress
-    # 0.02 s discarded, then 0.08 s in chunks of 2048 // 3 = 682 samples of 3 steps each
-    assert len(shares) == 3
+    result, shares = paper_with_progress
+    # 0.1 s of steps (the discarded 0.02 s included) in chunks of CHUNK_STEPS
+    assert len(shares) == math.ceil(result.info["steps"] / CHUNK_STEPS) >= 2
     assert all(0.0 < s <= 1.0 for s in shares)
     assert all(b > a for a, b in zip(shares, shares[1:]))
     assert shares[-1] == 1.0
@@ -321,8 +342,8 @@ def test_result_rub_channels_when_rub_enabled(loose_rub_short, loose_rub_short_r
         assert np.all(force >= 0.0)
         assert np.all((force > 0) == (contacts > 0))   # a force exactly when a blade pushes
     n_bearings = loose_rub_short.el.bearing_dof.shape[0]
-    ph = np.zeros((kinematics_rows(loose_rub_short.el), 4))
-    angle_phases(loose_rub_short.el, 0.0, ph)
+    ph = np.zeros((kinematics_rows(loose_rub_short.el.angles), 4))
+    angle_phases(loose_rub_short.el.angles, 0.0, ph)
     assert ph[n_bearings + 1, KIN_SPEED] == 240.0
     assert np.mean(result.channels["rub_H.contacts"] > 0) > 0.05     # HP blades rub (21 % measured)
 
@@ -372,8 +393,9 @@ def test_cli_simulate_json_summary(monkeypatch, capsys):
         assert summary["rub"][rotor] == {"rms_force_N": 0.0, "contact_fraction": 0.0, "peak_force_N": 0.0}
     assert summary["wall_time_s"] > 0.0
     assert summary["step_s"] > 0.0
-    # every step of the 0.1 s (discarded part included) is counted
-    assert summary["steps"] * summary["step_s"] == pytest.approx(0.1, rel=1e-9)
+    # every step up to the last sample at 0.1 s (discarded part included) is counted: the
+    # last one may end past it
+    assert 0.1 - 1e-9 * summary["step_s"] <= summary["steps"] * summary["step_s"] < 0.1 + summary["step_s"]
 
 
 # ----------------------------------------------------------------------------- (h) reduction vs full mesh

@@ -2,7 +2,8 @@
 child process): a faster kernel must give today's channels within rounding.
 
 0.05 s from the start of each preset, before the chaotic presets amplify rounding (docs/model.md
-section 16.5: ~1e4 per 0.1 s).  A kernel that only reorders sums stays far inside the bound: the
+section 16.5: ~1e4 per 0.1 s), at the predecessor's default step (three per 10 kHz sample; today's
+default follows the stability limit alone, and at that step every sample is a step's end).  A kernel that only reorders sums stays far inside the bound: the
 linear part by uncoupled blocks (tried in session 5, not kept: slower inside the kernel) gave a
 worst relative difference of a channel's RMS of 1.3e-13 (loose_rub, rub_H.force).
 """
@@ -27,7 +28,8 @@ from sim_core.presets import build_scenario
 from sim_core.simulate import prepare, run
 out = {}
 for preset in %r:
-    r = run(prepare(build_scenario(preset=preset, overrides={"simulation.duration": 0.05, "simulation.discard": 0.0})))
+    r = run(prepare(build_scenario(preset=preset, overrides={"simulation.duration": 0.05, "simulation.discard": 0.0,
+                                                             "simulation.step": 1e-4 / 3})))
     out[preset] = {name: float(np.sqrt(np.mean(x ** 2))) for name, x in r.channels.items()}
 print(json.dumps(out))
 """ % (PRESETS,)

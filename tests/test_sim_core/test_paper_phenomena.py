@@ -18,12 +18,13 @@ from signal_helpers import line_amplitude_lsq as line_amplitude
 from sim_core.presets import build_scenario
 from sim_core.simulate import simulate
 
-pytestmark = pytest.mark.slow     # each test runs presets for 1.5 s of simulated time
+pytestmark = pytest.mark.slow     # each test runs presets for 1.8 s of simulated time
 
 
 @functools.lru_cache(maxsize=None)
 def run(preset: str, **overrides):
-    settings = {"simulation.duration": 1.5, "simulation.discard": 0.3}
+    # bench/paper_claims.py's steady window, 1.2 s after the default discard
+    settings = {"simulation.duration": 1.8, "simulation.discard": 0.6}
     settings.update(overrides)
     return simulate(build_scenario(preset, overrides=settings))
 

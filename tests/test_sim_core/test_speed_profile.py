@@ -14,9 +14,9 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from sim_core.integrator import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, ForceElements, Probes, Schedule,
-                                 _half_step_rotations, _rotate, advance, angle_phases, angle_table, contact_state,
-                                 kinematics_rows, linear_part, nonlinear_forces)
+from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_table, half_step_rotations,
+                            kinematics_rows, rotate)
+from sim_core.integrator import ForceElements, Probes, Schedule, advance, contact_state, linear_part, nonlinear_forces
 from sim_core.presets import build_scenario
 from sim_core.scenario import MAX_ANGULAR_ACCELERATION, ScenarioError
 from sim_core.signatures.order_tracking import keyphasor_from_speed, result_keyphasor, steady_keyphasor
@@ -140,13 +140,13 @@ def test_angle_rotation_over_a_sample_matches_the_exact_angle():
     the exact evaluation: round-off of 60 complex products, < 1e-12."""
     el = _imbalance_elements(_table_angles([0.0, 0.5], [100.0, 5100.0], 0.4), 1e-4)
     h, t = 3e-5, 0.123
-    ph, exact = np.zeros((2, kinematics_rows(el), 4)), np.zeros((kinematics_rows(el), 4))
-    rot = np.zeros((kinematics_rows(el), 4))
-    angle_phases(el, t, ph[0])
-    _half_step_rotations(ph[0], h, rot)
+    ph, exact = np.zeros((2, kinematics_rows(el.angles), 4)), np.zeros((kinematics_rows(el.angles), 4))
+    rot = np.zeros((kinematics_rows(el.angles), 4))
+    angle_phases(el.angles, t, ph[0])
+    half_step_rotations(ph[0], h, rot)
     for k in range(60):
-        _rotate(ph[k % 2], rot, 0.5 * h, ph[(k + 1) % 2])
-    angle_phases(el, t + 30 * h, exact)
+        rotate(ph[k % 2], rot, 0.5 * h, ph[(k + 1) % 2])
+    angle_phases(el.angles, t + 30 * h, exact)
     np.testing.assert_allclose(ph[0], exact, rtol=1e-12, atol=1e-12)
     assert exact[0, KIN_ACCEL] == 1e4 and exact[0, KIN_SPEED] == pytest.approx(100.0 + 1e4 * (t + 30 * h))
 
@@ -161,8 +161,8 @@ def test_imbalance_force_with_acceleration_against_the_mass_acceleration():
     el = _imbalance_elements(_table_angles(knots, speeds, phase), me)
     prof = RotorProfile(knots, speeds)
     for t in (0.05, 0.33):
-        ph = np.zeros((kinematics_rows(el), 4))
-        angle_phases(el, t, ph)
+        ph = np.zeros((kinematics_rows(el.angles), 4))
+        angle_phases(el.angles, t, ph)
         f, rub_out = np.zeros(2), np.zeros((1, 2))
         nonlinear_forces(np.zeros(4), 2, el, ph, contact_state(1, el)._replace(
             onset=np.zeros((1, 1)), touching=np.zeros((1, 1), np.bool_), loose_branch=np.full(1, -1)), f, rub_out)
@@ -216,7 +216,8 @@ class GyroOscillator:
     def kernel(self, h, n_samples, steps_per_sample):
         S = np.zeros((1, 4))
         buf = np.zeros((1, n_samples, 2))
-        status = advance(S, Schedule(0.0, h, n_samples, steps_per_sample), self.lin, self.el, contact_state(1, self.el),
+        status = advance(S, Schedule(0.0, h, n_samples * steps_per_sample, 1.0 / (h * steps_per_sample), 0, 0), self.lin,
+                         self.el, contact_state(1, self.el),
                          Probes(np.eye(2), 1.0, np.arange(2, dtype=np.int64)), buf)
         assert status[0] == 0
         return buf[0]
@@ -244,8 +245,10 @@ SHORT = {"simulation.duration": 0.02, "simulation.discard": 0.0}
 def test_constant_profile_equals_the_previous_kernel():
     """loose_rub over 0.02 s against the channels the kernel before speed profiles wrote (same
     arithmetic: the constant profile folds the gyroscopic terms into A and rotates by the
-    same increments), bit for bit up to 1e-12 of each channel's peak."""
-    result = simulate(build_scenario("loose_rub", overrides=SHORT))
+    same increments), bit for bit up to 1e-12 of each channel's peak.  At that kernel's step,
+    three per 10 kHz sample: every sample is then a step's end, where the output interpolant
+    is the end state itself (measured: 1.9e-14)."""
+    result = simulate(build_scenario("loose_rub", overrides={**SHORT, "simulation.step": 1e-4 / 3}))
     with np.load(DATA / "previous_kernel_loose_rub.npz") as previous:
         for name in previous.files:
             np.testing.assert_allclose(result.channels[name], previous[name], rtol=0,

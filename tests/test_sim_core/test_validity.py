@@ -34,11 +34,16 @@ def _codes(result: SimulationResult) -> set[str]:
 def test_loose_rub_at_275_is_dry_whirl_beyond_the_contact_law():
     """The dry whirl is the attractor reached from the linear steady orbit (which starts the
     discs beyond their gaps); from the default gap-limited start the same point settles on HP
-    full annular rub (docs/validation.md: two attractors)."""
+    full annular rub (docs/validation.md: two attractors).  The LP disc 1.2 mm through its gap
+    stiffens the contact beyond what the automatic step was chosen for: that step diverges at
+    0.3 s, and the run is repeated at 0.75 of it, which says so."""
     result = simulate(build_scenario(preset="loose_rub", overrides={"operating.omega_L": 275.0,
                                                                    "operating.omega_H": 275.0,
                                                                    "simulation.initial_state": "linear_steady"}))
-    assert {"dry_whirl", "contact_law_exceeded"} <= _codes(result)
+    assert {"dry_whirl", "contact_law_exceeded", "step_reduced"} <= _codes(result)
+    reduced = next(w for w in result.warnings if w["code"] == "step_reduced")
+    assert 0.0 < reduced["time_s"] < 1.3 and reduced["channel"] and "diverged" in reduced["message"]
+    assert result.info["stability_share"] == pytest.approx(0.75 * 0.8)
     assert result.summary()["warnings"] == result.warnings
     for w in result.warnings:
         assert set(w) == {"code", "message", "time_s", "channel"} and w["message"]

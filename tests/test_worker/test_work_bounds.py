@@ -7,6 +7,7 @@ Real worker and API processes on both deployments."""
 from __future__ import annotations
 
 import datetime as dt
+import math
 import subprocess
 import sys
 import time
@@ -20,7 +21,7 @@ from services.store import FAILED, RUNNING
 from services.submission import submit_simulation
 from sim_core import simulate as simulate_module
 from sim_core.presets import build_scenario
-from sim_core.simulate import prepare, run
+from sim_core.simulate import planned_steps, prepare, run
 
 TINY_STEP = {"simulation.step": 1e-9, "simulation.duration": 25, "simulation.discard": 0.1,
              "simulation.sample_rate": 1000}
@@ -37,18 +38,21 @@ def deployment(service_env, monkeypatch):
     d.close()
 
 
-def test_pieces_of_a_long_sample_give_the_same_run(monkeypatch):
-    """A sample of more steps than a chunk runs in pieces; the states agree with the one-call
-    run to rounding (the pieces restart the time at t0 + k h instead of summing h)."""
-    scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.02, "simulation.discard": 0.0,
+def test_chunks_of_a_few_steps_give_the_same_run(monkeypatch):
+    """Chunks of 4 steps, shorter than a sample interval (chunks without a sample, the discard's
+    end inside a chunk), give the one-call run's samples to rounding (each chunk restarts the
+    time at t0 + k h instead of summing h), with progress after each chunk."""
+    scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 0.02, "simulation.discard": 0.005,
                                                               "simulation.sample_rate": 1000.0})
     prep = prepare(scenario)
-    assert prep.steps_per_sample > 8
+    steps = planned_steps(0.02, 1000.0, prep.step)
+    assert 1.0 / (1000.0 * prep.step) > 8
     whole = run(prep)
     shares = []
     monkeypatch.setattr(simulate_module, "CHUNK_STEPS", 4)
     pieces = run(prep, shares.append)
-    assert len(shares) >= prep.steps_per_sample // 4 * 20 and shares == sorted(shares) and shares[-1] == 1.0
+    assert len(shares) == math.ceil(steps / 4) and shares == sorted(shares) and shares[-1] == 1.0
+    assert whole.t.size == pieces.t.size == 15
     for name, values in whole.channels.items():
         scale = max(np.abs(values).max(), 1e-12)
         np.testing.assert_allclose(pieces.channels[name], values, rtol=0, atol=1e-9 * scale, err_msg=name)
