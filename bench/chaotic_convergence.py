@@ -110,14 +110,15 @@ def _with_error(stats: dict, members: int) -> str:
     return f"{stats['mean']:.4g} +- {stats['std'] / math.sqrt(members - 1):.2g}"
 
 
-def _percent(share: float) -> str:
-    return f"{100 * share:.2f}"
+def _percent(share: float | None) -> str:
+    """A share in percent; None (an angle without a mean direction) as "none"."""
+    return "none" if share is None else f"{100 * share:.2f}"
 
 
 def summary(preset: str, run: dict) -> str:
     """How many values are compared, resolved to 1 %, moved by > 1 % where resolved, moved significantly."""
     check, d = run["check"], run["check"]["differences"]
-    resolved = {k for k, v in d.items() if v["resolution"] <= ensemble.STEP_TOLERANCE}
+    resolved = {k for k, v in d.items() if ensemble.is_resolved(v)}
     moved = sorted((k for k in resolved if d[k]["relative"] > ensemble.STEP_TOLERANCE), key=lambda k: -d[k]["relative"])
     significant = check["not_converged"]
     pooling = f" in {run['batches']} pooled ensembles" if run["batches"] > 1 else ""

@@ -57,6 +57,8 @@ ROBUST_KEYS = ("rub_L.rms_force", "rub_H.rms_force", "rub_L.contact_fraction", "
                "LP_turbine_disc.x.rms", "HP_turbine_disc.x.rms")
 #: phase lags are angles modulo this [deg]
 PHASE_PERIOD_DEG = 360.0
+#: an angle's members have a mean direction only where the Rayleigh test rejects uniformity at this
+RAYLEIGH_ALPHA = 0.01
 BIMODAL_GAP_SHARE = 0.2
 BIMODAL_GAP_SPREADS = 4.0
 
@@ -115,17 +117,30 @@ def _circular_statistics(angles: np.ndarray, period: float) -> dict[str, float]:
     return {"mean": mean, "std": float(near.std()), "min": float(near.min()), "max": float(near.max())}
 
 
+def rayleigh_p(length: float, members: int) -> float:
+    """p-value of the Rayleigh test that ``members`` angles with mean resultant length
+    ``length`` are uniform round the circle (Greenwood and Durand's small-sample form, Zar,
+    Biostatistical Analysis, eq. 27.4: ``exp(sqrt(1 + 4N + 4(N^2 - R_n^2)) - (1 + 2N))``,
+    R_n = N R)."""
+    n, r_n = members, members * length
+    return min(1.0, math.exp(math.sqrt(1.0 + 4.0 * n + 4.0 * max(n * n - r_n * r_n, 0.0)) - (1.0 + 2.0 * n)))
+
+
 def circular_standard_error(angles: np.ndarray, period: float) -> float:
     """Standard error of the mean direction of angles modulo ``period`` (Fisher 1993, eq. 4.21:
     ``sqrt((1 - rho_2) / (2 N R^2))``, R the mean resultant length, rho_2 the mean cosine of
     twice the deviations from the mean), in the angles' unit.  Angles spread round the circle
     have no meaningful mean: std / sqrt(N - 1) of the unwrapped angles stays finite there and
-    made large ensembles flag such phase lags as moved; this is infinite for R = 0."""
+    made large ensembles flag such phase lags as moved.  The error is infinite (no mean
+    direction) where the Rayleigh test cannot tell the angles from uniform at
+    :data:`RAYLEIGH_ALPHA`: Fisher's large-sample error is too small there (a nearly uniform 2X
+    phase of 64 members flagged as moved).  Four members need R >= 0.985 (a spread of about
+    10 deg, already far from resolving a 1 % move); fewer never have a mean direction."""
     w = 2.0 * math.pi / period
     z = np.exp(1j * w * np.asarray(angles, dtype=float))
     resultant = complex(z.mean())
     length = abs(resultant)
-    if length <= 1e-12:                  # no resultant beyond rounding
+    if length <= 1e-12 or (z.size > 1 and rayleigh_p(length, z.size) > RAYLEIGH_ALPHA):
         return math.inf
     rho_2 = float((z ** 2 * (resultant.conjugate() / length) ** 2).real.mean())
     return math.sqrt(max(1.0 - rho_2, 0.0) / (2.0 * z.size * length ** 2)) / w
@@ -213,7 +228,8 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int,
     inclination, the circular ones of ``angle_errors``, :func:`angle_standard_errors` of the
     members at h and at h/2, where given).  ``resolution`` is the
     relative difference the check could detect there (threshold x standard error / scale; 0 for
-    one member): where it exceeds 1 % the ensemble is too small to show 1 %.
+    one member; None for an angle without a mean direction, :func:`circular_standard_error`):
+    where it exceeds 1 % the ensemble is too small to show 1 %.
     """
     compared = {}
     for key, (unit, _) in FINGERPRINT_KEYS.items():
@@ -239,10 +255,11 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int,
         relative = diff / scale
         naive = math.sqrt(max(members - 1, 1))
         standard_error = per_unit * math.hypot(angle_errors[0].get(key, va["std"] / naive),
-                                               angle_errors[1].get(key, vb["std"] / naive))
+                                               angle_errors[1].get(key, vb["std"] / naive)) if per_unit else 0.0
         significant = relative > STEP_TOLERANCE and (members == 1 or diff > threshold * standard_error)
+        resolution = threshold * standard_error / scale
         out[key] = {"h": va["mean"], "h_half": vb["mean"], "relative": relative, "significant": significant,
-                    "resolution": threshold * standard_error / scale}
+                    "resolution": resolution if math.isfinite(resolution) else None}
     return out
 
 
@@ -250,6 +267,11 @@ def member_differences(coarse: list[dict[str, Any]], fine: list[dict[str, Any]])
     """:func:`statistic_differences` of the same members' fingerprints at h (``coarse``) and at h/2."""
     return statistic_differences(ensemble_fingerprint(coarse), ensemble_fingerprint(fine), len(coarse),
                                  (angle_standard_errors(coarse), angle_standard_errors(fine)))
+
+
+def is_resolved(difference: dict[str, Any]) -> bool:
+    """Whether the check could detect a 1 % move of this value (its ``resolution``)."""
+    return difference["resolution"] is not None and difference["resolution"] <= STEP_TOLERANCE
 
 
 def check_step(result: SimulationResult, twin: SimulationResult) -> None:
@@ -261,7 +283,7 @@ def check_step(result: SimulationResult, twin: SimulationResult) -> None:
     result.info["step_check"] = {
         "step_s": result.info.get("step"), "half_step_s": twin.info.get("step"),
         "tolerance": STEP_TOLERANCE, "members": result.ensemble_size, "family_false_alarm": FAMILY_FALSE_ALARM,
-        "resolved": sum(d["resolution"] <= STEP_TOLERANCE for d in diffs.values()),
+        "resolved": sum(is_resolved(d) for d in diffs.values()),
         "max_relative": diffs[worst]["relative"] if worst else 0.0, "worst_key": worst,
         "not_converged": sorted(moved), "differences": diffs}
     if moved:

@@ -3,13 +3,14 @@ step check treat them as angles modulo 360 deg."""
 
 from __future__ import annotations
 
+import json
 import math
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from sim_core.ensemble import (angle_standard_errors, circular_standard_error, ensemble_fingerprint,
+from sim_core.ensemble import (angle_standard_errors, circular_standard_error, ensemble_fingerprint, rayleigh_p,
                                statistic_differences)
 from sim_core.result import SimulationResult
 from sim_core.signatures import FINGERPRINT_KEYS, SPECTRAL_CHANNELS, fingerprint
@@ -135,13 +136,23 @@ def test_step_check_compares_a_phase_as_the_move_of_its_vector():
 
 def test_circular_standard_error_of_the_mean_direction():
     """Concentrated angles: the error of their mean direction is std / sqrt(N) (von Mises,
-    large concentration); angles spread evenly round the circle have no mean direction."""
+    large concentration); angles spread evenly round the circle, or that the Rayleigh test
+    cannot tell from uniform at 1 %, have no mean direction."""
     rng = np.random.default_rng(3)
     tight = 40.0 + 2.0 * rng.standard_normal(400)
     assert circular_standard_error(tight, 360.0) == pytest.approx(2.0 / math.sqrt(400), rel=0.1)
     assert circular_standard_error(np.arange(8) * 45.0, 360.0) == math.inf
     # an inclination (modulo pi): the same rule on the doubled angle
-    assert circular_standard_error(np.array([0.1, -0.1, 0.1, -0.1]), math.pi) == pytest.approx(0.1 / 2, rel=0.02)
+    assert circular_standard_error(np.array([0.1, -0.1] * 4), math.pi) == pytest.approx(0.1 / math.sqrt(8), rel=0.02)
+    # four members have a mean direction only when they agree to about 10 deg (R >= 0.985)
+    assert math.isfinite(circular_standard_error(np.array([40.0, 44.0, 37.0, 41.0]), 360.0))
+    assert circular_standard_error(np.array([0.1, -0.1] * 2), math.pi) == math.inf       # R = cos 0.2
+    # 64 phases scattered round the circle: Fisher's large-sample error would be finite
+    scattered = rng.uniform(0.0, 360.0, 64)
+    length = abs(np.exp(1j * np.radians(scattered)).mean())
+    assert 0.0 < length and rayleigh_p(length, 64) > 0.01
+    assert circular_standard_error(scattered, 360.0) == math.inf
+    assert rayleigh_p(1.0, 4) < 0.01 < rayleigh_p(1.0, 3)
 
 
 def test_step_check_does_not_flag_phases_spread_round_the_circle():
@@ -161,3 +172,5 @@ def test_step_check_does_not_flag_phases_spread_round_the_circle():
         d = statistic_differences(ensemble_fingerprint(coarse), ensemble_fingerprint(fine), 64,
                                   (angle_standard_errors(coarse), angle_standard_errors(fine)))[phase]
         assert d["significant"] is significant, (spread, d)
+        # no mean direction: no resolution, and the check stays strict JSON (the store's, the API's)
+        assert (d["resolution"] is None) is not significant and json.loads(json.dumps(d, allow_nan=False)) == d
