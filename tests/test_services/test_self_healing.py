@@ -177,11 +177,12 @@ def test_a_send_whose_queue_declaration_met_a_locked_broker_file_is_kept(tmp_pat
     monkeypatch.setattr(embedded_broker.Channel, "_new_queue", locked_once)
     try:
         dispatch.send("simulate", "a-job-id", dispatch.INTERACTIVE)
+        dispatch.send("simulate", "the-next-job-id", dispatch.INTERACTIVE)     # the same pooled producer
         conn = sqlite3.connect(senv.data_dir / "broker.sqlite")
         with conn:
             waiting = conn.execute("SELECT count(*) FROM kombu_message").fetchone()[0]
         conn.close()
-        assert failures == [dispatch.INTERACTIVE] and waiting == 1
+        assert failures == [dispatch.INTERACTIVE] and waiting == 2
     finally:
         d.close()
 
