@@ -206,7 +206,10 @@ def test_a_lost_worker_s_job_shows_running_only_briefly(service_env, monkeypatch
         lost = next(j for j in running if j.worker.startswith("a@"))
         d.workers[0].kill9()
         t0 = time.monotonic()
-        wait_until(lambda: d.job(lost.id).status != RUNNING, 60, interval=0.1, what="the lost job re-queued")
+        # re-queued: a new delivery (task id), which the other worker may claim within the 0.1 s
+        # poll once its own job is done, so the job can be running again before a look sees it queued
+        wait_until(lambda: (j := d.job(lost.id)).status != RUNNING or j.task_id != lost.task_id, 60, interval=0.1,
+                   what="the lost job re-queued")
         shown = time.monotonic() - t0
         print(f"\nlost worker ({service_env.kind}): its job showed running {shown:.1f} s after kill -9")
         assert shown < d.settings.stale_after + 2 * d.settings.recovery_interval + 3.0, shown
