@@ -57,14 +57,15 @@ END = "<!-- end of bench/chaotic_convergence.py -->"
 
 
 @contextmanager
-def keeping_twins(twins: list):
-    """Keep the h/2 twin that ``simulate`` hands to :func:`sim_core.ensemble.check_step` (its
-    result carries only the twin's means; the table needs the twin's scatter too)."""
+def keeping_members(kept: list):
+    """Keep the members' fingerprints at h and at h/2 that ``simulate`` hands to
+    :func:`sim_core.ensemble.check_step` (its result carries only the twin's means; the table
+    needs the twin's scatter too, and pooling needs every member)."""
     check = ensemble.check_step
 
-    def check_and_keep(result, twin):
-        twins.append(twin)
-        check(result, twin)
+    def check_and_keep(result, half_step, coarse, fine):
+        kept.append({"coarse": coarse, "fine": fine, "steps": (result.info["step"], half_step)})
+        check(result, half_step, coarse, fine)
 
     ensemble.check_step = check_and_keep
     try:
@@ -77,17 +78,15 @@ def _batch(preset: str, members: int, batch: int) -> dict:
     """One ensemble of the preset with its h/2 twin: both members' fingerprints and the CPU s.
     Batch b starts every member ``b * BATCH_OFFSET`` further out (``simulation.initial_offset``),
     so the batches' members are further independent realisations to pool."""
-    twins: list = []
+    kept: list = []
     cpu = time.process_time()
-    with keeping_twins(twins):
+    with keeping_members(kept):
         r = simulate(build_scenario(preset=preset, overrides={"simulation.check_step": True,
                                                               "simulation.ensemble.size": members,
                                                               "simulation.initial_offset": batch * BATCH_OFFSET}))
-    if len(twins) != 1:
-        raise RuntimeError("simulate no longer passes its twin through sim_core.ensemble.check_step")
-    return {"coarse": ensemble.member_fingerprints(r), "fine": ensemble.member_fingerprints(twins[0]),
-            "steps": (r.info["step"], twins[0].info["step"]), "warnings": {w["code"] for w in r.warnings},
-            "cpu_s": time.process_time() - cpu}
+    if len(kept) != 1:
+        raise RuntimeError("simulate no longer passes the members through sim_core.ensemble.check_step")
+    return {**kept[0], "warnings": {w["code"] for w in r.warnings}, "cpu_s": time.process_time() - cpu}
 
 
 def pooled(parts: list[dict]) -> dict:
@@ -95,12 +94,9 @@ def pooled(parts: list[dict]) -> dict:
     at h/2), both pooled ensemble fingerprints and the CPU s."""
     coarse = [fp for part in parts for fp in part["coarse"]]
     fine = [fp for part in parts for fp in part["fine"]]
-    differences = ensemble.member_differences(coarse, fine)
-    step, half_step = parts[0]["steps"]
-    check = {"step_s": step, "half_step_s": half_step, "differences": differences,
-             "not_converged": sorted(k for k, d in differences.items() if d["significant"])}
-    return {"check": check, "members": len(coarse), "batches": len(parts),
-            "h": ensemble.ensemble_fingerprint(coarse), "h_half": ensemble.ensemble_fingerprint(fine),
+    return {"check": ensemble.step_check(coarse, fine, *parts[0]["steps"]), "members": len(coarse),
+            "batches": len(parts), "h": ensemble.ensemble_fingerprint(coarse),
+            "h_half": ensemble.ensemble_fingerprint(fine),
             "warnings": sorted(set().union(*(part["warnings"] for part in parts))),
             "cpu_s": sum(part["cpu_s"] for part in parts)}
 

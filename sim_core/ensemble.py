@@ -140,7 +140,7 @@ def circular_standard_error(angles: np.ndarray, period: float) -> float:
     z = np.exp(1j * w * np.asarray(angles, dtype=float))
     resultant = complex(z.mean())
     length = abs(resultant)
-    if length <= 1e-12 or (z.size > 1 and rayleigh_p(length, z.size) > RAYLEIGH_ALPHA):
+    if z.size > 1 and rayleigh_p(length, z.size) > RAYLEIGH_ALPHA:      # R = 0 gives p = 1
         return math.inf
     rho_2 = float((z ** 2 * (resultant.conjugate() / length) ** 2).real.mean())
     return math.sqrt(max(1.0 - rho_2, 0.0) / (2.0 * z.size * length ** 2)) / w
@@ -263,35 +263,39 @@ def statistic_differences(a: dict[str, Any], b: dict[str, Any], members: int,
     return out
 
 
-def member_differences(coarse: list[dict[str, Any]], fine: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-    """:func:`statistic_differences` of the same members' fingerprints at h (``coarse``) and at h/2."""
-    return statistic_differences(ensemble_fingerprint(coarse), ensemble_fingerprint(fine), len(coarse),
-                                 (angle_standard_errors(coarse), angle_standard_errors(fine)))
-
-
 def is_resolved(difference: dict[str, Any]) -> bool:
     """Whether the check could detect a 1 % move of this value (its ``resolution``)."""
     return difference["resolution"] is not None and difference["resolution"] <= STEP_TOLERANCE
 
 
-def check_step(result: SimulationResult, twin: SimulationResult) -> None:
-    """Record in ``result`` how its fingerprint moves at half the step (``info["step_check"]``)
-    and warn ``step_not_converged`` if a value moved significantly by more than 1 %."""
-    diffs = member_differences(member_fingerprints(result), member_fingerprints(twin))
-    moved = {k: d for k, d in diffs.items() if d["significant"]}
+def step_check(coarse: list[dict[str, Any]], fine: list[dict[str, Any]], step: float | None,
+               half_step: float | None) -> dict[str, Any]:
+    """The record ``info["step_check"]`` of the same members' fingerprints at ``step`` (``coarse``)
+    and at ``half_step`` [s]: every difference, the values resolved to 1 %, the worst move and
+    the values that moved significantly by more than 1 % (``not_converged``)."""
+    diffs = statistic_differences(ensemble_fingerprint(coarse), ensemble_fingerprint(fine), len(coarse),
+                                  (angle_standard_errors(coarse), angle_standard_errors(fine)))
     worst = max(diffs, key=lambda k: diffs[k]["relative"]) if diffs else None
-    result.info["step_check"] = {
-        "step_s": result.info.get("step"), "half_step_s": twin.info.get("step"),
-        "tolerance": STEP_TOLERANCE, "members": result.ensemble_size, "family_false_alarm": FAMILY_FALSE_ALARM,
-        "resolved": sum(is_resolved(d) for d in diffs.values()),
-        "max_relative": diffs[worst]["relative"] if worst else 0.0, "worst_key": worst,
-        "not_converged": sorted(moved), "differences": diffs}
+    return {"step_s": step, "half_step_s": half_step, "tolerance": STEP_TOLERANCE, "members": len(coarse),
+            "family_false_alarm": FAMILY_FALSE_ALARM, "resolved": sum(is_resolved(d) for d in diffs.values()),
+            "max_relative": diffs[worst]["relative"] if worst else 0.0, "worst_key": worst,
+            "not_converged": sorted(k for k, d in diffs.items() if d["significant"]), "differences": diffs}
+
+
+def check_step(result: SimulationResult, half_step: float, coarse: list[dict[str, Any]],
+               fine: list[dict[str, Any]]) -> None:
+    """Record in ``result`` how its members' fingerprints (``coarse``) move at ``half_step`` [s]
+    (``fine``: the twin's) in ``info["step_check"]`` and warn ``step_not_converged`` if a value
+    moved significantly by more than 1 %."""
+    check = result.info["step_check"] = step_check(coarse, fine, result.info.get("step"), half_step)
+    moved = check["not_converged"]
     if moved:
-        top = sorted(moved, key=lambda k: -moved[k]["relative"])[:5]
+        diffs = check["differences"]
+        top = sorted(moved, key=lambda k: -diffs[k]["relative"])[:5]
         result.add_warning("step_not_converged", (
             f"{len(moved)} fingerprint values move by more than {100 * STEP_TOLERANCE:.0f} % at half the step "
-            f"({result.info.get('step'):.3g} s -> {twin.info.get('step'):.3g} s), largest: "
-            + ", ".join(f"{k} {100 * moved[k]['relative']:.1f} %" for k in top) + _transient_hint(result)))
+            f"({result.info.get('step'):.3g} s -> {half_step:.3g} s), largest: "
+            + ", ".join(f"{k} {100 * diffs[k]['relative']:.1f} %" for k in top) + _transient_hint(result)))
 
 
 def _transient_hint(result: SimulationResult) -> str:

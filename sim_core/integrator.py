@@ -545,10 +545,11 @@ def advance(S, schedule, lin, el, contacts, probes, out):
             status, member, idx = _diverged(S, probes)
             if status != STATUS_OK:
                 return status, j, i + 1, member, idx
-        while j < end and tau <= reach:
-            if j >= first_row:
-                _write_sample(start, S, h, tau, (tau - t) / h, el, contacts, probes, ph, work, out, j - first_row)
-            j += 1
-            tau = (j + 1) / fs
+        if sampled:
+            while j < end and tau <= reach:
+                if j >= first_row:
+                    _write_sample(start, S, h, tau, (tau - t) / h, el, contacts, probes, ph, work, out, j - first_row)
+                j += 1
+                tau = (j + 1) / fs
             exact = True
     return STATUS_OK, j, n_steps, 0, -1

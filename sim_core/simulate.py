@@ -424,16 +424,16 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
 
     sim = scenario.simulation
     prep = prepared if prepared is not None else prepare(scenario)
-    if not sim.check_step:
-        result, prep = _run_at_a_stable_step(prep, progress)
-    else:
-        result, prep = _run_at_a_stable_step(prep, None if progress is None else (lambda share: progress(share / 3.0)))
+    result, prep = _run_at_a_stable_step(prep, progress if progress is None or not sim.check_step
+                                         else (lambda share: progress(share / 3.0)))
+    # the members' fingerprints, once, for the step check and the ensemble's statistics
+    fingerprints = member_fingerprints(result) if sim.check_step or sim.ensemble.size > 1 else []
+    if sim.check_step:
         half = scenario.model_copy(update={"simulation": sim.model_copy(
             update={"step": prep.step / 2.0, "check_step": False})})
         twin = run(prepare(half), None if progress is None else (lambda share: progress((1.0 + 2.0 * share) / 3.0)))
-        check_step(result, twin)
+        check_step(result, twin.info["step"], fingerprints, member_fingerprints(twin))
     if sim.ensemble.size > 1:
-        fingerprints = member_fingerprints(result)
         result.info["ensemble_fingerprint"] = ensemble_fingerprint(fingerprints)
         flag_multistable(result, fingerprints)
     return result
