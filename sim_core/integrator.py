@@ -15,9 +15,10 @@ Cost per step (the integrator is what every sweep point pays for):
   transposed, so each column is contiguous and the update vectorises: 4.5x faster than
   row dot products, whose strict summation order does not), four columns per pass;
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
-  (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
-  sample and for every step that reaches a knot of the speed profile, so force evaluations
-  call no trigonometric function;
+  (:mod:`sim_core.angles`); it is evaluated exactly every :data:`EXACT_STEPS` steps and for
+  every step that reaches a knot of the speed profile, so force evaluations call no
+  trigonometric function (an output sample evaluates the blade angles of the rub channels
+  alone);
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
   applied to the velocities (``LinearPart.G_T``, projected once); a constant profile folds
   them into ``A`` and carries none, so it costs nothing extra;
@@ -56,8 +57,8 @@ import numpy as np
 from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB_OFFY, RUB_SIN_PITCH,
                      RUB_VGRAZE, ball_bearing_force_rotated, blade_penetration, blade_rub_force_rotated,
                      looseness_branch, looseness_force_in_branch)
-from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, exact_stage_phases, half_step_rotations, kinematics_rows,
-                     next_knot, rotate)
+from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, exact_stage_phases, half_step_rotations,
+                     kinematics_rows, next_knot, rotate)
 from .jit import kernel
 
 #: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n);
@@ -94,6 +95,10 @@ STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 MAX_SPLITS = 6
 #: shortest first part of a split step, as a share of the step
 MIN_SPLIT_SHARE = 1e-9
+#: the rotating angles are evaluated exactly every this many steps of a call of :func:`advance`
+#: (and at its first): in between they are advanced by rotation, whose round-off grows by
+#: ~1e-16 per step.  A divisor of the driver's chunk, so that chunks do not move the instants
+EXACT_STEPS = 256
 
 
 def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> LinearPart:
@@ -202,39 +207,28 @@ def _accumulate_columns(columns, values, sign, acc):
 
 
 @kernel
-def _accumulate_members(columns, values, first, sign, out, offset):
-    """``out[m, offset:] += sign * columns.T @ values[m, first:first + count]`` of every member:
-    several take each block of four columns in turn while it is in L1 (8 members: 20 % less
-    time each), one all at once (views per block cost it 15 %); the same sums."""
-    count = columns.shape[0]
-    if values.shape[0] == 1:
-        _accumulate_columns(columns, values[0, first:first + count], sign, out[0, offset:])
-        return
-    for j in range(0, count, 4):
-        block = columns[j:j + 4]
-        for m in range(values.shape[0]):
-            _accumulate_columns(block, values[m, first + j:first + j + block.shape[0]], sign, out[m, offset:])
-
-
-@kernel
 def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
-    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``."""
+    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``, member by
+    member: each member's sums are the single run's, in its order (an ensemble's member 1 is
+    the single run), and a member's whole product while ``A`` is in cache beats blocks of
+    columns shared by all members (their row views cost more than the reuse gives: 0.87
+    against 1.30 us per member and derivative at 8 members)."""
     n = lin.A_T.shape[1]
+    rotors = ph.shape[0] - lin.G_T.shape[0]
     for m in range(S.shape[0]):
         s = S[m]
-        nonlinear_forces(s, n, el, ph, _member(contacts, m), f[m], rub_out[m])
+        f_m = f[m]
+        nonlinear_forces(s, n, el, ph, _member(contacts, m), f_m, rub_out[m])
         velocity = s[n:]
         d = dS[m]
         acc = d[n:]
         for i in range(n):
             d[i] = velocity[i]
             acc[i] = lin.a_const[i]
-    _accumulate_members(lin.A_T, S, 0, -1.0, dS, n)
-    _accumulate_members(lin.B_T, f, 0, 1.0, dS, n)
-    rotors = ph.shape[0] - lin.G_T.shape[0]
-    for r in range(lin.G_T.shape[0]):              # varying speeds only: the velocities' columns
-        _accumulate_members(lin.G_T[r], S, n, -ph[rotors + r, KIN_SPEED], dS, n)
-
+        _accumulate_columns(lin.A_T, s, -1.0, acc)
+        _accumulate_columns(lin.B_T, f_m, 1.0, acc)
+        for r in range(lin.G_T.shape[0]):          # varying speeds only: the velocities' columns
+            _accumulate_columns(lin.G_T[r], velocity, -ph[rotors + r, KIN_SPEED], acc)
 
 @kernel
 def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
@@ -512,15 +506,13 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     rot = np.empty((na, 4))
     end = first_row + out.shape[1]
     tau = (j + 1) / fs
-    exact = True
     knot = next_knot(el.angles, t0)
     for i in range(n_steps):
         t = t0 + i * h
         reach = t + h * (1.0 + 1e-9)
-        if exact:
+        if i % EXACT_STEPS == 0:
             angle_phases(el.angles, t, ph3[0])
             half_step_rotations(ph3[0], h, rot)
-            exact = False
         sampled = j < end and tau <= reach
         if sampled:
             start[:] = S
@@ -551,5 +543,4 @@ def advance(S, schedule, lin, el, contacts, probes, out):
                     _write_sample(start, S, h, tau, (tau - t) / h, el, contacts, probes, ph, work, out, j - first_row)
                 j += 1
                 tau = (j + 1) / fs
-            exact = True
     return STATUS_OK, j, n_steps, 0, -1
