@@ -1,12 +1,13 @@
 #!/usr/bin/env python
-"""Where one RK4 step of the integrator goes: each part of the state derivative timed alone,
+"""Where one step of the integrator goes: each part of the state derivative timed alone,
 repeated inside a compiled loop at a state from the middle of a run.
 
-``python bench/kernel_profile.py [--members N] [preset ...]`` prints, per preset, the CPU
-time (of this thread, best of ``REPEATS``) per member of: the nonlinear forces
-(:func:`sim_core.integrator.nonlinear_forces`), the linear part ``-A s`` (the ``A_T``
+``python bench/kernel_profile.py [--members N] [--method rk4|verlet] [preset ...]`` prints,
+per preset, the CPU time (of this thread, best of ``REPEATS``) per member of: the nonlinear
+forces (:func:`sim_core.integrator.nonlinear_forces`), the linear part ``-A s`` (the ``A_T``
 columns), the force columns ``B f``, one state derivative (all of the above plus copies), one
-RK4 step (four derivatives and the stage states) and one whole step of
+step of the method (RK4: four derivatives and the stage states; Verlet: one derivative and the
+kicks) and one whole step of
 :func:`sim_core.integrator.advance` (with the angle rotation, dead-zone and blade
 bookkeeping and the output; from a whole run).  The parts are what to attack next; the whole step is what a
 simulated second costs (divide by the step).
@@ -50,7 +51,8 @@ def _forces(S, n, el, ph, contacts, f, rub_out, calls):
 @njit
 def _columns(columns, values, dS, n, calls):
     for _ in range(calls):
-        kernel._accumulate_members(columns, values, 0, -1.0, dS, n)
+        for m in range(values.shape[0]):
+            kernel._accumulate_columns(columns, values[m], -1.0, dS[m, n:])
     return dS[0, n]
 
 
@@ -62,9 +64,9 @@ def _derivatives(S, lin, el, ph, contacts, f, rub_out, dS, calls):
 
 
 @njit
-def _rk4_steps(S, h, lin, el, ph3, contacts, work, trial, calls):
+def _steps(S, h, lin, el, ph3, contacts, work, method, trial, calls):
     for _ in range(calls):
-        kernel._rk4(S, h, lin, el, ph3, contacts, work, trial)
+        kernel._step(S, h, lin, el, ph3, contacts, work, method, trial)
     return trial[0, 0]
 
 
@@ -78,22 +80,23 @@ def _best(call, calls: int) -> float:
     return best / calls
 
 
-def profile(preset: str, members: int) -> dict[str, float]:
+def profile(preset: str, members: int, method: str) -> dict[str, float]:
     """Microseconds per member of each part of a step of ``preset`` (see the module docstring)."""
-    overrides = {"simulation.duration": SETTLE, "simulation.discard": 0.0, "simulation.ensemble.size": members}
+    overrides = {"simulation.duration": SETTLE, "simulation.discard": 0.0, "simulation.ensemble.size": members,
+                 "simulation.method": method}
     prep = prepare(build_scenario(preset, None, overrides))
     timed = prepare(build_scenario(preset, None, {**overrides, "simulation.duration": TIMED_RUN}))
     cpu = min(run(timed).info["cpu_time_s"] for _ in range(3))     # the first loads the kernels
     step_us = cpu / (TIMED_RUN / timed.step) / members * 1e6
     # the state at the end of the run: integrate it again with the kernel's own records
     S = prep.S0.copy()
-    contacts = kernel.contact_state(members, prep.el)
+    contacts = kernel.contact_state(members, prep.el, prep.n_coordinates)
     n_out = prep.R.shape[0]
     n_rub = prep.el.rub_dof.shape[0]
     fs = prep.scenario.simulation.sample_rate
     out = np.zeros((members, int(round(SETTLE * fs)), n_out + 2 * max(n_rub, 1)))
     steps = planned_steps(SETTLE, fs, prep.step)
-    kernel.advance(S, kernel.Schedule(0.0, prep.step, steps, fs, 0, 0), prep.lin, prep.el, contacts,
+    kernel.advance(S, kernel.Schedule(0.0, prep.step, steps, fs, 0, 0, prep.method), prep.lin, prep.el, contacts,
                    kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx), out)
     n = prep.lin.A_T.shape[1]
     ph3 = np.empty((3, kinematics_rows(prep.el.angles), 4))
@@ -109,7 +112,7 @@ def profile(preset: str, members: int) -> dict[str, float]:
         "linear A": lambda c: _columns(lin.A_T, S, dS, n, c),
         "columns B": lambda c: _columns(lin.B_T, f, dS, n, c),
         "derivative": lambda c: _derivatives(S, lin, el, ph, contacts, f, rub_out, dS, c),
-        "RK4 step": lambda c: _rk4_steps(S, prep.step, lin, el, ph3, contacts, work, trial, c),
+        f"{method} step": lambda c: _steps(S, prep.step, lin, el, ph3, contacts, work, prep.method, trial, c),
     }
     result = {name: _best(call, max(CALLS // members, 100)) / members * 1e6 for name, call in parts.items()}
     result["advance step"] = step_us
@@ -120,10 +123,11 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("presets", nargs="*", default=["paper", "loose", "rub", "loose_rub"])
     parser.add_argument("--members", type=int, default=1, help="ensemble members integrated together")
+    parser.add_argument("--method", choices=["rk4", "verlet"], default="rk4", help="simulation.method")
     args = parser.parse_args()
     print(f"us per member (CPU of this thread, best of {REPEATS}); load {os.getloadavg()[0]:.1f}")
     for preset in args.presets:
-        parts = profile(preset, args.members)
+        parts = profile(preset, args.members, args.method)
         print(f"{preset:10s} " + "  ".join(f"{name} {us:6.3f}" for name, us in parts.items()), flush=True)
     return 0
 

@@ -17,7 +17,8 @@ Printed, in one run:
    whatever ``PYTHONDONTWRITEBYTECODE`` says, so that a cached start reads sim_core's
    bytecode as it reads an installed package's (pip compiles it at install), in every shell.
 2. wall and CPU seconds per simulated second of the four presets (paper, loose, rub,
-   loose_rub at 200/240 rad/s) at their default step, in-process after warm-up, side by side
+   loose_rub at 200/240 rad/s) at their default step, by each method (``simulation.method`` rk4
+   and verlet), in-process after warm-up, side by side
    with the previous integrator (``bench/baseline.py``: its commit extracted from git history
    into a temporary folder and run in a child process of its own); each figure is the best of
    ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
@@ -69,7 +70,7 @@ from baseline import BASELINE_COMMIT, baseline_tree, run_child  # noqa: E402
 from sim_core.forces import RUB_N  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.reference import numpy_state_derivative, numpy_update_contacts  # noqa: E402
-from sim_core.simulate import prepare, run  # noqa: E402
+from sim_core.simulate import METHODS, prepare, run  # noqa: E402
 
 SPEED_RATIO_TARGET = 50.0
 PRESETS = ("paper", "loose", "rub", "loose_rub")
@@ -132,7 +133,7 @@ print(json.dumps({"marks": marks, "run_compute_s": compute, "cpu_s": cpu,
 """
 
 
-# one child per integrator and repeat: warm-up, then each preset at its default step
+# one child per integrator (and method) and repeat: warm-up, then each preset at its default step
 _SPEED_CHILD = """
 import json
 from sim_core.presets import build_scenario
@@ -140,7 +141,8 @@ from sim_core.simulate import prepare, run, warm_up
 warm_up()
 out = {}
 for preset in %r:
-    prep = prepare(build_scenario(preset=preset, overrides={"simulation.duration": %r, "simulation.discard": 0.1}))
+    prep = prepare(build_scenario(preset=preset, overrides={"simulation.duration": %r, "simulation.discard": 0.1,
+                                                            **%r}))
     result = run(prep)
     out[preset] = {key: result.info[key] for key in ("wall_per_simulated_s", "cpu_per_simulated_s", "step",
                                                      "coordinates", "highest_linearized_frequency_hz")}
@@ -247,7 +249,7 @@ def print_start(c: dict) -> str:
             + ("" if hit else " (kernel cache MISSED: not a cached start)"))
 
 
-# ----------------------------------------------------------------------------- 2. RK4 speed
+# ----------------------------------------------------------------------------- 2. speed
 def bench_speed(duration: float) -> dict:
     """Best-of-repeats wall (and its run's CPU) s per simulated s of each preset, this integrator
     and the previous one, both from a copy in a temporary folder (like for like: one run measured
@@ -255,22 +257,23 @@ def bench_speed(duration: float) -> dict:
     On the shared 2 cores two copies of one kernel still measured 0.96-1.51x apart in wall time and
     0.88-1.22x in CPU time (two runs, best of 3, load average 1-3): read the CPU ratio, and a kernel
     change below ~20 % needs more repeats or a quiet machine."""
-    best = {"new": {}, "old": {}}
+    best = {"new": {}, "verlet": {}, "old": {}}
     with tempfile.TemporaryDirectory(prefix="baseline-") as old, tempfile.TemporaryDirectory(prefix="this-") as new:
-        trees = {"new": copy_sim_core(new), "old": baseline_tree(old)}
+        trees = {"new": (copy_sim_core(new), {}), "verlet": (new, {"simulation.method": "verlet"}),
+                 "old": (baseline_tree(old), {})}
         for _ in range(SPEED_REPEATS):
-            for label, tree in trees.items():
-                for preset, r in run_child(_SPEED_CHILD % (PRESETS, duration), tree).items():
+            for label, (tree, overrides) in trees.items():
+                for preset, r in run_child(_SPEED_CHILD % (PRESETS, duration, overrides), tree).items():
                     kept = best[label].get(preset)
                     if kept is None or r["wall_per_simulated_s"] < kept["wall_per_simulated_s"]:
                         best[label][preset] = r
     return best
 
 
-def bench_ensemble_cost(duration: float) -> dict[int, dict]:
+def bench_ensemble_cost(duration: float, method: str) -> dict[int, dict]:
     """CPU time of one N-member loose_rub run over N single runs, for each N of ENSEMBLE_SIZES:
     the two runs alternate ENSEMBLE_REPEATS times (both see the same load), best of each."""
-    common = {"simulation.duration": duration, "simulation.discard": 0.1}
+    common = {"simulation.duration": duration, "simulation.discard": 0.1, "simulation.method": method}
     single_prep = prepare(_scenario("loose_rub", **common))
     costs = {}
     for size in ENSEMBLE_SIZES:
@@ -283,15 +286,15 @@ def bench_ensemble_cost(duration: float) -> dict[int, dict]:
     return costs
 
 
-def bench_step_halving(members: int) -> dict:
-    """check_step of each preset at its default step and window (the window starts after the
-    start transient's slowest mode has decayed to 10 %, docs/model.md section 13): values
-    moving > 1 % at h/2."""
+def bench_step_halving(members: int, method: str) -> dict:
+    """check_step of each preset at the method's default step and window (the window starts
+    after the start transient's slowest mode has decayed to 10 %, docs/model.md section 13):
+    values moving > 1 % at h/2."""
     from sim_core.simulate import simulate
 
     out = {}
     for preset in PRESETS:
-        r = simulate(_scenario(preset, **{"simulation.check_step": True,
+        r = simulate(_scenario(preset, **{"simulation.check_step": True, "simulation.method": method,
                                           "simulation.ensemble.size": 1 if preset == "paper" else members}))
         check = r.info["step_check"]
         top = sorted(check["not_converged"], key=lambda k: -check["differences"][k]["relative"])[:3]
@@ -411,35 +414,40 @@ def main(argv=None) -> int:
           f"{first['highest_linearized_frequency_hz']:.0f} Hz; wall (cpu) s per simulated s at the default step:",
           flush=True)
     for preset in PRESETS:
-        new, old = sp["new"][preset], sp["old"][preset]
-        ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
-        cpu_ratio = old["cpu_per_simulated_s"] / new["cpu_per_simulated_s"]
-        print(f"[speed]   {preset:9s} this {new['wall_per_simulated_s']:.3f} ({new['cpu_per_simulated_s']:.3f}) | "
-              f"previous ({BASELINE_COMMIT}) {old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | "
-              f"x{ratio:.2f} wall, x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)
-        verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed: "
-                        f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (cpu "
-                        f"{new['cpu_per_simulated_s']:.3f}; previous integrator {old['wall_per_simulated_s']:.3f}, "
-                        f"x{ratio:.2f}; target <= {SPEED_TARGET})")
+        old = sp["old"][preset]
+        for method, label in (("rk4", "new"), ("verlet", "verlet")):
+            new = sp[label][preset]
+            ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
+            cpu_ratio = old["cpu_per_simulated_s"] / new["cpu_per_simulated_s"]
+            print(f"[speed]   {preset:9s} this {method:6s} {new['wall_per_simulated_s']:.3f} "
+                  f"({new['cpu_per_simulated_s']:.3f}) | previous ({BASELINE_COMMIT}, rk4) "
+                  f"{old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | x{ratio:.2f} wall, "
+                  f"x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)
+            verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed ({method}): "
+                            f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (cpu "
+                            f"{new['cpu_per_simulated_s']:.3f}; previous integrator "
+                            f"{old['wall_per_simulated_s']:.3f}, x{ratio:.2f}; target <= {SPEED_TARGET})")
     rk4_wall_per_s = sp["new"]["loose_rub"]["wall_per_simulated_s"]
     if args.speed_only:
         print()
         print("\n".join(verdicts))
         return 0
 
-    for size, e in bench_ensemble_cost(cfg["rk4_duration"]).items():
-        print(f"[ensemble] loose_rub {size} members in one run {e['ensemble_s']:.2f} CPU s vs one member "
-              f"{e['single_s']:.2f} CPU s", flush=True)
-        verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost: {size} members = "
-                        f"{e['ratio']:.2f} x {size} single runs (target <= {ENSEMBLE_COST_TARGET})")
+    for method in METHODS:
+        for size, e in bench_ensemble_cost(cfg["rk4_duration"], method).items():
+            print(f"[ensemble] loose_rub {method} {size} members in one run {e['ensemble_s']:.2f} CPU s vs one "
+                  f"member {e['single_s']:.2f} CPU s", flush=True)
+            verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost ({method}): {size} "
+                            f"members = {e['ratio']:.2f} x {size} single runs (target <= {ENSEMBLE_COST_TARGET})")
 
-    halving = bench_step_halving(cfg["n_runs"])
-    for preset, h in halving.items():
-        print(f"[halving] {preset}: {h['not_converged']} of {h['compared']} fingerprint values move > 1 % at h/2 "
-              f"({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded); largest "
-              + ", ".join(f"{k} {100 * v:.1f} %" for k, v in h["top"]), flush=True)
-        verdicts.append(f"{_verdict(h['not_converged'] == 0)} {preset} step halving: {h['not_converged']} values "
-                        f"> 1 %, largest {100 * h['max_relative']:.1f} % ({h['worst_key']})")
+    for method in METHODS:
+        for preset, h in bench_step_halving(cfg["n_runs"], method).items():
+            print(f"[halving] {preset} {method}: {h['not_converged']} of {h['compared']} fingerprint values move > 1 % "
+                  f"at h/2 ({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded); "
+                  "largest " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in h["top"]), flush=True)
+            verdicts.append(f"{_verdict(h['not_converged'] == 0)} {preset} step halving ({method}): "
+                            f"{h['not_converged']} values > 1 %, largest {100 * h['max_relative']:.1f} % "
+                            f"({h['worst_key']})")
 
     s = bench_solve_ivp(cfg["ivp_window"], rk4_wall_per_s)
     print(f"[solve_ivp] RK45 rtol 1e-6 atol 1e-12 on the numpy RHS over {s['window_s']} s: wall {s['wall_s']:.1f} s, "

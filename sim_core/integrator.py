@@ -1,5 +1,6 @@
-"""Fixed-step classical RK4 (as the paper, Section 3.2) compiled with numba, for one run or
-an ensemble of runs integrated together.
+"""Fixed-step time integration compiled with numba, for one run or an ensemble of runs
+integrated together: classical RK4 (as the paper, Section 3.2) or velocity Verlet
+(``simulation.method``; docs/model.md section 13).
 
 The state of member ``m`` is ``S[m] = [p, p']`` of a linear system with nonlinear forces on
 a few coordinates::
@@ -17,34 +18,31 @@ Cost per step (the integrator is what every sweep point pays for):
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
   (:mod:`sim_core.angles`); it is evaluated exactly every :data:`EXACT_STEPS` steps and for
   every step that reaches a knot of the speed profile, so force evaluations call no
-  trigonometric function (an output sample evaluates the blade angles of the rub channels
-  alone);
+  trigonometric function;
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
   applied to the velocities (``LinearPart.G_T``, projected once); a constant profile folds
-  them into ``A`` and carries none, so it costs nothing extra;
+  them into ``A`` and carries none;
 - balls and blades are only visited when the relative displacement exceeds the clearance
   or gap (no ball or blade can touch otherwise).
 
 Non-smooth events:
 
 - a loose pedestal's damping force jumps where its deformation crosses an edge of the dead
-  zone ``[0, delta_1]`` (eqs. 21-22); RK4 stepping across the jump loses its order (the
+  zone ``[0, delta_1]`` (eqs. 21-22); stepping across the jump loses the method's order (the
   default step moved the loose pedestal's 1X line by 17 % under halving).  A member's step
   whose end lies in another branch than its start is redone, for that member alone, in two
   parts that meet at the crossing, located by the root of the cubic Hermite interpolant of
-  the deformation (:func:`_first_crossing`);
+  the deformation (:func:`sim_core.crossings.first_crossing`);
 - blade contacts keep history: at the end of each step a blade that started to penetrate
   has its onset instant located inside the step by linear interpolation of its
   penetration, and the approach velocity at that instant is recorded for eqs. 27-28.
 
 Output: the step follows the stability limit alone, not the sample rate.  A sample instant
 inside a step gets the cubic Hermite interpolant of the positions and velocities at the step's
-two ends (error O(h^4), the step's own order; :func:`_write_sample`), so no step is shortened
-to divide the sample interval.
-
-Inputs are named records (namedtuples of arrays, columns named in :mod:`sim_core.forces`);
-the driver in :mod:`sim_core.simulate` calls :func:`advance` in chunks so progress can be
-reported between chunks at no cost inside the loop.
+two ends (error O(h^4); :func:`_write_sample`), so no step is shortened to divide the sample
+interval.  Inputs are named records (namedtuples of arrays, columns named in
+:mod:`sim_core.forces`); the driver in :mod:`sim_core.simulate` calls :func:`advance` in
+chunks so progress can be reported between chunks at no cost inside the loop.
 """
 
 from __future__ import annotations
@@ -59,6 +57,7 @@ from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB
                      looseness_branch, looseness_force_in_branch)
 from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, exact_stage_phases, half_step_rotations,
                      kinematics_rows, next_knot, rotate)
+from .crossings import first_crossing, release_branches
 from .jit import kernel
 
 #: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n);
@@ -72,14 +71,17 @@ ForceElements = namedtuple("ForceElements", [
     "imb_col", "imb_par",                          # (ni,2) x y; par: IMB_*
     "angles",                                      # AngleTable: cages, blade 0, imbalances, rotors
 ])
-#: contact history of each member: blade onset velocity [m/s] and flag (members, rubs, blades);
-#: the branch each loose pedestal is held in next to a located crossing, -1 = from its
-#: deformation (members, loose pedestals)
-ContactState = namedtuple("ContactState", ["onset", "touching", "loose_branch"])
-#: ``n_steps`` steps of ``step`` [s] from ``t0`` [s]; output sample j is the instant (j + 1) /
-#: ``sample_rate`` [s], ``next_sample`` the first after t0, written to row j - ``first_row``
-#: of the output (none before ``first_row``: the discarded start)
-Schedule = namedtuple("Schedule", ["t0", "step", "n_steps", "sample_rate", "next_sample", "first_row"])
+#: what each member carries from step to step besides its state: blade onset velocity [m/s] and
+#: flag (members, rubs, blades); the branch each loose pedestal is held in next to a located
+#: crossing, -1 = from its deformation (members, loose pedestals); velocity Verlet's acceleration
+#: at the state [m/s^2] (members, n; NaN until evaluated; no columns for RK4)
+ContactState = namedtuple("ContactState", ["onset", "touching", "loose_branch", "accel"])
+#: ``n_steps`` steps of ``step`` [s] from ``t0`` [s] by ``method`` (METHOD_RK4, METHOD_VERLET);
+#: output sample j is the instant (j + 1) / ``sample_rate`` [s], ``next_sample`` the first after
+#: t0, written to row j - ``first_row`` of the output (none before ``first_row``: the discarded start)
+METHOD_RK4, METHOD_VERLET = 0, 1
+Schedule = namedtuple("Schedule", ["t0", "step", "n_steps", "sample_rate", "next_sample", "first_row", "method"],
+                      defaults=(METHOD_RK4,))
 #: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
 #: ``bound_idx`` coordinates against ``bound`` [m]
 Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
@@ -93,8 +95,6 @@ ROTOR_ROWS = 2
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 #: a member's step is split at most this often at dead-zone crossings (two pedestals or two edges)
 MAX_SPLITS = 6
-#: shortest first part of a split step, as a share of the step
-MIN_SPLIT_SHARE = 1e-9
 #: the rotating angles are evaluated exactly every this many steps of a call of :func:`advance`
 #: (and at its first): in between they are advanced by rotation, whose round-off grows by
 #: ~1e-16 per step.  A divisor of the driver's chunk, so that chunks do not move the instants
@@ -111,18 +111,20 @@ def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> L
                       np.ascontiguousarray(a_const, float), G_T)
 
 
-def contact_state(members: int, el: ForceElements) -> ContactState:
-    """No blade in contact, no loose pedestal held: the state at the start of a run."""
+def contact_state(members: int, el: ForceElements, coordinates: int = 0) -> ContactState:
+    """No blade in contact, no loose pedestal held, no acceleration evaluated: the state at the
+    start of a run (``coordinates``: n, for velocity Verlet)."""
     n_rub = el.rub_dof.shape[0]
     width = max([int(p[RUB_N]) for p in el.rub_par] + [1])
     return ContactState(np.zeros((members, max(n_rub, 1), width)),
                         np.zeros((members, max(n_rub, 1), width), dtype=np.bool_),
-                        np.full((members, max(el.loose_dof.shape[0], 1)), -1, dtype=np.int64))
+                        np.full((members, max(el.loose_dof.shape[0], 1)), -1, dtype=np.int64),
+                        np.full((members, coordinates), np.nan))
 
 
 @kernel
 def _member(contacts, m):
-    return ContactState(contacts.onset[m], contacts.touching[m], contacts.loose_branch[m])
+    return ContactState(contacts.onset[m], contacts.touching[m], contacts.loose_branch[m], contacts.accel[m])
 
 
 @kernel
@@ -266,66 +268,46 @@ def _rk4(S, h, lin, el, ph3, contacts, work, out):
             o[i] = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@kernel
-def _hermite_root(g0, g1, m0, m1):
-    """Root in [0, 1] of the cubic Hermite interpolant with values g0, g1 (opposite signs or
-    zero) and end slopes m0, m1 (per unit of the interval), by bisection to ~1e-9."""
-    if g0 == 0.0:
-        return 0.0
-    lo, hi = 0.0, 1.0
-    for _ in range(30):
-        x = 0.5 * (lo + hi)
-        x2 = x * x
-        x3 = x2 * x
-        g = (2 * x3 - 3 * x2 + 1) * g0 + (x3 - 2 * x2 + x) * m0 + (-2 * x3 + 3 * x2) * g1 + (x3 - x2) * m1
-        if (g > 0.0) == (g0 > 0.0):
-            lo = x
-        else:
-            hi = x
-    return 0.5 * (lo + hi)
-
 
 @kernel
-def _first_crossing(S0, S1, h, el, contacts):
-    """The first crossing of a dead-zone edge by a loose pedestal of any member inside the
-    step S0 -> S1: (share of the step in (0, 1], member, pedestal, branch before, branch
-    after); share 1.0 if none."""
-    n = S0.shape[1] // 2
-    first = (1.0, 0, 0, 0, 0)
-    for m in range(S0.shape[0]):
-        for k in range(el.loose_dof.shape[0]):
-            i, j = el.loose_dof[k, 0], el.loose_dof[k, 1]
-            delta_1 = el.loose_par[k, LOOSE_DELTA_1]
-            d0 = S0[m, i] - S0[m, j]
-            d1 = S1[m, i] - S1[m, j]
-            held = contacts.loose_branch[m, k]
-            b0 = held if held >= 0 else looseness_branch(d0, delta_1)
-            b1 = looseness_branch(d1, delta_1)
-            if b0 == b1:
-                continue
-            upward = b1 > b0
-            edge = 0.0 if (b0 == 0 or (b0 == 1 and not upward)) else delta_1
-            share = _hermite_root(d0 - edge, d1 - edge, h * (S0[m, n + i] - S0[m, n + j]),
-                                  h * (S1[m, n + i] - S1[m, n + j]))
-            if share < first[0]:
-                after = b0 + 1 if upward else b0 - 1
-                if after == 1 and delta_1 <= 0.0:                # no dead zone to stop in
-                    after = b1
-                first = (max(share, MIN_SPLIT_SHARE), m, k, b0, after)
-    return first
-
-
-@kernel
-def _release_branches(S, el, contacts):
-    """Stop holding a loose pedestal in a branch once its deformation is inside that branch."""
+def _verlet(S, h, lin, el, ph3, contacts, work, out):
+    """One velocity-Verlet step of every member (docs/model.md section 13): a half kick with the
+    acceleration carried in ``contacts.accel``, the drift, the acceleration at the end with the
+    velocity predicted as ``v + h a`` (damping, gyroscopic and contact forces depend on it), the
+    second half kick.  ``work.k1[m, n:]`` gets that end acceleration, the next step's first
+    (one force evaluation per step)."""
+    n = S.shape[1] // 2
+    half = 0.5 * h
     for m in range(S.shape[0]):
-        for k in range(el.loose_dof.shape[0]):
-            held = contacts.loose_branch[m, k]
-            if held >= 0:
-                d = S[m, el.loose_dof[k, 0]] - S[m, el.loose_dof[k, 1]]
-                if looseness_branch(d, el.loose_par[k, LOOSE_DELTA_1]) == held:
-                    contacts.loose_branch[m, k] = -1
+        s, o, a0 = S[m], out[m], contacts.accel[m]
+        for i in range(n):
+            v_half = s[n + i] + half * a0[i]
+            o[i] = s[i] + h * v_half
+            o[n + i] = v_half + half * a0[i]
+    _derivative(out, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k1)
+    for m in range(S.shape[0]):
+        s, o, a0, a1 = S[m], out[m], contacts.accel[m], work.k1[m]
+        for i in range(n):
+            o[n + i] = s[n + i] + half * (a0[i] + a1[n + i])
 
+
+@kernel
+def _step(S, h, lin, el, ph3, contacts, work, method, out):
+    """One step of every member by ``method``; ``ph3`` = angle phases at t, t + h/2, t + h."""
+    if method == METHOD_VERLET:
+        _verlet(S, h, lin, el, ph3, contacts, work, out)
+    else:
+        _rk4(S, h, lin, el, ph3, contacts, work, out)
+
+
+@kernel
+def _carry_acceleration(contacts, work, method):
+    """Velocity Verlet: the end acceleration of the step just taken is the next step's first."""
+    if method == METHOD_VERLET:
+        n = contacts.accel.shape[1]
+        for m in range(contacts.accel.shape[0]):
+            for i in range(n):
+                contacts.accel[m, i] = work.k1[m, n + i]
 
 @kernel
 def update_contacts(S0, S1, el, ph0, ph1, contacts):
@@ -364,12 +346,15 @@ def update_contacts(S0, S1, el, ph0, ph1, contacts):
 
 
 @kernel
-def _split_step(S, span, crossing, lin, el, contacts, work, trial):
+def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
     """Redo the step ``span = (t, h)`` of S in parts that end at each dead-zone crossing, the
-    first given by ``crossing`` (:func:`_first_crossing`); S gets the state at t + h.
+    first given by ``crossing`` (:func:`sim_core.crossings.first_crossing`); S gets the state
+    at t + h.
 
     On each side of a crossing the pedestal is held in that side's branch: the part's end
-    point lies on the edge, where the deformation alone would pick either branch.
+    point lies on the edge, where the deformation alone would pick either branch.  Velocity
+    Verlet evaluates the acceleration at the crossing again, in the new branch (its damping
+    force jumps there).
     """
     t, h = span
     ph3 = np.empty((3, kinematics_rows(el.angles), 4))
@@ -379,56 +364,63 @@ def _split_step(S, span, crossing, lin, el, contacts, work, trial):
         part = share * (t_end - t)
         contacts.loose_branch[m, k] = before
         exact_stage_phases(el.angles, t, part, ph3)
-        _rk4(S, part, lin, el, ph3, contacts, work, trial)
+        _step(S, part, lin, el, ph3, contacts, work, method, trial)
         update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
         S[:] = trial
         contacts.loose_branch[m, k] = after
+        if method == METHOD_VERLET:
+            _derivative(S, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k1)
+            _carry_acceleration(contacts, work, method)
         t += part
         exact_stage_phases(el.angles, t, t_end - t, ph3)
-        _rk4(S, t_end - t, lin, el, ph3, contacts, work, trial)
-        crossing = _first_crossing(S, trial, t_end - t, el, contacts)
+        _step(S, t_end - t, lin, el, ph3, contacts, work, method, trial)
+        crossing = first_crossing(S, trial, t_end - t, el, contacts)
         if crossing[0] >= 1.0:
             break
     update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
+    _carry_acceleration(contacts, work, method)
     S[:] = trial
-    _release_branches(S, el, contacts)
+    release_branches(S, el, contacts)
 
 
 @kernel
-def _accept(S, trial, el, ph3, contacts):
-    """Take the step S -> trial of every member: blade bookkeeping, then release held branches."""
+def _accept(S, trial, el, ph3, contacts, work, method):
+    """Take the step S -> trial of every member: blade bookkeeping, the carried acceleration,
+    then release held branches."""
     if el.rub_dof.shape[0] > 0:
         update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
+    _carry_acceleration(contacts, work, method)
     S[:] = trial
     if el.loose_dof.shape[0] > 0:
-        _release_branches(S, el, contacts)
+        release_branches(S, el, contacts)
 
 
 @kernel
 def _member_rows(contacts, work, m):
     """Member m's rows of the contact state and the work arrays, as one-member records."""
-    rows = ContactState(contacts.onset[m:m + 1], contacts.touching[m:m + 1], contacts.loose_branch[m:m + 1])
+    rows = ContactState(contacts.onset[m:m + 1], contacts.touching[m:m + 1], contacts.loose_branch[m:m + 1],
+                        contacts.accel[m:m + 1])
     return rows, _Work(work.f[m:m + 1], work.rub_out[m:m + 1], work.k1[m:m + 1], work.k2[m:m + 1],
                        work.k3[m:m + 1], work.k4[m:m + 1], work.tmp[m:m + 1])
 
 
 @kernel
-def _split_members(S, span, crossing, lin, el, ph3, contacts, work, trial):
+def _split_members(S, span, crossing, lin, el, ph3, contacts, work, method, trial):
     """Finish the step ``span = (t, h)`` (``crossing``: the first of any member) member by member:
     one whose pedestal crosses a dead-zone edge is redone alone (:func:`_split_step`), as on its
     own; the others take their trial step.  A single run is split at once (its one-member
     records would cost it 10 %)."""
     if S.shape[0] == 1:
-        _split_step(S, span, crossing, lin, el, contacts, work, trial)
+        _split_step(S, span, crossing, lin, el, contacts, work, method, trial)
         return
     for m in range(S.shape[0]):
         rows, member_work = _member_rows(contacts, work, m)
         S_m, trial_m = S[m:m + 1], trial[m:m + 1]
-        crossing = _first_crossing(S_m, trial_m, span[1], el, rows)
+        crossing = first_crossing(S_m, trial_m, span[1], el, rows)
         if crossing[0] < 1.0:
-            _split_step(S_m, span, crossing, lin, el, rows, member_work, trial_m)
+            _split_step(S_m, span, crossing, lin, el, rows, member_work, method, trial_m)
         else:
-            _accept(S_m, trial_m, el, ph3, rows)
+            _accept(S_m, trial_m, el, ph3, rows, member_work, method)
 
 
 @kernel
@@ -483,14 +475,14 @@ def _write_sample(S0, S1, h, tau, theta, el, contacts, probes, ph, work, out, ro
 
 @kernel
 def advance(S, schedule, lin, el, contacts, probes, out):
-    """Integrate ``n_steps`` RK4 steps of every member from (t0, S) in place and write the
+    """Integrate ``n_steps`` steps of every member from (t0, S) in place and write the
     output samples inside them (:data:`Schedule`, :func:`_write_sample`) until ``out`` is full.
 
     Returns (status, next sample, steps taken, member, coordinate index); the status flags a
     non-finite state or a displacement of a ``bound_idx`` coordinate beyond ``bound``, looked
     for after every step that holds a sample and after the last.
     """
-    t0, h, n_steps, fs, j, first_row = schedule
+    t0, h, n_steps, fs, j, first_row, method = schedule
     members, m2 = S.shape
     nf = lin.B_T.shape[0]
     nr = el.rub_dof.shape[0]
@@ -507,6 +499,12 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     end = first_row + out.shape[1]
     tau = (j + 1) / fs
     knot = next_knot(el.angles, t0)
+    if method == METHOD_VERLET and contacts.accel.shape[1] != m2 // 2:
+        raise ValueError("velocity Verlet needs contact_state(members, el, coordinates)")
+    if method == METHOD_VERLET and np.isnan(contacts.accel[:, 0]).any():      # the run's first call
+        angle_phases(el.angles, t0, ph)
+        _derivative(S, lin, el, ph, contacts, work.f, work.rub_out, work.k1)
+        _carry_acceleration(contacts, work, method)
     for i in range(n_steps):
         t = t0 + i * h
         reach = t + h * (1.0 + 1e-9)
@@ -521,17 +519,17 @@ def advance(S, schedule, lin, el, contacts, probes, out):
             # then the rotations of the next segment
             exact_stage_phases(el.angles, t, h, ph3)
             half_step_rotations(ph3[2], h, rot)
-            _rk4(S, h, lin, el, ph3, contacts, work, trial)
+            _step(S, h, lin, el, ph3, contacts, work, method, trial)
             knot = next_knot(el.angles, reach)
         else:
             rotate(ph3[0], rot, 0.5 * h, ph3[1])
             rotate(ph3[1], rot, 0.5 * h, ph3[2])
-            _rk4(S, h, lin, el, ph3, contacts, work, trial)
-        crossing = _first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
+            _step(S, h, lin, el, ph3, contacts, work, method, trial)
+        crossing = first_crossing(S, trial, h, el, contacts) if nl > 0 else (1.0, 0, 0, 0, 0)
         if crossing[0] < 1.0:
-            _split_members(S, (t, h), crossing, lin, el, ph3, contacts, work, trial)
+            _split_members(S, (t, h), crossing, lin, el, ph3, contacts, work, method, trial)
         else:
-            _accept(S, trial, el, ph3, contacts)
+            _accept(S, trial, el, ph3, contacts, work, method)
         ph3[0] = ph3[2]
         if sampled or i == n_steps - 1:
             status, member, idx = _diverged(S, probes)

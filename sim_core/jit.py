@@ -14,7 +14,7 @@ import pathlib
 
 import numba
 
-_KERNEL_MODULES = ("jit.py", "forces.py", "angles.py", "integrator.py")
+_KERNEL_MODULES = ("jit.py", "forces.py", "angles.py", "crossings.py", "integrator.py")
 
 
 def _source_hash() -> str:

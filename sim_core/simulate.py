@@ -24,8 +24,8 @@ import scipy.linalg as sla
 from .blas import single_threaded
 from .forces import bearing_parameters, rub_parameters
 from .angles import angle_table
-from .integrator import (STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes, Schedule, advance,
-                         contact_state, linear_part)
+from .integrator import (METHOD_RK4, METHOD_VERLET, STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes,
+                         Schedule, advance, contact_state, linear_part)
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import ROTORS, RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
@@ -39,6 +39,9 @@ from .stations import OUTPUT_STATIONS
 DIVERGENCE_BOUND = 5e-3
 #: RK4's stability limit on the imaginary axis, |h lambda| <= 2 sqrt(2)
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
+#: each method's kernel code and stability limit |h omega|: velocity Verlet (leapfrog) holds an
+#: undamped mode for h omega < 2
+METHODS = {"rk4": (METHOD_RK4, RK4_STABILITY), "verlet": (METHOD_VERLET, 2.0)}
 RUB_CHANNELS = ("rub_L", "rub_H")
 #: the gap-limited start scales the linear steady orbit so that no disc comes nearer its casing
 #: than this share of the gap: it starts inside the clearance it rubs against, with no impact
@@ -53,7 +56,8 @@ CHUNK_STEPS = 2048
 STEP_RETRY_SHARE = 0.75
 STEP_RETRIES = 2
 
-METHOD = ("classical RK4, fixed step from the highest linearised eigenfrequency; steps split at "
+METHOD_NAMES = {"rk4": "classical RK4", "verlet": "velocity Verlet (one force evaluation per step, velocity predictor)"}
+METHOD = ("{}, fixed step from the highest linearised eigenfrequency; steps split at "
           "looseness dead-zone crossings (cubic Hermite location); blade contact onsets located "
           "inside the step by linear interpolation; output samples from the cubic Hermite interpolant of each "
           "step's end states")
@@ -89,10 +93,16 @@ class PreparedRun:
     def n_coordinates(self) -> int:
         return self.lin.A_T.shape[1]
 
+    @property
+    def method(self) -> int:
+        """The kernel's code of ``simulation.method``."""
+        return METHODS[self.scenario.simulation.method][0]
+
     def with_step(self, step: float) -> "PreparedRun":
         """The same run at another step [s] (nothing else depends on it)."""
+        limit = METHODS[self.scenario.simulation.method][1]
         return replace(self, step=step, info={**self.info, "step": step,
-                                              "stability_share": step * self.omega_max / RK4_STABILITY})
+                                              "stability_share": step * self.omega_max / limit})
 
 
 def _coordinate_map(red: Reduction, bnd: np.ndarray) -> dict[int, int]:
@@ -189,7 +199,8 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     lam_slow = sla.eigvals(state_matrix(Mr, K_lin, D_lin))
     decay_rates = -lam_slow.real[np.abs(lam_slow.imag) > 1e-6]
     slowest_decay = float(math.log(100.0) / decay_rates.min()) if decay_rates.size else 0.0
-    step = sim.step if sim.step is not None else sim.step_safety * RK4_STABILITY / omega_max
+    stability = METHODS[sim.method][1]
+    step = sim.step if sim.step is not None else sim.step_safety * stability / omega_max
 
     # force elements
     def dof_pairs(stations):
@@ -290,10 +301,10 @@ def _prepare(scenario: Scenario) -> PreparedRun:
         bound_idx=bound_idx, s0=s0, S0=S0, step=step,
         omega_max=omega_max, slowest_decay_time=slowest_decay,
         info={
-            "method": METHOD,
+            "method": METHOD.format(METHOD_NAMES[sim.method]),
             "step": step,
             "highest_linearized_frequency_hz": omega_max / (2 * math.pi),
-            "stability_share": step * omega_max / RK4_STABILITY,
+            "stability_share": step * omega_max / stability,
             "coordinates": n,
             "full_dofs": s.n_dof,
             "reduction": {
@@ -335,7 +346,7 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     n_rub = prep.el.rub_dof.shape[0]
     S = prep.S0.copy()
     members = S.shape[0]
-    contacts = contact_state(members, prep.el)
+    contacts = contact_state(members, prep.el, prep.n_coordinates)
     probes = Probes(np.ascontiguousarray(prep.R.T), DIVERGENCE_BOUND, prep.bound_idx)
     # the kernel writes the kept samples straight into this (one compiled signature for any size)
     stored = np.zeros((members, n_total - n_discard, n_out + 2 * n_rub))
@@ -345,7 +356,7 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     while done < n_steps:
         count = min(CHUNK_STEPS, n_steps - done)
         status, next_sample, taken, member, idx = advance(
-            S, Schedule(done * prep.step, prep.step, count, fs, next_sample, n_discard), prep.lin, prep.el,
+            S, Schedule(done * prep.step, prep.step, count, fs, next_sample, n_discard, prep.method), prep.lin, prep.el,
             contacts, probes, stored)
         if status != STATUS_OK:
             reason = ("non-finite state" if status == STATUS_NONFINITE

@@ -323,7 +323,8 @@ def loose_rub_prep(request):
 
 def _members(s, onset, contact):
     """One member's state and contact history in the kernel's ensemble layout."""
-    return s[None, :].copy(), ContactState(onset[None].copy(), contact[None].copy(), np.full((1, 1), -1, np.int64))
+    return s[None, :].copy(), ContactState(onset[None].copy(), contact[None].copy(), np.full((1, 1), -1, np.int64),
+                                           np.zeros((1, 0)))
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -419,8 +420,8 @@ def test_internal_forces_sum_to_zero(balanced_prep, kind, seed):
     rub_out = np.zeros((2, 2))
     ph = np.zeros((kinematics_rows(el.angles), 4))
     angle_phases(el.angles, rng.uniform(0, 2), ph)
-    nonlinear_forces(s, prep.n_coordinates, el, ph, ContactState(onset, contact, np.full(1, -1, np.int64)), f,
-                     rub_out)
+    nonlinear_forces(s, prep.n_coordinates, el, ph,
+                     ContactState(onset, contact, np.full(1, -1, np.int64), np.zeros(0)), f, rub_out)
     # force column j acts on full DOF bnd[j]: group them by direction
     bnd = boundary_dofs(prep.model)
     direction = {}
@@ -443,7 +444,7 @@ def test_ensemble_derivative_is_each_members_derivative(loose_rub_prep, members)
     states = [_random_state(prep, rng) for _ in range(members)]
     S = np.array([s for s, _, _ in states])
     contacts = ContactState(np.array([o for _, o, _ in states]), np.array([c for _, _, c in states]),
-                            np.full((members, 1), -1, np.int64))
+                            np.full((members, 1), -1, np.int64), np.zeros((members, 0)))
     f, rub_out, dS = np.zeros((members, prep.lin.B_T.shape[0])), np.zeros((members, 2, 2)), np.zeros((members, 2 * n))
     state_derivative(0.3, S, prep.lin, prep.el, contacts, f, rub_out, dS)
     for m, (s, onset, contact) in enumerate(states):

@@ -21,8 +21,9 @@ import pytest
 
 from sim_core.forces import RUB_N
 from sim_core.angles import KIN_SPEED, angle_phases, constant_angles, kinematics_rows
-from sim_core.integrator import (STATUS_BOUND, ForceElements, Probes, Schedule, _hermite_root, advance, contact_state,
-                                 linear_part)
+from sim_core.crossings import hermite_root
+from sim_core.integrator import (METHOD_RK4, METHOD_VERLET, STATUS_BOUND, ForceElements, Probes, Schedule, advance,
+                                 contact_state, linear_part)
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
 from sim_core.simulate import (CHUNK_STEPS, OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, planned_steps,
@@ -188,14 +189,14 @@ def _no_elements(imb_col, imb_speed_me_phase):
                          constant_angles(np.append(imb[:, 0], [0.0, 0.0]), np.append(imb[:, 2], [0.0, 0.0])))
 
 
-def _advance(s, h, n_samples, steps_per_sample, lin, el, bound, out):
+def _advance(s, h, n_samples, steps_per_sample, lin, el, bound, out, method=METHOD_RK4):
     """One member, no rub: the kernel's records around plain arrays; a sample every
     ``steps_per_sample`` steps (on a step's end)."""
     n = s.size // 2
     S = s[None, :].copy()
     buf = np.zeros((1,) + out.shape)
-    status = advance(S, Schedule(0.0, h, n_samples * steps_per_sample, 1.0 / (h * steps_per_sample), 0, 0), lin, el,
-                     contact_state(1, el),
+    status = advance(S, Schedule(0.0, h, n_samples * steps_per_sample, 1.0 / (h * steps_per_sample), 0, 0, method),
+                     lin, el, contact_state(1, el, n),
                      Probes(np.eye(n, out.shape[1]), bound, np.arange(n, dtype=np.int64)), buf)
     out[:] = buf[0]
     s[:] = S[0]
@@ -224,10 +225,11 @@ class IsotropicOscillator:
         a, b = np.linalg.solve([[1, 1], [l1, l2]], [self.z0 - P, self.v0 - 1j * w * P])
         return P * np.exp(1j * w * t) + a * np.exp(l1 * t) + b * np.exp(l2 * t)
 
-    def integrate(self, fs, n_samples, steps_per_sample, s0=None):
+    def integrate(self, fs, n_samples, steps_per_sample, s0=None, method=METHOD_RK4):
         s = np.array([self.z0.real, self.z0.imag, self.v0.real, self.v0.imag]) if s0 is None else s0.copy()
         out = np.zeros((n_samples, 2))
-        status = _advance(s, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el, 1e3, out)
+        status = _advance(s, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el, 1e3, out,
+                          method)
         return status, out[:, 0] + 1j * out[:, 1]
 
 
@@ -281,6 +283,37 @@ def test_rk4_stability_limit_on_imaginary_axis(share, bounded):
         assert status == 0 and np.abs(out).max() <= 1e-5
     else:
         # |R| = 1.23: 400 steps grow by ~1e36, past the 1e-3 bound
+        assert status == STATUS_BOUND
+
+
+def test_verlet_second_order_on_linear_oscillator():
+    """Velocity Verlet with the velocity predictor (the damping acts through the velocity): the
+    error falls 4-fold per halving of the step (measured 2.9e-4 at 8 steps per sample, ratios
+    4.02, 4.01, 4.005)."""
+    osc = IsotropicOscillator()
+    fs, ns = 1000.0, 100
+    z = osc.exact((np.arange(ns) + 1) / fs)
+    errors = []
+    for sps in (8, 16, 32, 64):
+        status, got = osc.integrate(fs, ns, sps, method=METHOD_VERLET)
+        assert status[0] == 0
+        errors.append(np.abs(got - z).max() / np.abs(z).max())
+    assert errors[0] < 5e-4
+    np.testing.assert_allclose(np.array(errors[:-1]) / np.array(errors[1:]), 4.0, rtol=0.05)
+
+
+@pytest.mark.parametrize("share,bounded", [(0.98, True), (1.03, False)])
+def test_verlet_stability_limit(share, bounded):
+    """Undamped oscillator at h wn = share * 2, the limit the driver's Verlet step uses."""
+    wn = 2 * np.pi * 100.0
+    lin = linear_part(np.array([[wn**2, 0.0]]), np.zeros((1, 0)), np.zeros(1))
+    el = _no_elements(np.zeros((0, 2)), np.zeros((0, 3)))
+    out = np.zeros((400, 1))
+    status = _advance(np.array([1e-5, 0.0]), share * 2.0 / wn, 400, 1, lin, el, 1e-3, out, METHOD_VERLET)[0]
+    if bounded:
+        # leapfrog keeps a modified energy: from rest at x0 the amplitude never exceeds x0
+        assert status == 0 and np.abs(out).max() <= 1e-5
+    else:
         assert status == STATUS_BOUND
 
 
@@ -440,7 +473,7 @@ def test_hermite_root_matches_numpy_roots():
         real = np.sort(roots[(np.abs(roots.imag) < 1e-12) & (roots.real >= 0) & (roots.real <= 1)].real)
         if real.size != 1:                        # bisection finds one of several roots: skip those
             continue
-        assert _hermite_root(g0, g1, m0, m1) == pytest.approx(real[0], abs=1e-8)
+        assert hermite_root(g0, g1, m0, m1) == pytest.approx(real[0], abs=1e-8)
         found += 1
     assert found > 50
 
@@ -461,10 +494,11 @@ class DeadZoneOscillator:
                       loose_par=np.array([[0.0, 0.0, self.k_p2, self.c_p2, self.delta_1]]))
         self.el = ForceElements(**fields)
 
-    def integrate(self, steps_per_sample, n_samples=300, fs=2000.0):
+    def integrate(self, steps_per_sample, n_samples=300, fs=2000.0, method=METHOD_RK4):
         s = np.array([-2e-5, 0.0, 0.0, 0.0])
         out = np.zeros((n_samples, 2))
-        status = _advance(s, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el, 1.0, out)
+        status = _advance(s, 1.0 / fs / steps_per_sample, n_samples, steps_per_sample, self.lin, self.el, 1.0, out,
+                          method)
         assert status[0] == 0
         return out[:, 0]
 
@@ -484,6 +518,21 @@ def test_dead_zone_crossings_keep_fourth_order():
     assert errors[-1] < 1e-6
 
 
+def test_dead_zone_crossings_keep_verlet_second_order():
+    """Velocity Verlet splits its steps at the crossings too, and evaluates the acceleration at
+    each crossing again in the new branch: its error falls ~4-fold per halving once the steps
+    resolve the grazing crossings (measured 1.2e-2, 2.8e-3, 6.3e-4 at 64..256 steps per sample;
+    at 16-32 a grazing touch of an edge is decided differently, 0.1).  RK4 at the same steps is
+    ~1000x more accurate: Verlet is for runs whose statistics its step check accepts."""
+    osc = DeadZoneOscillator()
+    ref = osc.integrate(1024)
+    assert np.abs(osc.integrate(1024, method=METHOD_VERLET) - ref).max() < 1e-4 * np.abs(ref).max()
+    errors = [np.abs(osc.integrate(sps, method=METHOD_VERLET) - ref).max() / np.abs(ref).max()
+              for sps in (64, 128, 256)]
+    assert (errors[0] / errors[-1]) ** 0.5 > 3.5, errors
+    assert errors[-1] < 1e-3
+
+
 # ----------------------------------------------------------------------------- (j) ensembles, step check, warnings
 ENSEMBLE_RUN = {"simulation.duration": 0.3, "simulation.discard": 0.1}
 
@@ -493,13 +542,14 @@ def loose_ensemble():
     return _sim("loose", **ENSEMBLE_RUN, **{"simulation.ensemble.size": 3})
 
 
+@pytest.mark.parametrize("method", ["rk4", "verlet"])
 @pytest.mark.parametrize("preset", ["rub", "loose"])
-def test_ensemble_member_one_is_the_single_run(preset):
+def test_ensemble_member_one_is_the_single_run(preset, method):
     """Member 1 starts unperturbed and is integrated in the same kernel call as the others,
     yet exactly as the single run: the same operations, and a step split at a dead-zone
     crossing is redone for the crossing member alone (with looseness every member crosses
     edges at its own instants)."""
-    common = {"simulation.duration": 0.05, "simulation.discard": 0.0}
+    common = {"simulation.duration": 0.05, "simulation.discard": 0.0, "simulation.method": method}
     single = _sim(preset, **common)
     ensemble = _sim(preset, **common, **{"simulation.ensemble.size": 3})
     for name, values in single.channels.items():
@@ -686,3 +736,53 @@ def test_cli_refuses_a_bad_profile_naming_the_field():
     assert proc.returncode == 2, proc.stderr
     assert "operating.profile.t.1" in proc.stderr and "simulation.duration" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+# ----------------------------------------------------------------------------- (k) velocity Verlet on the model
+def test_verlet_chunks_do_not_change_a_run():
+    """The acceleration Verlet carries from step to step (its one force evaluation, made at the
+    predicted velocity) is part of the run's state between the driver's chunks: chunks of 256
+    steps give the single call's run to rounding of the chunks' start times (paper, regular:
+    measured 3.4e-15 of the peak), while evaluating it afresh at every chunk start would move
+    the run (1.8e-4)."""
+    prep = prepare(build_scenario(preset="paper", overrides={
+        "simulation.duration": 0.1, "simulation.discard": 0.0, "simulation.method": "verlet"}))
+    fs = prep.scenario.simulation.sample_rate
+    steps = planned_steps(0.1, fs, prep.step)
+    probes = Probes(np.ascontiguousarray(prep.R.T), 1.0, prep.bound_idx)
+
+    def channels(chunk, fresh_start):
+        S, contacts = prep.S0.copy(), contact_state(1, prep.el, prep.n_coordinates)
+        out = np.zeros((1, int(round(0.1 * fs)), prep.R.shape[0] + 2))
+        done, sample = 0, 0
+        while done < steps:
+            count = min(chunk, steps - done)
+            if fresh_start:
+                contacts.accel[:] = np.nan
+            status, sample, *_ = advance(S, Schedule(done * prep.step, prep.step, count, fs, sample, 0, METHOD_VERLET),
+                                         prep.lin, prep.el, contacts, probes, out)
+            assert status == 0
+            done += count
+        return out[0, :, :prep.R.shape[0]]
+
+    whole = channels(steps, False)
+    peak = np.abs(whole).max()
+    chunked = np.abs(channels(256, False) - whole).max() / peak
+    fresh = np.abs(channels(256, True) - whole).max() / peak
+    assert chunked < 1e-12 and fresh > 100 * max(chunked, 1e-15), (chunked, fresh)
+
+
+def test_verlet_step_and_agreement_with_rk4():
+    """The Verlet step is 0.8 of its limit 2 / omega_max (0.71 of RK4's); on the regular paper
+    response its steady 1X lines of the turbine discs agree with RK4's within 0.1 % (measured
+    <= 0.02 %)."""
+    common = {"simulation.duration": 0.9, "simulation.discard": 0.5}
+    rk4 = _sim("paper", **common)
+    verlet = _sim("paper", **common, **{"simulation.method": "verlet"})
+    assert verlet.info["step"] == pytest.approx(rk4.info["step"] * 2.0 / RK4_STABILITY, rel=1e-12)
+    assert verlet.info["stability_share"] == pytest.approx(0.8) and "velocity Verlet" in verlet.info["method"]
+    omegas = [200.0, 240.0]
+    for channel in TURBINE_CHANNELS:
+        a = line_amplitudes(rk4.t, rk4.channels[channel], omegas)
+        b = line_amplitudes(verlet.t, verlet.channels[channel], omegas)
+        np.testing.assert_allclose(b, a, rtol=1e-3, err_msg=channel)

@@ -165,7 +165,8 @@ def test_imbalance_force_with_acceleration_against_the_mass_acceleration():
         angle_phases(el.angles, t, ph)
         f, rub_out = np.zeros(2), np.zeros((1, 2))
         nonlinear_forces(np.zeros(4), 2, el, ph, contact_state(1, el)._replace(
-            onset=np.zeros((1, 1)), touching=np.zeros((1, 1), np.bool_), loose_branch=np.full(1, -1)), f, rub_out)
+            onset=np.zeros((1, 1)), touching=np.zeros((1, 1), np.bool_), loose_branch=np.full(1, -1),
+            accel=np.zeros(0)), f, rub_out)
         dt = 2e-6
         pos = [np.array([math.cos(a), math.sin(a)]) for a in prof.angle(np.array([t - dt, t, t + dt])) + phase]
         expected = -me * (pos[0] - 2 * pos[1] + pos[2]) / dt**2

@@ -34,9 +34,9 @@ MEMBERS = 8
 #: 0.3 % / 0.5 % with resolution 3.4 % / 3.1 %, contact fraction 0.1 %, HP disc RMS and 1X_H < 0.1 %)
 RESOLVED = ("rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "HP_turbine_disc.x.1X_H_amp")
 
-def _checked(preset: str, members: int) -> dict:
+def _checked(preset: str, members: int, **overrides) -> dict:
     r = simulate(build_scenario(preset=preset, overrides={"simulation.check_step": True,
-                                                          "simulation.ensemble.size": members}))
+                                                          "simulation.ensemble.size": members, **overrides}))
     return r.info["step_check"] | {"warnings": [w["code"] for w in r.warnings]}
 
 
@@ -60,14 +60,47 @@ def test_fault_presets_no_value_moves_beyond_the_ensemble_scatter(preset):
     than the ensemble's scatter (no value significant).  In the rub presets the robust
     statistics are also resolved (< 5 %) and within 1 %.  ``loose`` (no rub) is more chaotic:
     its disc RMS is resolved only to ~10 % by 8 members (moved 1.5 %, not significant)."""
-    check = _checked(preset, MEMBERS)
+    _assert_converged(_checked(preset, MEMBERS), preset)
+
+
+def _assert_converged(check: dict, preset: str, within_percent=RESOLVED) -> None:
     d = check["differences"]
     assert len(d) >= 175
     assert check["not_converged"] == [], {k: d[k] for k in check["not_converged"]}
     assert "step_not_converged" not in check["warnings"]
     if preset != "loose":
-        for key in RESOLVED:
+        for key in within_percent:
             assert d[key]["resolution"] < 0.05 and d[key]["relative"] < 0.01, (key, d[key])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("preset", ["loose", "rub", "loose_rub"])
+def test_verlet_fault_presets_no_value_moves_beyond_the_ensemble_scatter(preset):
+    """The same check with ``simulation.method = verlet`` at its default step (0.8 of 2 /
+    omega_max): no value of the fault presets' ensembles moves beyond 1 % or the scatter, and
+    the values 8 members resolve to < 1 % (contact fraction, HP disc RMS and 1X_H) move < 1 %.
+    The RMS rub force, resolved to 2.4 %, moved 1.04 %, 0.08 % and 0.63 % at 0.8, 0.7 and 0.6
+    of the limit: scatter, not a trend, so it is held to the scatter alone."""
+    check = _checked(preset, MEMBERS, **{"simulation.method": "verlet"})
+    d = check["differences"]
+    resolved = [k for k in RESOLVED if k in d and d[k]["resolution"] < 0.01]
+    _assert_converged(check, preset, resolved)
+    assert len(resolved) >= (0 if preset == "loose" else 2)
+
+
+@pytest.mark.slow
+def test_verlet_paper_flags_its_one_moving_value_and_holds_at_half_the_share():
+    """On the regular paper response Verlet's default step moves one value beyond 1 %: the LP
+    disc's 1X_L orbit inclination (measured 1.48 %; 0.52 % with RK4).  The 1X_L line sits next to
+    the 30.5 Hz backward mode, whose decaying start transient leaks into it, and Verlet, which
+    does not damp the unresolved 8.2 kHz contact mode as RK4 does, leaves a step-dependent
+    remnant.  The check says so (``step_not_converged``); at ``step_safety`` 0.4 every value holds
+    (measured largest 0.47 %)."""
+    check = _checked("paper", 1, **{"simulation.method": "verlet"})
+    assert check["not_converged"] == ["LP_turbine_disc.orbit_1X_L.inclination"]
+    assert "step_not_converged" in check["warnings"]
+    finer = _checked("paper", 1, **{"simulation.method": "verlet", "simulation.step_safety": 0.4})
+    assert finer["not_converged"] == [] and finer["max_relative"] < 0.01
 
 
 # ----------------------------------------------------------------------------- the criterion
