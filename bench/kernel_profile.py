@@ -2,12 +2,12 @@
 """Where one step of the integrator goes: each part of the state derivative timed alone,
 repeated inside a compiled loop at a state from the middle of a run.
 
-``python bench/kernel_profile.py [--members N] [--method rk4|verlet] [preset ...]`` prints,
+``python bench/kernel_profile.py [--members N] [--method rk4|generalized_alpha] [preset ...]`` prints,
 per preset, the CPU time (of this thread, best of ``REPEATS``) per member of: the nonlinear
 forces (:func:`sim_core.integrator.nonlinear_forces`), the linear part ``-A s`` (the ``A_T``
 columns), the force columns ``B f``, one state derivative (all of the above plus copies), one
-step of the method (RK4: four derivatives and the stage states; Verlet: one derivative and the
-kicks) and one whole step of
+step of the method (RK4: four derivatives and the stage states; generalized-alpha: one derivative and
+the update) and one whole step of
 :func:`sim_core.integrator.advance` (with the angle rotation, dead-zone and blade
 bookkeeping and the output; from a whole run).  The parts are what to attack next; the whole step is what a
 simulated second costs (divide by the step).
@@ -123,7 +123,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("presets", nargs="*", default=["paper", "loose", "rub", "loose_rub"])
     parser.add_argument("--members", type=int, default=1, help="ensemble members integrated together")
-    parser.add_argument("--method", choices=["rk4", "verlet"], default="rk4", help="simulation.method")
+    parser.add_argument("--method", choices=["rk4", "generalized_alpha"], default="rk4", help="simulation.method")
     args = parser.parse_args()
     print(f"us per member (CPU of this thread, best of {REPEATS}); load {os.getloadavg()[0]:.1f}")
     for preset in args.presets:

@@ -18,7 +18,7 @@ Printed, in one run:
    bytecode as it reads an installed package's (pip compiles it at install), in every shell.
 2. wall and CPU seconds per simulated second of the four presets (paper, loose, rub,
    loose_rub at 200/240 rad/s) at their default step, by each method (``simulation.method`` rk4
-   and verlet), in-process after warm-up, side by side
+   and generalized_alpha), in-process after warm-up, side by side
    with the previous integrator (``bench/baseline.py``: its commit extracted from git history
    into a temporary folder and run in a child process of its own); each figure is the best of
    ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
@@ -257,9 +257,10 @@ def bench_speed(duration: float) -> dict:
     On the shared 2 cores two copies of one kernel still measured 0.96-1.51x apart in wall time and
     0.88-1.22x in CPU time (two runs, best of 3, load average 1-3): read the CPU ratio, and a kernel
     change below ~20 % needs more repeats or a quiet machine."""
-    best = {"new": {}, "verlet": {}, "old": {}}
+    best = {"new": {}, "generalized_alpha": {}, "old": {}}
     with tempfile.TemporaryDirectory(prefix="baseline-") as old, tempfile.TemporaryDirectory(prefix="this-") as new:
-        trees = {"new": (copy_sim_core(new), {}), "verlet": (new, {"simulation.method": "verlet"}),
+        trees = {"new": (copy_sim_core(new), {}),
+                 "generalized_alpha": (new, {"simulation.method": "generalized_alpha"}),
                  "old": (baseline_tree(old), {})}
         for _ in range(SPEED_REPEATS):
             for label, (tree, overrides) in trees.items():
@@ -415,11 +416,11 @@ def main(argv=None) -> int:
           flush=True)
     for preset in PRESETS:
         old = sp["old"][preset]
-        for method, label in (("rk4", "new"), ("verlet", "verlet")):
+        for method, label in (("rk4", "new"), ("generalized_alpha", "generalized_alpha")):
             new = sp[label][preset]
             ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
             cpu_ratio = old["cpu_per_simulated_s"] / new["cpu_per_simulated_s"]
-            print(f"[speed]   {preset:9s} this {method:6s} {new['wall_per_simulated_s']:.3f} "
+            print(f"[speed]   {preset:9s} this {method:17s} {new['wall_per_simulated_s']:.3f} "
                   f"({new['cpu_per_simulated_s']:.3f}) | previous ({BASELINE_COMMIT}, rk4) "
                   f"{old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | x{ratio:.2f} wall, "
                   f"x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)

@@ -1,6 +1,6 @@
 """Fixed-step time integration compiled with numba, for one run or an ensemble of runs
-integrated together: classical RK4 (as the paper, Section 3.2) or velocity Verlet
-(``simulation.method``; docs/model.md section 13).
+integrated together: classical RK4 (as the paper, Section 3.2) or the explicit
+generalized-alpha method (``simulation.method``; docs/model.md section 13).
 
 The state of member ``m`` is ``S[m] = [p, p']`` of a linear system with nonlinear forces on
 a few coordinates::
@@ -73,15 +73,25 @@ ForceElements = namedtuple("ForceElements", [
 ])
 #: what each member carries from step to step besides its state: blade onset velocity [m/s] and
 #: flag (members, rubs, blades); the branch each loose pedestal is held in next to a located
-#: crossing, -1 = from its deformation (members, loose pedestals); velocity Verlet's acceleration
-#: at the state [m/s^2] (members, n; NaN until evaluated; no columns for RK4)
+#: crossing, -1 = from its deformation (members, loose pedestals); the generalized-alpha method's
+#: acceleration [m/s^2] (members, n; NaN until evaluated; no columns for RK4)
 ContactState = namedtuple("ContactState", ["onset", "touching", "loose_branch", "accel"])
-#: ``n_steps`` steps of ``step`` [s] from ``t0`` [s] by ``method`` (METHOD_RK4, METHOD_VERLET);
+#: ``n_steps`` steps of ``step`` [s] from ``t0`` [s] by ``method`` (METHOD_RK4, METHOD_ALPHA);
 #: output sample j is the instant (j + 1) / ``sample_rate`` [s], ``next_sample`` the first after
 #: t0, written to row j - ``first_row`` of the output (none before ``first_row``: the discarded start)
-METHOD_RK4, METHOD_VERLET = 0, 1
+METHOD_RK4, METHOD_ALPHA = 0, 1
 Schedule = namedtuple("Schedule", ["t0", "step", "n_steps", "sample_rate", "next_sample", "first_row", "method"],
                       defaults=(METHOD_RK4,))
+#: explicit generalized-alpha (Hulbert & Chung 1996): spectral radius RHO_B where its
+#: eigenvalues bifurcate (1 would keep every unresolved mode undamped, as leapfrog does; 0.3 damps
+#: the 8.2 kHz contact mode the step cannot resolve, as RK4 does: docs/model.md section 13), its
+#: parameters, and its stability limit |h omega| on an undamped mode
+RHO_B = 0.3
+ALPHA_M = (2.0 * RHO_B - 1.0) / (1.0 + RHO_B)
+BETA = (5.0 - 3.0 * RHO_B) / ((1.0 + RHO_B) ** 2 * (2.0 - RHO_B))
+GAMMA = 1.5 - ALPHA_M
+ALPHA_STABILITY = math.sqrt(12.0 * (1.0 + RHO_B) ** 3 * (2.0 - RHO_B)
+                            / (10.0 + 15.0 * RHO_B - RHO_B ** 2 + RHO_B ** 3 - RHO_B ** 4))
 #: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
 #: ``bound_idx`` coordinates against ``bound`` [m]
 Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
@@ -113,7 +123,7 @@ def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> L
 
 def contact_state(members: int, el: ForceElements, coordinates: int = 0) -> ContactState:
     """No blade in contact, no loose pedestal held, no acceleration evaluated: the state at the
-    start of a run (``coordinates``: n, for velocity Verlet)."""
+    start of a run (``coordinates``: n, for the generalized-alpha method)."""
     n_rub = el.rub_dof.shape[0]
     width = max([int(p[RUB_N]) for p in el.rub_par] + [1])
     return ContactState(np.zeros((members, max(n_rub, 1), width)),
@@ -270,40 +280,41 @@ def _rk4(S, h, lin, el, ph3, contacts, work, out):
 
 
 @kernel
-def _verlet(S, h, lin, el, ph3, contacts, work, out):
-    """One velocity-Verlet step of every member (docs/model.md section 13): a half kick with the
-    acceleration carried in ``contacts.accel``, the drift, the acceleration at the end with the
-    velocity predicted as ``v + h a`` (damping, gyroscopic and contact forces depend on it), the
-    second half kick.  ``work.k1[m, n:]`` gets that end acceleration, the next step's first
-    (one force evaluation per step)."""
+def _explicit_alpha(S, h, lin, el, ph3, contacts, work, out):
+    """One explicit generalized-alpha step of every member (Hulbert & Chung 1996; docs/model.md
+    section 13): the acceleration ``f`` at the step's start state, then with the carried
+    acceleration ``a0`` (``contacts.accel``)::
+
+        a1 = (f - ALPHA_M a0) / (1 - ALPHA_M)
+        p1 = p + h v + h^2 ((1/2 - BETA) a0 + BETA a1),   v1 = v + h ((1 - GAMMA) a0 + GAMMA a1)
+
+    One force evaluation per step, at the start's own velocity.  ``work.k1[m, n:]`` gets ``a1``,
+    carried once the step is taken."""
     n = S.shape[1] // 2
-    half = 0.5 * h
+    _derivative(S, lin, el, ph3[0], contacts, work.f, work.rub_out, work.k1)
     for m in range(S.shape[0]):
-        s, o, a0 = S[m], out[m], contacts.accel[m]
+        s, o, a_carried, k = S[m], out[m], contacts.accel[m], work.k1[m]
         for i in range(n):
-            v_half = s[n + i] + half * a0[i]
-            o[i] = s[i] + h * v_half
-            o[n + i] = v_half + half * a0[i]
-    _derivative(out, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k1)
-    for m in range(S.shape[0]):
-        s, o, a0, a1 = S[m], out[m], contacts.accel[m], work.k1[m]
-        for i in range(n):
-            o[n + i] = s[n + i] + half * (a0[i] + a1[n + i])
+            a0 = a_carried[i]
+            a1 = (k[n + i] - ALPHA_M * a0) / (1.0 - ALPHA_M)
+            o[i] = s[i] + h * s[n + i] + h * h * ((0.5 - BETA) * a0 + BETA * a1)
+            o[n + i] = s[n + i] + h * ((1.0 - GAMMA) * a0 + GAMMA * a1)
+            k[n + i] = a1
 
 
 @kernel
 def _step(S, h, lin, el, ph3, contacts, work, method, out):
     """One step of every member by ``method``; ``ph3`` = angle phases at t, t + h/2, t + h."""
-    if method == METHOD_VERLET:
-        _verlet(S, h, lin, el, ph3, contacts, work, out)
+    if method == METHOD_ALPHA:
+        _explicit_alpha(S, h, lin, el, ph3, contacts, work, out)
     else:
         _rk4(S, h, lin, el, ph3, contacts, work, out)
 
 
 @kernel
 def _carry_acceleration(contacts, work, method):
-    """Velocity Verlet: the end acceleration of the step just taken is the next step's first."""
-    if method == METHOD_VERLET:
+    """Generalized-alpha: the acceleration of the step just taken is carried to the next."""
+    if method != METHOD_RK4:
         n = contacts.accel.shape[1]
         for m in range(contacts.accel.shape[0]):
             for i in range(n):
@@ -352,9 +363,9 @@ def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
     at t + h.
 
     On each side of a crossing the pedestal is held in that side's branch: the part's end
-    point lies on the edge, where the deformation alone would pick either branch.  Velocity
-    Verlet evaluates the acceleration at the crossing again, in the new branch (its damping
-    force jumps there).
+    point lies on the edge, where the deformation alone would pick either branch.  The
+    generalized-alpha method starts again at the crossing, from the acceleration there in the
+    new branch (the damping force jumps), as it starts a run.
     """
     t, h = span
     ph3 = np.empty((3, kinematics_rows(el.angles), 4))
@@ -368,7 +379,7 @@ def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
         update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
         S[:] = trial
         contacts.loose_branch[m, k] = after
-        if method == METHOD_VERLET:
+        if method != METHOD_RK4:
             _derivative(S, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k1)
             _carry_acceleration(contacts, work, method)
         t += part
@@ -499,9 +510,9 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     end = first_row + out.shape[1]
     tau = (j + 1) / fs
     knot = next_knot(el.angles, t0)
-    if method == METHOD_VERLET and contacts.accel.shape[1] != m2 // 2:
-        raise ValueError("velocity Verlet needs contact_state(members, el, coordinates)")
-    if method == METHOD_VERLET and np.isnan(contacts.accel[:, 0]).any():      # the run's first call
+    if method != METHOD_RK4 and contacts.accel.shape[1] != m2 // 2:
+        raise ValueError("the generalized-alpha method needs contact_state(members, el, coordinates)")
+    if method != METHOD_RK4 and np.isnan(contacts.accel[:, 0]).any():      # the run's first call
         angle_phases(el.angles, t0, ph)
         _derivative(S, lin, el, ph, contacts, work.f, work.rub_out, work.k1)
         _carry_acceleration(contacts, work, method)

@@ -374,12 +374,13 @@ class Simulation(_Strict):
                         ge=0.0, le=600.0)
     sample_rate: float = _f(10000.0, "Hz", "rate of the stored channels; at least 2.5 x the highest labelled line "
                             "(2X of a shaft, X_L+X_H, the bearings' ball-pass lines)", gt=10.0, le=1e6)
-    method: Literal["rk4", "verlet"] = Field("rk4", description=(
-        "time integration: classical fourth-order Runge-Kutta (the paper's, four force evaluations per step) or "
-        "velocity Verlet (second order, one force evaluation per step, about 3x less CPU per simulated second at "
-        "its own stable step; docs/model.md section 13)"))
+    method: Literal["rk4", "generalized_alpha"] = Field("rk4", description=(
+        "time integration: classical fourth-order Runge-Kutta (the paper's; four force evaluations per step) or the "
+        "explicit generalized-alpha method (second order, one force evaluation per step, damping the unresolved "
+        "contact mode as RK4 does; 1.45-1.65x less CPU per simulated second at its own stable step, the same step "
+        "convergence: docs/model.md section 13)"))
     step_safety: float = _f(0.8, "-", "time step as a share of the method's stability limit: 2.83/omega_max for "
-                            "rk4, 2/omega_max for verlet", gt=0.0, le=1.0)
+                            "rk4, 1.76/omega_max for generalized_alpha", gt=0.0, le=1.0)
     step: float | None = Field(None, gt=0.0, le=1e-2,
                                description="fixed time step; overrides the automatic step [s]")
     initial_state: Literal["gap_limited", "linear_steady", "rest"] = Field(

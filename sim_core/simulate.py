@@ -24,8 +24,8 @@ import scipy.linalg as sla
 from .blas import single_threaded
 from .forces import bearing_parameters, rub_parameters
 from .angles import angle_table
-from .integrator import (METHOD_RK4, METHOD_VERLET, STATUS_NONFINITE, STATUS_OK, ForceElements, LinearPart, Probes,
-                         Schedule, advance, contact_state, linear_part)
+from .integrator import (ALPHA_STABILITY, METHOD_ALPHA, METHOD_RK4, RHO_B, STATUS_NONFINITE, STATUS_OK, ForceElements,
+                         LinearPart, Probes, Schedule, advance, contact_state, linear_part)
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import ROTORS, RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction
@@ -39,15 +39,14 @@ from .stations import OUTPUT_STATIONS
 DIVERGENCE_BOUND = 5e-3
 #: RK4's stability limit on the imaginary axis, |h lambda| <= 2 sqrt(2)
 RK4_STABILITY = 2.0 * math.sqrt(2.0)
-#: each method's kernel code and stability limit |h omega|: velocity Verlet (leapfrog) holds an
-#: undamped mode for h omega < 2
-METHODS = {"rk4": (METHOD_RK4, RK4_STABILITY), "verlet": (METHOD_VERLET, 2.0)}
+#: each method's kernel code and stability limit |h omega| (``simulation.method``)
+METHODS = {"rk4": (METHOD_RK4, RK4_STABILITY), "generalized_alpha": (METHOD_ALPHA, ALPHA_STABILITY)}
 RUB_CHANNELS = ("rub_L", "rub_H")
 #: the gap-limited start scales the linear steady orbit so that no disc comes nearer its casing
 #: than this share of the gap: it starts inside the clearance it rubs against, with no impact
 #: energy the running machine would not have
 GAP_LIMITED_SHARE = 0.9
-#: progress is reported (and the caller may stop the run) after chunks of at most this many RK4
+#: progress is reported (and the caller may stop the run) after chunks of at most this many
 #: steps: ~0.1 s of wall time, whatever the step, so heartbeats and time limits keep working [-]
 CHUNK_STEPS = 2048
 #: an automatic step that diverges is tried again at this share of itself, at most STEP_RETRIES
@@ -56,7 +55,8 @@ CHUNK_STEPS = 2048
 STEP_RETRY_SHARE = 0.75
 STEP_RETRIES = 2
 
-METHOD_NAMES = {"rk4": "classical RK4", "verlet": "velocity Verlet (one force evaluation per step, velocity predictor)"}
+METHOD_NAMES = {"rk4": "classical RK4",
+                "generalized_alpha": f"explicit generalized-alpha (rho_b = {RHO_B}, one force evaluation per step)"}
 METHOD = ("{}, fixed step from the highest linearised eigenfrequency; steps split at "
           "looseness dead-zone crossings (cubic Hermite location); blade contact onsets located "
           "inside the step by linear interpolation; output samples from the cubic Hermite interpolant of each "

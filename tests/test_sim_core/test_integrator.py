@@ -22,12 +22,13 @@ import pytest
 from sim_core.forces import RUB_N
 from sim_core.angles import KIN_SPEED, angle_phases, constant_angles, kinematics_rows
 from sim_core.crossings import hermite_root
-from sim_core.integrator import (METHOD_RK4, METHOD_VERLET, STATUS_BOUND, ForceElements, Probes, Schedule, advance,
+from sim_core.integrator import (METHOD_RK4, METHOD_ALPHA, STATUS_BOUND, ForceElements, Probes, Schedule, advance,
                                  contact_state, linear_part)
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
 from sim_core.simulate import (CHUNK_STEPS, OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, planned_steps,
                                prepare, run, simulate)
+from sim_core.integrator import ALPHA_STABILITY
 from sim_core.stations import PROFILE_CHANNELS
 
 TURBINE_CHANNELS = ["LP_turbine_disc.x", "LP_turbine_disc.y", "HP_turbine_disc.x", "HP_turbine_disc.y"]
@@ -286,16 +287,16 @@ def test_rk4_stability_limit_on_imaginary_axis(share, bounded):
         assert status == STATUS_BOUND
 
 
-def test_verlet_second_order_on_linear_oscillator():
-    """Velocity Verlet with the velocity predictor (the damping acts through the velocity): the
-    error falls 4-fold per halving of the step (measured 2.9e-4 at 8 steps per sample, ratios
-    4.02, 4.01, 4.005)."""
+def test_generalized_alpha_second_order_on_linear_oscillator():
+    """The explicit generalized-alpha method (its force evaluated at the step start's own
+    velocity, so the damping acts explicitly): the error falls 4-fold per halving of the step
+    (measured 2.4e-4 at 8 steps per sample, ratios 4.10, 4.05, 4.03)."""
     osc = IsotropicOscillator()
     fs, ns = 1000.0, 100
     z = osc.exact((np.arange(ns) + 1) / fs)
     errors = []
     for sps in (8, 16, 32, 64):
-        status, got = osc.integrate(fs, ns, sps, method=METHOD_VERLET)
+        status, got = osc.integrate(fs, ns, sps, method=METHOD_ALPHA)
         assert status[0] == 0
         errors.append(np.abs(got - z).max() / np.abs(z).max())
     assert errors[0] < 5e-4
@@ -303,16 +304,17 @@ def test_verlet_second_order_on_linear_oscillator():
 
 
 @pytest.mark.parametrize("share,bounded", [(0.98, True), (1.03, False)])
-def test_verlet_stability_limit(share, bounded):
-    """Undamped oscillator at h wn = share * 2, the limit the driver's Verlet step uses."""
+def test_generalized_alpha_stability_limit(share, bounded):
+    """Undamped oscillator at h wn = share * the limit the driver's step uses (1.762 at rho_b =
+    0.3, Hulbert & Chung 1996): inside it the method damps the mode it cannot resolve."""
+    assert ALPHA_STABILITY == pytest.approx(1.7624, abs=1e-4)
     wn = 2 * np.pi * 100.0
     lin = linear_part(np.array([[wn**2, 0.0]]), np.zeros((1, 0)), np.zeros(1))
     el = _no_elements(np.zeros((0, 2)), np.zeros((0, 3)))
     out = np.zeros((400, 1))
-    status = _advance(np.array([1e-5, 0.0]), share * 2.0 / wn, 400, 1, lin, el, 1e-3, out, METHOD_VERLET)[0]
+    status = _advance(np.array([1e-5, 0.0]), share * ALPHA_STABILITY / wn, 400, 1, lin, el, 1e-3, out, METHOD_ALPHA)[0]
     if bounded:
-        # leapfrog keeps a modified energy: from rest at x0 the amplitude never exceeds x0
-        assert status == 0 and np.abs(out).max() <= 1e-5
+        assert status == 0 and np.abs(out[-50:]).max() < 0.7 * np.abs(out[:50]).max()   # measured 4.9e-6 of 1e-5
     else:
         assert status == STATUS_BOUND
 
@@ -518,16 +520,17 @@ def test_dead_zone_crossings_keep_fourth_order():
     assert errors[-1] < 1e-6
 
 
-def test_dead_zone_crossings_keep_verlet_second_order():
-    """Velocity Verlet splits its steps at the crossings too, and evaluates the acceleration at
-    each crossing again in the new branch: its error falls ~4-fold per halving once the steps
-    resolve the grazing crossings (measured 1.2e-2, 2.8e-3, 6.3e-4 at 64..256 steps per sample;
-    at 16-32 a grazing touch of an edge is decided differently, 0.1).  RK4 at the same steps is
-    ~1000x more accurate: Verlet is for runs whose statistics its step check accepts."""
+def test_dead_zone_crossings_keep_generalized_alpha_second_order():
+    """The generalized-alpha method splits its steps at the crossings too, and starts again at
+    each one from the acceleration in the new branch: its error falls ~4-fold per halving once
+    the steps resolve the grazing crossings (measured 9.4e-3, 2.4e-3, 5.3e-4 at 64..256 steps per
+    sample; at 16-32 a grazing touch of an edge is decided differently, 0.06-0.12).  RK4 at the
+    same steps is ~1000x more accurate: the method is for runs whose statistics its step check
+    accepts (docs/validation.md, "Step convergence")."""
     osc = DeadZoneOscillator()
     ref = osc.integrate(1024)
-    assert np.abs(osc.integrate(1024, method=METHOD_VERLET) - ref).max() < 1e-4 * np.abs(ref).max()
-    errors = [np.abs(osc.integrate(sps, method=METHOD_VERLET) - ref).max() / np.abs(ref).max()
+    assert np.abs(osc.integrate(1024, method=METHOD_ALPHA) - ref).max() < 1e-4 * np.abs(ref).max()
+    errors = [np.abs(osc.integrate(sps, method=METHOD_ALPHA) - ref).max() / np.abs(ref).max()
               for sps in (64, 128, 256)]
     assert (errors[0] / errors[-1]) ** 0.5 > 3.5, errors
     assert errors[-1] < 1e-3
@@ -542,7 +545,7 @@ def loose_ensemble():
     return _sim("loose", **ENSEMBLE_RUN, **{"simulation.ensemble.size": 3})
 
 
-@pytest.mark.parametrize("method", ["rk4", "verlet"])
+@pytest.mark.parametrize("method", ["rk4", "generalized_alpha"])
 @pytest.mark.parametrize("preset", ["rub", "loose"])
 def test_ensemble_member_one_is_the_single_run(preset, method):
     """Member 1 starts unperturbed and is integrated in the same kernel call as the others,
@@ -738,15 +741,14 @@ def test_cli_refuses_a_bad_profile_naming_the_field():
     assert "Traceback" not in proc.stderr
 
 
-# ----------------------------------------------------------------------------- (k) velocity Verlet on the model
-def test_verlet_chunks_do_not_change_a_run():
-    """The acceleration Verlet carries from step to step (its one force evaluation, made at the
-    predicted velocity) is part of the run's state between the driver's chunks: chunks of 256
-    steps give the single call's run to rounding of the chunks' start times (paper, regular:
-    measured 3.4e-15 of the peak), while evaluating it afresh at every chunk start would move
-    the run (1.8e-4)."""
+# ----------------------------------------------------------------------------- (k) generalized-alpha on the model
+def test_generalized_alpha_chunks_do_not_change_a_run():
+    """The acceleration the generalized-alpha method carries from step to step is part of the
+    run's state between the driver's chunks: chunks of 256 steps give the single call's run to
+    rounding of the chunks' start times (paper, regular: measured 3e-15 of the peak), while
+    starting the method afresh at every chunk would move the run."""
     prep = prepare(build_scenario(preset="paper", overrides={
-        "simulation.duration": 0.1, "simulation.discard": 0.0, "simulation.method": "verlet"}))
+        "simulation.duration": 0.1, "simulation.discard": 0.0, "simulation.method": "generalized_alpha"}))
     fs = prep.scenario.simulation.sample_rate
     steps = planned_steps(0.1, fs, prep.step)
     probes = Probes(np.ascontiguousarray(prep.R.T), 1.0, prep.bound_idx)
@@ -759,7 +761,7 @@ def test_verlet_chunks_do_not_change_a_run():
             count = min(chunk, steps - done)
             if fresh_start:
                 contacts.accel[:] = np.nan
-            status, sample, *_ = advance(S, Schedule(done * prep.step, prep.step, count, fs, sample, 0, METHOD_VERLET),
+            status, sample, *_ = advance(S, Schedule(done * prep.step, prep.step, count, fs, sample, 0, METHOD_ALPHA),
                                          prep.lin, prep.el, contacts, probes, out)
             assert status == 0
             done += count
@@ -772,17 +774,17 @@ def test_verlet_chunks_do_not_change_a_run():
     assert chunked < 1e-12 and fresh > 100 * max(chunked, 1e-15), (chunked, fresh)
 
 
-def test_verlet_step_and_agreement_with_rk4():
-    """The Verlet step is 0.8 of its limit 2 / omega_max (0.71 of RK4's); on the regular paper
-    response its steady 1X lines of the turbine discs agree with RK4's within 0.1 % (measured
-    <= 0.02 %)."""
+def test_generalized_alpha_step_and_agreement_with_rk4():
+    """The generalized-alpha step is 0.8 of its limit 1.762 / omega_max (0.62 of RK4's); on the
+    regular paper response its steady 1X lines of the turbine discs agree with RK4's within
+    0.05 % (measured <= 0.007 %)."""
     common = {"simulation.duration": 0.9, "simulation.discard": 0.5}
     rk4 = _sim("paper", **common)
-    verlet = _sim("paper", **common, **{"simulation.method": "verlet"})
-    assert verlet.info["step"] == pytest.approx(rk4.info["step"] * 2.0 / RK4_STABILITY, rel=1e-12)
-    assert verlet.info["stability_share"] == pytest.approx(0.8) and "velocity Verlet" in verlet.info["method"]
+    alpha = _sim("paper", **common, **{"simulation.method": "generalized_alpha"})
+    assert alpha.info["step"] == pytest.approx(rk4.info["step"] * ALPHA_STABILITY / RK4_STABILITY, rel=1e-12)
+    assert alpha.info["stability_share"] == pytest.approx(0.8) and "generalized-alpha" in alpha.info["method"]
     omegas = [200.0, 240.0]
     for channel in TURBINE_CHANNELS:
         a = line_amplitudes(rk4.t, rk4.channels[channel], omegas)
-        b = line_amplitudes(verlet.t, verlet.channels[channel], omegas)
-        np.testing.assert_allclose(b, a, rtol=1e-3, err_msg=channel)
+        b = line_amplitudes(alpha.t, alpha.channels[channel], omegas)
+        np.testing.assert_allclose(b, a, rtol=5e-4, err_msg=channel)

@@ -74,33 +74,26 @@ def _assert_converged(check: dict, preset: str, within_percent=RESOLVED) -> None
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("preset", ["loose", "rub", "loose_rub"])
-def test_verlet_fault_presets_no_value_moves_beyond_the_ensemble_scatter(preset):
-    """The same check with ``simulation.method = verlet`` at its default step (0.8 of 2 /
-    omega_max): no value of the fault presets' ensembles moves beyond 1 % or the scatter, and
-    the values 8 members resolve to < 1 % (contact fraction, HP disc RMS and 1X_H) move < 1 %.
-    The RMS rub force, resolved to 2.4 %, moved 1.04 %, 0.08 % and 0.63 % at 0.8, 0.7 and 0.6
-    of the limit: scatter, not a trend, so it is held to the scatter alone."""
-    check = _checked(preset, MEMBERS, **{"simulation.method": "verlet"})
-    d = check["differences"]
-    resolved = [k for k in RESOLVED if k in d and d[k]["resolution"] < 0.01]
-    _assert_converged(check, preset, resolved)
-    assert len(resolved) >= (0 if preset == "loose" else 2)
+def test_generalized_alpha_paper_every_value_within_one_percent_at_half_the_step():
+    """``simulation.method = generalized_alpha`` at its default step (0.8 of 1.762 / omega_max,
+    2.75e-5 s): every value of the regular paper response moves by < 1 % at h/2 (measured largest
+    0.35 %, bearing3_pedestal.x.max_abs; RK4 0.52 %).  Its dissipation of the unresolved 8.2 kHz
+    contact mode matters: without it (rho_b = 1, leapfrog-like) the LP disc's 1X_L orbit
+    inclination moved 1.48 %, a line beside the 30.5 Hz backward mode whose step-dependent start
+    transient leaks into it; rho_b = 0.5 moved it 1.02 %."""
+    check = _checked("paper", 1, **{"simulation.method": "generalized_alpha"})
+    assert len(check["differences"]) >= 175
+    assert check["not_converged"] == [] and check["max_relative"] < 0.01 and check["warnings"] == []
 
 
 @pytest.mark.slow
-def test_verlet_paper_flags_its_one_moving_value_and_holds_at_half_the_share():
-    """On the regular paper response Verlet's default step moves one value beyond 1 %: the LP
-    disc's 1X_L orbit inclination (measured 1.48 %; 0.52 % with RK4).  The 1X_L line sits next to
-    the 30.5 Hz backward mode, whose decaying start transient leaks into it, and Verlet, which
-    does not damp the unresolved 8.2 kHz contact mode as RK4 does, leaves a step-dependent
-    remnant.  The check says so (``step_not_converged``); at ``step_safety`` 0.4 every value holds
-    (measured largest 0.47 %)."""
-    check = _checked("paper", 1, **{"simulation.method": "verlet"})
-    assert check["not_converged"] == ["LP_turbine_disc.orbit_1X_L.inclination"]
-    assert "step_not_converged" in check["warnings"]
-    finer = _checked("paper", 1, **{"simulation.method": "verlet", "simulation.step_safety": 0.4})
-    assert finer["not_converged"] == [] and finer["max_relative"] < 0.01
+@pytest.mark.parametrize("preset", ["loose", "rub", "loose_rub"])
+def test_generalized_alpha_fault_presets_no_value_moves_beyond_the_ensemble_scatter(preset):
+    """The fault presets' check with the generalized-alpha method: no value of the 8-member
+    ensembles moves significantly, and the robust rub and disc statistics are resolved and move
+    < 1 % (measured: RMS rub force 0.1 % / 0.4 %, contact fraction < 0.1 %, HP disc RMS and 1X_H
+    < 0.2 %)."""
+    _assert_converged(_checked(preset, MEMBERS, **{"simulation.method": "generalized_alpha"}), preset)
 
 
 # ----------------------------------------------------------------------------- the criterion
