@@ -54,7 +54,7 @@ class Settings(BaseSettings):
     max_result_values: int = Field(20_000_000, gt=0, description="most values of one result, samples per channel x "
                                    "arrays (t and every channel); bounds the worker's memory and what a result can store "
                                    "[-]")
-    max_steps: int = Field(10_000_000, gt=0, description="most RK4 steps of one simulation, "
+    max_steps: int = Field(10_000_000, gt=0, description="most integration steps of one simulation, "
                            "duration / step (~4 min of one core) [-]")
     max_sweep_points: int = Field(2000, gt=0, description="most points in one sweep [-]")
     max_study_items: int = Field(1000, gt=0, description="most scenarios and sweep points in one study [-]")

@@ -52,14 +52,14 @@ def limit_errors(scenario: Scenario, settings: Settings, prefix: str = "scenario
 
 def step_errors(step: float, scenario: Scenario, settings: Settings,
                 prefix: str = "scenario") -> list[tuple[str, str]]:
-    """The work bound: RK4 steps of the run at ``step`` [s] (an explicit ``simulation.step`` is
+    """The work bound: integration steps of the run at ``step`` [s] (an explicit ``simulation.step`` is
     known at once; the automatic one once the worker has the model)."""
     sim = scenario.simulation
     steps = planned_steps(sim.duration, sim.sample_rate, step)
     if steps <= settings.max_steps:
         return []
     return [(f"{prefix}.simulation.step".lstrip("."),
-             f"needs {steps:.3g} RK4 steps (duration / step of {step:.3g} s); "
+             f"needs {steps:.3g} integration steps (duration / step of {step:.3g} s); "
              f"must be <= {settings.max_steps} (limit DUALROTOR_MAX_STEPS; a larger step or a shorter "
              "duration)")]
 

@@ -328,7 +328,7 @@ ProgressCallback = Callable[[float], None]
 
 
 def planned_steps(duration: float, sample_rate: float, step: float) -> int:
-    """RK4 steps of a run: up to its last output sample, the instant round(duration x
+    """Integration steps of a run: up to its last output sample, the instant round(duration x
     sample_rate) / sample_rate [s] (a step reaching it to within 1e-9 of a step holds it)."""
     return max(1, math.ceil(round(duration * sample_rate) / sample_rate / step - 1e-9))
 
