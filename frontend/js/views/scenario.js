@@ -32,6 +32,7 @@ const GROUPS = [
     ['simulation.duration', 'simulated time'],
     ['simulation.discard', 'discarded transient'],
     ['simulation.sample_rate', 'sample rate'],
+    ['simulation.method', 'time integration', 'select'],
   ]],
 ];
 
