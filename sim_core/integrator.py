@@ -16,9 +16,9 @@ Cost per step (the integrator is what every sweep point pays for):
   transposed, so each column is contiguous and the update vectorises: 4.5x faster than
   row dot products, whose strict summation order does not), four columns per pass;
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
-  (:mod:`sim_core.angles`); it is evaluated exactly every :data:`EXACT_STEPS` steps and for
-  every step that reaches a knot of the speed profile, so force evaluations call no
-  trigonometric function;
+  (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
+  sample and for every step that reaches a knot of the speed profile, so force evaluations
+  call no trigonometric function;
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
   applied to the velocities (``LinearPart.G_T``, projected once); a constant profile folds
   them into ``A`` and carries none;
@@ -105,10 +105,6 @@ ROTOR_ROWS = 2
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 #: a member's step is split at most this often at dead-zone crossings (two pedestals or two edges)
 MAX_SPLITS = 6
-#: the rotating angles are evaluated exactly every this many steps of a call of :func:`advance`
-#: (and at its first): in between they are advanced by rotation, whose round-off grows by
-#: ~1e-16 per step.  A divisor of the driver's chunk, so that chunks do not move the instants
-EXACT_STEPS = 256
 
 
 def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> LinearPart:
@@ -509,6 +505,7 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     rot = np.empty((na, 4))
     end = first_row + out.shape[1]
     tau = (j + 1) / fs
+    exact = True
     knot = next_knot(el.angles, t0)
     if method != METHOD_RK4 and contacts.accel.shape[1] != m2 // 2:
         raise ValueError("the generalized-alpha method needs contact_state(members, el, coordinates)")
@@ -519,9 +516,10 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     for i in range(n_steps):
         t = t0 + i * h
         reach = t + h * (1.0 + 1e-9)
-        if i % EXACT_STEPS == 0:
+        if exact:
             angle_phases(el.angles, t, ph3[0])
             half_step_rotations(ph3[0], h, rot)
+            exact = False
         sampled = j < end and tau <= reach
         if sampled:
             start[:] = S
@@ -552,4 +550,5 @@ def advance(S, schedule, lin, el, contacts, probes, out):
                     _write_sample(start, S, h, tau, (tau - t) / h, el, contacts, probes, ph, work, out, j - first_row)
                 j += 1
                 tau = (j + 1) / fs
+            exact = True
     return STATUS_OK, j, n_steps, 0, -1

@@ -53,6 +53,10 @@ def test_paper_run_from_the_form_shows_progress_orbits_spectra_and_fingerprint(t
     assert duration.locator(".hint").inner_text() == "0 < value ≤ 30"
     assert page.locator('[data-field="operating.omega_L"] .unit').inner_text() == "rad/s"
     assert page.locator('[data-field="faults.rub.gap_L"] .unit').inner_text() == "m"
+    # the time integration is chosen from the format's own values, the preset's shown
+    method = page.locator('[data-field="simulation.method"] select')
+    assert method.locator("option").all_inner_texts() == ["rk4", "generalized_alpha"]
+    assert method.input_value() == "rk4"
     fill_short_run(page, "paper")
     tab.shot("scenario")
 
