@@ -745,8 +745,8 @@ def test_cli_refuses_a_bad_profile_naming_the_field():
 def test_generalized_alpha_chunks_do_not_change_a_run():
     """The acceleration the generalized-alpha method carries from step to step is part of the
     run's state between the driver's chunks: chunks of 256 steps give the single call's run to
-    rounding of the chunks' start times (paper, regular: measured 3e-15 of the peak), while
-    starting the method afresh at every chunk would move the run."""
+    rounding of the chunks' start times (paper, regular: measured 4.4e-14 of the peak), while
+    starting the method afresh at every chunk would move the run (5.2e-4)."""
     prep = prepare(build_scenario(preset="paper", overrides={
         "simulation.duration": 0.1, "simulation.discard": 0.0, "simulation.method": "generalized_alpha"}))
     fs = prep.scenario.simulation.sample_rate
