@@ -1,7 +1,7 @@
 """The previous integrator, from git history, for measurements side by side with this one.
 
-``BASELINE_COMMIT`` is the last accepted kernel (session 4: the dense ``A_T``/``B_T`` column
-updates, rotated angles); move it on when a faster kernel is accepted.  :func:`baseline_tree` extracts its ``sim_core`` into a folder and
+``BASELINE_COMMIT`` is the last accepted kernel (session 8: the generalized-alpha method beside
+RK4, with numba's reference counting in every kernel); move it on when a faster kernel is accepted.  :func:`baseline_tree` extracts its ``sim_core`` into a folder and
 :func:`run_child` runs code in a fresh interpreter on either tree, so both integrators see
 the same machine and load in one run (``bench/simulate.py``) and the test of the kernel
 against its predecessor (``tests/test_sim_core/test_kernel_baseline.py``) compares them.
@@ -15,8 +15,8 @@ import subprocess
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-#: the last accepted integrator (issue 16, session 4)
-BASELINE_COMMIT = "0bf8fcb"
+#: the last accepted integrator (issue 16, session 8)
+BASELINE_COMMIT = "1d62022"
 
 
 def baseline_tree(folder: str) -> str:

@@ -25,7 +25,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
+from sim_core.jit import inner_kernel  # noqa: E402
+from sim_core.linear_part import accumulate_columns  # noqa: E402
 from sim_core import integrator as kernel  # noqa: E402
 from sim_core.angles import exact_stage_phases, kinematics_rows  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
@@ -40,7 +41,7 @@ SETTLE = 0.1
 TIMED_RUN = 0.5
 
 
-@njit
+@inner_kernel
 def _forces(S, n, el, ph, contacts, f, rub_out, calls):
     for _ in range(calls):
         for m in range(S.shape[0]):
@@ -48,22 +49,22 @@ def _forces(S, n, el, ph, contacts, f, rub_out, calls):
     return f[0, 0]
 
 
-@njit
+@inner_kernel
 def _columns(columns, values, dS, n, calls):
     for _ in range(calls):
         for m in range(values.shape[0]):
-            kernel._accumulate_columns(columns, values[m], -1.0, dS[m, n:])
+            accumulate_columns(columns, values[m], -1.0, dS[m, n:])
     return dS[0, n]
 
 
-@njit
+@inner_kernel
 def _derivatives(S, lin, el, ph, contacts, f, rub_out, dS, calls):
     for _ in range(calls):
         kernel._derivative(S, lin, el, ph, contacts, f, rub_out, dS)
     return dS[0, 0]
 
 
-@njit
+@inner_kernel
 def _steps(S, h, lin, el, ph3, contacts, work, method, trial, calls):
     for _ in range(calls):
         kernel._step(S, h, lin, el, ph3, contacts, work, method, trial)
@@ -104,7 +105,7 @@ def profile(preset: str, members: int, method: str) -> dict[str, float]:
     f = np.zeros((members, prep.lin.B_T.shape[0]))
     rub_out = np.zeros((members, max(n_rub, 1), 2))
     dS = np.zeros_like(S)
-    work = kernel._Work(f, rub_out, *(np.empty_like(S) for _ in range(5)))
+    work = kernel.scratch(S, prep.lin, prep.el)
     trial = np.empty_like(S)
     el, lin, ph = prep.el, prep.lin, ph3[0]
     parts = {

@@ -17,10 +17,11 @@ Printed, in one run:
    whatever ``PYTHONDONTWRITEBYTECODE`` says, so that a cached start reads sim_core's
    bytecode as it reads an installed package's (pip compiles it at install), in every shell.
 2. wall and CPU seconds per simulated second of the four presets (paper, loose, rub,
-   loose_rub at 200/240 rad/s) at their default step, by each method (``simulation.method`` rk4
+   loose_rub at 200/240 rad/s) and of loose_rub run up from 200/240 to 240/288 rad/s over the run
+   (``SPEED_CASES``) at their default step, by each method (``simulation.method`` rk4
    and generalized_alpha), in-process after warm-up, side by side
-   with the previous integrator (``bench/baseline.py``: its commit extracted from git history
-   into a temporary folder and run in a child process of its own); each figure is the best of
+   with the previous integrator by the same method (``bench/baseline.py``: its commit extracted
+   from git history into a temporary folder and run in a child process of its own); each figure is the best of
    ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
    (target <= 0.1 wall s; CPU s is what a run costs when other work shares the cores).
    Then the CPU time of an ensemble of N members in one run (N in ``ENSEMBLE_SIZES``)
@@ -74,6 +75,11 @@ from sim_core.simulate import METHODS, prepare, run  # noqa: E402
 
 SPEED_RATIO_TARGET = 50.0
 PRESETS = ("paper", "loose", "rub", "loose_rub")
+#: the speed cases: the presets at constant speed, and loose_rub run up by 20 % over the run
+#: (speed-dependent gyroscopic terms, cage and blade angles advanced per step)
+SPEED_CASES = {**{preset: (preset, {}) for preset in PRESETS},
+               "loose_rub run-up": ("loose_rub", {"operating.profile.kind": "ramp", "operating.profile.omega_L_end": 240.0,
+                                                  "operating.profile.omega_H_end": 288.0})}
 SPEED_TARGET = 0.1
 SPEED_REPEATS = 3
 ENSEMBLE_SIZES = (4, 8)
@@ -140,11 +146,11 @@ from sim_core.presets import build_scenario
 from sim_core.simulate import prepare, run, warm_up
 warm_up()
 out = {}
-for preset in %r:
+for label, (preset, case) in %r.items():
     prep = prepare(build_scenario(preset=preset, overrides={"simulation.duration": %r, "simulation.discard": 0.1,
-                                                            **%r}))
+                                                            **case, **%r}))
     result = run(prep)
-    out[preset] = {key: result.info[key] for key in ("wall_per_simulated_s", "cpu_per_simulated_s", "step",
+    out[label] = {key: result.info[key] for key in ("wall_per_simulated_s", "cpu_per_simulated_s", "step",
                                                      "coordinates", "highest_linearized_frequency_hz")}
 print(json.dumps(out))
 """
@@ -257,14 +263,16 @@ def bench_speed(duration: float) -> dict:
     On the shared 2 cores two copies of one kernel still measured 0.96-1.51x apart in wall time and
     0.88-1.22x in CPU time (two runs, best of 3, load average 1-3): read the CPU ratio, and a kernel
     change below ~20 % needs more repeats or a quiet machine."""
-    best = {"new": {}, "generalized_alpha": {}, "old": {}}
+    alpha = {"simulation.method": "generalized_alpha"}
+    best = {("new", "rk4"): {}, ("new", "generalized_alpha"): {}, ("old", "rk4"): {}, ("old", "generalized_alpha"): {}}
     with tempfile.TemporaryDirectory(prefix="baseline-") as old, tempfile.TemporaryDirectory(prefix="this-") as new:
-        trees = {"new": (copy_sim_core(new), {}),
-                 "generalized_alpha": (new, {"simulation.method": "generalized_alpha"}),
-                 "old": (baseline_tree(old), {})}
+        copy_sim_core(new)
+        baseline_tree(old)
+        trees = {("new", "rk4"): (new, {}), ("new", "generalized_alpha"): (new, alpha),
+                 ("old", "rk4"): (old, {}), ("old", "generalized_alpha"): (old, alpha)}
         for _ in range(SPEED_REPEATS):
             for label, (tree, overrides) in trees.items():
-                for preset, r in run_child(_SPEED_CHILD % (PRESETS, duration, overrides), tree).items():
+                for preset, r in run_child(_SPEED_CHILD % (SPEED_CASES, duration, overrides), tree).items():
                     kept = best[label].get(preset)
                     if kept is None or r["wall_per_simulated_s"] < kept["wall_per_simulated_s"]:
                         best[label][preset] = r
@@ -409,26 +417,25 @@ def main(argv=None) -> int:
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     sp = bench_speed(cfg["rk4_duration"])
-    first = sp["new"][PRESETS[0]]
+    first = sp["new", "rk4"][PRESETS[0]]
     print(f"[speed] {cfg['rk4_duration']} s simulated after warm-up, best of {SPEED_REPEATS} (load average before "
           f"{load:.2f} on {os.cpu_count()} cores), {first['coordinates']} coordinates, highest linearised mode "
           f"{first['highest_linearized_frequency_hz']:.0f} Hz; wall (cpu) s per simulated s at the default step:",
           flush=True)
-    for preset in PRESETS:
-        old = sp["old"][preset]
-        for method, label in (("rk4", "new"), ("generalized_alpha", "generalized_alpha")):
-            new = sp[label][preset]
+    for preset in SPEED_CASES:
+        for method in METHODS:
+            new, old = sp["new", method][preset], sp["old", method][preset]
             ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
             cpu_ratio = old["cpu_per_simulated_s"] / new["cpu_per_simulated_s"]
-            print(f"[speed]   {preset:9s} this {method:17s} {new['wall_per_simulated_s']:.3f} "
-                  f"({new['cpu_per_simulated_s']:.3f}) | previous ({BASELINE_COMMIT}, rk4) "
+            print(f"[speed]   {preset:16s} this {method:17s} {new['wall_per_simulated_s']:.3f} "
+                  f"({new['cpu_per_simulated_s']:.3f}) | previous ({BASELINE_COMMIT}) "
                   f"{old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | x{ratio:.2f} wall, "
                   f"x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)
             verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed ({method}): "
                             f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (cpu "
                             f"{new['cpu_per_simulated_s']:.3f}; previous integrator "
                             f"{old['wall_per_simulated_s']:.3f}, x{ratio:.2f}; target <= {SPEED_TARGET})")
-    rk4_wall_per_s = sp["new"]["loose_rub"]["wall_per_simulated_s"]
+    rk4_wall_per_s = sp["new", "rk4"]["loose_rub"]["wall_per_simulated_s"]
     if args.speed_only:
         print()
         print("\n".join(verdicts))

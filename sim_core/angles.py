@@ -17,7 +17,7 @@ from collections import namedtuple
 import numpy as np
 
 from . import speed_profile
-from .jit import kernel
+from .jit import inner_kernel
 
 #: every rotating angle at the speed profile's knots ``knot_t`` (K,): ``angle``, ``speed`` and
 #: ``accel`` (K, na + 2) [rad, rad/s, rad/s^2], columns: bearing cages, first blades,
@@ -40,27 +40,27 @@ def constant_angles(speeds, phases) -> AngleTable:
     return angle_table([0.0], np.asarray(speeds, float)[None, :], np.asarray(phases, float))
 
 
-@kernel
+@inner_kernel
 def kinematics_rows(angles):
     """Rows of the angle kinematics ``ph``: the force elements' angles and the two rotors."""
     return angles.angle.shape[1]
 
 
-@kernel
+@inner_kernel
 def _segment(angles, t):
     """Index of the knot starting the profile segment that holds t (the last one after it)."""
     k = np.searchsorted(angles.knot_t, t, side="right") - 1
     return min(max(k, 0), angles.knot_t.shape[0] - 1)
 
 
-@kernel
+@inner_kernel
 def next_knot(angles, t):
     """The first knot after t [s] (infinity after the last)."""
     k = _segment(angles, t) + 1
     return angles.knot_t[k] if k < angles.knot_t.shape[0] else np.inf
 
 
-@kernel
+@inner_kernel
 def angle_phases(angles, t, ph):
     """``ph[a] = (cos, sin, speed, acceleration)`` of every rotating angle at time t (exact:
     the quadratic of its profile segment, docs/model.md section 17)."""
@@ -76,7 +76,7 @@ def angle_phases(angles, t, ph):
         ph[a, KIN_ACCEL] = alpha
 
 
-@kernel
+@inner_kernel
 def half_step_rotations(ph, h, rot):
     """``rot[a] = (cos, sin)`` of angle a's increment over the half step from ``ph``'s time
     (``w h/2 + alpha h^2/8``) in columns 0-1 and of the growth of that increment per half
@@ -92,7 +92,7 @@ def half_step_rotations(ph, h, rot):
         rot[a, 3] = math.sin(growth)
 
 
-@kernel
+@inner_kernel
 def rotate(ph, rot, half, out):
     """``out`` = the kinematics half a step (``half`` [s]) after ``ph``; advances ``rot`` to
     the next half step's increment."""
@@ -109,7 +109,7 @@ def rotate(ph, rot, half, out):
         rot[a, 1] = rs * gc + rc * gs
 
 
-@kernel
+@inner_kernel
 def exact_stage_phases(angles, t, h, ph3):
     """The kinematics at an RK4 step's three stage times t, t + h/2, t + h."""
     angle_phases(angles, t, ph3[0])

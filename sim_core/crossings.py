@@ -10,13 +10,13 @@ in on either side of it is released once the deformation alone gives that branch
 from __future__ import annotations
 
 from .forces import LOOSE_DELTA_1, looseness_branch
-from .jit import kernel
+from .jit import inner_kernel
 
 #: shortest first part of a split step, as a share of the step
 MIN_SPLIT_SHARE = 1e-9
 
 
-@kernel
+@inner_kernel
 def hermite_root(g0, g1, m0, m1):
     """Root in [0, 1] of the cubic Hermite interpolant with values g0, g1 (opposite signs or
     zero) and end slopes m0, m1 (per unit of the interval), by bisection to ~1e-9."""
@@ -35,7 +35,7 @@ def hermite_root(g0, g1, m0, m1):
     return 0.5 * (lo + hi)
 
 
-@kernel
+@inner_kernel
 def first_crossing(S0, S1, h, el, contacts):
     """The first crossing of a dead-zone edge by a loose pedestal of any member inside the
     step S0 -> S1: (share of the step in (0, 1], member, pedestal, branch before, branch
@@ -65,7 +65,7 @@ def first_crossing(S0, S1, h, el, contacts):
     return first
 
 
-@kernel
+@inner_kernel
 def release_branches(S, el, contacts):
     """Stop holding a loose pedestal in a branch once its deformation is inside that branch."""
     for m in range(S.shape[0]):

@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from .jit import kernel
+from .jit import inner_kernel, kernel
 
 # columns of the bearing parameter rows
 BEARING_N, BEARING_CLEARANCE, BEARING_STIFFNESS, BEARING_COS_PITCH, BEARING_SIN_PITCH = range(5)
@@ -27,7 +27,7 @@ LOOSE_K_P1, LOOSE_C_P1, LOOSE_K_P2, LOOSE_C_P2, LOOSE_DELTA_1 = range(5)
  RUB_SIN_PITCH) = range(11)
 
 
-@kernel
+@inner_kernel
 def ball_bearing_force_rotated(dx: float, dy: float, c: float, s: float, par) -> tuple[float, float]:
     """Hertz ball forces of eqs. 17-20 for the relative displacement ``inner - outer``.
 
@@ -67,7 +67,7 @@ def ball_bearing_force(dx: float, dy: float, cage_angle: float, n_balls: int,
                                       bearing_parameters(n_balls, clearance, contact_stiffness))
 
 
-@kernel
+@inner_kernel
 def looseness_branch(d: float, delta_1: float) -> int:
     """Branch of the tri-linear law: 0 below the gap, 1 inside ``[0, delta_1]``, 2 above."""
     if d < 0.0:
@@ -75,7 +75,7 @@ def looseness_branch(d: float, delta_1: float) -> int:
     return 1 if d <= delta_1 else 2
 
 
-@kernel
+@inner_kernel
 def looseness_force(d: float, d_rate: float, k_p1: float, c_p1: float, k_p2: float, c_p2: float,
                     delta_1: float) -> float:
     """Tri-linear restoring plus switched damping force of the loose pedestal link.
@@ -93,7 +93,7 @@ def looseness_force(d: float, d_rate: float, k_p1: float, c_p1: float, k_p2: flo
     return k_p1 * delta_1 + k_p2 * (d - delta_1) + c_p2 * d_rate
 
 
-@kernel
+@inner_kernel
 def looseness_force_in_branch(d: float, d_rate: float, par, branch: int) -> float:
     """The law of one branch (:func:`looseness_branch`) of :func:`looseness_force`, with a
     loose-pedestal parameter row (``LOOSE_*`` columns).  The integrator names the branch
@@ -106,14 +106,14 @@ def looseness_force_in_branch(d: float, d_rate: float, par, branch: int) -> floa
     return par[LOOSE_K_P1] * delta_1 + par[LOOSE_K_P2] * (d - delta_1) + par[LOOSE_C_P2] * d_rate
 
 
-@kernel
+@inner_kernel
 def blade_penetration(dx: float, dy: float, vx: float, vy: float, c: float, s: float,
                       gap: float) -> tuple[float, float]:
     """Penetration and its rate of one blade whose angle has ``(cos, sin) = (c, s)`` (eqs. 25-26)."""
     return dx * c + dy * s - gap, vx * c + vy * s
 
 
-@kernel
+@inner_kernel
 def blade_rub_force_rotated(rel, c: float, s: float, omega: float, par, onset_velocity,
                             in_contact) -> tuple[float, float, float, float, int]:
     """Blade-casing rub force on the disc (eqs. 24-32) for disc-minus-casing motion.

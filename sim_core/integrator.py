@@ -12,16 +12,17 @@ boundary coordinates (physical DOFs; see :mod:`sim_core.reduction`).
 
 Cost per step (the integrator is what every sweep point pays for):
 
-- the linear part is applied as ``acc -= A[:, j] s_j`` over the columns of ``A`` (stored
-  transposed, so each column is contiguous and the update vectorises: 4.5x faster than
-  row dot products, whose strict summation order does not), four columns per pass;
+- the linear part is applied over the contiguous columns of ``A``, four columns per pass
+  (:mod:`sim_core.linear_part`);
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
   (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
   sample and for every step that reaches a knot of the speed profile, so force evaluations
   call no trigonometric function;
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
-  applied to the velocities (``LinearPart.G_T``, projected once); a constant profile folds
-  them into ``A`` and carries none;
+  applied to the velocities where they are not zero (``LinearPart.G_T``, projected once); a
+  constant profile folds them into ``A`` and carries none;
+- every kernel that allocates nothing runs without numba's reference counting
+  (:data:`sim_core.jit.inner_kernel`); :func:`advance` allocates the scratch;
 - balls and blades are only visited when the relative displacement exceeds the clearance
   or gap (no ball or blade can touch otherwise).
 
@@ -58,12 +59,9 @@ from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB
 from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, exact_stage_phases, half_step_rotations,
                      kinematics_rows, next_knot, rotate)
 from .crossings import first_crossing, release_branches
-from .jit import kernel
+from .linear_part import accumulate_columns, accumulate_support
+from .jit import inner_kernel, kernel
 
-#: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n);
-#: ``G_T[r] = (M^-1 G_r).T`` (n, n) per rotor LP, HP of a varying speed (none at constant speed,
-#: where ``A`` holds them)
-LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T"])
 ForceElements = namedtuple("ForceElements", [
     "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: BEARING_*
     "loose_dof", "loose_col", "loose_par",         # (nl,2) ped_x cas_x; par: LOOSE_*
@@ -95,7 +93,11 @@ ALPHA_STABILITY = math.sqrt(12.0 * (1.0 + RHO_B) ** 3 * (2.0 - RHO_B)
 #: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
 #: ``bound_idx`` coordinates against ``bound`` [m]
 Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
-_Work = namedtuple("_Work", ["f", "rub_out", "k1", "k2", "k3", "k4", "tmp"])
+#: the kernel's scratch: force columns, rub outputs and stage derivatives per member; the trial
+#: and sampled steps' start states; angle phases of a step's stages, of a sample, of a split
+#: step's stages, and the half-step rotations (:mod:`sim_core.angles`)
+_Work = namedtuple("_Work", ["f", "rub_out", "k1", "k2", "k3", "k4", "tmp", "trial", "start", "phases",
+                             "sample_phases", "split_phases", "rotations"])
 
 # columns of imb_par and of the angle kinematics rows ``ph[a]`` the force loops read
 IMB_ME = 0
@@ -105,16 +107,6 @@ ROTOR_ROWS = 2
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 #: a member's step is split at most this often at dead-zone crossings (two pedestals or two edges)
 MAX_SPLITS = 6
-
-
-def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> LinearPart:
-    """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces), ``a_const`` (n) and the
-    per-unit-speed gyroscopic accelerations ``gyro`` = (M^-1 G_L, M^-1 G_H) (n, n) of a
-    varying speed (empty: folded into A)."""
-    n = np.asarray(A).shape[0]
-    G_T = np.ascontiguousarray(np.array([np.asarray(G, float).T for G in gyro]).reshape(len(gyro), n, n))
-    return LinearPart(np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T),
-                      np.ascontiguousarray(a_const, float), G_T)
 
 
 def contact_state(members: int, el: ForceElements, coordinates: int = 0) -> ContactState:
@@ -128,12 +120,12 @@ def contact_state(members: int, el: ForceElements, coordinates: int = 0) -> Cont
                         np.full((members, coordinates), np.nan))
 
 
-@kernel
+@inner_kernel
 def _member(contacts, m):
     return ContactState(contacts.onset[m], contacts.touching[m], contacts.loose_branch[m], contacts.accel[m])
 
 
-@kernel
+@inner_kernel
 def _rub_relative(s, n, dof, par):
     dx = s[dof[0]] - s[dof[2]] - par[RUB_OFFX]
     dy = s[dof[1]] - s[dof[3]] - par[RUB_OFFY]
@@ -142,7 +134,7 @@ def _rub_relative(s, n, dof, par):
     return dx, dy, vx, vy
 
 
-@kernel
+@inner_kernel
 def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
     """Fill ``f`` (force columns) of one member at state s and angle phases ``ph``;
     ``rub_out[r] = (|N|, contacts)``; ``contacts``: that member's :data:`ContactState` rows."""
@@ -193,28 +185,7 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
         f[col[1]] += amp * ph[a, 1] - tangential * ph[a, 0]
 
 
-@kernel
-def _accumulate_columns(columns, values, sign, acc):
-    """``acc += sign * columns.T @ values``, four columns per pass over ``acc`` (the loads and
-    stores of ``acc``, not the multiplications, bound this loop)."""
-    n = acc.shape[0]
-    count = columns.shape[0]
-    j = 0
-    while j + 4 <= count:
-        v0, v1, v2, v3 = sign * values[j], sign * values[j + 1], sign * values[j + 2], sign * values[j + 3]
-        c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
-        for i in range(n):
-            acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
-        j += 4
-    while j < count:
-        v = sign * values[j]
-        c = columns[j]
-        for i in range(n):
-            acc[i] += c[i] * v
-        j += 1
-
-
-@kernel
+@inner_kernel
 def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
     """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``, member by
     member: each member's sums are the single run's, in its order (an ensemble's member 1 is
@@ -233,10 +204,11 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
         for i in range(n):
             d[i] = velocity[i]
             acc[i] = lin.a_const[i]
-        _accumulate_columns(lin.A_T, s, -1.0, acc)
-        _accumulate_columns(lin.B_T, f_m, 1.0, acc)
+        accumulate_columns(lin.A_T, s, -1.0, acc)
+        accumulate_columns(lin.B_T, f_m, 1.0, acc)
         for r in range(lin.G_T.shape[0]):          # varying speeds only: the velocities' columns
-            _accumulate_columns(lin.G_T[r], velocity, -ph[rotors + r, KIN_SPEED], acc)
+            accumulate_support(lin.G_T[r], velocity, -ph[rotors + r, KIN_SPEED], lin.G_rows[r, :lin.G_row_count[r]],
+                                lin.G_passes[r, :lin.G_pass_count[r]], acc)
 
 @kernel
 def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
@@ -247,7 +219,16 @@ def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
     _derivative(S, lin, el, ph, contacts, f, rub_out, dS)
 
 
-@kernel
+@inner_kernel
+def _copy(source, target):
+    """``target[:] = source`` of 2-D arrays that do not overlap (numba's slice assignment
+    allocates for the overlapping case, which an inner kernel cannot)."""
+    for m in range(source.shape[0]):
+        for i in range(source.shape[1]):
+            target[m, i] = source[m, i]
+
+
+@inner_kernel
 def _stage_state(S, factor, K, out):
     """``out = S + factor K`` row by row (1-D views vectorise)."""
     for m in range(S.shape[0]):
@@ -256,7 +237,7 @@ def _stage_state(S, factor, K, out):
             o[i] = s[i] + factor * k[i]
 
 
-@kernel
+@inner_kernel
 def _rk4(S, h, lin, el, ph3, contacts, work, out):
     """One classical RK4 step of every member; ``ph3`` = angle phases at t, t + h/2, t + h."""
     _derivative(S, lin, el, ph3[0], contacts, work.f, work.rub_out, work.k1)
@@ -275,7 +256,7 @@ def _rk4(S, h, lin, el, ph3, contacts, work, out):
 
 
 
-@kernel
+@inner_kernel
 def _explicit_alpha(S, h, lin, el, ph3, contacts, work, out):
     """One explicit generalized-alpha step of every member (Hulbert & Chung 1996; docs/model.md
     section 13): the acceleration ``f`` at the step's start state, then with the carried
@@ -298,7 +279,7 @@ def _explicit_alpha(S, h, lin, el, ph3, contacts, work, out):
             k[n + i] = a1
 
 
-@kernel
+@inner_kernel
 def _step(S, h, lin, el, ph3, contacts, work, method, out):
     """One step of every member by ``method``; ``ph3`` = angle phases at t, t + h/2, t + h."""
     if method == METHOD_ALPHA:
@@ -307,7 +288,7 @@ def _step(S, h, lin, el, ph3, contacts, work, method, out):
         _rk4(S, h, lin, el, ph3, contacts, work, out)
 
 
-@kernel
+@inner_kernel
 def _carry_acceleration(contacts, work, method):
     """Generalized-alpha: the acceleration of the step just taken is carried to the next."""
     if method != METHOD_RK4:
@@ -316,7 +297,15 @@ def _carry_acceleration(contacts, work, method):
             for i in range(n):
                 contacts.accel[m, i] = work.k1[m, n + i]
 
-@kernel
+
+@inner_kernel
+def _start_acceleration(S, lin, el, ph, contacts, work):
+    """Generalized-alpha: start from the physical acceleration at S (angle phases ``ph``), as at
+    a run's start and after a dead-zone crossing, where the damping force jumps."""
+    _derivative(S, lin, el, ph, contacts, work.f, work.rub_out, work.k1)
+    _carry_acceleration(contacts, work, METHOD_ALPHA)
+
+@inner_kernel
 def update_contacts(S0, S1, el, ph0, ph1, contacts):
     """Blade contact bookkeeping of every member after a step from S0 (angle phases ``ph0``)
     to S1 (``ph1``)."""
@@ -352,7 +341,7 @@ def update_contacts(S0, S1, el, ph0, ph1, contacts):
                 c1, s1 = c1 * cp - s1 * sp, s1 * cp + c1 * sp
 
 
-@kernel
+@inner_kernel
 def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
     """Redo the step ``span = (t, h)`` of S in parts that end at each dead-zone crossing, the
     first given by ``crossing`` (:func:`sim_core.crossings.first_crossing`); S gets the state
@@ -364,7 +353,7 @@ def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
     new branch (the damping force jumps), as it starts a run.
     """
     t, h = span
-    ph3 = np.empty((3, kinematics_rows(el.angles), 4))
+    ph3 = work.split_phases
     t_end = t + h
     for _ in range(MAX_SPLITS):
         share, m, k, before, after = crossing
@@ -373,11 +362,10 @@ def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
         exact_stage_phases(el.angles, t, part, ph3)
         _step(S, part, lin, el, ph3, contacts, work, method, trial)
         update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
-        S[:] = trial
+        _copy(trial, S)
         contacts.loose_branch[m, k] = after
         if method != METHOD_RK4:
-            _derivative(S, lin, el, ph3[2], contacts, work.f, work.rub_out, work.k1)
-            _carry_acceleration(contacts, work, method)
+            _start_acceleration(S, lin, el, ph3[2], contacts, work)
         t += part
         exact_stage_phases(el.angles, t, t_end - t, ph3)
         _step(S, t_end - t, lin, el, ph3, contacts, work, method, trial)
@@ -386,32 +374,33 @@ def _split_step(S, span, crossing, lin, el, contacts, work, method, trial):
             break
     update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
     _carry_acceleration(contacts, work, method)
-    S[:] = trial
+    _copy(trial, S)
     release_branches(S, el, contacts)
 
 
-@kernel
+@inner_kernel
 def _accept(S, trial, el, ph3, contacts, work, method):
     """Take the step S -> trial of every member: blade bookkeeping, the carried acceleration,
     then release held branches."""
     if el.rub_dof.shape[0] > 0:
         update_contacts(S, trial, el, ph3[0], ph3[2], contacts)
     _carry_acceleration(contacts, work, method)
-    S[:] = trial
+    _copy(trial, S)
     if el.loose_dof.shape[0] > 0:
         release_branches(S, el, contacts)
 
 
-@kernel
+@inner_kernel
 def _member_rows(contacts, work, m):
     """Member m's rows of the contact state and the work arrays, as one-member records."""
     rows = ContactState(contacts.onset[m:m + 1], contacts.touching[m:m + 1], contacts.loose_branch[m:m + 1],
                         contacts.accel[m:m + 1])
     return rows, _Work(work.f[m:m + 1], work.rub_out[m:m + 1], work.k1[m:m + 1], work.k2[m:m + 1],
-                       work.k3[m:m + 1], work.k4[m:m + 1], work.tmp[m:m + 1])
+                       work.k3[m:m + 1], work.k4[m:m + 1], work.tmp[m:m + 1], work.trial[m:m + 1],
+                       work.start[m:m + 1], work.phases, work.sample_phases, work.split_phases, work.rotations)
 
 
-@kernel
+@inner_kernel
 def _split_members(S, span, crossing, lin, el, ph3, contacts, work, method, trial):
     """Finish the step ``span = (t, h)`` (``crossing``: the first of any member) member by member:
     one whose pedestal crosses a dead-zone edge is redone alone (:func:`_split_step`), as on its
@@ -430,7 +419,7 @@ def _split_members(S, span, crossing, lin, el, ph3, contacts, work, method, tria
             _accept(S_m, trial_m, el, ph3, rows, member_work, method)
 
 
-@kernel
+@inner_kernel
 def _diverged(S, probes):
     """(status, member, coordinate index) of the first member with a non-finite state or a
     ``bound_idx`` coordinate beyond ``bound``; STATUS_OK if none."""
@@ -444,7 +433,7 @@ def _diverged(S, probes):
     return STATUS_OK, 0, -1
 
 
-@kernel
+@inner_kernel
 def _write_sample(S0, S1, h, tau, theta, el, contacts, probes, ph, work, out, row):
     """Row ``row`` of ``out[m]``: member m's station channels, then (|N|, contacts) of each rub,
     at the instant tau [s], the share ``theta`` of the step S0 -> S1 of h [s].  The state there
@@ -481,38 +470,47 @@ def _write_sample(S0, S1, h, tau, theta, el, contacts, probes, ph, work, out, ro
 
 
 @kernel
+def scratch(S, lin, el):
+    """The kernel's scratch (:data:`_Work`) for the members of S."""
+    members, m2 = S.shape
+    na = kinematics_rows(el.angles)
+    return _Work(np.zeros((members, lin.B_T.shape[0])), np.zeros((members, max(el.rub_dof.shape[0], 1), 2)),
+                 np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
+                 np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
+                 np.empty((3, na, 4)), np.empty((na, 4)), np.empty((3, na, 4)), np.empty((na, 4)))
+
+
+@kernel
 def advance(S, schedule, lin, el, contacts, probes, out):
     """Integrate ``n_steps`` steps of every member from (t0, S) in place and write the
     output samples inside them (:data:`Schedule`, :func:`_write_sample`) until ``out`` is full.
 
     Returns (status, next sample, steps taken, member, coordinate index); the status flags a
     non-finite state or a displacement of a ``bound_idx`` coordinate beyond ``bound``, looked
-    for after every step that holds a sample and after the last.
+    for after every step that holds a sample and after the last.  This call allocates the
+    scratch; the steps run in :func:`_integrate`, an inner kernel.
     """
+    m2 = S.shape[1]
+    work = scratch(S, lin, el)
+    method = schedule.method
+    if method != METHOD_RK4 and contacts.accel.shape[1] != m2 // 2:
+        raise ValueError("the generalized-alpha method needs contact_state(members, el, coordinates)")
+    if method != METHOD_RK4 and np.isnan(contacts.accel[:, 0]).any():      # the run's first call
+        angle_phases(el.angles, schedule.t0, work.sample_phases)
+        _start_acceleration(S, lin, el, work.sample_phases, contacts, work)
+    return _integrate(S, schedule, lin, el, contacts, probes, work, out)
+
+
+@inner_kernel
+def _integrate(S, schedule, lin, el, contacts, probes, work, out):
+    """The steps of :func:`advance`, with its scratch ``work``."""
     t0, h, n_steps, fs, j, first_row, method = schedule
-    members, m2 = S.shape
-    nf = lin.B_T.shape[0]
-    nr = el.rub_dof.shape[0]
     nl = el.loose_dof.shape[0]
-    na = kinematics_rows(el.angles)
-    work = _Work(np.zeros((members, nf)), np.zeros((members, max(nr, 1), 2)), np.empty((members, m2)),
-                 np.empty((members, m2)), np.empty((members, m2)), np.empty((members, m2)),
-                 np.empty((members, m2)))
-    trial = np.empty((members, m2))
-    start = np.empty((members, m2))
-    ph3 = np.empty((3, na, 4))
-    ph = np.empty((na, 4))
-    rot = np.empty((na, 4))
+    trial, start, ph3, ph, rot = work.trial, work.start, work.phases, work.sample_phases, work.rotations
     end = first_row + out.shape[1]
     tau = (j + 1) / fs
     exact = True
     knot = next_knot(el.angles, t0)
-    if method != METHOD_RK4 and contacts.accel.shape[1] != m2 // 2:
-        raise ValueError("the generalized-alpha method needs contact_state(members, el, coordinates)")
-    if method != METHOD_RK4 and np.isnan(contacts.accel[:, 0]).any():      # the run's first call
-        angle_phases(el.angles, t0, ph)
-        _derivative(S, lin, el, ph, contacts, work.f, work.rub_out, work.k1)
-        _carry_acceleration(contacts, work, method)
     for i in range(n_steps):
         t = t0 + i * h
         reach = t + h * (1.0 + 1e-9)
@@ -522,7 +520,7 @@ def advance(S, schedule, lin, el, contacts, probes, out):
             exact = False
         sampled = j < end and tau <= reach
         if sampled:
-            start[:] = S
+            _copy(S, start)
         if knot <= reach:
             # the step reaches a knot, where the acceleration changes: exact stage angles,
             # then the rotations of the next segment
@@ -539,7 +537,7 @@ def advance(S, schedule, lin, el, contacts, probes, out):
             _split_members(S, (t, h), crossing, lin, el, ph3, contacts, work, method, trial)
         else:
             _accept(S, trial, el, ph3, contacts, work, method)
-        ph3[0] = ph3[2]
+        _copy(ph3[2], ph3[0])
         if sampled or i == n_steps - 1:
             status, member, idx = _diverged(S, probes)
             if status != STATUS_OK:

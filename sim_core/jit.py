@@ -14,7 +14,7 @@ import pathlib
 
 import numba
 
-_KERNEL_MODULES = ("jit.py", "forces.py", "angles.py", "crossings.py", "integrator.py")
+_KERNEL_MODULES = ("jit.py", "forces.py", "angles.py", "crossings.py", "linear_part.py", "integrator.py")
 
 
 def _source_hash() -> str:
@@ -32,3 +32,11 @@ numba.config.CACHE_DIR = os.path.join(_base, _source_hash())
 #: cache compiled kernels on disk; no fastmath, so NaN and Inf checks in the integrator stay
 #: meaningful and results reproducible.
 kernel = numba.njit(cache=True, fastmath=False, nogil=True)
+#: a kernel that allocates no array and hands none back (it only reads and writes its caller's
+#: arrays), compiled without numba's reference counting (``_nrt=False``).  With it, every array
+#: argument is counted up on entry and down on exit by atomic operations: 22 arrays, 0.2 us per
+#: call of the blade bookkeeping, which itself takes 0.02 us (docs/model.md section 13).  An
+#: inner kernel can only be called with arrays its caller holds, and returns views (``_member``)
+#: only to other inner kernels: an array it returned to a counting caller would be counted down
+#: once too often.
+inner_kernel = numba.njit(cache=True, fastmath=False, nogil=True, _nrt=False)

@@ -377,8 +377,8 @@ class Simulation(_Strict):
     method: Literal["rk4", "generalized_alpha"] = Field("rk4", description=(
         "time integration: classical fourth-order Runge-Kutta (the paper's; four force evaluations per step) or the "
         "explicit generalized-alpha method (second order, one force evaluation per step, damping the unresolved "
-        "contact mode as RK4 does; 1.1-1.6x less CPU per simulated second at its own stable step, and every preset "
-        "passes the same step check: docs/model.md section 13)"))
+        "contact mode as RK4 does; less CPU per simulated second at its own stable step, and every preset passes "
+        "the same step check; measured costs: docs/model.md section 13)"))
     step_safety: float = _f(0.8, "-", "time step as a share of the method's stability limit: 2.83/omega_max for "
                             "rk4, 1.76/omega_max for generalized_alpha", gt=0.0, le=1.0)
     step: float | None = Field(None, gt=0.0, le=1e-2,

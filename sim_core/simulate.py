@@ -25,7 +25,8 @@ from .blas import single_threaded
 from .forces import bearing_parameters, rub_parameters
 from .angles import angle_table
 from .integrator import (ALPHA_STABILITY, METHOD_ALPHA, METHOD_RK4, RHO_B, STATUS_NONFINITE, STATUS_OK, ForceElements,
-                         LinearPart, Probes, Schedule, advance, contact_state, linear_part)
+                         Probes, Schedule, advance, contact_state)
+from .linear_part import LinearPart, linear_part
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import ROTORS, RotorModel, build_model
 from .reduction import Reduction, craig_bampton, identity_reduction

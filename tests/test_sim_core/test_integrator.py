@@ -23,7 +23,8 @@ from sim_core.forces import RUB_N
 from sim_core.angles import KIN_SPEED, angle_phases, constant_angles, kinematics_rows
 from sim_core.crossings import hermite_root
 from sim_core.integrator import (METHOD_RK4, METHOD_ALPHA, STATUS_BOUND, ForceElements, Probes, Schedule, advance,
-                                 contact_state, linear_part)
+                                 contact_state)
+from sim_core.linear_part import linear_part
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
 from sim_core.simulate import (CHUNK_STEPS, OUTPUT_STATIONS, RK4_STABILITY, SimulationDiverged, planned_steps,

@@ -16,7 +16,8 @@ from scipy.optimize import brentq
 
 from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_table, half_step_rotations,
                             kinematics_rows, rotate)
-from sim_core.integrator import ForceElements, Probes, Schedule, advance, contact_state, linear_part, nonlinear_forces
+from sim_core.integrator import ForceElements, Probes, Schedule, advance, contact_state, nonlinear_forces
+from sim_core.linear_part import accumulate_columns, accumulate_support, linear_part
 from sim_core.presets import build_scenario
 from sim_core.scenario import MAX_ANGULAR_ACCELERATION, ScenarioError
 from sim_core.signatures.order_tracking import keyphasor_from_speed, result_keyphasor, steady_keyphasor
@@ -246,14 +247,19 @@ SHORT = {"simulation.duration": 0.02, "simulation.discard": 0.0}
 def test_constant_profile_equals_the_previous_kernel():
     """loose_rub over 0.02 s against the channels the kernel before speed profiles wrote (same
     arithmetic: the constant profile folds the gyroscopic terms into A and rotates by the
-    same increments), bit for bit up to 1e-12 of each channel's peak.  At that kernel's step,
+    same increments), up to 1e-9 of each channel's peak.  At that kernel's step,
     three per 10 kHz sample: every sample is then a step's end, where the output interpolant
-    is the end state itself (measured: 1.9e-14)."""
+    is the end state itself.  The stored file was written on another CPU: the model's linear
+    algebra (OpenBLAS and LAPACK choose their kernels by CPU) rounds the reduced matrices
+    differently there, and the contacts amplify that.  Measured: 1.9e-14 of the peak on the
+    machine that wrote it; on an AMD EPYC, with both this kernel and its predecessor (1d62022),
+    8.5e-12 (displacements) and 6.7e-11 (rub_H.force); a change of the force laws or the step
+    moves the channels by far more (1e-6 and up)."""
     result = simulate(build_scenario("loose_rub", overrides={**SHORT, "simulation.step": 1e-4 / 3}))
     with np.load(DATA / "previous_kernel_loose_rub.npz") as previous:
         for name in previous.files:
             np.testing.assert_allclose(result.channels[name], previous[name], rtol=0,
-                                       atol=1e-12 * max(np.abs(previous[name]).max(), 1e-30), err_msg=name)
+                                       atol=1e-9 * max(np.abs(previous[name]).max(), 1e-30), err_msg=name)
 
 
 def test_a_constant_table_takes_the_varying_path_and_agrees_with_the_constant_profile():
@@ -309,3 +315,30 @@ def test_step_comes_from_the_fastest_speeds_of_the_profile():
     ramp = prepare(build_scenario("paper", overrides={**RAMP, "operating.profile.omega_L_end": 2000.0,
                                                       "operating.profile.omega_H_end": 2400.0}))
     assert ramp.omega_max > start.omega_max
+
+
+def test_gyroscopic_terms_on_their_support_equal_the_dense_columns_bit_for_bit():
+    """A rotor's gyroscopic terms touch only its own coordinates (the LP rotor 20 of the 48
+    reduced coordinates, the HP rotor 12), so the kernel applies them only where ``G_T`` is not
+    zero (``accumulate_support``): 7 passes of four columns over 20 rows and 5 over 12, 200 row
+    updates instead of the dense columns' 2 x 12 x 48 = 1152, with the same sums in the same order.  Checked on the run-up's own matrices and on a
+    random pattern whose size leaves two single columns after the passes of four."""
+    prep = prepare(build_scenario("loose_rub", overrides={**RAMP, "simulation.duration": 0.5, "simulation.discard": 0.1}))
+    lin = prep.lin
+    assert list(lin.G_row_count) == [20, 12] and list(lin.G_pass_count) == [7, 5]
+    rng = np.random.default_rng(7)
+    n = 50
+    pattern = np.zeros((n, n))
+    own = rng.choice(n, 13, replace=False)
+    pattern[np.ix_(own, own)] = rng.normal(size=(13, 13))
+    pattern[n - 1, own] = 0.5                                # a single column after the passes
+    cases = [(lin, lin.A_T.shape[1]), (linear_part(np.zeros((n, 2 * n)), np.zeros((n, 1)), np.zeros(n), [pattern.T]), n)]
+    for part, size in cases:
+        for r in range(part.G_T.shape[0]):
+            values = rng.normal(size=size)
+            start = rng.normal(size=size)
+            dense, support = start.copy(), start.copy()
+            accumulate_columns(part.G_T[r], values, -203.7, dense)
+            accumulate_support(part.G_T[r], values, -203.7, part.G_rows[r, :part.G_row_count[r]],
+                               part.G_passes[r, :part.G_pass_count[r]], support)
+            assert np.array_equal(dense, support) and not np.array_equal(dense, start)
