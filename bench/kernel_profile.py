@@ -52,8 +52,7 @@ def _forces(S, n, el, ph, contacts, f, rub_out, calls):
 @inner_kernel
 def _columns(columns, values, dS, n, calls):
     for _ in range(calls):
-        for m in range(values.shape[0]):
-            accumulate_columns(columns, values[m], -1.0, dS[m, n:])
+        accumulate_columns(columns, values, -1.0, dS, n)
     return dS[0, n]
 
 

@@ -2,6 +2,7 @@
 
     python bench/paper_claims.py            # all claims, 4-member ensembles, ~6 minutes on one core
     python bench/paper_claims.py --quick    # coarser speed sweeps
+    python bench/paper_claims.py --method generalized_alpha --out /tmp/v.md   # the tables by the other method
 
 Every number in docs/validation.md's generated section comes from this script.  Single runs
 are chaotic (docs/model.md section 16.5): every run is an ensemble of ``ENSEMBLE`` members
@@ -30,7 +31,7 @@ from signal_helpers import line_amplitude_lsq as line  # noqa: E402
 
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.signatures import rub_indicators  # noqa: E402
-from sim_core.simulate import simulate  # noqa: E402
+from sim_core.simulate import METHODS, simulate  # noqa: E402
 
 ENSEMBLE = 4
 #: the claims' steady window: 1.2 s after the default discard (the slowest linear mode at 10 %)
@@ -194,7 +195,10 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--out", default=str(pathlib.Path(__file__).parents[1] / "docs" / "validation.md"))
+    parser.add_argument("--method", choices=list(METHODS), default="rk4",
+                        help="simulation.method of every run (docs/validation.md holds rk4's tables)")
     args = parser.parse_args()
+    STEADY["simulation.method"] = args.method
     speeds = np.arange(100.0, 451.0, 50.0 if args.quick else 25.0)
     sections = [
         ("Beat (Figs. 11-14)", beat_section),

@@ -24,8 +24,9 @@ Printed, in one run:
    from git history into a temporary folder and run in a child process of its own); each figure is the best of
    ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
    (target <= 0.1 wall s; CPU s is what a run costs when other work shares the cores).
-   Then the CPU time of an ensemble of N members in one run (N in ``ENSEMBLE_SIZES``)
-   against as many single runs, the two alternating (target <= 0.6), and the step-halving check
+   Then the CPU time of an ensemble of N members in one simulation (N in ``ENSEMBLE_SIZES``)
+   against as many single simulations, scenario to fingerprint as N separate jobs compute them
+   (target <= 0.6), and of its integration alone, the two alternating; then the step-halving check
    (``simulation.check_step``) of each preset: how many fingerprint values move by more than
    1 % at half the default step, and the largest move.
 3. the same model through ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-12) on
@@ -60,12 +61,18 @@ import sys
 import tempfile
 import time
 
-import numpy as np
-
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 for folder in (ROOT, os.path.join(ROOT, "bench")):
     if folder not in sys.path:
         sys.path.insert(0, folder)
+
+from sim_core.blas import one_blas_thread  # noqa: E402
+
+# as in a worker: the fingerprints' BLAS calls would otherwise leave threads spinning into the
+# next timed run, whose process time counts them (measured: single runs up to 2x)
+one_blas_thread()
+
+import numpy as np  # noqa: E402
 
 from baseline import BASELINE_COMMIT, baseline_tree, run_child  # noqa: E402
 from sim_core.forces import RUB_N  # noqa: E402
@@ -279,19 +286,37 @@ def bench_speed(duration: float) -> dict:
     return best
 
 
-def bench_ensemble_cost(duration: float, method: str) -> dict[int, dict]:
-    """CPU time of one N-member loose_rub run over N single runs, for each N of ENSEMBLE_SIZES:
-    the two runs alternate ENSEMBLE_REPEATS times (both see the same load), best of each."""
-    common = {"simulation.duration": duration, "simulation.discard": 0.1, "simulation.method": method}
-    single_prep = prepare(_scenario("loose_rub", **common))
+def bench_ensemble_cost(method: str) -> dict[int, dict]:
+    """CPU time of one N-member loose_rub simulation over N single ones, for each N of
+    ENSEMBLE_SIZES, at the scenario's default duration, as N separate jobs would compute them
+    (``worker.tasks``): ``simulate`` and the result's fingerprint (the model, its reduction and start, the integration, the
+    signatures; an ensemble's fingerprint of each member and their statistics), the queue and the
+    store left out.  Also the integration alone (``run`` of a prepared model, the kernel's own
+    sharing).  The two alternate ENSEMBLE_REPEATS times (both see the same load), best of each."""
+    from sim_core.signatures import fingerprint
+    from sim_core.simulate import simulate
+
+    def cpu(scenario):
+        start = time.process_time()
+        fingerprint(simulate(scenario))
+        return time.process_time() - start
+
+    common = {"simulation.method": method}
+    single_scenario = _scenario("loose_rub", **common)
+    single_prep = prepare(single_scenario)
     costs = {}
     for size in ENSEMBLE_SIZES:
-        prep = prepare(_scenario("loose_rub", **common, **{"simulation.ensemble.size": size}))
-        single, ensemble = math.inf, math.inf
+        scenario = _scenario("loose_rub", **common, **{"simulation.ensemble.size": size})
+        prep = prepare(scenario)
+        single, ensemble, single_job, ensemble_job = math.inf, math.inf, math.inf, math.inf
         for _ in range(ENSEMBLE_REPEATS):
             single = min(single, run(single_prep).info["cpu_time_s"])
             ensemble = min(ensemble, run(prep).info["cpu_time_s"])
-        costs[size] = {"single_s": single, "ensemble_s": ensemble, "ratio": ensemble / (size * single)}
+            single_job = min(single_job, cpu(single_scenario))
+            ensemble_job = min(ensemble_job, cpu(scenario))
+        costs[size] = {"single_s": single, "ensemble_s": ensemble, "ratio": ensemble / (size * single),
+                       "single_job_s": single_job, "ensemble_job_s": ensemble_job,
+                       "job_ratio": ensemble_job / (size * single_job)}
     return costs
 
 
@@ -442,11 +467,13 @@ def main(argv=None) -> int:
         return 0
 
     for method in METHODS:
-        for size, e in bench_ensemble_cost(cfg["rk4_duration"], method).items():
-            print(f"[ensemble] loose_rub {method} {size} members in one run {e['ensemble_s']:.2f} CPU s vs one "
-                  f"member {e['single_s']:.2f} CPU s", flush=True)
-            verdicts.append(f"{_verdict(e['ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost ({method}): {size} "
-                            f"members = {e['ratio']:.2f} x {size} single runs (target <= {ENSEMBLE_COST_TARGET})")
+        for size, e in bench_ensemble_cost(method).items():
+            print(f"[ensemble] loose_rub {method} {size} members in one simulation {e['ensemble_job_s']:.3f} CPU s vs "
+                  f"one member {e['single_job_s']:.3f} CPU s (scenario to fingerprint); integration alone "
+                  f"{e['ensemble_s']:.3f} vs {e['single_s']:.3f} CPU s = {e['ratio']:.2f} x {size}", flush=True)
+            verdicts.append(f"{_verdict(e['job_ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost ({method}): {size} "
+                            f"members = {e['job_ratio']:.2f} x {size} single simulations (target <= "
+                            f"{ENSEMBLE_COST_TARGET}); the integration alone {e['ratio']:.2f} x {size} single runs")
 
     for method in METHODS:
         for preset, h in bench_step_halving(cfg["n_runs"], method).items():

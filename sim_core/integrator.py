@@ -187,28 +187,23 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
 
 @inner_kernel
 def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
-    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``, member by
-    member: each member's sums are the single run's, in its order (an ensemble's member 1 is
-    the single run), and a member's whole product while ``A`` is in cache beats blocks of
-    columns shared by all members (their row views cost more than the reuse gives: 0.87
-    against 1.30 us per member and derivative at 8 members)."""
+    """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``: each
+    member's sums are the single run's, in its order (an ensemble's member 1 is the single
+    run); the linear part's columns are read once for all members (:mod:`sim_core.linear_part`)."""
     n = lin.A_T.shape[1]
     rotors = ph.shape[0] - lin.G_T.shape[0]
     for m in range(S.shape[0]):
-        s = S[m]
-        f_m = f[m]
-        nonlinear_forces(s, n, el, ph, _member(contacts, m), f_m, rub_out[m])
-        velocity = s[n:]
-        d = dS[m]
-        acc = d[n:]
+        s, d = S[m], dS[m]
+        nonlinear_forces(s, n, el, ph, _member(contacts, m), f[m], rub_out[m])
         for i in range(n):
-            d[i] = velocity[i]
-            acc[i] = lin.a_const[i]
-        accumulate_columns(lin.A_T, s, -1.0, acc)
-        accumulate_columns(lin.B_T, f_m, 1.0, acc)
-        for r in range(lin.G_T.shape[0]):          # varying speeds only: the velocities' columns
-            accumulate_support(lin.G_T[r], velocity, -ph[rotors + r, KIN_SPEED], lin.G_rows[r, :lin.G_row_count[r]],
-                                lin.G_passes[r, :lin.G_pass_count[r]], acc)
+            d[i] = s[n + i]
+            d[n + i] = lin.a_const[i]
+    accumulate_columns(lin.A_T, S, -1.0, dS, n)
+    accumulate_columns(lin.B_T, f, 1.0, dS, n)
+    for r in range(lin.G_T.shape[0]):          # varying speeds only: the velocities' columns
+        accumulate_support(lin.G_T[r], S[:, n:], -ph[rotors + r, KIN_SPEED], lin.G_rows[r, :lin.G_row_count[r]],
+                           lin.G_passes[r, :lin.G_pass_count[r]], dS, n)
+
 
 @kernel
 def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):

@@ -3,7 +3,7 @@
 ``p'' = B f - A s + a_const`` (:mod:`sim_core.integrator`): ``A`` and ``B`` are stored
 transposed, so that each column is contiguous and the update ``acc -= A[:, j] s_j`` over the
 columns vectorises (4.5x faster than row dot products, whose strict summation order does not),
-four columns per pass.  The gyroscopic terms of a varying speed touch only their rotor's
+four columns per pass, for every ensemble member in one pass.  The gyroscopic terms of a varying speed touch only their rotor's
 coordinates and are applied where they are not zero.
 """
 
@@ -45,28 +45,40 @@ def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> L
 
 
 @inner_kernel
-def accumulate_columns(columns, values, sign, acc):
-    """``acc += sign * columns.T @ values``, four columns per pass over ``acc`` (the loads and
-    stores of ``acc``, not the multiplications, bound this loop)."""
-    n = acc.shape[0]
+def accumulate_columns(columns, values, sign, acc, first):
+    """``acc[m, first:] += sign * columns.T @ values[m]`` of every member m, four columns per
+    pass over the rows (the loads and stores of ``acc``, not the multiplications, bound this
+    loop).  A pass's columns are read once for all members; each member's sums are the same,
+    in the same order, as if it were alone (an ensemble's member 1 is the single run).
+    Taking the members one by one streamed ``A`` (36 kB, more than the 32 kB first-level
+    cache here) once per member; measured side by side in child processes, an 8-member
+    ``loose_rub`` run takes 0.81-0.88 of that time with RK4 and 0.87-1.03 with generalized-alpha
+    (this machine's noise is 10-30 %), a single run the same."""
+    n = columns.shape[1]
     count = columns.shape[0]
+    members = values.shape[0]
     j = 0
     while j + 4 <= count:
-        v0, v1, v2, v3 = sign * values[j], sign * values[j + 1], sign * values[j + 2], sign * values[j + 3]
         c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
-        for i in range(n):
-            acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
+        for m in range(members):
+            x = values[m]
+            a = acc[m, first:first + n]
+            v0, v1, v2, v3 = sign * x[j], sign * x[j + 1], sign * x[j + 2], sign * x[j + 3]
+            for i in range(n):
+                a[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
         j += 4
     while j < count:
-        v = sign * values[j]
         c = columns[j]
-        for i in range(n):
-            acc[i] += c[i] * v
+        for m in range(members):
+            v = sign * values[m, j]
+            a = acc[m, first:first + n]
+            for i in range(n):
+                a[i] += c[i] * v
         j += 1
 
 
 @inner_kernel
-def accumulate_support(columns, values, sign, rows, passes, acc):
+def accumulate_support(columns, values, sign, rows, passes, acc, first):
     """:func:`accumulate_columns` where ``columns`` has non-zero entries: only its ``passes``
     (first columns of the passes of four columns, or of single columns after them) that hold a
     non-zero column, on its ``rows`` with a non-zero entry.  The sums left out add exact zeros,
@@ -74,12 +86,17 @@ def accumulate_support(columns, values, sign, rows, passes, acc):
     full = 4 * (columns.shape[0] // 4)
     for j in passes:
         if j < full:
-            v0, v1, v2, v3 = sign * values[j], sign * values[j + 1], sign * values[j + 2], sign * values[j + 3]
             c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
-            for i in rows:
-                acc[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
+            for m in range(values.shape[0]):
+                x = values[m]
+                a = acc[m, first:]
+                v0, v1, v2, v3 = sign * x[j], sign * x[j + 1], sign * x[j + 2], sign * x[j + 3]
+                for i in rows:
+                    a[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
         else:
-            v = sign * values[j]
             c = columns[j]
-            for i in rows:
-                acc[i] += c[i] * v
+            for m in range(values.shape[0]):
+                v = sign * values[m, j]
+                a = acc[m, first:]
+                for i in rows:
+                    a[i] += c[i] * v

@@ -321,8 +321,9 @@ def test_gyroscopic_terms_on_their_support_equal_the_dense_columns_bit_for_bit()
     """A rotor's gyroscopic terms touch only its own coordinates (the LP rotor 20 of the 48
     reduced coordinates, the HP rotor 12), so the kernel applies them only where ``G_T`` is not
     zero (``accumulate_support``): 7 passes of four columns over 20 rows and 5 over 12, 200 row
-    updates instead of the dense columns' 2 x 12 x 48 = 1152, with the same sums in the same order.  Checked on the run-up's own matrices and on a
-    random pattern whose size leaves two single columns after the passes of four."""
+    updates instead of the dense columns' 2 x 12 x 48 = 1152, with the same sums in the same order.
+    Checked on the run-up's own matrices and on a random pattern whose size leaves two single
+    columns after the passes of four, for three members together, each equal to itself alone."""
     prep = prepare(build_scenario("loose_rub", overrides={**RAMP, "simulation.duration": 0.5, "simulation.discard": 0.1}))
     lin = prep.lin
     assert list(lin.G_row_count) == [20, 12] and list(lin.G_pass_count) == [7, 5]
@@ -335,10 +336,15 @@ def test_gyroscopic_terms_on_their_support_equal_the_dense_columns_bit_for_bit()
     cases = [(lin, lin.A_T.shape[1]), (linear_part(np.zeros((n, 2 * n)), np.zeros((n, 1)), np.zeros(n), [pattern.T]), n)]
     for part, size in cases:
         for r in range(part.G_T.shape[0]):
-            values = rng.normal(size=size)
-            start = rng.normal(size=size)
+            rows, passes = part.G_rows[r, :part.G_row_count[r]], part.G_passes[r, :part.G_pass_count[r]]
+            values = rng.normal(size=(3, size))
+            start = rng.normal(size=(3, 2 + size))               # the update goes to columns 2..
             dense, support = start.copy(), start.copy()
-            accumulate_columns(part.G_T[r], values, -203.7, dense)
-            accumulate_support(part.G_T[r], values, -203.7, part.G_rows[r, :part.G_row_count[r]],
-                               part.G_passes[r, :part.G_pass_count[r]], support)
+            accumulate_columns(part.G_T[r], values, -203.7, dense, 2)
+            accumulate_support(part.G_T[r], values, -203.7, rows, passes, support, 2)
             assert np.array_equal(dense, support) and not np.array_equal(dense, start)
+            assert np.array_equal(dense[:, :2], start[:, :2])
+            for m in range(3):
+                alone = start[m:m + 1].copy()
+                accumulate_support(part.G_T[r], values[m:m + 1], -203.7, rows, passes, alone, 2)
+                assert np.array_equal(alone[0], support[m])
