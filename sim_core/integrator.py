@@ -250,7 +250,6 @@ def _rk4(S, h, lin, el, ph3, contacts, work, out):
             o[i] = s[i] + w * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-
 @inner_kernel
 def _explicit_alpha(S, h, lin, el, ph3, contacts, work, out):
     """One explicit generalized-alpha step of every member (Hulbert & Chung 1996; docs/model.md
@@ -299,6 +298,7 @@ def _start_acceleration(S, lin, el, ph, contacts, work):
     a run's start and after a dead-zone crossing, where the damping force jumps."""
     _derivative(S, lin, el, ph, contacts, work.f, work.rub_out, work.k1)
     _carry_acceleration(contacts, work, METHOD_ALPHA)
+
 
 @inner_kernel
 def update_contacts(S0, S1, el, ph0, ph1, contacts):
