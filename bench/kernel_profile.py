@@ -28,7 +28,7 @@ import numpy as np  # noqa: E402
 from sim_core.jit import inner_kernel  # noqa: E402
 from sim_core.linear_part import accumulate_columns  # noqa: E402
 from sim_core import integrator as kernel  # noqa: E402
-from sim_core.angles import exact_stage_phases, kinematics_rows  # noqa: E402
+from sim_core.angles import exact_stage_phases  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.simulate import planned_steps, prepare, run  # noqa: E402
 
@@ -99,13 +99,10 @@ def profile(preset: str, members: int, method: str) -> dict[str, float]:
     kernel.advance(S, kernel.Schedule(0.0, prep.step, steps, fs, 0, 0, prep.method), prep.lin, prep.el, contacts,
                    kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx), out)
     n = prep.lin.A_T.shape[1]
-    ph3 = np.empty((3, kinematics_rows(prep.el.angles), 4))
-    exact_stage_phases(prep.el.angles, steps * prep.step, prep.step, ph3)
-    f = np.zeros((members, prep.lin.B_T.shape[0]))
-    rub_out = np.zeros((members, max(n_rub, 1), 2))
-    dS = np.zeros_like(S)
     work = kernel.scratch(S, prep.lin, prep.el)
-    trial = np.empty_like(S)
+    f, rub_out, trial, ph3 = work.f, work.rub_out, work.trial, work.phases
+    exact_stage_phases(prep.el.angles, steps * prep.step, prep.step, ph3)
+    dS = np.zeros_like(S)
     el, lin, ph = prep.el, prep.lin, ph3[0]
     parts = {
         "forces": lambda c: _forces(S, n, el, ph, contacts, f, rub_out, c),
