@@ -203,4 +203,4 @@ def _phase_vectors(result: SimulationResult, window: slice,
               and all(abs(omega - other[2]) >= resolution for key, other in lines.items() if key != line)}
     if not fitted:
         return {}
-    return {name: line_vectors(signals[name], fitted) for name in SPECTRAL_CHANNELS if name in signals}
+    return line_vectors({name: signals[name] for name in SPECTRAL_CHANNELS if name in signals}, fitted)

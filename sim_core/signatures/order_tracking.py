@@ -53,6 +53,7 @@ Units
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -217,24 +218,30 @@ def revolutions_at(events: np.ndarray, t: np.ndarray, tolerance: float = 1e-13) 
     return rev
 
 
-def line_vectors(signal: np.ndarray, angles: dict[str, np.ndarray]) -> dict[str, complex]:
-    """Vector ``c`` [signal unit] of each line, by one least-squares fit of
-    ``x ~ c0 + sum_l Re(c_l exp(i phi_l))`` over the samples, where ``angles[l]`` holds the
-    line's angle ``phi_l`` [rad] at each sample (``n theta`` for order n of a rotor at angle
-    theta).  ``|c_l|`` is the amplitude [peak] and :func:`phase_lag_deg` of ``c_l`` its phase
-    lag: ``x ~ |c| cos(phi - phase)``.  Unlike one DFT window, the fit separates lines that do not
-    fit whole cycles in the samples (another rotor's 1X, a steady window of any length)."""
-    x = np.asarray(signal, float)
-    names = list(angles)
-    columns = [np.ones_like(x)]
-    for name in names:
-        phi = np.asarray(angles[name], float)
-        if phi.shape != x.shape:
-            raise ValueError(f"angles: {name} has shape {phi.shape}, the signal {x.shape}")
+def line_vectors(signals: Mapping[str, np.ndarray],
+                 angles: dict[str, np.ndarray]) -> dict[str, dict[str, complex]]:
+    """Vector ``c`` [signal unit] of each line in each of ``signals`` (same samples), by one
+    least-squares fit of ``x ~ c0 + sum_l Re(c_l exp(i phi_l))`` per signal over the samples,
+    where ``angles[l]`` holds the line's angle ``phi_l`` [rad] at each sample (``n theta`` for
+    order n of a rotor at angle theta).  ``|c_l|`` is the amplitude [peak] and
+    :func:`phase_lag_deg` of ``c_l`` its phase lag: ``x ~ |c| cos(phi - phase)``.  Unlike one DFT
+    window, the fit separates lines that do not fit whole cycles in the samples (another rotor's
+    1X, a steady window of any length).  The signals share one design matrix and one solve."""
+    names = list(signals)
+    if not names:
+        return {}
+    x = np.column_stack([np.asarray(signals[name], float) for name in names])
+    lines = list(angles)
+    columns = [np.ones(x.shape[0])]
+    for line in lines:
+        phi = np.asarray(angles[line], float)
+        if phi.shape != (x.shape[0],):
+            raise ValueError(f"angles: {line} has shape {phi.shape}, the signals ({x.shape[0]},)")
         columns += [np.cos(phi), np.sin(phi)]
     coefficients = np.linalg.lstsq(np.column_stack(columns), x, rcond=None)[0]
     # a cos(phi) + b sin(phi) = Re((a - i b) exp(i phi))
-    return {name: complex(coefficients[1 + 2 * i], -coefficients[2 + 2 * i]) for i, name in enumerate(names)}
+    return {name: {line: complex(coefficients[1 + 2 * i, k], -coefficients[2 + 2 * i, k])
+                   for i, line in enumerate(lines)} for k, name in enumerate(names)}
 
 
 # ----------------------------------------------------------------------------- order tracking

@@ -63,11 +63,12 @@ def test_line_vectors_recover_amplitude_and_phase_from_keyphasor_events():
     x = 1e-6 + sum(a * np.cos(n * abs(w) * t - math.radians(p)) for n, w, a, p in LINES.values())
     theta = {rotor: 2 * np.pi * revolutions_at(keyphasor_from_speed(t, w, angle0=w * t[0]), t)
              for rotor, w in (("L", OMEGA_L), ("H", OMEGA_H))}
-    vectors = line_vectors(x, {line: n * theta[line[-1]] for line, (n, *_) in LINES.items()})
+    vectors = line_vectors({"x": x, "-2x": -2.0 * x}, {line: n * theta[line[-1]] for line, (n, *_) in LINES.items()})
     for line, (_, _, amplitude, phase) in LINES.items():
-        c = vectors[line]
+        c = vectors["x"][line]
         assert abs(c) == pytest.approx(amplitude, rel=1e-9)
         assert _phase_error(-math.degrees(np.angle(c)) % 360.0, phase) < 1e-6
+        assert vectors["-2x"][line] == pytest.approx(-2.0 * c, rel=1e-12)   # one solve, each signal its own fit
 
 
 def test_a_measurement_without_keyphasor_refers_to_its_first_sample():
