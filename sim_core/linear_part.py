@@ -3,9 +3,11 @@
 ``p'' = B f - A s + a_const`` (:mod:`sim_core.integrator`): ``A`` and ``B`` are stored
 transposed, so that each column is contiguous and the update ``acc -= A[:, j] s_j`` over the
 columns vectorises (4.5x faster than row dot products, whose strict summation order does not),
-four columns per pass, for every ensemble member in one pass.  The gyroscopic terms of a varying speed touch only their rotor's
-coordinates and are applied where they are not zero.
-"""
+four columns per pass, for every ensemble member in one pass.  The gyroscopic terms of a
+varying speed touch only their rotor's coordinates and are applied where they are not zero.
+``A`` itself is block-sparse (1172 of its 4608 entries are not zero), but its product over the
+non-zero blocks of rows was measured no faster in the whole derivative (docs/model.md
+section 13): gathering the rows costs what the zeros do."""
 
 from __future__ import annotations
 
