@@ -34,7 +34,7 @@ import numpy as np
 from scipy.stats import t as student_t
 
 from .result import SimulationResult
-from .signatures import FINGERPRINT_KEYS, fingerprint
+from .signatures import FINGERPRINT_KEYS, fingerprints
 
 #: a fingerprint value moving by more than this share under step halving is not converged
 STEP_TOLERANCE = 0.01
@@ -64,9 +64,9 @@ BIMODAL_GAP_SPREADS = 4.0
 
 
 def member_fingerprints(result: SimulationResult) -> list[dict[str, Any]]:
-    """The fingerprint of each member, member 1 first."""
-    return [fingerprint(replace(result, channels=channels, members=[]))
-            for channels in result.member_channels()]
+    """The fingerprint of each member, member 1 first (their times, speeds and keyphasors are
+    the same objects: one phase reference for all, :func:`~sim_core.signatures.fingerprint.fingerprints`)."""
+    return fingerprints([replace(result, channels=channels, members=[]) for channels in result.member_channels()])
 
 
 def ensemble_fingerprint(fingerprints: list[dict[str, Any]]) -> dict[str, Any]:

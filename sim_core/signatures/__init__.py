@@ -44,7 +44,7 @@ from .rub import (RUB_FULL_ANNULAR_CONTACT_FRACTION, RUB_NONE_CONTACT_FRACTION, 
                   rub_class, rub_indicators)
 from .looseness import (HP_SIDE_STATIONS, LOOSENESS_ORDERS, LoosenessIndicators, channel_looseness,
                         looseness_indicators, order_name, reference_omega)
-from .fingerprint import FINGERPRINT_KEYS, fingerprint
+from .fingerprint import FINGERPRINT_KEYS, fingerprint, fingerprints
 from .sweep import (ImpactCurve, ImpactMap, MaxDisplacement, Waterfall, impact_map, impact_vs_axis,
                     max_displacement, waterfall)
 from .validity import (CONTACT_LAW_MAX_PENETRATION_SHARE, DRY_WHIRL_BACKWARD_SHARE, NOT_STATIONARY_GROWTH,
@@ -61,7 +61,7 @@ __all__ = ["BEAT_CHANNEL", "BEAT_CUTOFF_RATIO", "BEAT_FILTER_ORDER", "BEAT_MIN_C
            "RATIO_CHANNELS", "ROTORS", "RUB_FULL_ANNULAR_CONTACT_FRACTION", "RUB_NONE_CONTACT_FRACTION",
            "RUB_NONE_PEAK_FORCE", "RubIndicators", "SPECTRAL_CHANNELS", "STATIONS", "Spectrum", "TOLERANCE_BINS",
            "TOLERANCE_RELATIVE", "WINDOWS", "Waterfall", "amplitude_spectrum", "bearing_lines", "beat",
-           "butter_lowpass_sos", "channel_looseness", "find_peaks_labelled", "fingerprint", "frequency_label",
+           "butter_lowpass_sos", "channel_looseness", "find_peaks_labelled", "fingerprint", "fingerprints", "frequency_label",
            "full_spectrum", "impact_map", "impact_vs_axis", "jsonable", "label_margin_db", "label_tolerance",
            "line_name", "looseness_indicators", "max_displacement", "noise_floor_of", "orbit", "order_name",
            "reference_omega", "rub_class", "rub_indicators", "validity_warnings", "waterfall"]

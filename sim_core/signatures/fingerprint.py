@@ -17,8 +17,12 @@ from .orbit import orbit
 from .order_tracking import line_vectors, phase_lag_deg, revolutions_at
 from .peaks import _combinations, _label, bearing_lines, line_name
 from .rub import blade_count, rotor_speed, rub_indicators
-from .runup import rotor_keyphasor
+from .runup import keyphasor_channel, rotor_keyphasor, speed_channel
 from .spectrum import amplitude_spectrum, full_spectrum, label_tolerance
+
+
+#: the channels :func:`~.runup.rotor_keyphasor` reads besides the times and the scenario
+PHASE_REFERENCE_CHANNELS = tuple(name for rotor in ROTORS for name in (speed_channel(rotor), keyphasor_channel(rotor)))
 
 
 def _fingerprint_keys() -> dict[str, tuple[str, str]]:
@@ -97,6 +101,37 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
     orbit and full-spectrum keys of a disc without both x and y, the rub keys of a rotor
     without ``rub_{rotor}.force`` and ``.contacts``.  The key set never changes.
     """
+    return fingerprints([result], steady_window)[0]
+
+
+def fingerprints(results: list[SimulationResult], steady_window: tuple[float, float] | None = None
+                 ) -> list[dict[str, Any]]:
+    """The :func:`fingerprint` of each of ``results``.  Results that share their times, speeds,
+    keyphasors and scenario (the same objects: an ensemble's members, sim_core.ensemble) share
+    the rotors' angles and one least-squares fit of the phase lines for all their channels."""
+    outs, signal_sets = zip(*(_fingerprint_but_phases(result, steady_window) for result in results))
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for k, result in enumerate(results):
+        shared = [result.t, getattr(result, "scenario", None)] + [result.channels.get(name)
+                                                                   for name in PHASE_REFERENCE_CHANNELS]
+        key = tuple(id(x) for x in shared) + (result.omega_L, result.omega_H)
+        groups.setdefault(key, []).append(k)
+    for members in groups.values():
+        first = results[members[0]]
+        vectors = _phase_vectors(first, _steady_slice(first.t, steady_window), [signal_sets[k] for k in members])
+        for k, member_vectors in zip(members, vectors):
+            out = outs[k]
+            for name, vector in member_vectors.items():
+                for line, c in vector.items():
+                    if out[f"{name}.{line}_amp"]:
+                        out[f"{name}.{line}_phase"] = float(phase_lag_deg(c))
+    return [{key: out[key] if isinstance(out[key], str) else finite_or_none(out[key]) for key in FINGERPRINT_KEYS}
+            for out in outs]
+
+
+def _fingerprint_but_phases(result: SimulationResult, steady_window: tuple[float, float] | None
+                            ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
+    """Every key of :func:`fingerprint` but the phases (None), and the displacement signals."""
     window = _steady_slice(result.t, steady_window)
     fs, omega_L, omega_H = result.sample_rate, result.omega_L, result.omega_H
     signals = {name: np.asarray(result.channels[name][window], dtype=float) for name in DISPLACEMENT_CHANNELS
@@ -125,11 +160,6 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
         out[f"{name}.dominant_omega"] = omega
         out[f"{name}.dominant_amp"] = amplitude
         out[f"{name}.dominant_label"] = _label(omega, tolerance, combinations, extra)[0] if amplitude > 0 else "none"
-
-    for name, vector in _phase_vectors(result, window, signals).items():
-        for line, c in vector.items():
-            if out[f"{name}.{line}_amp"]:
-                out[f"{name}.{line}_phase"] = float(phase_lag_deg(c))
 
     present = [name for name in LOOSENESS_CHANNELS if name in signals]
     if present:
@@ -178,17 +208,18 @@ def fingerprint(result: SimulationResult, steady_window: tuple[float, float] | N
             out[f"{disc}.orbit_{filt}.{key}"] = getattr(filtered, key) if filtered else None
         out[f"{disc}.full.backward_share"] = full_spectrum(x, y, fs).backward_share
 
-    return {key: out[key] if isinstance(out[key], str) else finite_or_none(out[key]) for key in FINGERPRINT_KEYS}
+    return out, signals
 
 
 def _phase_vectors(result: SimulationResult, window: slice,
-                   signals: dict[str, np.ndarray]) -> dict[str, dict[str, complex]]:
-    """Vector of each of PHASE_LINES per spectral channel (:func:`~.order_tracking.line_vectors`)
+                   signal_sets: list[dict[str, np.ndarray]]) -> list[dict[str, dict[str, complex]]]:
+    """Vector of each of PHASE_LINES per spectral channel of each of ``signal_sets`` (signals of
+    results sharing ``result``'s times and keyphasors; :func:`~.order_tracking.line_vectors`)
     against the rotors' keyphasors (:func:`~.runup.rotor_keyphasor`), omitting a line whose
     rotor has no keyphasor or which another line lies within the window's resolution of."""
     t = np.asarray(result.t[window], dtype=float)
     if t.size < 2:
-        return {}
+        return [{} for _ in signal_sets]
     angles, speeds = {}, {"L": abs(result.omega_L), "H": abs(result.omega_H)}
     for rotor in ROTORS:
         try:
@@ -202,5 +233,10 @@ def _phase_vectors(result: SimulationResult, window: slice,
               if rotor in angles and omega > 0
               and all(abs(omega - other[2]) >= resolution for key, other in lines.items() if key != line)}
     if not fitted:
-        return {}
-    return line_vectors({name: signals[name] for name in SPECTRAL_CHANNELS if name in signals}, fitted)
+        return [{} for _ in signal_sets]
+    vectors = line_vectors({(k, name): signals[name] for k, signals in enumerate(signal_sets)
+                            for name in SPECTRAL_CHANNELS if name in signals}, fitted)
+    out: list[dict[str, dict[str, complex]]] = [{} for _ in signal_sets]
+    for (k, name), vector in vectors.items():
+        out[k][name] = vector
+    return out

@@ -53,7 +53,7 @@ Units
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Hashable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -218,8 +218,8 @@ def revolutions_at(events: np.ndarray, t: np.ndarray, tolerance: float = 1e-13) 
     return rev
 
 
-def line_vectors(signals: Mapping[str, np.ndarray],
-                 angles: dict[str, np.ndarray]) -> dict[str, dict[str, complex]]:
+def line_vectors(signals: Mapping[Hashable, np.ndarray],
+                 angles: dict[str, np.ndarray]) -> dict[Hashable, dict[str, complex]]:
     """Vector ``c`` [signal unit] of each line in each of ``signals`` (same samples), by one
     least-squares fit of ``x ~ c0 + sum_l Re(c_l exp(i phi_l))`` per signal over the samples,
     where ``angles[l]`` holds the line's angle ``phi_l`` [rad] at each sample (``n theta`` for

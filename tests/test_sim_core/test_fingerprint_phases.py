@@ -175,3 +175,30 @@ def test_step_check_does_not_flag_phases_spread_round_the_circle():
         assert d["significant"] is significant, (spread, d)
         # no mean direction: no resolution, and the check stays strict JSON (the store's, the API's)
         assert (d["resolution"] is None) is not significant and json.loads(json.dumps(d, allow_nan=False)) == d
+
+
+def test_results_sharing_their_keyphasors_share_one_phase_fit_and_get_their_own_fingerprints():
+    """``fingerprints`` fits the phase lines of an ensemble's members (the same times, speeds
+    and keyphasors) in one solve: each member's fingerprint is the one it gets alone, and a
+    record with keyphasors of its own among them is fitted against its own."""
+    from dataclasses import replace
+
+    from sim_core.signatures import fingerprints
+
+    base = _record()
+    scaled = {name: -3.0 * x for name, x in base.channels.items()}
+    shifted = _record(lines={line: (n, w, a, (p + 90.0) % 360.0) for line, (n, w, a, p) in LINES.items()})
+    records = [base, replace(base, channels=scaled), shifted]
+    together = fingerprints(records)
+    for record, fp in zip(records, together):
+        alone = fingerprint(record)
+        assert fp.keys() == alone.keys()
+        for key in alone:
+            if isinstance(alone[key], float):
+                assert fp[key] == pytest.approx(alone[key], rel=1e-9, abs=1e-12), key
+            else:
+                assert fp[key] == alone[key], key
+    for line, (_, _, _, phase) in LINES.items():
+        name = SPECTRAL_CHANNELS[0]
+        assert _phase_error(together[1][f"{name}.{line}_phase"], phase + 180.0) < 1e-6     # -3 x: half a turn
+        assert _phase_error(together[2][f"{name}.{line}_phase"], phase + 90.0) < 1e-6
