@@ -61,12 +61,29 @@ def next_knot(angles, t):
 
 
 @inner_kernel
+def steady_segment(angles, t):
+    """Whether no angle accelerates on the profile segment that holds t [s] (there the
+    half-step rotations of :func:`half_step_rotations` are the same at every instant)."""
+    k = _segment(angles, t)
+    for a in range(angles.accel.shape[1]):
+        if angles.accel[k, a] != 0.0:
+            return False
+    return True
+
+
+@inner_kernel
 def angle_phases(angles, t, ph):
     """``ph[a] = (cos, sin, speed, acceleration)`` of every rotating angle at time t (exact:
     the quadratic of its profile segment, docs/model.md section 17)."""
+    angle_rows(angles, t, ph, 0, ph.shape[0])
+
+
+@inner_kernel
+def angle_rows(angles, t, ph, first, end):
+    """:func:`angle_phases` of the angles ``first <= a < end`` alone."""
     k = _segment(angles, t)
     tau = t - angles.knot_t[k]
-    for a in range(ph.shape[0]):
+    for a in range(first, end):
         w = angles.speed[k, a]
         alpha = angles.accel[k, a]
         angle = angles.angle[k, a] + w * tau + 0.5 * alpha * tau * tau

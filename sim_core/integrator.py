@@ -17,7 +17,9 @@ Cost per step (the integrator is what every sweep point pays for):
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
   (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
   sample and for every step that reaches a knot of the speed profile, so force evaluations
-  call no trigonometric function;
+  call no trigonometric function; the half-step rotations are evaluated with it, but once per
+  segment of the profile where no angle accelerates (they are the same there); a sample
+  evaluates the rubs' blade angles and forces alone (its rub channels);
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
   applied to the velocities where they are not zero (``LinearPart.G_T``, projected once); a
   constant profile folds them into ``A`` and carries none;
@@ -56,8 +58,8 @@ import numpy as np
 from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB_OFFY, RUB_SIN_PITCH,
                      RUB_VGRAZE, ball_bearing_force_rotated, blade_penetration, blade_rub_force_rotated,
                      looseness_branch, looseness_force_in_branch)
-from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, exact_stage_phases, half_step_rotations,
-                     kinematics_rows, next_knot, rotate)
+from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, angle_rows, exact_stage_phases, half_step_rotations,
+                     kinematics_rows, next_knot, rotate, steady_segment)
 from .crossings import first_crossing, release_branches
 from .linear_part import accumulate_columns, accumulate_support
 from .jit import inner_kernel, kernel
@@ -135,6 +137,20 @@ def _rub_relative(s, n, dof, par):
 
 
 @inner_kernel
+def _rub_force(s, n, el, ph, contacts, r, rub_out):
+    """Rub r's force (Fx, Fy) on its disc at state s, angle phases ``ph`` (the tip speed at
+    that instant); ``rub_out[r] = (|N|, contacts)``."""
+    par = el.rub_par[r]
+    a = el.bearing_dof.shape[0] + r
+    fx, fy, nx, ny, count = blade_rub_force_rotated(
+        _rub_relative(s, n, el.rub_dof[r], par), ph[a, 0], ph[a, 1], ph[a, KIN_SPEED], par,
+        contacts.onset[r], contacts.touching[r])
+    rub_out[r, 0] = math.sqrt(nx * nx + ny * ny)
+    rub_out[r, 1] = count
+    return fx, fy
+
+
+@inner_kernel
 def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
     """Fill ``f`` (force columns) of one member at state s and angle phases ``ph``;
     ``rub_out[r] = (|N|, contacts)``; ``contacts``: that member's :data:`ContactState` rows."""
@@ -162,17 +178,11 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
         f[col[1]] += F
     for r in range(nr):
         col = el.rub_col[r]
-        par = el.rub_par[r]
-        a = nb + r
-        fx, fy, nx, ny, count = blade_rub_force_rotated(   # the tip speed at this instant
-            _rub_relative(s, n, el.rub_dof[r], par), ph[a, 0], ph[a, 1], ph[a, KIN_SPEED], par,
-            contacts.onset[r], contacts.touching[r])
+        fx, fy = _rub_force(s, n, el, ph, contacts, r, rub_out)
         f[col[0]] += fx
         f[col[1]] += fy
         f[col[2]] -= fx
         f[col[3]] -= fy
-        rub_out[r, 0] = math.sqrt(nx * nx + ny * ny)
-        rub_out[r, 1] = count
     for k in range(el.imb_col.shape[0]):
         col = el.imb_col[k]
         a = nb + nr + k
@@ -456,10 +466,11 @@ def _write_sample(S0, S1, h, tau, theta, el, contacts, probes, ph, work, out, ro
                     channels[j] += R_T[i, j] * pi
     nr = el.rub_dof.shape[0]
     if nr > 0:
-        angle_phases(el.angles, tau, ph)
+        nb = el.bearing_dof.shape[0]
+        angle_rows(el.angles, tau, ph, nb, nb + nr)         # the rubs' blade angles alone
         for m in range(S0.shape[0]):
-            nonlinear_forces(s[m], n, el, ph, _member(contacts, m), work.f[m], work.rub_out[m])
             for r in range(nr):
+                _rub_force(s[m], n, el, ph, _member(contacts, m), r, work.rub_out[m])
                 out[m, row, n_out + 2 * r] = work.rub_out[m, r, 0]
                 out[m, row, n_out + 2 * r + 1] = work.rub_out[m, r, 1]
 
@@ -506,12 +517,15 @@ def _integrate(S, schedule, lin, el, contacts, probes, work, out):
     tau = (j + 1) / fs
     exact = True
     knot = next_knot(el.angles, t0)
+    steady, rotations_kept = steady_segment(el.angles, t0), False
     for i in range(n_steps):
         t = t0 + i * h
         reach = t + h * (1.0 + 1e-9)
         if exact:
             angle_phases(el.angles, t, ph3[0])
-            half_step_rotations(ph3[0], h, rot)
+            if not (steady and rotations_kept):       # at constant speed they do not change
+                half_step_rotations(ph3[0], h, rot)
+                rotations_kept = True
             exact = False
         sampled = j < end and tau <= reach
         if sampled:
@@ -523,6 +537,7 @@ def _integrate(S, schedule, lin, el, contacts, probes, work, out):
             half_step_rotations(ph3[2], h, rot)
             _step(S, h, lin, el, ph3, contacts, work, method, trial)
             knot = next_knot(el.angles, reach)
+            steady = steady_segment(el.angles, reach)
         else:
             rotate(ph3[0], rot, 0.5 * h, ph3[1])
             rotate(ph3[1], rot, 0.5 * h, ph3[2])

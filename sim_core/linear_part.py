@@ -5,9 +5,9 @@ transposed, so that each column is contiguous and the update ``acc -= A[:, j] s_
 columns vectorises (4.5x faster than row dot products, whose strict summation order does not),
 four columns per pass, for every ensemble member in one pass.  The gyroscopic terms of a
 varying speed touch only their rotor's coordinates and are applied where they are not zero.
-``A`` itself is block-sparse (1172 of its 4608 entries are not zero), but its product over the
-non-zero blocks of rows was measured no faster in the whole derivative (docs/model.md
-section 13): gathering the rows costs what the zeros do."""
+``A`` itself is block-sparse (1172 of its 4608 entries are not zero), but products that skip
+its zeros were measured three ways and none made the step faster (docs/model.md section 13):
+the passes and the rows' loads and stores bound this loop, not the zeros."""
 
 from __future__ import annotations
 

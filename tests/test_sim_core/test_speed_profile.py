@@ -14,8 +14,8 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_table, half_step_rotations,
-                            kinematics_rows, rotate)
+from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_rows, angle_table,
+                            half_step_rotations, kinematics_rows, rotate, steady_segment)
 from sim_core.integrator import ForceElements, Probes, Schedule, advance, contact_state, nonlinear_forces
 from sim_core.linear_part import accumulate_columns, accumulate_support, linear_part
 from sim_core.presets import build_scenario
@@ -150,6 +150,35 @@ def test_angle_rotation_over_a_sample_matches_the_exact_angle():
     angle_phases(el.angles, t + 30 * h, exact)
     np.testing.assert_allclose(ph[0], exact, rtol=1e-12, atol=1e-12)
     assert exact[0, KIN_ACCEL] == 1e4 and exact[0, KIN_SPEED] == pytest.approx(100.0 + 1e4 * (t + 30 * h))
+
+
+def test_half_step_rotations_of_a_steady_segment_are_the_same_at_every_instant():
+    """The step loop computes the half-step rotations once per segment where no angle
+    accelerates (``steady_segment``): there they are the same, bit for bit, at any instant and
+    after any number of rotations; a segment that accelerates is not steady.  ``angle_rows``
+    of some rows is ``angle_phases`` on them."""
+    angles = _table_angles([0.0, 0.2, 0.5, 0.7], [100.0, 100.0, 400.0, 400.0], 0.3)
+    assert steady_segment(angles, 0.1) and not steady_segment(angles, 0.3) and steady_segment(angles, 0.6)
+    assert steady_segment(angles, 0.9)                            # constant after the last knot
+    h = 3e-5
+    rows = kinematics_rows(angles)
+    first, later, ph = np.zeros((rows, 4)), np.zeros((rows, 4)), np.zeros((2, rows, 4))
+    for t0, t1 in ((0.01, 0.17), (0.55, 0.69)):
+        angle_phases(angles, t0, ph[0])
+        half_step_rotations(ph[0], h, first)
+        for k in range(41):                                       # rotations leave them as they are
+            rotate(ph[k % 2], first, 0.5 * h, ph[(k + 1) % 2])
+        angle_phases(angles, t1, ph[0])
+        half_step_rotations(ph[0], h, later)
+        assert np.array_equal(first, later)
+    angle_phases(angles, 0.3, ph[0])
+    half_step_rotations(ph[0], h, first)
+    angle_phases(angles, 0.4, ph[1])
+    half_step_rotations(ph[1], h, later)
+    assert not np.array_equal(first[:, :2], later[:, :2])
+    some = np.full((rows, 4), np.nan)
+    angle_rows(angles, 0.4, some, 1, 2)
+    assert np.array_equal(some[1], ph[1, 1]) and np.isnan(some[[0, 2]]).all()
 
 
 def test_imbalance_force_with_acceleration_against_the_mass_acceleration():
