@@ -50,9 +50,9 @@ def _forces(S, n, el, ph, contacts, f, rub_out, calls):
 
 
 @inner_kernel
-def _columns(columns, values, dS, n, calls):
+def _columns(columns, values, dS, n, rows, calls):
     for _ in range(calls):
-        accumulate_columns(columns, values, -1.0, dS, n)
+        accumulate_columns(columns, values, -1.0, dS, n, rows)
     return dS[0, n]
 
 
@@ -106,8 +106,8 @@ def profile(preset: str, members: int, method: str) -> dict[str, float]:
     el, lin, ph = prep.el, prep.lin, ph3[0]
     parts = {
         "forces": lambda c: _forces(S, n, el, ph, contacts, f, rub_out, c),
-        "linear A": lambda c: _columns(lin.A_T, S, dS, n, c),
-        "columns B": lambda c: _columns(lin.B_T, f, dS, n, c),
+        "linear A": lambda c: _columns(lin.A_T, S, dS, n, lin.A_rows, c),
+        "columns B": lambda c: _columns(lin.B_T, f, dS, n, lin.B_rows, c),
         "derivative": lambda c: _derivatives(S, lin, el, ph, contacts, f, rub_out, dS, c),
         f"{method} step": lambda c: _steps(S, prep.step, lin, el, ph3, contacts, work, prep.method, trial, c),
     }

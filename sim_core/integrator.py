@@ -12,8 +12,8 @@ boundary coordinates (physical DOFs; see :mod:`sim_core.reduction`).
 
 Cost per step (the integrator is what every sweep point pays for):
 
-- the linear part is applied over the contiguous columns of ``A``, four columns per pass
-  (:mod:`sim_core.linear_part`);
+- the linear part is applied over the contiguous columns of ``A``, four columns per pass, each
+  over the rows of its structural component (:mod:`sim_core.linear_part`);
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
   (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
   sample and for every step that reaches a knot of the speed profile, so force evaluations
@@ -21,7 +21,7 @@ Cost per step (the integrator is what every sweep point pays for):
   segment of the profile where no angle accelerates (they are the same there); a sample
   evaluates the rubs' blade angles and forces alone (its rub channels);
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
-  applied to the velocities where they are not zero (``LinearPart.G_T``, projected once); a
+  applied to the velocities on their rotor's rows (``LinearPart.G_T``, projected once); a
   constant profile folds them into ``A`` and carries none;
 - every kernel that allocates nothing runs without numba's reference counting
   (:data:`sim_core.jit.inner_kernel`); :func:`advance` allocates the scratch;
@@ -61,7 +61,7 @@ from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB
 from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, angle_rows, exact_stage_phases, half_step_rotations,
                      kinematics_rows, next_knot, rotate, steady_segment)
 from .crossings import first_crossing, release_branches
-from .linear_part import accumulate_columns, accumulate_support
+from .linear_part import accumulate_columns
 from .jit import inner_kernel, kernel
 
 ForceElements = namedtuple("ForceElements", [
@@ -208,11 +208,10 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
         for i in range(n):
             d[i] = s[n + i]
             d[n + i] = lin.a_const[i]
-    accumulate_columns(lin.A_T, S, -1.0, dS, n)
-    accumulate_columns(lin.B_T, f, 1.0, dS, n)
+    accumulate_columns(lin.A_T, S, -1.0, dS, n, lin.A_rows)
+    accumulate_columns(lin.B_T, f, 1.0, dS, n, lin.B_rows)
     for r in range(lin.G_T.shape[0]):          # varying speeds only: the velocities' columns
-        accumulate_support(lin.G_T[r], S[:, n:], -ph[rotors + r, KIN_SPEED], lin.G_rows[r, :lin.G_row_count[r]],
-                           lin.G_passes[r, :lin.G_pass_count[r]], dS, n)
+        accumulate_columns(lin.G_T[r], S[:, n:], -ph[rotors + r, KIN_SPEED], dS, n, lin.G_rows[r])
 
 
 @kernel

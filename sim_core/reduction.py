@@ -10,15 +10,19 @@ highest finite-element mode (docs/model.md sections 11 and 16.6).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse
+import scipy.sparse.csgraph
 
 
 @dataclass(frozen=True)
 class Reduction:
-    """``q = T p`` with ``p = [q_boundary, modal coordinates]``."""
+    """``q = T p``: ``p`` holds the boundary DOFs ``boundary`` (full-DOF indices) as the
+    coordinates ``boundary_coordinate`` and the modal coordinates (``[q_boundary, modes]`` as
+    reduced; :meth:`by_component` reorders them)."""
 
     T: np.ndarray                 # (n_full, n_reduced)
     boundary: np.ndarray          # full-DOF index of each boundary coordinate
@@ -26,13 +30,37 @@ class Reduction:
     cutoff_hz: float
     highest_kept_hz: float        # highest fixed-interface mode kept
     lowest_dropped_hz: float      # lowest fixed-interface mode dropped (inf if none)
+    boundary_coordinate: np.ndarray | None = None   # coordinate of each boundary DOF (None: 0, 1, ...)
 
     @property
     def n_reduced(self) -> int:
         return self.T.shape[1]
 
+    def coordinate_of(self) -> dict[int, int]:
+        """Full DOF -> coordinate index, for the boundary DOFs."""
+        where = np.arange(self.boundary.size) if self.boundary_coordinate is None else self.boundary_coordinate
+        return {int(d): int(j) for d, j in zip(self.boundary, where)}
+
     def project(self, A: np.ndarray) -> np.ndarray:
         return self.T.T @ A @ self.T
+
+    def by_component(self, matrices: list[np.ndarray]) -> "Reduction":
+        """The same reduction with its coordinates ordered by the components that the linear
+        ``matrices`` (full size) couple, each component's coordinates contiguous and in their
+        order, the components by their first coordinate: the LP rotor's, the HP rotor's, then
+        the casings' and pedestals'.  The rotors meet the casings only through the nonlinear
+        forces, so the linear part's columns of one component touch only its own range of rows
+        (:mod:`sim_core.linear_part`)."""
+        coupled = sum(np.abs(self.project(A)) for A in matrices) != 0.0
+        _, label = scipy.sparse.csgraph.connected_components(scipy.sparse.csr_matrix(coupled), directed=False)
+        first: dict[int, int] = {}
+        for j, c in enumerate(label):
+            first.setdefault(int(c), j)
+        order = np.array(sorted(range(label.size), key=lambda j: (first[int(label[j])], j)), dtype=np.int64)
+        position = np.empty(order.size, np.int64)
+        position[order] = np.arange(order.size)
+        before = np.arange(self.boundary.size) if self.boundary_coordinate is None else self.boundary_coordinate
+        return replace(self, T=np.ascontiguousarray(self.T[:, order]), boundary_coordinate=position[before])
 
 
 def identity_reduction(n_dof: int) -> Reduction:

@@ -10,7 +10,8 @@ numba loops::
 Used by the tests as the reference of the compiled kernel and by the ``solve_ivp``
 benchmark.  Blade contact history (``rub_onset``, ``rub_contact``) is an input here, as in
 the kernel; :func:`numpy_update_contacts` is the twin of the kernel's bookkeeping after
-an accepted step.
+an accepted step; :func:`numpy_pass_product` is the twin, bit for bit, of the linear part's
+products (:func:`sim_core.linear_part.accumulate_columns`).
 """
 
 from __future__ import annotations
@@ -74,6 +75,22 @@ def numpy_forces(t, s, prep, rub_onset, rub_contact):
         c, s_ = np.cos(angles[a]), np.sin(angles[a])
         f[col] += par[IMB_ME] * np.array([w * w * c + alpha * s_, w * w * s_ - alpha * c])
     return f
+
+
+def numpy_pass_product(columns, values, sign, acc, first):
+    """``acc[:, first:] += sign * values @ columns`` (columns (count, rows), values (members,
+    count)) as the kernel sums it, over every row: four columns per pass,
+    ``(c0 v0 + c1 v1) + (c2 v2 + c3 v3)``, then single columns, each pass added in turn
+    (numpy's elementwise arithmetic rounds as the kernel's does)."""
+    count, rows = columns.shape
+    out = acc[:, first:first + rows]
+    v = sign * np.asarray(values, float)
+    full = 4 * (count // 4)
+    for j in range(0, full, 4):
+        c0, c1, c2, c3 = columns[j:j + 4]
+        out += (c0 * v[:, j, None] + c1 * v[:, j + 1, None]) + (c2 * v[:, j + 2, None] + c3 * v[:, j + 3, None])
+    for j in range(full, count):
+        out += columns[j] * v[:, j, None]
 
 
 def numpy_state_derivative(t, s, prep, rub_onset, rub_contact):

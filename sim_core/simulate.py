@@ -106,13 +106,6 @@ class PreparedRun:
                                               "stability_share": step * self.omega_max / limit})
 
 
-def _coordinate_map(red: Reduction, bnd: np.ndarray) -> dict[int, int]:
-    """Full DOF -> coordinate index, for the boundary DOFs."""
-    if red.n_modes == 0 and red.T.shape[0] == red.T.shape[1] and red.boundary.size == red.T.shape[0]:
-        return {int(d): int(d) for d in bnd}
-    return {int(d): j for j, d in enumerate(red.boundary)}
-
-
 def _rub_linear_stiffness(model: RotorModel, n: int) -> np.ndarray:
     """Contact stiffness of blades pressed by the linearisation deflection (step estimate)."""
     K = np.zeros((n, n))
@@ -161,9 +154,10 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     s = model.structure
     sim = scenario.simulation
     bnd = boundary_dofs(model)
+    # coordinates by structural component: the linear part's passes stay in their own rows
     red = (craig_bampton(s.M, s.K, bnd, sim.reduction.cutoff_hz) if sim.reduction.enabled
-           else identity_reduction(s.n_dof))
-    coord = _coordinate_map(red, bnd)
+           else identity_reduction(s.n_dof)).by_component([s.M, s.K, s.C, *s.G.values()])
+    coord = red.coordinate_of()
     col = {int(d): j for j, d in enumerate(bnd)}
     T = red.T
     Mr = red.project(s.M)
@@ -292,8 +286,9 @@ def _prepare(scenario: Scenario) -> PreparedRun:
     bound_idx = np.array(sorted(coord.values()), dtype=np.int64)
     s0 = np.concatenate([p0, v0])
     S0 = np.repeat(s0[None, :], sim.ensemble.size, axis=0)
+    perturbed = [coord[int(d)] for d in red.boundary]     # each DOF its draw, whatever its coordinate
     for k in range(1, sim.ensemble.size):        # member 1 unperturbed; fixed seeds: reproducible
-        S0[k, bound_idx] += sim.ensemble.spread * np.random.default_rng(k).standard_normal(bound_idx.size)
+        S0[k, perturbed] += sim.ensemble.spread * np.random.default_rng(k).standard_normal(len(perturbed))
     inv_coord = {c: d for d, c in coord.items()}
     return PreparedRun(
         scenario=scenario, model=model, reduction=red, lin=lin, el=el,

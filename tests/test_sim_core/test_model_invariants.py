@@ -231,3 +231,26 @@ def test_craig_bampton_campbell_matches_full_model(paper, reduced_campbell, inde
                                rtol=CB_RTOL)
     if w > 0:   # at rest the pairs are degenerate and their labels arbitrary
         assert reduced_campbell.whirl[index] == [m.whirl for m in full]
+
+
+@pytest.mark.parametrize("reduced", [True, False])
+def test_coordinates_by_component_keep_the_model_and_make_its_matrices_block_diagonal(paper, reduced):
+    """``Reduction.by_component`` only reorders the coordinates: the same columns of T, each
+    boundary DOF still its own coordinate; and the linear matrices, which couple the rotors and
+    the casings only through the nonlinear forces, are block-diagonal over contiguous ranges."""
+    from sim_core.reduction import craig_bampton, identity_reduction
+    from sim_core.linear import boundary_dofs
+
+    s = paper.structure
+    bnd = boundary_dofs(paper)
+    red = craig_bampton(s.M, s.K, bnd, 2000.0) if reduced else identity_reduction(s.n_dof)
+    ordered = red.by_component([s.M, s.K, s.C, *s.G.values()])
+    assert sorted(map(tuple, ordered.T.T.round(12))) == sorted(map(tuple, red.T.T.round(12)))
+    for dof, coordinate in ordered.coordinate_of().items():
+        assert ordered.T[dof, coordinate] == 1.0 and np.count_nonzero(ordered.T[dof]) == 1
+    coupled = sum(np.abs(ordered.project(A)) for A in (s.M, s.K, s.C, *s.G.values())) != 0.0
+    n = coupled.shape[0]
+    ends = [j + 1 for j in range(n) if not coupled[:j + 1, j + 1:].any()]        # where a block closes
+    assert len(ends) >= 3 and ends[-1] == n                    # the LP rotor, the HP rotor, the casings' ...
+    for start, end in zip([0] + ends, ends):
+        assert not coupled[start:end, end:].any() and not coupled[end:, start:end].any()

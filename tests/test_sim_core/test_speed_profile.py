@@ -17,8 +17,9 @@ from scipy.optimize import brentq
 from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_rows, angle_table,
                             half_step_rotations, kinematics_rows, rotate, steady_segment)
 from sim_core.integrator import ForceElements, Probes, Schedule, advance, contact_state, nonlinear_forces
-from sim_core.linear_part import accumulate_columns, accumulate_support, linear_part
+from sim_core.linear_part import accumulate_columns, linear_part
 from sim_core.presets import build_scenario
+from sim_core.reference import numpy_pass_product
 from sim_core.scenario import MAX_ANGULAR_ACCELERATION, ScenarioError
 from sim_core.signatures.order_tracking import keyphasor_from_speed, result_keyphasor, steady_keyphasor
 from sim_core.simulate import prepare, simulate
@@ -346,34 +347,42 @@ def test_step_comes_from_the_fastest_speeds_of_the_profile():
     assert ramp.omega_max > start.omega_max
 
 
-def test_gyroscopic_terms_on_their_support_equal_the_dense_columns_bit_for_bit():
-    """A rotor's gyroscopic terms touch only its own coordinates (the LP rotor 20 of the 48
-    reduced coordinates, the HP rotor 12), so the kernel applies them only where ``G_T`` is not
-    zero (``accumulate_support``): 7 passes of four columns over 20 rows and 5 over 12, 200 row
-    updates instead of the dense columns' 2 x 12 x 48 = 1152, with the same sums in the same order.
-    Checked on the run-up's own matrices and on a random pattern whose size leaves two single
-    columns after the passes of four, for three members together, each equal to itself alone."""
+def test_passes_over_their_components_rows_equal_the_dense_products_bit_for_bit():
+    """The coordinates come ordered by structural component (the LP rotor's 20, the HP rotor's
+    12, the casings' and pedestals' 16), so each pass of four columns of the linear part runs
+    over its component's rows alone, widened to blocks of 16 (``pass_rows``): 2176 of A's 4608
+    entries, 576 of B's 1344, a rotor's gyroscopic terms on its own rows, a pass of zeros not at
+    all.  Each product equals the dense one (``numpy_pass_product``, every row) bit for bit: the
+    run-up's own A, B and G, and a random pattern whose size leaves two single columns after
+    the passes of four, for three members together, each equal to itself alone."""
     prep = prepare(build_scenario("loose_rub", overrides={**RAMP, "simulation.duration": 0.5, "simulation.discard": 0.1}))
     lin = prep.lin
-    assert list(lin.G_row_count) == [20, 12] and list(lin.G_pass_count) == [7, 5]
+    assert prep.coordinate_names[:2] == ["LP_node0.x", "LP_node0.y"] and prep.coordinate_names[20] == "HP_node0.x"
+    assert [tuple(r) for r in lin.A_rows[:12]] == [(0, 32)] * 5 + [(16, 32)] * 3 + [(32, 48)] * 4
+    assert 4 * int(np.diff(lin.A_rows.astype(np.int64)).sum()) == 2176
+    assert 4 * int(np.diff(lin.B_rows.astype(np.int64)).sum()) == 576
+    assert {tuple(r) for r in lin.G_rows[0] if r[1] > r[0]} == {(0, 32)}
+    assert {tuple(r) for r in lin.G_rows[1] if r[1] > r[0]} == {(16, 32)}
     rng = np.random.default_rng(7)
     n = 50
     pattern = np.zeros((n, n))
-    own = rng.choice(n, 13, replace=False)
+    own = np.arange(17, 30)
     pattern[np.ix_(own, own)] = rng.normal(size=(13, 13))
     pattern[n - 1, own] = 0.5                                # a single column after the passes
-    cases = [(lin, lin.A_T.shape[1]), (linear_part(np.zeros((n, 2 * n)), np.zeros((n, 1)), np.zeros(n), [pattern.T]), n)]
-    for part, size in cases:
-        for r in range(part.G_T.shape[0]):
-            rows, passes = part.G_rows[r, :part.G_row_count[r]], part.G_passes[r, :part.G_pass_count[r]]
-            values = rng.normal(size=(3, size))
-            start = rng.normal(size=(3, 2 + size))               # the update goes to columns 2..
-            dense, support = start.copy(), start.copy()
-            accumulate_columns(part.G_T[r], values, -203.7, dense, 2)
-            accumulate_support(part.G_T[r], values, -203.7, rows, passes, support, 2)
-            assert np.array_equal(dense, support) and not np.array_equal(dense, start)
-            assert np.array_equal(dense[:, :2], start[:, :2])
-            for m in range(3):
-                alone = start[m:m + 1].copy()
-                accumulate_support(part.G_T[r], values[m:m + 1], -203.7, rows, passes, alone, 2)
-                assert np.array_equal(alone[0], support[m])
+    odd = linear_part(np.zeros((n, 2 * n)), np.zeros((n, 1)), np.zeros(n), [pattern.T])
+    assert [tuple(r) for r in odd.G_rows[0][[4, 5, 7, 12, 13]]] == [(16, 32), (16, 32), (16, 32), (0, 0), (16, 32)]
+    cases = [(lin.A_T, lin.A_rows), (lin.B_T, lin.B_rows), (lin.G_T[0], lin.G_rows[0]), (lin.G_T[1], lin.G_rows[1]),
+             (odd.G_T[0], odd.G_rows[0])]
+    for columns, rows in cases:
+        count, size = columns.shape
+        values = rng.normal(size=(3, count))
+        start = rng.normal(size=(3, 2 + size))               # the update goes to columns 2..
+        dense, over_rows = start.copy(), start.copy()
+        numpy_pass_product(columns, values, -203.7, dense, 2)
+        accumulate_columns(columns, values, -203.7, over_rows, 2, rows)
+        assert np.array_equal(dense, over_rows) and not np.array_equal(dense, start)
+        assert np.array_equal(dense[:, :2], start[:, :2])
+        for m in range(3):
+            alone = start[m:m + 1].copy()
+            accumulate_columns(columns, values[m:m + 1], -203.7, alone, 2, rows)
+            assert np.array_equal(alone[0], over_rows[m])
