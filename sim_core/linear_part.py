@@ -60,32 +60,48 @@ def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> L
 @inner_kernel
 def accumulate_columns(columns, values, sign, acc, first, rows):
     """``acc[m, first:] += sign * columns.T @ values[m]`` of every member m, four columns per
-    pass, each pass over its ``rows`` (:func:`pass_rows`; the loads and stores of ``acc``, not
-    the multiplications, bound this loop).  A pass's columns are read once for all members;
-    each member's sums are the same, in the same order, as if it were alone (an ensemble's
-    member 1 is the single run), and the rows a pass leaves out would add exact zeros."""
+    pass, each pass over its ``rows`` (:func:`pass_rows`, unsigned: the loops vectorise; the
+    loads and stores of ``acc``, not the multiplications, bound them).  Each member's sums are
+    the same, in the same order, as if it were alone (an ensemble's member 1 is the single run),
+    and the rows a pass leaves out would add exact zeros.
+
+    The two loop orders are the same sums: an ensemble takes each pass for all its members (the
+    columns read once), a single run its state's views once for all the passes.  Measured, each
+    order the other's way costs 11 % (a single RK4 run) and 21 % (4 members) more instructions,
+    and one loop body shared by both through an inlined kernel 22 % for the ensemble."""
     count, n = columns.shape
-    members = values.shape[0]
-    j = 0
-    p = 0
+    if values.shape[0] == 1:
+        x, a = values[0], acc[0, first:first + n]
+        j = p = 0
+        while j + 4 <= count:
+            c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
+            v0, v1, v2, v3 = sign * x[j], sign * x[j + 1], sign * x[j + 2], sign * x[j + 3]
+            for i in range(rows[p, 0], rows[p, 1]):
+                a[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
+            j, p = j + 4, p + 1
+        while j < count:
+            c, v = columns[j], sign * x[j]
+            for i in range(rows[p, 0], rows[p, 1]):
+                a[i] += c[i] * v
+            j, p = j + 1, p + 1
+        return
+    j = p = 0
     while j + 4 <= count:
         lo, hi = rows[p, 0], rows[p, 1]
         c0, c1, c2, c3 = columns[j], columns[j + 1], columns[j + 2], columns[j + 3]
-        for m in range(members):
+        for m in range(values.shape[0]):
             x = values[m]
             a = acc[m, first:first + n]
             v0, v1, v2, v3 = sign * x[j], sign * x[j + 1], sign * x[j + 2], sign * x[j + 3]
             for i in range(lo, hi):
                 a[i] += (c0[i] * v0 + c1[i] * v1) + (c2[i] * v2 + c3[i] * v3)
-        j += 4
-        p += 1
+        j, p = j + 4, p + 1
     while j < count:
         lo, hi = rows[p, 0], rows[p, 1]
         c = columns[j]
-        for m in range(members):
+        for m in range(values.shape[0]):
             v = sign * values[m, j]
             a = acc[m, first:first + n]
             for i in range(lo, hi):
                 a[i] += c[i] * v
-        j += 1
-        p += 1
+        j, p = j + 1, p + 1
