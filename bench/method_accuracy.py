@@ -58,13 +58,14 @@ def main() -> int:
         reference = lines["rk4", 4]
         print(f"[regular] {ch} 1X-7X lines, RK4 at h/4 [m]: " + " ".join(f"{a:.3e}" for a in reference))
         for (method, div), amplitudes in lines.items():
-            print(f"[regular]   {method:17s} h/{div}: " + " ".join(f"{d:+.3f}" for d in 100 * (amplitudes / reference - 1))
-                  + " % against RK4 at h/4")
+            differences = " ".join(f"{d:+.3f}" for d in 100 * (amplitudes / reference - 1))
+            print(f"[regular]   {method:17s} h/{div}: {differences} % against RK4 at h/4")
     chaotic = runs({"structure.gravity.enabled": False, "simulation.ensemble.size": args.members})
     for ch in CASINGS:
         for (method, div), r in chaotic.items():
             pp = np.array([np.ptp(m[ch]) for m in r.member_channels()])
-            print(f"[chaotic] {ch} p-p, {method:17s} h/{div}: {pp.mean():.4e} +- {pp.std(ddof=1) / np.sqrt(pp.size):.1e} m "
+            error = pp.std(ddof=1) / np.sqrt(pp.size)
+            print(f"[chaotic] {ch} p-p, {method:17s} h/{div}: {pp.mean():.4e} +- {error:.1e} m "
                   f"(mean +- standard error of {pp.size} members)")
     return 0
 
