@@ -36,10 +36,14 @@ class Reduction:
     def n_reduced(self) -> int:
         return self.T.shape[1]
 
+    @property
+    def boundary_coordinates(self) -> np.ndarray:
+        """The coordinate of each boundary DOF (0, 1, ... as reduced)."""
+        return np.arange(self.boundary.size) if self.boundary_coordinate is None else self.boundary_coordinate
+
     def coordinate_of(self) -> dict[int, int]:
         """Full DOF -> coordinate index, for the boundary DOFs."""
-        where = np.arange(self.boundary.size) if self.boundary_coordinate is None else self.boundary_coordinate
-        return {int(d): int(j) for d, j in zip(self.boundary, where)}
+        return {int(d): int(j) for d, j in zip(self.boundary, self.boundary_coordinates)}
 
     def project(self, A: np.ndarray) -> np.ndarray:
         return self.T.T @ A @ self.T
@@ -59,8 +63,8 @@ class Reduction:
         order = np.array(sorted(range(label.size), key=lambda j: (first[int(label[j])], j)), dtype=np.int64)
         position = np.empty(order.size, np.int64)
         position[order] = np.arange(order.size)
-        before = np.arange(self.boundary.size) if self.boundary_coordinate is None else self.boundary_coordinate
-        return replace(self, T=np.ascontiguousarray(self.T[:, order]), boundary_coordinate=position[before])
+        return replace(self, T=np.ascontiguousarray(self.T[:, order]),
+                       boundary_coordinate=position[self.boundary_coordinates])
 
 
 def identity_reduction(n_dof: int) -> Reduction:
