@@ -15,6 +15,7 @@ from fastapi.staticfiles import StaticFiles
 from starlette.routing import Match, Mount
 from starlette.types import Scope
 
+from services.outages import TRANSIENT
 from services.recovery import recover
 from services.settings import Settings, get_settings
 from services.store import get_store
@@ -48,7 +49,10 @@ def _recovery_loop(settings: Settings, stop: threading.Event) -> None:
     while not stop.wait(settings.recovery_interval):
         try:
             recover(get_store(), settings)
-        except Exception:  # the loop must outlive a database or broker outage
+        except TRANSIENT as exc:  # the loop outlives a database or broker outage: one line for it
+            log.warning("job recovery met an outage (%s: %s); trying again in %s s",
+                        type(exc).__name__, exc, settings.recovery_interval)
+        except Exception:
             log.exception("job recovery failed; trying again in %s s", settings.recovery_interval)
 
 
@@ -64,6 +68,9 @@ def create_app(settings: Settings | None = None, frontend_dir: pathlib.Path = FR
             n = recover(store, settings, at_start=True)
             if n:
                 log.warning("re-sent %d unfinished jobs", n)
+        except TRANSIENT as exc:
+            log.warning("job recovery at start met an outage (%s: %s); the recovery loop retries",
+                        type(exc).__name__, exc)
         except Exception:
             log.exception("job recovery at start failed (broker down?); the recovery loop retries")
         stop = threading.Event()

@@ -19,16 +19,12 @@ os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 from celery import signals  # noqa: E402
-from kombu.exceptions import OperationalError as BrokerError  # noqa: E402
-from redis.exceptions import ConnectionError as RedisConnectionError  # noqa: E402
-from sqlalchemy.exc import DBAPIError, OperationalError  # noqa: E402
-
 from services.dispatch import make_app  # noqa: E402
+from services.outages import TRANSIENT  # noqa: E402
 
 from .lifeline import die_with_parent, supervisor_pid, watch_supervisor  # noqa: E402
 
-#: store or broker errors that pass: a task meeting one is retried with exponential backoff
-TRANSIENT = (OperationalError, DBAPIError, BrokerError, RedisConnectionError, ConnectionError)
+#: a task meeting an outage (:data:`services.outages.TRANSIENT`) is retried with exponential backoff
 RETRY = {"autoretry_for": TRANSIENT, "retry_backoff": 2, "retry_backoff_max": 120, "retry_jitter": True,
          "max_retries": 10}
 

@@ -23,6 +23,7 @@ from celery.exceptions import SoftTimeLimitExceeded
 from services.artifacts import get_artifacts
 from services.diagnosis import POLL_S, advance, refresh_for_job
 from services.dispatch import BATCH
+from services.outages import TRANSIENT
 from services.settings import get_settings
 from services.store import Store, Study, Sweep, get_store
 from services.results import replace_arrays, save_result
@@ -31,7 +32,7 @@ from sim_core.scenario import ScenarioError, parse_scenario
 from sim_core.signatures import fingerprint
 from sim_core.simulate import SimulationDiverged, prepare, simulate as run_simulation
 
-from .celery_app import RETRY, TRANSIENT, app
+from .celery_app import RETRY, app
 
 log = logging.getLogger(__name__)
 

@@ -101,7 +101,9 @@ def test_progress_reaches_the_store_at_least_every_two_seconds(deployment):
     wait_until(watch, 120, interval=0.1, what="job to finish")
     assert deployment.job(job.id).status == SUCCEEDED
     progresses = [p for _, p, _ in seen]
-    assert len(seen) >= 3 and progresses == sorted(progresses) and 0.0 < progresses[-1] < 1.0
+    # 1.0 may show while the result is written (the simulation is done, the job not yet stored)
+    assert len(seen) >= 3 and progresses == sorted(progresses) and progresses[-1] <= 1.0
+    assert sum(0.0 < p < 1.0 for p in progresses) >= 2, progresses
     beats = [b for _, _, b in seen]
     gaps = [(b - a).total_seconds() for a, b in zip(beats, beats[1:])]
     assert max(gaps) <= 2.0, gaps
