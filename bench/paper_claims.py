@@ -1,6 +1,6 @@
 """Run each claim of the paper (docs/model.md section 16.7) on the presets; write docs/validation.md tables.
 
-    python bench/paper_claims.py            # all claims, 4-member ensembles, ~6 minutes on one core
+    python bench/paper_claims.py            # all claims, 4-member ensembles, ~2 minutes on one core
     python bench/paper_claims.py --quick    # coarser speed sweeps
     python bench/paper_claims.py --method generalized_alpha --out /tmp/v.md   # the tables by the other method
 
