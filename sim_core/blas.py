@@ -12,7 +12,9 @@ eigenvalues of an axisymmetric rotor ``eigh`` then picks a different (equally va
 basis of each repeated eigenspace for the Craig-Bampton modes.
 
 The limit uses threadpoolctl and is undone when the block ends; it is process-wide, not
-per thread.  A process whose whole work is such algebra (the CLI, a worker) sets one thread
+per thread.  The BLAS libraries are found once, at the first block (a search of the loaded
+libraries takes ~2 ms, a tenth of a small ``prepare``): by then numpy's and scipy's copies
+are loaded, since every caller imports ``scipy.linalg`` first.  A process whose whole work is such algebra (the CLI, a worker) sets one thread
 for good with :func:`one_blas_thread` before numpy and scipy load their BLAS: threadpoolctl
 only reaches the libraries already loaded, and scipy loads its own copy later.
 """
@@ -20,10 +22,11 @@ only reaches the libraries already loaded, and scipy loads its own copy later.
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 from collections.abc import Iterator
 
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 
 #: the thread-count variables of OpenBLAS, OpenMP and MKL, read when the library loads
@@ -40,5 +43,10 @@ def one_blas_thread() -> None:
 @contextlib.contextmanager
 def single_threaded() -> Iterator[None]:
     """Run the block with BLAS/LAPACK on one thread."""
-    with threadpool_limits(limits=1, user_api="blas"):
+    with _blas_libraries().limit(limits=1, user_api="blas"):
         yield
+
+
+@functools.cache
+def _blas_libraries() -> ThreadpoolController:
+    return ThreadpoolController()

@@ -10,10 +10,12 @@ import numpy as np
 
 
 def ball_bearing_force(dx, dy, cage_angle, n_balls, clearance, contact_stiffness):
-    angles = cage_angle + 2.0 * np.pi * np.arange(n_balls) / n_balls
+    """(Fx, Fy) at one cage angle, or arrays of them at an array of cage angles."""
+    angles = np.asarray(cage_angle, float)[..., None] + 2.0 * np.pi * np.arange(n_balls) / n_balls
     w = dx * np.cos(angles) + dy * np.sin(angles) - clearance
     f = contact_stiffness * np.clip(w, 0.0, None) ** 1.5
-    return float(np.sum(f * np.cos(angles))), float(np.sum(f * np.sin(angles)))
+    fx, fy = np.sum(f * np.cos(angles), axis=-1), np.sum(f * np.sin(angles), axis=-1)
+    return (float(fx), float(fy)) if np.ndim(cage_angle) == 0 else (fx, fy)
 
 
 def looseness_force(d, d_rate, k_p1, c_p1, k_p2, c_p2, delta_1):

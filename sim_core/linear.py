@@ -26,9 +26,9 @@ def _cage_angles(bearing: BallBearing) -> np.ndarray:
 
 def mean_bearing_force(bearing: BallBearing, dx: float, dy: float) -> np.ndarray:
     """Bearing force of eq. 20 averaged over the cage angle (for statics)."""
-    return np.mean([forces_numpy.ball_bearing_force(dx, dy, a, bearing.n_balls, bearing.clearance,
-                                                    bearing.contact_stiffness)
-                    for a in _cage_angles(bearing)], axis=0)
+    fx, fy = forces_numpy.ball_bearing_force(dx, dy, _cage_angles(bearing), bearing.n_balls, bearing.clearance,
+                                             bearing.contact_stiffness)
+    return np.mean(np.column_stack([fx, fy]), axis=0)
 
 
 def bearing_stiffness(bearing: BallBearing, dx: float, dy: float) -> np.ndarray:

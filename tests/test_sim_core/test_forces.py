@@ -87,6 +87,20 @@ def test_ball_bearing_twins_random(seed, n_balls):
         _close(got, ref, C_B * math.hypot(dx, dy) ** 1.5 * n_balls)
 
 
+@pytest.mark.parametrize("n_balls", [1, 8, 17])
+def test_the_bearing_twin_over_many_cage_angles_is_the_twin_at_each(n_balls):
+    """The statics average the twin over cage angles in one call (sim_core.linear): the same
+    numbers, bit for bit, as one call per angle."""
+    rng = np.random.default_rng(n_balls)
+    for _ in range(25):
+        dx, dy = rng.normal(0.0, 1e-5, 2)
+        cages = rng.uniform(-20.0, 20.0, 16)
+        fx, fy = forces_numpy.ball_bearing_force(dx, dy, cages, n_balls, R0, C_B)
+        one_by_one = np.array([forces_numpy.ball_bearing_force(dx, dy, c, n_balls, R0, C_B) for c in cages])
+        assert fx.shape == fy.shape == (16,)
+        assert np.array_equal(np.column_stack([fx, fy]), one_by_one)
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_no_bearing_force_inside_clearance(seed):
     rng = np.random.default_rng(seed)
