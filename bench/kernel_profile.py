@@ -11,6 +11,10 @@ the update) and one whole step of
 :func:`sim_core.integrator.advance` (with the angle rotation, dead-zone and blade
 bookkeeping and the output; from a whole run).  The parts are what to attack next; the whole step is what a
 simulated second costs (divide by the step).
+
+``--row-blocks`` instead times whole steps of ``advance`` with the pass rows of each block size
+(:data:`sim_core.linear_part.ROW_BLOCK`: 16, 8, 4 and 1), the variants interleaved in one
+process, 30 short rounds each; the results are the same bit for bit (checked).
 """
 
 from __future__ import annotations
@@ -25,8 +29,9 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
+from sim_core import linear_part  # noqa: E402
 from sim_core.jit import inner_kernel  # noqa: E402
-from sim_core.linear_part import accumulate_columns  # noqa: E402
+from sim_core.linear_part import ROW_BLOCK, accumulate_columns  # noqa: E402
 from sim_core import integrator as kernel  # noqa: E402
 from sim_core.angles import exact_stage_phases  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
@@ -116,13 +121,63 @@ def profile(preset: str, members: int, method: str) -> dict[str, float]:
     return result
 
 
+def row_blocks(preset: str, members: int, method: str, blocks=(16, 8, 4, 1),
+               rounds: int = 30) -> dict[int, tuple[float, float]]:
+    """(min, median) over ``rounds`` of the microseconds per member of one step of
+    :func:`sim_core.integrator.advance` (2000 steps from a settled state, samples included) with
+    the pass rows of each block size, the sizes timed in turn in every round: this machine
+    swings between two speeds (about 2x apart) on a scale of seconds, and many short rounds
+    give each variant its share of both."""
+    prep = prepare(build_scenario(preset, None, {"simulation.duration": SETTLE + 0.1, "simulation.discard": 0.0,
+                                                 "simulation.ensemble.size": members, "simulation.method": method}))
+    lin, el, fs = prep.lin, prep.el, prep.scenario.simulation.sample_rate
+    variants = {}
+    for block in blocks:
+        linear_part.ROW_BLOCK = block
+        variants[block] = lin._replace(A_rows=linear_part.pass_rows(lin.A_T), B_rows=linear_part.pass_rows(lin.B_T),
+                                       G_rows=np.array([linear_part.pass_rows(c) for c in lin.G_T],
+                                                       np.uint64).reshape(lin.G_rows.shape))
+    linear_part.ROW_BLOCK = ROW_BLOCK
+    probes = kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx)
+    width = prep.R.shape[0] + 2 * max(el.rub_dof.shape[0], 1)
+    S0, contacts0 = prep.S0.copy(), kernel.contact_state(members, el, prep.n_coordinates)
+    settle = planned_steps(SETTLE, fs, prep.step)
+    kernel.advance(S0, kernel.Schedule(0.0, prep.step, settle, fs, 0, 0, prep.method), lin, el, contacts0, probes,
+                   np.zeros((members, int(round(SETTLE * fs)) + 1, width)))
+    t0, steps = settle * prep.step, 2000
+    first = int(np.floor(t0 * fs + 1e-9))
+
+    def advance_step(variant) -> tuple[float, np.ndarray]:
+        state, contacts = S0.copy(), kernel.ContactState(*(a.copy() for a in contacts0))
+        out = np.zeros((members, int(steps * prep.step * fs) + 2, width))
+        t = time.thread_time()
+        kernel.advance(state, kernel.Schedule(t0, prep.step, steps, fs, first, first, prep.method), variant, el,
+                       contacts, probes, out)
+        return (time.thread_time() - t) / steps / members * 1e6, out
+
+    reference = advance_step(variants[blocks[0]])[1]
+    if not all(np.array_equal(advance_step(v)[1], reference) for v in variants.values()):
+        raise AssertionError("the block sizes gave different results")
+    times = {block: [] for block in blocks}
+    for _ in range(rounds):
+        for block, variant in variants.items():
+            times[block].append(advance_step(variant)[0])
+    return {block: (min(v), float(np.median(v))) for block, v in times.items()}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("presets", nargs="*", default=["paper", "loose", "rub", "loose_rub"])
     parser.add_argument("--members", type=int, default=1, help="ensemble members integrated together")
     parser.add_argument("--method", choices=["rk4", "generalized_alpha"], default="rk4", help="simulation.method")
+    parser.add_argument("--row-blocks", action="store_true", help="compare the pass rows' block sizes")
     args = parser.parse_args()
     print(f"us per member (CPU of this thread, best of {REPEATS}); load {os.getloadavg()[0]:.1f}")
+    if args.row_blocks:
+        for preset in args.presets:
+            for block, (fastest, median) in row_blocks(preset, args.members, args.method).items():
+                print(f"{preset:10s} ROW_BLOCK {block:2d}: advance step min {fastest:6.3f}  median {median:6.3f}", flush=True)
+        return 0
     for preset in args.presets:
         parts = profile(preset, args.members, args.method)
         print(f"{preset:10s} " + "  ".join(f"{name} {us:6.3f}" for name, us in parts.items()), flush=True)

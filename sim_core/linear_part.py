@@ -7,7 +7,7 @@ four columns per pass, for every ensemble member in one pass.  The coordinates c
 by structural component (:meth:`sim_core.reduction.Reduction.by_component`: the LP rotor's 20,
 the HP rotor's 12, the casings' and pedestals' 16), which the linear part does not couple, so
 each pass runs over the rows of its columns' component alone, widened to whole blocks of
-:data:`ROW_BLOCK` rows (:func:`pass_rows`): 2176 of ``A``'s 4608 entries, and a rotor's
+:data:`ROW_BLOCK` rows (:func:`pass_rows`): 1792 of ``A``'s 4608 entries, and a rotor's
 gyroscopic terms of a varying speed on its own rows."""
 
 from __future__ import annotations
@@ -23,11 +23,13 @@ from .jit import inner_kernel
 #: where ``A`` holds them); the rows ``[first, end)`` of each pass (:func:`pass_rows`, unsigned) of
 #: ``A_T``, ``B_T`` and each ``G_T[r]``
 LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T", "A_rows", "B_rows", "G_rows"])
-#: a pass's rows are widened to whole blocks of this many rows (from row 0): the compiled loop
-#: takes 16 rows per iteration, and a range of another length ends in a scalar remainder (ranges
-#: cut to the non-zero rows alone took 30 % more instructions than the dense passes, measured).
-#: The bounds are unsigned: a loop from a signed start is not vectorised (its index might wrap)
-ROW_BLOCK = 16
+#: a pass's rows are widened to whole blocks of this many rows (from row 0).  Measured
+#: (``python bench/kernel_profile.py --row-blocks``: whole steps with the rows of each block
+#: size, interleaved in one process), a step with blocks of 8 took 4-8 % less time than with
+#: blocks of 16, which add rows of zeros, and than with exact ranges (blocks of 4 or 1), whose
+#: lengths end the vector loop in a remainder.  The bounds are unsigned: a loop from a signed
+#: start is not vectorised (its index might wrap)
+ROW_BLOCK = 8
 
 
 def pass_rows(columns: np.ndarray) -> np.ndarray:

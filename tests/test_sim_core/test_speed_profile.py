@@ -350,18 +350,18 @@ def test_step_comes_from_the_fastest_speeds_of_the_profile():
 def test_passes_over_their_components_rows_equal_the_dense_products_bit_for_bit():
     """The coordinates come ordered by structural component (the LP rotor's 20, the HP rotor's
     12, the casings' and pedestals' 16), so each pass of four columns of the linear part runs
-    over its component's rows alone, widened to blocks of 16 (``pass_rows``): 2176 of A's 4608
-    entries, 576 of B's 1344, a rotor's gyroscopic terms on its own rows, a pass of zeros not at
+    over its component's rows alone, widened to blocks of 8 (``pass_rows``): 1792 of A's 4608
+    entries, 448 of B's 1344, a rotor's gyroscopic terms on its own rows, a pass of zeros not at
     all.  Each product equals the dense one (``numpy_pass_product``, every row) bit for bit: the
     run-up's own A, B and G, and a random pattern whose size leaves two single columns after
     the passes of four, for three members together, each equal to itself alone."""
     prep = prepare(build_scenario("loose_rub", overrides={**RAMP, "simulation.duration": 0.5, "simulation.discard": 0.1}))
     lin = prep.lin
     assert prep.coordinate_names[:2] == ["LP_node0.x", "LP_node0.y"] and prep.coordinate_names[20] == "HP_node0.x"
-    assert [tuple(r) for r in lin.A_rows[:12]] == [(0, 32)] * 5 + [(16, 32)] * 3 + [(32, 48)] * 4
-    assert 4 * int(np.diff(lin.A_rows.astype(np.int64)).sum()) == 2176
-    assert 4 * int(np.diff(lin.B_rows.astype(np.int64)).sum()) == 576
-    assert {tuple(r) for r in lin.G_rows[0] if r[1] > r[0]} == {(0, 32)}
+    assert [tuple(r) for r in lin.A_rows[:12]] == [(0, 24)] * 5 + [(16, 32)] * 3 + [(32, 40)] + [(32, 48)] * 3
+    assert 4 * int(np.diff(lin.A_rows.astype(np.int64)).sum()) == 1792
+    assert 4 * int(np.diff(lin.B_rows.astype(np.int64)).sum()) == 448
+    assert {tuple(r) for r in lin.G_rows[0] if r[1] > r[0]} == {(0, 24)}
     assert {tuple(r) for r in lin.G_rows[1] if r[1] > r[0]} == {(16, 32)}
     rng = np.random.default_rng(7)
     n = 50
