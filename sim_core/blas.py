@@ -14,9 +14,10 @@ basis of each repeated eigenspace for the Craig-Bampton modes.
 The limit uses threadpoolctl and is undone when the block ends; it is process-wide, not
 per thread.  The BLAS libraries are found once, at the first block (a search of the loaded
 libraries takes ~2 ms, a tenth of a small ``prepare``): by then numpy's and scipy's copies
-are loaded, since every caller imports ``scipy.linalg`` first.  A process whose whole work is such algebra (the CLI, a worker) sets one thread
-for good with :func:`one_blas_thread` before numpy and scipy load their BLAS: threadpoolctl
-only reaches the libraries already loaded, and scipy loads its own copy later.
+are loaded, since every caller imports ``scipy.linalg`` first.  A process whose whole work is
+such algebra (the CLI, a worker) sets one thread for good with :func:`one_blas_thread` before
+numpy and scipy load their BLAS: threadpoolctl only reaches the libraries already loaded, and
+scipy loads its own copy later.
 """
 
 from __future__ import annotations
