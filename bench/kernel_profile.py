@@ -29,9 +29,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
 import numpy as np  # noqa: E402
-from sim_core import linear_part  # noqa: E402
 from sim_core.jit import inner_kernel  # noqa: E402
-from sim_core.linear_part import ROW_BLOCK, accumulate_columns  # noqa: E402
+from sim_core.linear_part import accumulate_columns, linear_part  # noqa: E402
 from sim_core import integrator as kernel  # noqa: E402
 from sim_core.angles import exact_stage_phases  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
@@ -131,13 +130,8 @@ def row_blocks(preset: str, members: int, method: str, blocks=(16, 8, 4, 1),
     prep = prepare(build_scenario(preset, None, {"simulation.duration": SETTLE + 0.1, "simulation.discard": 0.0,
                                                  "simulation.ensemble.size": members, "simulation.method": method}))
     lin, el, fs = prep.lin, prep.el, prep.scenario.simulation.sample_rate
-    variants = {}
-    for block in blocks:
-        linear_part.ROW_BLOCK = block
-        variants[block] = lin._replace(A_rows=linear_part.pass_rows(lin.A_T), B_rows=linear_part.pass_rows(lin.B_T),
-                                       G_rows=np.array([linear_part.pass_rows(c) for c in lin.G_T],
-                                                       np.uint64).reshape(lin.G_rows.shape))
-    linear_part.ROW_BLOCK = ROW_BLOCK
+    variants = {block: linear_part(lin.A_T.T, lin.B_T.T, lin.a_const, list(lin.G_T.transpose(0, 2, 1)), block)
+                for block in blocks}
     probes = kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx)
     width = prep.R.shape[0] + 2 * max(el.rub_dof.shape[0], 1)
     S0, contacts0 = prep.S0.copy(), kernel.contact_state(members, el, prep.n_coordinates)

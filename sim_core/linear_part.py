@@ -32,10 +32,10 @@ LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T", "A_rows",
 ROW_BLOCK = 8
 
 
-def pass_rows(columns: np.ndarray) -> np.ndarray:
+def pass_rows(columns: np.ndarray, block: int = ROW_BLOCK) -> np.ndarray:
     """``[first, end)`` of the rows each pass of ``columns`` (count, rows) runs over, for the
     passes of four columns, then the single columns after them: the rows where the pass has a
-    non-zero entry, widened to whole :data:`ROW_BLOCK` blocks; ``[0, 0)`` for a pass of zeros."""
+    non-zero entry, widened to whole blocks of ``block`` rows; ``[0, 0)`` for a pass of zeros."""
     count, n = columns.shape
     full = 4 * (count // 4)
     spans = [(j, j + 4) for j in range(0, full, 4)] + [(j, j + 1) for j in range(full, count)]
@@ -43,20 +43,21 @@ def pass_rows(columns: np.ndarray) -> np.ndarray:
     for p, (start, stop) in enumerate(spans):
         rows = np.flatnonzero((np.asarray(columns)[start:stop] != 0.0).any(axis=0))
         if rows.size:
-            out[p] = ROW_BLOCK * (rows[0] // ROW_BLOCK), min(n, ROW_BLOCK * (rows[-1] // ROW_BLOCK + 1))
+            out[p] = block * (rows[0] // block), min(n, block * (rows[-1] // block + 1))
     return out
 
 
-def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=()) -> LinearPart:
+def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=(), row_block: int = ROW_BLOCK) -> LinearPart:
     """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces), ``a_const`` (n) and the
     per-unit-speed gyroscopic accelerations ``gyro`` = (M^-1 G_L, M^-1 G_H) (n, n) of a
-    varying speed (empty: folded into A)."""
+    varying speed (empty: folded into A), its passes over blocks of ``row_block`` rows."""
     n = np.asarray(A).shape[0]
     A_T, B_T = np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T)
     G_T = np.ascontiguousarray(np.array([np.asarray(G, float).T for G in gyro]).reshape(len(gyro), n, n))
     passes = n // 4 + n % 4                    # of four columns, then single ones
-    G_rows = np.array([pass_rows(columns) for columns in G_T], np.uint64).reshape(len(gyro), passes, 2)
-    return LinearPart(A_T, B_T, np.ascontiguousarray(a_const, float), G_T, pass_rows(A_T), pass_rows(B_T), G_rows)
+    G_rows = np.array([pass_rows(columns, row_block) for columns in G_T], np.uint64).reshape(len(gyro), passes, 2)
+    return LinearPart(A_T, B_T, np.ascontiguousarray(a_const, float), G_T, pass_rows(A_T, row_block),
+                      pass_rows(B_T, row_block), G_rows)
 
 
 @inner_kernel
