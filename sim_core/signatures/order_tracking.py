@@ -196,14 +196,25 @@ def revolution_times(events: np.ndarray) -> scipy.interpolate.CubicSpline:
     return scipy.interpolate.CubicSpline(np.arange(events.size, dtype=float), events)
 
 
+#: :func:`revolutions_at` takes events whose periods differ by at most this share as equally
+#: spaced (round-off of event times at a constant speed is ~1e-14 of a period)
+CONSTANT_PERIOD_TOLERANCE = 1e-10
+
+
 def revolutions_at(events: np.ndarray, t: np.ndarray, tolerance: float = 1e-13) -> np.ndarray:
     """Revolutions from the first event [-] at times ``t`` [s]: the inverse of
     :func:`revolution_times` (Newton steps from the linear interpolation between events), so
     that ``2 pi revolutions_at(events, t)`` is the rotation angle every order here refers to.
     ``tolerance`` is the accepted time error in revolutions [-]."""
     events, t = np.asarray(events, float), np.asarray(t, float)
-    if events.size < 2 or np.any(np.diff(events) <= 0):
+    periods = np.diff(events)
+    if events.size < 2 or np.any(periods <= 0):
         raise ValueError("keyphasor: needs at least two increasing event times")
+    period = (events[-1] - events[0]) / (events.size - 1)
+    if np.ptp(periods) <= CONSTANT_PERIOD_TOLERANCE * period:
+        # constant speed: the interpolation is this straight line (its Newton steps cost 3 ms
+        # of a steady fingerprint)
+        return (t - events[0]) / period
     time_of_rev = revolution_times(events)
     k = np.arange(events.size, dtype=float)
     rev = np.interp(t, events, k)
@@ -216,6 +227,13 @@ def revolutions_at(events: np.ndarray, t: np.ndarray, tolerance: float = 1e-13) 
         if np.max(np.abs(step), initial=0.0) < tolerance:
             break
     return rev
+
+
+#: the normal equations of :func:`line_vectors` are solved while their matrix's condition number
+#: is below this (their relative error is about it x 1e-16); above, the SVD least squares is.
+#: Lines a window's resolution apart (the fingerprint's) have nearly orthogonal columns: the
+#: solve is then 8x cheaper than the SVD for the same vectors to round-off.
+GRAM_CONDITION_LIMIT = 1e6
 
 
 def line_vectors(signals: Mapping[Hashable, np.ndarray],
@@ -238,7 +256,12 @@ def line_vectors(signals: Mapping[Hashable, np.ndarray],
         if phi.shape != (x.shape[0],):
             raise ValueError(f"angles: {line} has shape {phi.shape}, the signals ({x.shape[0]},)")
         columns += [np.cos(phi), np.sin(phi)]
-    coefficients = np.linalg.lstsq(np.column_stack(columns), x, rcond=None)[0]
+    design = np.column_stack(columns)
+    gram = design.T @ design
+    if np.linalg.cond(gram) < GRAM_CONDITION_LIMIT:
+        coefficients = scipy.linalg.solve(gram, design.T @ x, assume_a="pos", check_finite=False)
+    else:
+        coefficients = np.linalg.lstsq(design, x, rcond=None)[0]
     # a cos(phi) + b sin(phi) = Re((a - i b) exp(i phi))
     return {name: {line: complex(coefficients[1 + 2 * i, k], -coefficients[2 + 2 * i, k])
                    for i, line in enumerate(lines)} for k, name in enumerate(names)}

@@ -14,7 +14,9 @@ from sim_core.ensemble import (angle_standard_errors, circular_standard_error, e
                                statistic_differences)
 from sim_core.result import SimulationResult
 from sim_core.signatures import FINGERPRINT_KEYS, SPECTRAL_CHANNELS, fingerprint
-from sim_core.signatures.order_tracking import keyphasor_from_speed, line_vectors, revolutions_at
+from sim_core.signatures.order_tracking import (CONSTANT_PERIOD_TOLERANCE, GRAM_CONDITION_LIMIT,
+                                               keyphasor_from_speed, line_vectors, revolution_times,
+                                               revolutions_at)
 
 FS = 10_000.0                                        # [Hz]
 OMEGA_L, OMEGA_H = 200.0, -240.0                     # counter-rotating HP [rad/s]
@@ -69,6 +71,47 @@ def test_line_vectors_recover_amplitude_and_phase_from_keyphasor_events():
         assert abs(c) == pytest.approx(amplitude, rel=1e-9)
         assert _phase_error(-math.degrees(np.angle(c)) % 360.0, phase) < 1e-6
         assert vectors["-2x"][line] == pytest.approx(-2.0 * c, rel=1e-12)   # one solve, each signal its own fit
+
+
+def test_line_vectors_solve_as_the_svd_least_squares_well_and_ill_conditioned():
+    """The normal equations give the SVD least squares' vectors to round-off where the lines
+    are apart (a resolution, or 0.03 of it: condition number 1.4e3); two lines 1e-4 of the
+    window's resolution apart make them ill-conditioned (1e8), and the fit is then the SVD one
+    (no round-off amplified by the squared condition number)."""
+    rng = np.random.default_rng(3)
+    t = np.arange(8_000) / FS
+    x = rng.standard_normal((t.size, 3))
+
+    def svd_vectors(angles):
+        design = np.column_stack([np.ones(t.size)] + [f(phi) for phi in angles.values() for f in (np.cos, np.sin)])
+        c = np.linalg.lstsq(design, x, rcond=None)[0]
+        return [{line: complex(c[1 + 2 * i, k], -c[2 + 2 * i, k]) for i, line in enumerate(angles)} for k in range(3)]
+
+    resolution = 2 * np.pi / (t[-1] - t[0])
+    for spacing, rel in ((1.0, 1e-12), (0.03, 1e-10), (1e-4, 0.0)):
+        angles = {"a": 200.0 * t, "b": (200.0 + spacing * resolution) * t, "c": 480.0 * t}
+        gram = np.column_stack([np.ones(t.size)] + [f(p) for p in angles.values() for f in (np.cos, np.sin)])
+        assert (np.linalg.cond(gram.T @ gram) < GRAM_CONDITION_LIMIT) == (spacing > 1e-4)
+        vectors = line_vectors({k: x[:, k] for k in range(3)}, angles)
+        for k, expected in enumerate(svd_vectors(angles)):
+            for line, c in expected.items():
+                assert abs(vectors[k][line] - c) <= rel * max(abs(v) for v in expected.values()), (spacing, line)
+
+
+def test_revolutions_at_inverts_the_event_interpolation_at_constant_and_varying_speed():
+    """Equally spaced events take the straight line, others Newton's inversion of the spline:
+    either way ``revolution_times(events)(revolutions_at(events, t)) == t`` to round-off, also
+    before the first and after the last event."""
+    t = 0.3 + np.arange(5_000) / FS
+    constant = keyphasor_from_speed(t, OMEGA_L, angle0=OMEGA_L * t[0])
+    accelerating = np.sqrt(0.05 + np.arange(40) * 0.01)       # events of a uniformly accelerating rotor
+    around = np.linspace(accelerating[0] - 0.01, accelerating[-1] + 0.01, 3_000)
+    for events, times in ((constant, t), (accelerating, around)):
+        rev = revolutions_at(events, times)
+        assert np.max(np.abs(revolution_times(events)(rev) - times)) < 1e-12
+    periods = np.diff(constant)
+    assert np.ptp(periods) <= CONSTANT_PERIOD_TOLERANCE * periods.mean()
+    assert np.ptp(np.diff(accelerating)) > CONSTANT_PERIOD_TOLERANCE * np.diff(accelerating).mean()
 
 
 def test_a_measurement_without_keyphasor_refers_to_its_first_sample():
