@@ -472,8 +472,8 @@ def main(argv=None) -> int:
                   f"one member {e['single_job_s']:.3f} CPU s (scenario to fingerprint); integration alone "
                   f"{e['ensemble_s']:.3f} vs {e['single_s']:.3f} CPU s = {e['ratio']:.2f} x {size}", flush=True)
             verdicts.append(f"{_verdict(e['job_ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost ({method}): {size} "
-                            f"members = {e['job_ratio']:.2f} x {size} single simulations (target <= "
-                            f"{ENSEMBLE_COST_TARGET}); the integration alone {e['ratio']:.2f} x {size} single runs")
+                            f"members = {e['job_ratio']:.3f} x {size} single simulations (target <= "
+                            f"{ENSEMBLE_COST_TARGET}); the integration alone {e['ratio']:.3f} x {size} single runs")
 
     for method in METHODS:
         for preset, h in bench_step_halving(cfg["n_runs"], method).items():
