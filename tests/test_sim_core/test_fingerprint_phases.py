@@ -82,18 +82,16 @@ def test_line_vectors_solve_as_the_svd_least_squares_well_and_ill_conditioned():
     t = np.arange(8_000) / FS
     x = rng.standard_normal((t.size, 3))
 
-    def svd_vectors(angles):
-        design = np.column_stack([np.ones(t.size)] + [f(phi) for phi in angles.values() for f in (np.cos, np.sin)])
-        c = np.linalg.lstsq(design, x, rcond=None)[0]
-        return [{line: complex(c[1 + 2 * i, k], -c[2 + 2 * i, k]) for i, line in enumerate(angles)} for k in range(3)]
-
     resolution = 2 * np.pi / (t[-1] - t[0])
     for spacing, rel in ((1.0, 1e-12), (0.03, 1e-10), (1e-4, 0.0)):
         angles = {"a": 200.0 * t, "b": (200.0 + spacing * resolution) * t, "c": 480.0 * t}
-        gram = np.column_stack([np.ones(t.size)] + [f(p) for p in angles.values() for f in (np.cos, np.sin)])
-        assert (np.linalg.cond(gram.T @ gram) < GRAM_CONDITION_LIMIT) == (spacing > 1e-4)
+        design = np.column_stack([np.ones(t.size)] + [f(phi) for phi in angles.values() for f in (np.cos, np.sin)])
+        assert (np.linalg.cond(design.T @ design) < GRAM_CONDITION_LIMIT) == (spacing > 1e-4)
+        c = np.linalg.lstsq(design, x, rcond=None)[0]
+        svd_vectors = [{line: complex(c[1 + 2 * i, k], -c[2 + 2 * i, k]) for i, line in enumerate(angles)}
+                       for k in range(3)]
         vectors = line_vectors({k: x[:, k] for k in range(3)}, angles)
-        for k, expected in enumerate(svd_vectors(angles)):
+        for k, expected in enumerate(svd_vectors):
             for line, c in expected.items():
                 assert abs(vectors[k][line] - c) <= rel * max(abs(v) for v in expected.values()), (spacing, line)
 
