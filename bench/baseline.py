@@ -19,9 +19,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BASELINE_COMMIT = "1d62022"
 
 
-def baseline_tree(folder: str) -> str:
-    """The previous integrator's ``sim_core`` from git history, extracted under ``folder``."""
-    archive = subprocess.run(["git", "archive", BASELINE_COMMIT, "sim_core"], cwd=ROOT, capture_output=True,
+def baseline_tree(folder: str, commit: str = BASELINE_COMMIT) -> str:
+    """The ``sim_core`` of ``commit`` (the previous integrator by default) from git history,
+    extracted under ``folder``."""
+    archive = subprocess.run(["git", "archive", commit, "sim_core"], cwd=ROOT, capture_output=True,
                              check=True).stdout
     subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
     return folder

@@ -24,7 +24,8 @@ Cost per step (the integrator is what every sweep point pays for):
   applied to the velocities on their rotor's rows (``LinearPart.G_T``, projected once); a
   constant profile folds them into ``A`` and carries none;
 - every kernel that allocates nothing runs without numba's reference counting
-  (:data:`sim_core.jit.inner_kernel`); :func:`advance` allocates the scratch;
+  (:data:`sim_core.jit.inner_kernel`); :func:`advance` allocates the scratch; the state
+  derivative is inlined into each of its callers (:data:`sim_core.jit.inlined_kernel`);
 - balls and blades are only visited when the relative displacement exceeds the clearance
   or gap (no ball or blade can touch otherwise).
 
@@ -62,7 +63,7 @@ from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, angle_rows, exact_stage
                      kinematics_rows, next_knot, rotate, steady_segment)
 from .crossings import first_crossing, release_branches
 from .linear_part import accumulate_columns
-from .jit import inner_kernel, kernel
+from .jit import inlined_kernel, inner_kernel, kernel
 
 ForceElements = namedtuple("ForceElements", [
     "bearing_dof", "bearing_col", "bearing_par",   # (nb,4) in_x in_y out_x out_y; par: BEARING_*
@@ -195,7 +196,7 @@ def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
         f[col[1]] += amp * ph[a, 1] - tangential * ph[a, 0]
 
 
-@inner_kernel
+@inlined_kernel
 def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
     """``dS[m] = [p', B f - A s + a_const]`` of every member at angle phases ``ph``: each
     member's sums are the single run's, in its order (an ensemble's member 1 is the single
@@ -220,6 +221,14 @@ def state_derivative(t, S, lin, el, contacts, f, rub_out, dS):
     force columns and ``rub_out[m, r] = (|N|, contacts)``."""
     ph = np.empty((kinematics_rows(el.angles), 4))
     angle_phases(el.angles, t, ph)
+    _derivative_call(S, lin, el, ph, contacts, f, rub_out, dS)
+
+
+@inner_kernel
+def _derivative_call(S, lin, el, ph, contacts, f, rub_out, dS):
+    """:func:`_derivative` called, not inlined, from a kernel with reference counting: inlined
+    there, the views it takes of its records (:func:`_member`) would be counted down once too
+    often (the process aborts)."""
     _derivative(S, lin, el, ph, contacts, f, rub_out, dS)
 
 

@@ -40,3 +40,9 @@ kernel = numba.njit(cache=True, fastmath=False, nogil=True)
 #: only to other inner kernels: an array it returned to a counting caller would be counted down
 #: once too often.
 inner_kernel = numba.njit(cache=True, fastmath=False, nogil=True, _nrt=False)
+#: an inner kernel that numba inlines into each caller (its IR, before LLVM): a call between
+#: kernels passes every array of its records as separate arguments, which the state
+#: derivative, called four times per RK4 step, pays for each time (docs/model.md section 13).
+#: Only inner kernels may inline it: inlined into a kernel with reference counting, the views
+#: its inner calls return (``integrator._member``) would be counted down once too often
+inlined_kernel = numba.njit(cache=True, fastmath=False, nogil=True, _nrt=False, inline="always")

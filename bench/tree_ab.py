@@ -1,0 +1,99 @@
+#!/usr/bin/env python
+"""This tree's integrator against the one of a git revision, in alternating processes.
+
+``python bench/tree_ab.py REV [--pairs 16] [--duration 0.3]`` extracts ``sim_core`` of REV
+(``bench/baseline.py``), checks that both trees give the same channels bit for bit on the
+cases below, then runs pairs of fresh processes, one per tree, in alternating order; each
+process times every case (CPU s per simulated second and member, best of ``REPEATS`` runs of
+``--duration`` simulated seconds).  Printed per case: each tree's median and the median and
+range of the pairs' ratios (this tree / REV).
+
+One tree per process, because two trees imported side by side in one process do not run
+alike: on identical code the one imported second ran 7-25 % slower.  Many short pairs,
+because this machine's speed swings by up to 2x over minutes (docs/model.md section 13); a
+pair sees one speed, and its ratio is what to read (identical trees: medians within 3 % over
+10 pairs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "bench"))
+
+from baseline import baseline_tree, run_child  # noqa: E402
+
+#: (label, preset, overrides): the methods, an ensemble and a varying speed
+CASES = [("loose_rub rk4", "loose_rub", {}),
+         ("paper rk4", "paper", {}),
+         ("loose_rub generalized_alpha", "loose_rub", {"simulation.method": "generalized_alpha"}),
+         ("rub rk4, 4 members", "rub", {"simulation.ensemble.size": 4}),
+         ("loose_rub rk4 ramp", "loose_rub", {"operating.profile.kind": "ramp", "operating.profile.omega_L_end": 260.0,
+                                              "operating.profile.omega_H_end": 300.0})]
+REPEATS = 3
+
+CHILD = """
+import hashlib, json, os, sys
+for variable in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(variable, "1")
+from sim_core.presets import build_scenario
+from sim_core.simulate import prepare, run
+cases, duration, repeats = json.loads(sys.argv[1])
+out = []
+for preset, overrides in cases:
+    prep = prepare(build_scenario(preset, None, {"simulation.duration": duration, "simulation.discard": 0.0,
+                                                 **overrides}))
+    result = run(prep)
+    digest = hashlib.sha256()
+    for member in result.member_channels():
+        for name in sorted(member):
+            digest.update(member[name].tobytes())
+    best = min(run(prep).info["cpu_time_s"] for _ in range(repeats)) if repeats else None
+    members = prep.scenario.simulation.ensemble.size
+    out.append([digest.hexdigest(), None if best is None else best / duration / members])
+print(json.dumps(out))
+"""
+
+
+def measure(tree: str, duration: float, repeats: int) -> list:
+    """[channel digest, CPU s per simulated s and member (None if ``repeats`` is 0)] per case,
+    from a fresh process on ``tree``."""
+    spec = json.dumps([[[preset, overrides] for _, preset, overrides in CASES], duration, repeats])
+    return run_child(f"import sys; sys.argv[1:] = [{spec!r}]\n" + CHILD, tree)
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("rev", help="the git revision to compare with (its sim_core)")
+    parser.add_argument("--pairs", type=int, default=16, help="pairs of processes")
+    parser.add_argument("--duration", type=float, default=0.3, help="simulated seconds per timed run")
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as folder:
+        other = baseline_tree(folder, args.rev)
+        first = {tree: measure(tree, args.duration, 0) for tree in (ROOT, other)}      # compiles both
+        same = [a[0] == b[0] for a, b in zip(first[ROOT], first[other])]
+        print(f"[tree_ab] this tree against {args.rev}: channels bit-identical on "
+              f"{sum(same)} of {len(CASES)} cases" + ("" if all(same) else
+              " (different: " + ", ".join(c[0] for c, s in zip(CASES, same) if not s) + ")"), flush=True)
+        times = {ROOT: [], other: []}
+        for pair in range(args.pairs):
+            for tree in ((ROOT, other) if pair % 2 == 0 else (other, ROOT)):
+                times[tree].append([cost for _, cost in measure(tree, args.duration, REPEATS)])
+    for i, (label, _, _) in enumerate(CASES):
+        mine = [run[i] for run in times[ROOT]]
+        theirs = [run[i] for run in times[other]]
+        ratios = [a / b for a, b in zip(mine, theirs)]
+        print(f"[tree_ab] {label:30s} CPU s per simulated s: this {statistics.median(mine):.4f}, "
+              f"{args.rev} {statistics.median(theirs):.4f}; ratio median {statistics.median(ratios):.3f} "
+              f"(range {min(ratios):.3f}-{max(ratios):.3f}, {args.pairs} pairs)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
