@@ -25,7 +25,7 @@ Cost per step (the integrator is what every sweep point pays for):
   constant profile folds them into ``A`` and carries none;
 - every kernel that allocates nothing runs without numba's reference counting
   (:data:`sim_core.jit.inner_kernel`); :func:`advance` allocates the scratch; the state
-  derivative is inlined into each of its callers (:data:`sim_core.jit.inlined_kernel`);
+  derivative and its force loops are inlined into each caller (:data:`sim_core.jit.inlined_kernel`);
 - balls and blades are only visited when the relative displacement exceeds the clearance
   or gap (no ball or blade can touch otherwise).
 
@@ -151,7 +151,7 @@ def _rub_force(s, n, el, ph, contacts, r, rub_out):
     return fx, fy
 
 
-@inner_kernel
+@inlined_kernel
 def nonlinear_forces(s, n, el, ph, contacts, f, rub_out):
     """Fill ``f`` (force columns) of one member at state s and angle phases ``ph``;
     ``rub_out[r] = (|N|, contacts)``; ``contacts``: that member's :data:`ContactState` rows."""
