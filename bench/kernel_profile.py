@@ -101,7 +101,7 @@ def profile(preset: str, members: int, method: str) -> dict[str, float]:
     out = np.zeros((members, int(round(SETTLE * fs)), n_out + 2 * max(n_rub, 1)))
     steps = planned_steps(SETTLE, fs, prep.step)
     kernel.advance(S, kernel.Schedule(0.0, prep.step, steps, fs, 0, 0, prep.method), prep.lin, prep.el, contacts,
-                   kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx), out)
+                   kernel.output_probes(prep.R, np.inf, prep.bound_idx), out)
     n = prep.lin.A_T.shape[1]
     work = kernel.scratch(S, prep.lin, prep.el)
     f, rub_out, trial, ph3 = work.f, work.rub_out, work.trial, work.phases
@@ -132,7 +132,7 @@ def row_blocks(preset: str, members: int, method: str, blocks=(16, 8, 4, 1),
     lin, el, fs = prep.lin, prep.el, prep.scenario.simulation.sample_rate
     variants = {block: linear_part(lin.A_T.T, lin.B_T.T, lin.a_const, list(lin.G_T.transpose(0, 2, 1)), block)
                 for block in blocks}
-    probes = kernel.Probes(np.ascontiguousarray(prep.R.T), np.inf, prep.bound_idx)
+    probes = kernel.output_probes(prep.R, np.inf, prep.bound_idx)
     width = prep.R.shape[0] + 2 * max(el.rub_dof.shape[0], 1)
     S0, contacts0 = prep.S0.copy(), kernel.contact_state(members, el, prep.n_coordinates)
     settle = planned_steps(SETTLE, fs, prep.step)

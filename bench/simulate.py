@@ -324,6 +324,7 @@ def bench_step_halving(members: int, method: str) -> dict:
     """check_step of each preset at the method's default step and window (the window starts
     after the start transient's slowest mode has decayed to 10 %, docs/model.md section 13):
     values moving > 1 % at h/2."""
+    from sim_core.ensemble import is_resolved
     from sim_core.simulate import simulate
 
     out = {}
@@ -331,11 +332,15 @@ def bench_step_halving(members: int, method: str) -> dict:
         r = simulate(_scenario(preset, **{"simulation.check_step": True, "simulation.method": method,
                                           "simulation.ensemble.size": 1 if preset == "paper" else members}))
         check = r.info["step_check"]
-        top = sorted(check["not_converged"], key=lambda k: -check["differences"][k]["relative"])[:3]
-        out[preset] = {"members": check["members"], "compared": len(check["differences"]),
+        diffs = check["differences"]
+        top = sorted(check["not_converged"], key=lambda k: -diffs[k]["relative"])[:3]
+        resolved = [k for k, d in diffs.items() if is_resolved(d)]
+        worst_resolved = max(resolved, key=lambda k: diffs[k]["relative"]) if resolved else None
+        out[preset] = {"members": check["members"], "compared": len(diffs),
                        "not_converged": len(check["not_converged"]), "max_relative": check["max_relative"],
-                       "worst_key": check["worst_key"],
-                       "top": [(k, check["differences"][k]["relative"]) for k in top]}
+                       "worst_key": check["worst_key"], "resolved": len(resolved), "worst_resolved": worst_resolved,
+                       "max_resolved": diffs[worst_resolved]["relative"] if worst_resolved else 0.0,
+                       "top": [(k, diffs[k]["relative"]) for k in top]}
     return out
 
 
@@ -480,9 +485,13 @@ def main(argv=None) -> int:
             print(f"[halving] {preset} {method}: {h['not_converged']} of {h['compared']} fingerprint values move > 1 % "
                   f"at h/2 ({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded); "
                   "largest " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in h["top"]), flush=True)
+            # a value the members' scatter does not resolve to 1 % (a phase of a line at the noise
+            # level) can move by 300 % without the step being at fault: its largest move is named apart
             verdicts.append(f"{_verdict(h['not_converged'] == 0)} {preset} step halving ({method}): "
-                            f"{h['not_converged']} values > 1 %, largest {100 * h['max_relative']:.1f} % "
-                            f"({h['worst_key']})")
+                            f"{h['not_converged']} values > 1 %; of the {h['resolved']} resolved to 1 % the "
+                            f"largest moved {100 * h['max_resolved']:.2f} % ({h['worst_resolved']}); the largest "
+                            f"move of all {100 * h['max_relative']:.1f} % ({h['worst_key']})"
+                            + ("" if h['worst_key'] == h['worst_resolved'] else ", within the members' scatter"))
 
     s = bench_solve_ivp(cfg["ivp_window"], rk4_wall_per_s)
     print(f"[solve_ivp] RK45 rtol 1e-6 atol 1e-12 on the numpy RHS over {s['window_s']} s: wall {s['wall_s']:.1f} s, "

@@ -93,9 +93,11 @@ BETA = (5.0 - 3.0 * RHO_B) / ((1.0 + RHO_B) ** 2 * (2.0 - RHO_B))
 GAMMA = 1.5 - ALPHA_M
 ALPHA_STABILITY = math.sqrt(12.0 * (1.0 + RHO_B) ** 3 * (2.0 - RHO_B)
                             / (10.0 + 15.0 * RHO_B - RHO_B ** 2 + RHO_B ** 3 - RHO_B ** 4))
-#: output rows ``R_T`` (n, n_out): station channels = ``R_T.T @ p``; divergence check of the
-#: ``bound_idx`` coordinates against ``bound`` [m]
-Probes = namedtuple("Probes", ["R_T", "bound", "bound_idx"])
+#: the output rows R (n_out, n), station channels = ``R @ p``, by their non-zero entries
+#: (:func:`output_probes`): coordinate i's are ``R_weight[q]`` into channel ``R_channel[q]`` for
+#: ``R_start[i] <= q < R_start[i + 1]``; divergence check of the ``bound_idx`` coordinates
+#: against ``bound`` [m]
+Probes = namedtuple("Probes", ["R_start", "R_channel", "R_weight", "n_out", "bound", "bound_idx"])
 #: the kernel's scratch: force columns, rub outputs and stage derivatives per member; the trial
 #: and sampled steps' start states; angle phases of a step's stages, of a sample, of a split
 #: step's stages, and the half-step rotations (:mod:`sim_core.angles`)
@@ -110,6 +112,17 @@ ROTOR_ROWS = 2
 STATUS_OK, STATUS_NONFINITE, STATUS_BOUND = 0, 1, 2
 #: a member's step is split at most this often at dead-zone crossings (two pedestals or two edges)
 MAX_SPLITS = 6
+
+
+def output_probes(R, bound: float, bound_idx) -> Probes:
+    """The :data:`Probes` of output rows R (n_out, n).  A station channel reads a few coordinates
+    (``loose_rub``: 72 of R's 1152 entries), so a sample adds the non-zero entries alone, each
+    channel's in the order of its coordinates: the sums of the dense product, its zeros left out."""
+    R_T = np.asarray(R, float).T
+    coordinate, channel = np.nonzero(R_T)                   # by coordinate, then channel
+    start = np.searchsorted(coordinate, np.arange(R_T.shape[0] + 1)).astype(np.int64)
+    return Probes(start, channel.astype(np.int64), np.ascontiguousarray(R_T[coordinate, channel]), R_T.shape[1],
+                  float(bound), np.asarray(bound_idx, np.int64))
 
 
 def contact_state(members: int, el: ForceElements, coordinates: int = 0) -> ContactState:
@@ -462,16 +475,14 @@ def _write_sample(S0, S1, h, tau, theta, el, contacts, probes, ph, work, out, ro
             p0, p1, v0, v1 = S0[m, i], S1[m, i], S0[m, n + i], S1[m, n + i]
             s[m, i] = p0w * p0 + v0w * v0 + p1w * p1 + v1w * v1
             s[m, n + i] = dpw * (p0 - p1) + dv0w * v0 + dv1w * v1
-    R_T = probes.R_T
-    n_out = R_T.shape[1]
+    n_out = probes.n_out
     for m in range(S0.shape[0]):
         channels = out[m, row]
         channels[:n_out] = 0.0
         for i in range(n):
             pi = s[m, i]
-            if pi != 0.0:
-                for j in range(n_out):
-                    channels[j] += R_T[i, j] * pi
+            for q in range(probes.R_start[i], probes.R_start[i + 1]):
+                channels[probes.R_channel[q]] += probes.R_weight[q] * pi
     nr = el.rub_dof.shape[0]
     if nr > 0:
         nb = el.bearing_dof.shape[0]

@@ -25,7 +25,7 @@ from .blas import single_threaded
 from .forces import bearing_parameters, rub_parameters
 from .angles import angle_table
 from .integrator import (ALPHA_STABILITY, METHOD_ALPHA, METHOD_RK4, RHO_B, STATUS_NONFINITE, STATUS_OK, ForceElements,
-                         Probes, Schedule, advance, contact_state)
+                         Schedule, advance, contact_state, output_probes)
 from .linear_part import LinearPart, linear_part
 from .linear import boundary_dofs, nonlinear_linearization, state_matrix, static_equilibrium
 from .model import ROTORS, RotorModel, build_model
@@ -343,7 +343,7 @@ def run(prep: PreparedRun, progress: ProgressCallback | None = None) -> Simulati
     S = prep.S0.copy()
     members = S.shape[0]
     contacts = contact_state(members, prep.el, prep.n_coordinates)
-    probes = Probes(np.ascontiguousarray(prep.R.T), DIVERGENCE_BOUND, prep.bound_idx)
+    probes = output_probes(prep.R, DIVERGENCE_BOUND, prep.bound_idx)
     # the kernel writes the kept samples straight into this (one compiled signature for any size)
     stored = np.zeros((members, n_total - n_discard, n_out + 2 * n_rub))
     wall0 = time.perf_counter()

@@ -22,8 +22,8 @@ import pytest
 from sim_core.forces import RUB_N
 from sim_core.angles import KIN_SPEED, angle_phases, constant_angles, kinematics_rows
 from sim_core.crossings import hermite_root
-from sim_core.integrator import (METHOD_RK4, METHOD_ALPHA, STATUS_BOUND, ForceElements, Probes, Schedule, advance,
-                                 contact_state)
+from sim_core.integrator import (METHOD_RK4, METHOD_ALPHA, STATUS_BOUND, ForceElements, Schedule, advance,
+                                 contact_state, output_probes)
 from sim_core.linear_part import linear_part
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
@@ -199,7 +199,7 @@ def _advance(s, h, n_samples, steps_per_sample, lin, el, bound, out, method=METH
     buf = np.zeros((1,) + out.shape)
     status = advance(S, Schedule(0.0, h, n_samples * steps_per_sample, 1.0 / (h * steps_per_sample), 0, 0, method),
                      lin, el, contact_state(1, el, n),
-                     Probes(np.eye(n, out.shape[1]), bound, np.arange(n, dtype=np.int64)), buf)
+                     output_probes(np.eye(out.shape[1], n), bound, np.arange(n)), buf)
     out[:] = buf[0]
     s[:] = S[0]
     return status
@@ -264,7 +264,7 @@ def test_samples_inside_steps_keep_fourth_order():
         S = np.array([[osc.z0.real, osc.z0.imag, osc.v0.real, osc.v0.imag]])
         buf = np.zeros((1, ns, 2))
         status = advance(S, Schedule(0.0, h, planned_steps(ns / fs, fs, h), fs, 0, 0), osc.lin, osc.el,
-                         contact_state(1, osc.el), Probes(np.eye(2), 1e3, np.arange(2, dtype=np.int64)), buf)
+                         contact_state(1, osc.el), output_probes(np.eye(2), 1e3, np.arange(2)), buf)
         assert status[:2] == (0, ns)
         errors.append(np.abs(buf[0, :, 0] + 1j * buf[0, :, 1] - z).max() / np.abs(z).max())
     assert errors[0] < 1e-5
@@ -752,7 +752,7 @@ def test_generalized_alpha_chunks_do_not_change_a_run():
         "simulation.duration": 0.1, "simulation.discard": 0.0, "simulation.method": "generalized_alpha"}))
     fs = prep.scenario.simulation.sample_rate
     steps = planned_steps(0.1, fs, prep.step)
-    probes = Probes(np.ascontiguousarray(prep.R.T), 1.0, prep.bound_idx)
+    probes = output_probes(prep.R, 1.0, prep.bound_idx)
 
     def channels(chunk, fresh_start):
         S, contacts = prep.S0.copy(), contact_state(1, prep.el, prep.n_coordinates)
@@ -789,3 +789,19 @@ def test_generalized_alpha_step_and_agreement_with_rk4():
         a = line_amplitudes(rk4.t, rk4.channels[channel], omegas)
         b = line_amplitudes(alpha.t, alpha.channels[channel], omegas)
         np.testing.assert_allclose(b, a, rtol=5e-4, err_msg=channel)
+
+
+def test_output_probes_hold_every_non_zero_entry_of_the_output_rows_by_coordinate():
+    """A sample adds R's non-zero entries alone, coordinate by coordinate: the records give R
+    back, and each coordinate's channels come in increasing order (the dense product's order)."""
+    rng = np.random.default_rng(7)
+    R = rng.standard_normal((5, 9)) * (rng.random((5, 9)) < 0.3)
+    R[:, 4] = 0.0                                         # a coordinate no channel reads
+    probes = output_probes(R, 1e-3, [0, 2])
+    dense = np.zeros_like(R)
+    for i in range(R.shape[1]):
+        rows = slice(probes.R_start[i], probes.R_start[i + 1])
+        assert np.all(np.diff(probes.R_channel[rows]) > 0)
+        dense[probes.R_channel[rows], i] = probes.R_weight[rows]
+    np.testing.assert_array_equal(dense, R)
+    assert probes.n_out == 5 and probes.R_start[4] == probes.R_start[5] and probes.R_weight.size == np.count_nonzero(R)

@@ -16,7 +16,7 @@ from scipy.optimize import brentq
 
 from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_rows, angle_table,
                             half_step_rotations, kinematics_rows, rotate, steady_segment)
-from sim_core.integrator import ForceElements, Probes, Schedule, advance, contact_state, nonlinear_forces
+from sim_core.integrator import ForceElements, Schedule, advance, contact_state, nonlinear_forces, output_probes
 from sim_core.linear_part import accumulate_columns, linear_part
 from sim_core.presets import build_scenario
 from sim_core.reference import numpy_pass_product
@@ -250,7 +250,7 @@ class GyroOscillator:
         buf = np.zeros((1, n_samples, 2))
         status = advance(S, Schedule(0.0, h, n_samples * steps_per_sample, 1.0 / (h * steps_per_sample), 0, 0), self.lin,
                          self.el, contact_state(1, self.el),
-                         Probes(np.eye(2), 1.0, np.arange(2, dtype=np.int64)), buf)
+                         output_probes(np.eye(2), 1.0, np.arange(2)), buf)
         assert status[0] == 0
         return buf[0]
 
