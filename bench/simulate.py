@@ -482,9 +482,10 @@ def main(argv=None) -> int:
 
     for method in METHODS:
         for preset, h in bench_step_halving(cfg["n_runs"], method).items():
+            moved = ("; largest " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in h["top"])) if h["top"] else ""
             print(f"[halving] {preset} {method}: {h['not_converged']} of {h['compared']} fingerprint values move > 1 % "
-                  f"at h/2 ({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded); "
-                  "largest " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in h["top"]), flush=True)
+                  f"at h/2 ({h['members']} member{'s' if h['members'] > 1 else ''}, ensemble scatter excluded), "
+                  f"{h['resolved']} resolved to 1 %{moved}", flush=True)
             # a value the members' scatter does not resolve to 1 % (a phase of a line at the noise
             # level) can move by 300 % without the step being at fault: its largest move is named apart
             verdicts.append(f"{_verdict(h['not_converged'] == 0)} {preset} step halving ({method}): "
