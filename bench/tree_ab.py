@@ -5,8 +5,8 @@
 (``bench/baseline.py``), checks that both trees give the same channels bit for bit on the
 cases below, then runs pairs of fresh processes, one per tree, in alternating order; each
 process times every case (CPU s per simulated second and member, best of ``REPEATS`` runs of
-``--duration`` simulated seconds).  Printed per case: each tree's median and the median and
-range of the pairs' ratios (this tree / REV).
+``--duration`` simulated seconds).  Printed: each pair's ratios (this tree / REV) as it ends,
+then per case each tree's median and the median and range of the pairs' ratios.
 
 One tree per process, because two trees imported side by side in one process do not run
 alike: on identical code the one imported second ran 7-25 % slower.  Many short pairs,
@@ -85,6 +85,8 @@ def main(argv=None) -> int:
         for pair in range(args.pairs):
             for tree in ((ROOT, other) if pair % 2 == 0 else (other, ROOT)):
                 times[tree].append([cost for _, cost in measure(tree, args.duration, REPEATS)])
+            print(f"[tree_ab] pair {pair + 1}/{args.pairs}: ratios "
+                  + " ".join(f"{a / b:.3f}" for a, b in zip(times[ROOT][-1], times[other][-1])), flush=True)
     for i, (label, _, _) in enumerate(CASES):
         mine = [run[i] for run in times[ROOT]]
         theirs = [run[i] for run in times[other]]
