@@ -9,10 +9,10 @@ process times every case (CPU s per simulated second and member, best of ``REPEA
 then per case each tree's median and the median and range of the pairs' ratios.
 
 One tree per process, because two trees imported side by side in one process do not run
-alike: on identical code the one imported second ran 7-25 % slower.  Many short pairs,
-because this machine's speed swings by up to 2x over minutes (docs/model.md section 13); a
-pair sees one speed, and its ratio is what to read (identical trees: medians within 3 % over
-10 pairs).
+alike: on identical code the one imported second ran 7-25 % slower (single runs).  Many short
+pairs, because this machine's speed swings by up to 2x over minutes (docs/model.md section
+13); a pair sees one speed, and its ratio is what to read (identical trees: medians within
+3 % over 10 pairs).
 """
 
 from __future__ import annotations
