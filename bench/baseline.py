@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -25,6 +26,15 @@ def baseline_tree(folder: str, commit: str = BASELINE_COMMIT) -> str:
     archive = subprocess.run(["git", "archive", commit, "sim_core"], cwd=ROOT, capture_output=True,
                              check=True).stdout
     subprocess.run(["tar", "-x", "-C", folder], input=archive, check=True)
+    return folder
+
+
+def copy_sim_core(folder: str) -> str:
+    """This work tree's ``sim_core`` copied (without bytecode) under ``folder``: a tree timed
+    against an extracted one runs from a folder like it (from the work tree, one run measured
+    the same kernel 1.35-1.44x faster in wall time)."""
+    shutil.copytree(os.path.join(ROOT, "sim_core"), os.path.join(folder, "sim_core"),
+                    ignore=shutil.ignore_patterns("__pycache__"))
     return folder
 
 

@@ -56,7 +56,6 @@ import argparse
 import json
 import math
 import os
-import shutil
 import sys
 import tempfile
 import time
@@ -74,7 +73,7 @@ one_blas_thread()
 
 import numpy as np  # noqa: E402
 
-from baseline import BASELINE_COMMIT, baseline_tree, run_child  # noqa: E402
+from baseline import BASELINE_COMMIT, baseline_tree, copy_sim_core, run_child  # noqa: E402
 from sim_core.forces import RUB_N  # noqa: E402
 from sim_core.presets import build_scenario  # noqa: E402
 from sim_core.reference import numpy_state_derivative, numpy_update_contacts  # noqa: E402
@@ -193,13 +192,6 @@ def _start_child(env: dict, tree: str) -> dict:
     return {"phases": phases, "cpu_phases": cpu_phases, "total_s": prev - t_spawn, "cpu_s": out["cpu_s"],
             "blas_threads": out["blas_threads"],
             "cache_hits": out["cache_hits"], "cache_misses": out["cache_misses"]}
-
-
-def copy_sim_core(folder: str) -> str:
-    """This work tree's ``sim_core`` copied (without bytecode) under ``folder``."""
-    shutil.copytree(os.path.join(ROOT, "sim_core"), os.path.join(folder, "sim_core"),
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    return folder
 
 
 def _scenario(preset: str, **overrides):

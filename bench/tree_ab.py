@@ -2,7 +2,7 @@
 """This tree's integrator against the one of a git revision, in alternating processes.
 
 ``python bench/tree_ab.py REV [--pairs 16] [--duration 0.3]`` extracts ``sim_core`` of REV
-(``bench/baseline.py``), checks that both trees give the same channels bit for bit on the
+and copies this tree's (``bench/baseline.py``: both run from a temporary folder), checks that both trees give the same channels bit for bit on the
 cases below, then runs pairs of fresh processes, one per tree, in alternating order; each
 process times every case (CPU s per simulated second and member, best of ``REPEATS`` runs of
 ``--duration`` simulated seconds).  Printed: each pair's ratios (this tree / REV) as it ends,
@@ -27,7 +27,7 @@ import tempfile
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
 
-from baseline import baseline_tree, run_child  # noqa: E402
+from baseline import baseline_tree, copy_sim_core, run_child  # noqa: E402
 
 #: (label, preset, overrides): the methods, an ensemble and a varying speed
 CASES = [("loose_rub rk4", "loose_rub", {}),
@@ -74,22 +74,24 @@ def main(argv=None) -> int:
     parser.add_argument("--pairs", type=int, default=16, help="pairs of processes")
     parser.add_argument("--duration", type=float, default=0.3, help="simulated seconds per timed run")
     args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as folder:
-        other = baseline_tree(folder, args.rev)
-        first = {tree: measure(tree, args.duration, 0) for tree in (ROOT, other)}      # compiles both
-        same = [a[0] == b[0] for a, b in zip(first[ROOT], first[other])]
+    with tempfile.TemporaryDirectory(prefix="other-") as other, tempfile.TemporaryDirectory(prefix="this-") as this:
+        baseline_tree(other, args.rev)
+        copy_sim_core(this)                     # like for like: both trees from a copy
+        first = {tree: measure(tree, args.duration, 0) for tree in (this, other)}      # compiles both
+        same = [a[0] == b[0] for a, b in zip(first[this], first[other])]
         print(f"[tree_ab] this tree against {args.rev}: channels bit-identical on "
               f"{sum(same)} of {len(CASES)} cases" + ("" if all(same) else
               " (different: " + ", ".join(c[0] for c, s in zip(CASES, same) if not s) + ")"), flush=True)
-        times = {ROOT: [], other: []}
+        times = {this: [], other: []}
         for pair in range(args.pairs):
-            for tree in ((ROOT, other) if pair % 2 == 0 else (other, ROOT)):
+            for tree in ((this, other) if pair % 2 == 0 else (other, this)):
                 times[tree].append([cost for _, cost in measure(tree, args.duration, REPEATS)])
             print(f"[tree_ab] pair {pair + 1}/{args.pairs}: ratios "
-                  + " ".join(f"{a / b:.3f}" for a, b in zip(times[ROOT][-1], times[other][-1])), flush=True)
+                  + " ".join(f"{a / b:.3f}" for a, b in zip(times[this][-1], times[other][-1])), flush=True)
+        mine_all, theirs_all = times[this], times[other]
     for i, (label, _, _) in enumerate(CASES):
-        mine = [run[i] for run in times[ROOT]]
-        theirs = [run[i] for run in times[other]]
+        mine = [run[i] for run in mine_all]
+        theirs = [run[i] for run in theirs_all]
         ratios = [a / b for a, b in zip(mine, theirs)]
         print(f"[tree_ab] {label:30s} CPU s per simulated s: this {statistics.median(mine):.4f}, "
               f"{args.rev} {statistics.median(theirs):.4f}; ratio median {statistics.median(ratios):.3f} "
