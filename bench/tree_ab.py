@@ -1,12 +1,14 @@
 #!/usr/bin/env python
 """This tree's integrator against the one of a git revision, in alternating processes.
 
-``python bench/tree_ab.py REV [--pairs 16] [--duration 0.3]`` extracts ``sim_core`` of REV
-and copies this tree's (``bench/baseline.py``: both run from a temporary folder), checks that both trees give the same channels bit for bit on the
-cases below, then runs pairs of fresh processes, one per tree, in alternating order; each
-process times every case (CPU s per simulated second and member, best of ``REPEATS`` runs of
+``python bench/tree_ab.py REV [--pairs 16] [--duration 0.3] [--case TEXT]`` extracts
+``sim_core`` of REV and copies this tree's (``bench/baseline.py``: both run from a temporary
+folder), checks that both trees give the same channels bit for bit on the cases below (or
+those whose label holds a ``--case`` TEXT), then runs pairs of fresh processes, one per
+tree, in alternating order; each process times every case (CPU s per simulated second and member, best of ``REPEATS`` runs of
 ``--duration`` simulated seconds).  Printed: each pair's ratios (this tree / REV) as it ends,
-then per case each tree's median and the median and range of the pairs' ratios.
+then per case each tree's median and the median and range of the pairs' ratios, and the ratio
+of each tree's best run (contention only adds time, so the best is the least disturbed).
 
 One tree per process, because two trees imported side by side in one process do not run
 alike: on identical code the one imported second ran 7-25 % slower (single runs).  Many short
@@ -61,10 +63,10 @@ print(json.dumps(out))
 """
 
 
-def measure(tree: str, duration: float, repeats: int) -> list:
+def measure(tree: str, cases: list, duration: float, repeats: int) -> list:
     """[channel digest, CPU s per simulated s and member (None if ``repeats`` is 0)] per case,
     from a fresh process on ``tree``."""
-    spec = json.dumps([[[preset, overrides] for _, preset, overrides in CASES], duration, repeats])
+    spec = json.dumps([[[preset, overrides] for _, preset, overrides in cases], duration, repeats])
     return run_child(f"import sys; sys.argv[1:] = [{spec!r}]\n" + CHILD, tree)
 
 
@@ -73,29 +75,36 @@ def main(argv=None) -> int:
     parser.add_argument("rev", help="the git revision to compare with (its sim_core)")
     parser.add_argument("--pairs", type=int, default=16, help="pairs of processes")
     parser.add_argument("--duration", type=float, default=0.3, help="simulated seconds per timed run")
+    parser.add_argument("--case", action="append", default=[], metavar="TEXT",
+                        help="only the cases whose label holds TEXT (repeatable; default: all)")
     args = parser.parse_args(argv)
+    cases = [case for case in CASES if not args.case or any(text in case[0] for text in args.case)]
+    if not cases:
+        parser.error(f"--case: no case label holds {' or '.join(map(repr, args.case))} "
+                     f"(labels: {', '.join(c[0] for c in CASES)})")
     with tempfile.TemporaryDirectory(prefix="other-") as other, tempfile.TemporaryDirectory(prefix="this-") as this:
         baseline_tree(other, args.rev)
         copy_sim_core(this)                     # like for like: both trees from a copy
-        first = {tree: measure(tree, args.duration, 0) for tree in (this, other)}      # compiles both
+        first = {tree: measure(tree, cases, args.duration, 0) for tree in (this, other)}      # compiles both
         same = [a[0] == b[0] for a, b in zip(first[this], first[other])]
         print(f"[tree_ab] this tree against {args.rev}: channels bit-identical on "
-              f"{sum(same)} of {len(CASES)} cases" + ("" if all(same) else
-              " (different: " + ", ".join(c[0] for c, s in zip(CASES, same) if not s) + ")"), flush=True)
+              f"{sum(same)} of {len(cases)} cases" + ("" if all(same) else
+              " (different: " + ", ".join(c[0] for c, s in zip(cases, same) if not s) + ")"), flush=True)
         times = {this: [], other: []}
         for pair in range(args.pairs):
             for tree in ((this, other) if pair % 2 == 0 else (other, this)):
-                times[tree].append([cost for _, cost in measure(tree, args.duration, REPEATS)])
+                times[tree].append([cost for _, cost in measure(tree, cases, args.duration, REPEATS)])
             print(f"[tree_ab] pair {pair + 1}/{args.pairs}: ratios "
                   + " ".join(f"{a / b:.3f}" for a, b in zip(times[this][-1], times[other][-1])), flush=True)
         mine_all, theirs_all = times[this], times[other]
-    for i, (label, _, _) in enumerate(CASES):
+    for i, (label, _, _) in enumerate(cases):
         mine = [run[i] for run in mine_all]
         theirs = [run[i] for run in theirs_all]
         ratios = [a / b for a, b in zip(mine, theirs)]
         print(f"[tree_ab] {label:30s} CPU s per simulated s: this {statistics.median(mine):.4f}, "
               f"{args.rev} {statistics.median(theirs):.4f}; ratio median {statistics.median(ratios):.3f} "
-              f"(range {min(ratios):.3f}-{max(ratios):.3f}, {args.pairs} pairs)")
+              f"(range {min(ratios):.3f}-{max(ratios):.3f}, {args.pairs} pairs); best of all runs: this "
+              f"{min(mine):.4f}, {args.rev} {min(theirs):.4f}, ratio {min(mine) / min(theirs):.3f}")
     return 0
 
 

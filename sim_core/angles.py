@@ -25,6 +25,9 @@ from .jit import inner_kernel
 AngleTable = namedtuple("AngleTable", ["knot_t", "angle", "speed", "accel"])
 #: columns of the angle kinematics rows ``ph[a]`` the force loops read
 KIN_COS, KIN_SIN, KIN_SPEED, KIN_ACCEL = range(4)
+#: a step of h from t reaches the instants up to ``t + h REACH``: a knot or sample instant that
+#: t + h misses by round-off is the step's end
+REACH = 1.0 + 1e-9
 
 
 def angle_table(knot_t, speeds, phases) -> AngleTable:
@@ -81,7 +84,12 @@ def angle_phases(angles, t, ph):
 @inner_kernel
 def angle_rows(angles, t, ph, first, end):
     """:func:`angle_phases` of the angles ``first <= a < end`` alone."""
-    k = _segment(angles, t)
+    segment_rows(angles, _segment(angles, t), t, ph, first, end)
+
+
+@inner_kernel
+def segment_rows(angles, k, t, ph, first, end):
+    """:func:`angle_rows` from the quadratic of profile segment k (t may lie a round-off before it)."""
     tau = t - angles.knot_t[k]
     for a in range(first, end):
         w = angles.speed[k, a]
@@ -96,17 +104,25 @@ def angle_rows(angles, t, ph, first, end):
 @inner_kernel
 def half_step_rotations(ph, h, rot):
     """``rot[a] = (cos, sin)`` of angle a's increment over the half step from ``ph``'s time
-    (``w h/2 + alpha h^2/8``) in columns 0-1 and of the growth of that increment per half
-    step (``alpha h^2/4``) in columns 2-3."""
+    (``w h/2 + alpha h^2/8``) in columns 0-1 (:func:`increment_rotations`) and of the growth of
+    that increment per half step (``alpha h^2/4``, the same all over a profile segment) in
+    columns 2-3."""
+    increment_rotations(ph, h, rot)
     half = 0.5 * h
     for a in range(ph.shape[0]):
-        alpha = ph[a, KIN_ACCEL]
-        increment = ph[a, KIN_SPEED] * half + 0.5 * alpha * half * half
-        growth = alpha * half * half
-        rot[a, 0] = math.cos(increment)
-        rot[a, 1] = math.sin(increment)
+        growth = ph[a, KIN_ACCEL] * half * half
         rot[a, 2] = math.cos(growth)
         rot[a, 3] = math.sin(growth)
+
+
+@inner_kernel
+def increment_rotations(ph, h, rot):
+    """Columns 0-1 of :func:`half_step_rotations` alone: the increments from ``ph``'s time."""
+    half = 0.5 * h
+    for a in range(ph.shape[0]):
+        increment = ph[a, KIN_SPEED] * half + 0.5 * ph[a, KIN_ACCEL] * half * half
+        rot[a, 0] = math.cos(increment)
+        rot[a, 1] = math.sin(increment)
 
 
 @inner_kernel
@@ -128,7 +144,9 @@ def rotate(ph, rot, half, out):
 
 @inner_kernel
 def exact_stage_phases(angles, t, h, ph3):
-    """The kinematics at an RK4 step's three stage times t, t + h/2, t + h."""
+    """The kinematics at an RK4 step's three stage times t, t + h/2, t + h: the end's in the
+    segment of the next step, which starts at the knot a step reaches (:data:`REACH`) even where
+    t + h rounds to just before it (the end's acceleration is the next segment's)."""
     angle_phases(angles, t, ph3[0])
     angle_phases(angles, t + 0.5 * h, ph3[1])
-    angle_phases(angles, t + h, ph3[2])
+    segment_rows(angles, _segment(angles, t + h * REACH), t + h, ph3[2], 0, ph3.shape[1])

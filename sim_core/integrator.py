@@ -21,7 +21,7 @@ Cost per step (the integrator is what every sweep point pays for):
   segment of the profile where no angle accelerates (they are the same there); a sample
   evaluates the rubs' blade angles and forces alone (its rub channels);
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
-  applied to the velocities on their rotor's rows (``LinearPart.G_T``, projected once); a
+  applied to their rotor's velocities on its rows (``LinearPart.G_T``, projected once); a
   constant profile folds them into ``A`` and carries none;
 - every kernel that allocates nothing runs without numba's reference counting
   (:data:`sim_core.jit.inner_kernel`); :func:`advance` allocates the scratch; the state
@@ -59,8 +59,8 @@ import numpy as np
 from .forces import (LOOSE_DELTA_1, RUB_COS_PITCH, RUB_GAP, RUB_N, RUB_OFFX, RUB_OFFY, RUB_SIN_PITCH,
                      RUB_VGRAZE, ball_bearing_force_rotated, blade_penetration, blade_rub_force_rotated,
                      looseness_branch, looseness_force_in_branch)
-from .angles import (KIN_ACCEL, KIN_SPEED, angle_phases, angle_rows, exact_stage_phases, half_step_rotations,
-                     kinematics_rows, next_knot, rotate, steady_segment)
+from .angles import (KIN_ACCEL, KIN_SPEED, REACH, angle_phases, angle_rows, exact_stage_phases,
+                     half_step_rotations, increment_rotations, kinematics_rows, next_knot, rotate, steady_segment)
 from .crossings import first_crossing, release_branches
 from .linear_part import accumulate_columns
 from .jit import inlined_kernel, inner_kernel, kernel
@@ -224,8 +224,10 @@ def _derivative(S, lin, el, ph, contacts, f, rub_out, dS):
             d[n + i] = lin.a_const[i]
     accumulate_columns(lin.A_T, S, -1.0, dS, n, lin.A_rows)
     accumulate_columns(lin.B_T, f, 1.0, dS, n, lin.B_rows)
-    for r in range(lin.G_T.shape[0]):          # varying speeds only: the velocities' columns
-        accumulate_columns(lin.G_T[r], S[:, n:], -ph[rotors + r, KIN_SPEED], dS, n, lin.G_rows[r])
+    for r in range(lin.G_T.shape[0]):          # varying speeds only: the rotor's velocities' columns
+        first, end = lin.G_cols[r, 0], lin.G_cols[r, 1]
+        accumulate_columns(lin.G_T[r, first:end], S[:, n + first:n + end], -ph[rotors + r, KIN_SPEED], dS, n,
+                           lin.G_rows[r])
 
 
 @kernel
@@ -536,15 +538,19 @@ def _integrate(S, schedule, lin, el, contacts, probes, work, out):
     tau = (j + 1) / fs
     exact = True
     knot = next_knot(el.angles, t0)
+    # rotations_kept: the rotations hold this segment's growth (columns 2-3), and on a steady
+    # segment its increments too
     steady, rotations_kept = steady_segment(el.angles, t0), False
     for i in range(n_steps):
         t = t0 + i * h
-        reach = t + h * (1.0 + 1e-9)
+        reach = t + h * REACH
         if exact:
             angle_phases(el.angles, t, ph3[0])
-            if not (steady and rotations_kept):       # at constant speed they do not change
+            if not rotations_kept:
                 half_step_rotations(ph3[0], h, rot)
                 rotations_kept = True
+            elif not steady:
+                increment_rotations(ph3[0], h, rot)
             exact = False
         sampled = j < end and tau <= reach
         if sampled:

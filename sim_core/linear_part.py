@@ -8,7 +8,8 @@ by structural component (:meth:`sim_core.reduction.Reduction.by_component`: the 
 the HP rotor's 12, the casings' and pedestals' 16), which the linear part does not couple, so
 each pass runs over the rows of its columns' component alone, widened to whole blocks of
 :data:`ROW_BLOCK` rows (:func:`pass_rows`): 1792 of ``A``'s 4608 entries, and a rotor's
-gyroscopic terms of a varying speed on its own rows."""
+gyroscopic terms of a varying speed on its own rows and over its own columns alone
+(:func:`gyroscopic_columns`: 8 passes instead of 24)."""
 
 from __future__ import annotations
 
@@ -21,8 +22,9 @@ from .jit import inner_kernel
 #: the linear part: ``A_T = A.T`` (2n, n), ``B_T = B.T`` (force columns, n), ``a_const`` (n);
 #: ``G_T[r] = (M^-1 G_r).T`` (n, n) per rotor LP, HP of a varying speed (none at constant speed,
 #: where ``A`` holds them); the rows ``[first, end)`` of each pass (:func:`pass_rows`, unsigned) of
-#: ``A_T``, ``B_T`` and each ``G_T[r]``
-LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T", "A_rows", "B_rows", "G_rows"])
+#: ``A_T``, ``B_T`` and of each ``G_T[r]``'s columns ``G_cols[r] = [first, end)`` (its rotor's,
+#: :func:`gyroscopic_columns`; the passes after a rotor's own are ``[0, 0)``)
+LinearPart = namedtuple("LinearPart", ["A_T", "B_T", "a_const", "G_T", "A_rows", "B_rows", "G_rows", "G_cols"])
 #: a pass's rows are widened to whole blocks of this many rows (from row 0).  Measured
 #: (``python bench/kernel_profile.py --row-blocks``: whole steps with the rows of each block
 #: size, interleaved in one process), a step with blocks of 8 took 4-8 % less time than with
@@ -47,6 +49,14 @@ def pass_rows(columns: np.ndarray, block: int = ROW_BLOCK) -> np.ndarray:
     return out
 
 
+def gyroscopic_columns(G_T: np.ndarray) -> tuple[int, int]:
+    """``[first, end)`` of the columns (rows of ``G_T``) holding a rotor's gyroscopic terms: its
+    own velocities, ``first`` rounded down to a multiple of four, so that the passes group the
+    columns as the passes over all of them would (the same sums); ``(0, 0)`` for none."""
+    nonzero = np.flatnonzero((np.asarray(G_T) != 0.0).any(axis=1))
+    return (4 * (int(nonzero[0]) // 4), int(nonzero[-1]) + 1) if nonzero.size else (0, 0)
+
+
 def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=(), row_block: int = ROW_BLOCK) -> LinearPart:
     """The kernel's layout of ``A`` (n, 2n), ``B`` (n, n_forces), ``a_const`` (n) and the
     per-unit-speed gyroscopic accelerations ``gyro`` = (M^-1 G_L, M^-1 G_H) (n, n) of a
@@ -54,10 +64,14 @@ def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=(), row_
     n = np.asarray(A).shape[0]
     A_T, B_T = np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T)
     G_T = np.ascontiguousarray(np.array([np.asarray(G, float).T for G in gyro]).reshape(len(gyro), n, n))
-    passes = n // 4 + n % 4                    # of four columns, then single ones
-    G_rows = np.array([pass_rows(columns, row_block) for columns in G_T], np.uint64).reshape(len(gyro), passes, 2)
+    G_cols = np.array([gyroscopic_columns(columns) for columns in G_T], np.int64).reshape(len(gyro), 2)
+    passes = n // 4 + n % 4                    # of four columns, then single ones: the most a rotor has
+    G_rows = np.zeros((len(gyro), passes, 2), np.uint64)
+    for r, (first, end) in enumerate(G_cols):
+        own = pass_rows(G_T[r, first:end], row_block)
+        G_rows[r, :own.shape[0]] = own
     return LinearPart(A_T, B_T, np.ascontiguousarray(a_const, float), G_T, pass_rows(A_T, row_block),
-                      pass_rows(B_T, row_block), G_rows)
+                      pass_rows(B_T, row_block), G_rows, G_cols)
 
 
 @inner_kernel

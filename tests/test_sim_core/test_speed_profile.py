@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, angle_phases, angle_rows, angle_table,
+from sim_core.angles import (KIN_ACCEL, KIN_COS, KIN_SIN, KIN_SPEED, REACH, angle_phases, angle_rows, angle_table,
                             half_step_rotations, kinematics_rows, rotate, steady_segment)
 from sim_core.integrator import ForceElements, Schedule, advance, contact_state, nonlinear_forces, output_probes
 from sim_core.linear_part import accumulate_columns, linear_part
@@ -225,8 +225,11 @@ class GyroOscillator:
         self.el = _imbalance_elements(_table_angles(self.knots, self.speeds, self.phase), self.me)
         self.prof = RotorProfile(self.knots, self.speeds)
 
-    def derivative(self, t, s):
-        w, alpha = float(self.prof.speed(t)), float(self.prof.alpha[self.prof.segment(t)])
+    def derivative(self, t, s, segment_time=None):
+        """The state derivative at t, with the acceleration of the segment holding
+        ``segment_time`` (default t): a step's end takes the segment its reach holds."""
+        segment = self.prof.segment(t if segment_time is None else segment_time)
+        w, alpha = float(self.prof.speed(t)), float(self.prof.alpha[segment])
         a = float(self.prof.angle(t)) + self.phase
         force = self.me * np.array([w * w * math.cos(a) + alpha * math.sin(a), w * w * math.sin(a) - alpha * math.cos(a)])
         x, v = s[:2], s[2:]
@@ -239,7 +242,7 @@ class GyroOscillator:
             k1 = self.derivative(t, s)
             k2 = self.derivative(t + h / 2, s + h / 2 * k1)
             k3 = self.derivative(t + h / 2, s + h / 2 * k2)
-            k4 = self.derivative(t + h, s + h * k3)
+            k4 = self.derivative(t + h, s + h * k3, t + h * REACH)
             s = s + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             t = (i + 1) * h
             out.append(s[:2].copy())
@@ -268,6 +271,24 @@ def test_varying_speed_kernel_matches_a_numpy_rk4_twin():
     # the gyroscopic coupling matters at this size: without it the answer moves by > 1e-4
     osc.g = 0.0
     assert np.abs(osc.numpy_rk4(h, n * spp)[spp - 1::spp] - ref).max() > 1e-4 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("last_knot", [0.1255, 0.1254])
+def test_a_dwell_after_a_knot_a_step_misses_by_round_off_keeps_its_speed(last_knot):
+    """The last knot, then 0.0346 s of dwell at constant speed.  At 0.1254 s the step that ends
+    there has t + h = 1253 * 1e-4 + 1e-4 one round-off short of the knot: its end was once
+    evaluated in the ramp's segment, and the dwell, whose rotations are kept, went on turning
+    the angles with the ramp's acceleration (6.7 % of the peak off the twin over the dwell).
+    Both knots now agree with the exact-trig twin to round-off."""
+    osc = GyroOscillator()
+    osc.knots = [0.0, 0.05, last_knot]
+    osc.__init__()
+    h, spp, n = 1e-4, 5, 320
+    last_step = round(last_knot / h) - 1                   # the step that ends at the knot
+    assert (last_step * h + h < last_knot) == (last_knot == 0.1254)
+    got = osc.kernel(h, n, spp)
+    ref = osc.numpy_rk4(h, n * spp)[spp - 1::spp]
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * np.abs(ref).max())
 
 
 # ----------------------------------------------------------------------------- whole runs
@@ -351,10 +372,12 @@ def test_passes_over_their_components_rows_equal_the_dense_products_bit_for_bit(
     """The coordinates come ordered by structural component (the LP rotor's 20, the HP rotor's
     12, the casings' and pedestals' 16), so each pass of four columns of the linear part runs
     over its component's rows alone, widened to blocks of 8 (``pass_rows``): 1792 of A's 4608
-    entries, 448 of B's 1344, a rotor's gyroscopic terms on its own rows, a pass of zeros not at
-    all.  Each product equals the dense one (``numpy_pass_product``, every row) bit for bit: the
-    run-up's own A, B and G, and a random pattern whose size leaves two single columns after
-    the passes of four, for three members together, each equal to itself alone."""
+    entries, 448 of B's 1344, a rotor's gyroscopic terms on its own rows and over its own
+    velocities' columns (``G_cols``: the LP rotor's 5 passes, the HP rotor's 3), a pass of zeros not
+    at all.  Each product equals the dense one (``numpy_pass_product``, every row and every
+    column) bit for bit: the run-up's own A, B and G, and a random pattern whose size leaves two
+    single columns after the passes of four, for three members together, each equal to itself
+    alone."""
     prep = prepare(build_scenario("loose_rub", overrides={**RAMP, "simulation.duration": 0.5, "simulation.discard": 0.1}))
     lin = prep.lin
     assert prep.coordinate_names[:2] == ["LP_node0.x", "LP_node0.y"] and prep.coordinate_names[20] == "HP_node0.x"
@@ -363,6 +386,8 @@ def test_passes_over_their_components_rows_equal_the_dense_products_bit_for_bit(
     assert 4 * int(np.diff(lin.B_rows.astype(np.int64)).sum()) == 448
     assert {tuple(r) for r in lin.G_rows[0] if r[1] > r[0]} == {(0, 24)}
     assert {tuple(r) for r in lin.G_rows[1] if r[1] > r[0]} == {(16, 32)}
+    assert [tuple(c) for c in lin.G_cols] == [(0, 20), (20, 32)]
+    assert [int((r[:, 1] > r[:, 0]).sum()) for r in lin.G_rows] == [5, 3]
     rng = np.random.default_rng(7)
     n = 50
     pattern = np.zeros((n, n))
@@ -370,15 +395,17 @@ def test_passes_over_their_components_rows_equal_the_dense_products_bit_for_bit(
     pattern[np.ix_(own, own)] = rng.normal(size=(13, 13))
     pattern[n - 1, own] = 0.5                                # a single column after the passes
     odd = linear_part(np.zeros((n, 2 * n)), np.zeros((n, 1)), np.zeros(n), [pattern.T])
-    assert [tuple(r) for r in odd.G_rows[0][[4, 5, 7, 12, 13]]] == [(16, 32), (16, 32), (16, 32), (0, 0), (16, 32)]
-    cases = [(lin.A_T, lin.A_rows), (lin.B_T, lin.B_rows), (lin.G_T[0], lin.G_rows[0]), (lin.G_T[1], lin.G_rows[1]),
-             (odd.G_T[0], odd.G_rows[0])]
-    for columns, rows in cases:
+    assert tuple(odd.G_cols[0]) == (16, 50)                  # columns 17-29 and 49, from 16
+    assert [tuple(r) for r in odd.G_rows[0][[0, 1, 3, 8, 9]]] == [(16, 32), (16, 32), (16, 32), (0, 0), (16, 32)]
+    gyroscopic = [(part.G_T[r], part.G_rows[r], part.G_cols[r]) for part in (lin, odd) for r in range(part.G_T.shape[0])]
+    cases = [(lin.A_T, lin.A_rows, (0, lin.A_T.shape[0])), (lin.B_T, lin.B_rows, (0, lin.B_T.shape[0]))] + gyroscopic
+    for columns, rows, (first, end) in cases:
         count, size = columns.shape
         values = rng.normal(size=(3, count))
         start = rng.normal(size=(3, 2 + size))               # the update goes to columns 2..
         dense, over_rows = start.copy(), start.copy()
         numpy_pass_product(columns, values, -203.7, dense, 2)
+        columns, values = columns[first:end], values[:, first:end]     # the columns a pass runs over
         accumulate_columns(columns, values, -203.7, over_rows, 2, rows)
         assert np.array_equal(dense, over_rows) and not np.array_equal(dense, start)
         assert np.array_equal(dense[:, :2], start[:, :2])
