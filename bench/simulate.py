@@ -56,6 +56,7 @@ import argparse
 import json
 import math
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -284,7 +285,11 @@ def bench_ensemble_cost(method: str) -> dict[int, dict]:
     (``worker.tasks``): ``simulate`` and the result's fingerprint (the model, its reduction and start, the integration, the
     signatures; an ensemble's fingerprint of each member and their statistics), the queue and the
     store left out.  Also the integration alone (``run`` of a prepared model, the kernel's own
-    sharing).  The two alternate ENSEMBLE_REPEATS times (both see the same load), best of each."""
+    sharing).  Each of ENSEMBLE_REPEATS rounds times the two one after the other, in alternating
+    order, and gives a ratio: the machine's speed swings by up to 2x over minutes (one run's 4
+    members took 0.78 of 4 single runs best of 5 against best of 5, where rounds a second apart
+    gave 0.56), and a round sees one speed.  The verdict reads the median of the rounds' ratios;
+    the best of each is printed too."""
     from sim_core.signatures import fingerprint
     from sim_core.simulate import simulate
 
@@ -300,15 +305,17 @@ def bench_ensemble_cost(method: str) -> dict[int, dict]:
     for size in ENSEMBLE_SIZES:
         scenario = _scenario("loose_rub", **common, **{"simulation.ensemble.size": size})
         prep = prepare(scenario)
-        single, ensemble, single_job, ensemble_job = math.inf, math.inf, math.inf, math.inf
-        for _ in range(ENSEMBLE_REPEATS):
-            single = min(single, run(single_prep).info["cpu_time_s"])
-            ensemble = min(ensemble, run(prep).info["cpu_time_s"])
-            single_job = min(single_job, cpu(single_scenario))
-            ensemble_job = min(ensemble_job, cpu(scenario))
-        costs[size] = {"single_s": single, "ensemble_s": ensemble, "ratio": ensemble / (size * single),
-                       "single_job_s": single_job, "ensemble_job_s": ensemble_job,
-                       "job_ratio": ensemble_job / (size * single_job)}
+        rounds = {"single_s": [], "ensemble_s": [], "single_job_s": [], "ensemble_job_s": []}
+        for repeat in range(ENSEMBLE_REPEATS):
+            timed = [("single_s", lambda: run(single_prep).info["cpu_time_s"]),
+                     ("ensemble_s", lambda: run(prep).info["cpu_time_s"]),
+                     ("single_job_s", lambda: cpu(single_scenario)), ("ensemble_job_s", lambda: cpu(scenario))]
+            for key, measure in (timed if repeat % 2 == 0 else timed[1::-1] + timed[:1:-1]):
+                rounds[key].append(measure())
+        integration = [e / (size * s) for s, e in zip(rounds["single_s"], rounds["ensemble_s"])]
+        job = [e / (size * s) for s, e in zip(rounds["single_job_s"], rounds["ensemble_job_s"])]
+        costs[size] = {**{key: min(values) for key, values in rounds.items()}, "ratio": statistics.median(integration),
+                       "job_ratio": statistics.median(job), "job_ratio_range": (min(job), max(job))}
     return costs
 
 
@@ -465,11 +472,15 @@ def main(argv=None) -> int:
 
     for method in METHODS:
         for size, e in bench_ensemble_cost(method).items():
+            low, high = e["job_ratio_range"]
             print(f"[ensemble] loose_rub {method} {size} members in one simulation {e['ensemble_job_s']:.3f} CPU s vs "
-                  f"one member {e['single_job_s']:.3f} CPU s (scenario to fingerprint); integration alone "
-                  f"{e['ensemble_s']:.3f} vs {e['single_s']:.3f} CPU s = {e['ratio']:.2f} x {size}", flush=True)
+                  f"one member {e['single_job_s']:.3f} CPU s (scenario to fingerprint, best of {ENSEMBLE_REPEATS}); "
+                  f"integration alone {e['ensemble_s']:.3f} vs {e['single_s']:.3f} CPU s; median of the rounds' "
+                  f"ratios {e['job_ratio']:.3f} x {size} (range {low:.3f}-{high:.3f}), integration alone "
+                  f"{e['ratio']:.3f} x {size}", flush=True)
             verdicts.append(f"{_verdict(e['job_ratio'] <= ENSEMBLE_COST_TARGET)} ensemble cost ({method}): {size} "
-                            f"members = {e['job_ratio']:.3f} x {size} single simulations (target <= "
+                            f"members = {e['job_ratio']:.3f} x {size} single simulations (median of "
+                            f"{ENSEMBLE_REPEATS} rounds, range {low:.3f}-{high:.3f}; target <= "
                             f"{ENSEMBLE_COST_TARGET}); the integration alone {e['ratio']:.3f} x {size} single runs")
 
     for method in METHODS:
