@@ -17,9 +17,10 @@ Cost per step (the integrator is what every sweep point pays for):
 - every rotating angle is carried as ``(cos, sin)`` and advanced by rotation
   (:mod:`sim_core.angles`); it is evaluated exactly after every step that holds an output
   sample and for every step that reaches a knot of the speed profile, so force evaluations
-  call no trigonometric function; the half-step rotations are evaluated with it, but once per
-  segment of the profile where no angle accelerates (they are the same there); a sample
-  evaluates the rubs' blade angles and forces alone (its rub channels);
+  call no trigonometric function; the half-step rotations are evaluated with it, their growth
+  once per segment of the profile, and on a segment where no angle accelerates not again at
+  all (they are the same there); a sample evaluates the rubs' blade angles and forces alone
+  (its rub channels);
 - the gyroscopic terms of a varying speed are ``omega_L(t) M^-1 G_L + omega_H(t) M^-1 G_H``
   applied to their rotor's velocities on its rows (``LinearPart.G_T``, projected once); a
   constant profile folds them into ``A`` and carries none;
