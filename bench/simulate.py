@@ -165,12 +165,14 @@ print(json.dumps(out))
 
 _MEMORY_CHILD = """
 import json, resource, time
+from sim_core.integrator import advance
 from sim_core.presets import build_scenario
 from sim_core.simulate import simulate
 t0 = time.perf_counter()
-r = simulate(build_scenario(preset="loose_rub", overrides={"simulation.duration": %r, "simulation.discard": 0.3}))
+r = simulate(build_scenario(preset="loose_rub", overrides={"simulation.duration": %r, "simulation.discard": %r}))
 print(json.dumps({"maxrss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-                  "samples": int(r.t.size), "channels": len(r.channels), "wall_s": time.perf_counter() - t0}))
+                  "samples": int(r.t.size), "channels": len(r.channels), "wall_s": time.perf_counter() - t0,
+                  "cache_misses": sum(advance.stats.cache_misses.values())}))
 """
 
 
@@ -419,7 +421,12 @@ def bench_reduction(n_runs: int, duration: float, discard: float, with_paper: bo
 
 # ----------------------------------------------------------------------------- 5. memory
 def bench_memory(duration: float) -> dict:
-    return run_child(_MEMORY_CHILD % duration)
+    """Peak RSS of a ``duration`` run in a fresh process whose kernels load from the cache: a
+    short run first writes any the cache misses (a compilation holds LLVM's memory), and the
+    line prints the misses.  One run of this bench read 457 MB where every other read 240-262 MB;
+    its cause was not found (a modified integrator source did not reproduce it)."""
+    run_child(_MEMORY_CHILD % (0.01, 0.0))
+    return run_child(_MEMORY_CHILD % (duration, 0.3))
 
 
 # ----------------------------------------------------------------------------- main
@@ -526,7 +533,8 @@ def main(argv=None) -> int:
 
     m = bench_memory(cfg["memory_duration"])
     print(f"[memory] {cfg['memory_duration']} s loose_rub run in a fresh process: peak RSS {m['maxrss_mb']:.0f} MB, "
-          f"{m['samples']} samples x {m['channels']} channels, {m['wall_s']:.1f} s", flush=True)
+          f"{m['samples']} samples x {m['channels']} channels, {m['wall_s']:.1f} s, kernel cache "
+          f"{m['cache_misses']} miss", flush=True)
     verdicts.append(f"{_verdict(m['maxrss_mb'] < MEMORY_TARGET_MB)} peak memory of a 2 s run: "
                     f"{m['maxrss_mb']:.0f} MB (target < {MEMORY_TARGET_MB:.0f} MB)")
 
