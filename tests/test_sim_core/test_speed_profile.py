@@ -217,7 +217,9 @@ class GyroOscillator:
     m, k, c, g, me, phase = 2.0, 2.0e5, 40.0, 0.01, 1e-4, 0.3
     knots, speeds = [0.0, 0.05, 0.2], [100.0, 400.0, 250.0]
 
-    def __init__(self):
+    def __init__(self, knots=None):
+        if knots is not None:
+            self.knots = knots
         m = self.m
         self.lin = linear_part(np.array([[self.k / m, 0, self.c / m, 0], [0, self.k / m, 0, self.c / m]]),
                                np.eye(2) / m, np.zeros(2),
@@ -280,9 +282,7 @@ def test_a_dwell_after_a_knot_a_step_misses_by_round_off_keeps_its_speed(last_kn
     evaluated in the ramp's segment, and the dwell, whose rotations are kept, went on turning
     the angles with the ramp's acceleration (6.7 % of the peak off the twin over the dwell).
     Both knots now agree with the exact-trig twin to round-off."""
-    osc = GyroOscillator()
-    osc.knots = [0.0, 0.05, last_knot]
-    osc.__init__()
+    osc = GyroOscillator([0.0, 0.05, last_knot])
     h, spp, n = 1e-4, 5, 320
     last_step = round(last_knot / h) - 1                   # the step that ends at the knot
     assert (last_step * h + h < last_knot) == (last_knot == 0.1254)
