@@ -307,13 +307,14 @@ def bench_ensemble_cost(method: str) -> dict[int, dict]:
     for size in ENSEMBLE_SIZES:
         scenario = _scenario("loose_rub", **common, **{"simulation.ensemble.size": size})
         prep = prepare(scenario)
-        rounds = {"single_s": [], "ensemble_s": [], "single_job_s": [], "ensemble_job_s": []}
+        measures = {"single_s": lambda: run(single_prep).info["cpu_time_s"],
+                    "ensemble_s": lambda: run(prep).info["cpu_time_s"],
+                    "single_job_s": lambda: cpu(single_scenario), "ensemble_job_s": lambda: cpu(scenario)}
+        rounds = {key: [] for key in measures}
         for repeat in range(ENSEMBLE_REPEATS):
-            timed = [("single_s", lambda: run(single_prep).info["cpu_time_s"]),
-                     ("ensemble_s", lambda: run(prep).info["cpu_time_s"]),
-                     ("single_job_s", lambda: cpu(single_scenario)), ("ensemble_job_s", lambda: cpu(scenario))]
-            for key, measure in (timed if repeat % 2 == 0 else timed[1::-1] + timed[:1:-1]):
-                rounds[key].append(measure())
+            for pair in (("single_s", "ensemble_s"), ("single_job_s", "ensemble_job_s")):
+                for key in (pair if repeat % 2 == 0 else pair[::-1]):
+                    rounds[key].append(measures[key]())
         integration = [e / (size * s) for s, e in zip(rounds["single_s"], rounds["ensemble_s"])]
         job = [e / (size * s) for s, e in zip(rounds["single_job_s"], rounds["ensemble_job_s"])]
         costs[size] = {**{key: min(values) for key, values in rounds.items()}, "ratio": statistics.median(integration),

@@ -5,8 +5,8 @@
 ``sim_core`` of REV and copies this tree's (``bench/baseline.py``: both run from a temporary
 folder), checks that both trees give the same channels bit for bit on the cases below (or
 those whose label holds a ``--case`` TEXT), then runs pairs of fresh processes, one per
-tree, in alternating order; each process times every case (CPU s per simulated second and member, best of ``REPEATS`` runs of
-``--duration`` simulated seconds).  Printed: each pair's ratios (this tree / REV) as it ends,
+tree, in alternating order; each process times every case (CPU s per simulated second and
+member, best of ``REPEATS`` runs of ``--duration`` simulated seconds).  Printed: each pair's ratios (this tree / REV) as it ends,
 then per case each tree's median and the median and range of the pairs' ratios, and the ratio
 of each tree's best run (contention only adds time, so the best is the least disturbed).
 
@@ -96,10 +96,9 @@ def main(argv=None) -> int:
                 times[tree].append([cost for _, cost in measure(tree, cases, args.duration, REPEATS)])
             print(f"[tree_ab] pair {pair + 1}/{args.pairs}: ratios "
                   + " ".join(f"{a / b:.3f}" for a, b in zip(times[this][-1], times[other][-1])), flush=True)
-        mine_all, theirs_all = times[this], times[other]
     for i, (label, _, _) in enumerate(cases):
-        mine = [run[i] for run in mine_all]
-        theirs = [run[i] for run in theirs_all]
+        mine = [run[i] for run in times[this]]
+        theirs = [run[i] for run in times[other]]
         ratios = [a / b for a, b in zip(mine, theirs)]
         print(f"[tree_ab] {label:30s} CPU s per simulated s: this {statistics.median(mine):.4f}, "
               f"{args.rev} {statistics.median(theirs):.4f}; ratio median {statistics.median(ratios):.3f} "

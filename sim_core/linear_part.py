@@ -52,7 +52,8 @@ def pass_rows(columns: np.ndarray, block: int = ROW_BLOCK) -> np.ndarray:
 def gyroscopic_columns(G_T: np.ndarray) -> tuple[int, int]:
     """``[first, end)`` of the columns (rows of ``G_T``) holding a rotor's gyroscopic terms: its
     own velocities, ``first`` rounded down to a multiple of four, so that the passes group the
-    columns as the passes over all of them would (the same sums); ``(0, 0)`` for none."""
+    columns as the passes over all of them would (the same sums, where the rotor's columns end
+    at a multiple of four or at the last, as the model's do); ``(0, 0)`` for none."""
     nonzero = np.flatnonzero((np.asarray(G_T) != 0.0).any(axis=1))
     return (4 * (int(nonzero[0]) // 4), int(nonzero[-1]) + 1) if nonzero.size else (0, 0)
 
@@ -65,11 +66,10 @@ def linear_part(A: np.ndarray, B: np.ndarray, a_const: np.ndarray, gyro=(), row_
     A_T, B_T = np.ascontiguousarray(np.asarray(A, float).T), np.ascontiguousarray(np.asarray(B, float).T)
     G_T = np.ascontiguousarray(np.array([np.asarray(G, float).T for G in gyro]).reshape(len(gyro), n, n))
     G_cols = np.array([gyroscopic_columns(columns) for columns in G_T], np.int64).reshape(len(gyro), 2)
-    passes = n // 4 + n % 4                    # of four columns, then single ones: the most a rotor has
-    G_rows = np.zeros((len(gyro), passes, 2), np.uint64)
-    for r, (first, end) in enumerate(G_cols):
-        own = pass_rows(G_T[r, first:end], row_block)
-        G_rows[r, :own.shape[0]] = own
+    own = [pass_rows(columns[first:end], row_block) for columns, (first, end) in zip(G_T, G_cols)]
+    G_rows = np.zeros((len(gyro), max([rows.shape[0] for rows in own], default=0), 2), np.uint64)
+    for r, rows in enumerate(own):             # the rotors' passes differ in number: padded with [0, 0)
+        G_rows[r, :rows.shape[0]] = rows
     return LinearPart(A_T, B_T, np.ascontiguousarray(a_const, float), G_T, pass_rows(A_T, row_block),
                       pass_rows(B_T, row_block), G_rows, G_cols)
 

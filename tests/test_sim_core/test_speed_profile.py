@@ -368,6 +368,22 @@ def test_step_comes_from_the_fastest_speeds_of_the_profile():
     assert ramp.omega_max > start.omega_max
 
 
+def test_a_rotor_with_more_passes_than_all_columns_has_fits():
+    """A rotor's columns 0-46 of 48 make 11 passes of four and 3 single columns, more passes
+    than the 12 over all 48: the pass rows are sized by the rotors' own (this once raised), and
+    the product over them equals the dense one to round-off (the single columns group apart)."""
+    n, rng = 48, np.random.default_rng(3)
+    gyro = np.zeros((n, n))
+    gyro[:47, :47] = rng.normal(size=(47, 47))
+    part = linear_part(np.zeros((n, 2 * n)), np.zeros((n, 1)), np.zeros(n), [gyro, np.zeros((n, n))])
+    assert [tuple(c) for c in part.G_cols] == [(0, 47), (0, 0)] and part.G_rows.shape == (2, 14, 2)
+    values, start = rng.normal(size=(2, n)), rng.normal(size=(2, n + 2))
+    dense, over_rows = start.copy(), start.copy()
+    numpy_pass_product(part.G_T[0], values, -1.5, dense, 2)
+    accumulate_columns(part.G_T[0, :47], values[:, :47], -1.5, over_rows, 2, part.G_rows[0])
+    np.testing.assert_allclose(over_rows, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
+
+
 def test_passes_over_their_components_rows_equal_the_dense_products_bit_for_bit():
     """The coordinates come ordered by structural component (the LP rotor's 20, the HP rotor's
     12, the casings' and pedestals' 16), so each pass of four columns of the linear part runs
