@@ -21,9 +21,10 @@ Printed, in one run:
    (``SPEED_CASES``) at their default step, by each method (``simulation.method`` rk4
    and generalized_alpha), in-process after warm-up, side by side
    with the previous integrator by the same method (``bench/baseline.py``: its commit extracted
-   from git history into a temporary folder and run in a child process of its own); each figure is the best of
-   ``SPEED_REPEATS`` runs, the two integrators alternating so that both see the same load
-   (target <= 0.1 wall s; CPU s is what a run costs when other work shares the cores).
+   from git history into a temporary folder and run in child processes of its own): each
+   figure is the best of ``SPEED_CHILDREN`` x ``SPEED_RUNS_PER_CHILD`` runs, the integrators'
+   processes in turn so that both see the same load, with the median of those runs beside it
+   (target <= 0.1 wall s for the best; CPU s is what a run costs when other work shares the cores).
    Then the CPU time of an ensemble of N members in one simulation (N in ``ENSEMBLE_SIZES``)
    against as many single simulations, scenario to fingerprint as N separate jobs compute them
    (target <= 0.6), and of its integration alone, the two alternating; then the step-halving check
@@ -88,7 +89,9 @@ SPEED_CASES = {**{preset: (preset, {}) for preset in PRESETS},
                "loose_rub run-up": ("loose_rub", {"operating.profile.kind": "ramp", "operating.profile.omega_L_end": 240.0,
                                                   "operating.profile.omega_H_end": 288.0})}
 SPEED_TARGET = 0.1
-SPEED_REPEATS = 3
+#: fresh processes per integrator and method, and runs of each case in each (bench_speed)
+SPEED_CHILDREN = 4
+SPEED_RUNS_PER_CHILD = 2
 ENSEMBLE_SIZES = (4, 8)
 ENSEMBLE_REPEATS = 5
 ENSEMBLE_COST_TARGET = 0.6
@@ -146,7 +149,8 @@ print(json.dumps({"marks": marks, "run_compute_s": compute, "cpu_s": cpu,
 """
 
 
-# one child per integrator (and method) and repeat: warm-up, then each preset at its default step
+# one child per integrator (and method) and repeat: warm-up, then each case at its default step,
+# its runs one after the other
 _SPEED_CHILD = """
 import json
 from sim_core.presets import build_scenario
@@ -156,9 +160,9 @@ out = {}
 for label, (preset, case) in %r.items():
     prep = prepare(build_scenario(preset=preset, overrides={"simulation.duration": %r, "simulation.discard": 0.1,
                                                             **case, **%r}))
-    result = run(prep)
-    out[label] = {key: result.info[key] for key in ("wall_per_simulated_s", "cpu_per_simulated_s", "step",
+    out[label] = [{key: result.info[key] for key in ("wall_per_simulated_s", "cpu_per_simulated_s", "step",
                                                      "coordinates", "highest_linearized_frequency_hz")}
+                  for result in [run(prep) for _ in range(%d)]]
 print(json.dumps(out))
 """
 
@@ -258,46 +262,56 @@ def print_start(c: dict) -> str:
 
 
 # ----------------------------------------------------------------------------- 2. speed
-def bench_speed(duration: float) -> dict:
-    """Best-of-repeats wall (and its run's CPU) s per simulated s of each preset, this integrator
-    and the previous one, both from a copy in a temporary folder (like for like: one run measured
-    the same kernel from the work tree 1.35-1.44x faster in wall time than from an extracted copy).
-    On the shared 2 cores two copies of one kernel still measured 0.96-1.51x apart in wall time and
-    0.88-1.22x in CPU time (two runs, best of 3, load average 1-3): read the CPU ratio, and a kernel
-    change below ~20 % needs more repeats or a quiet machine."""
+def bench_speed(duration: float, children: int = SPEED_CHILDREN) -> dict:
+    """Every run's wall (and CPU) s per simulated s of each case, this integrator and the previous
+    one, both from a copy in a temporary folder (like for like: one run measured the same kernel
+    from the work tree 1.35-1.44x faster in wall time than from an extracted copy): ``children``
+    fresh processes per integrator and method, in turn, each running every case
+    ``SPEED_RUNS_PER_CHILD`` times.  The machine's speed swings by up to 2x over seconds to
+    minutes (other tenants of the host: docs/model.md section 13), and contention only ever adds
+    time, so the least disturbed run, the best, is what the code costs; the median is what a run
+    cost on this machine while the bench ran.  Both are printed; the verdict reads the best."""
     alpha = {"simulation.method": "generalized_alpha"}
-    best = {("new", "rk4"): {}, ("new", "generalized_alpha"): {}, ("old", "rk4"): {}, ("old", "generalized_alpha"): {}}
+    runs = {("new", "rk4"): {}, ("new", "generalized_alpha"): {}, ("old", "rk4"): {}, ("old", "generalized_alpha"): {}}
     with tempfile.TemporaryDirectory(prefix="baseline-") as old, tempfile.TemporaryDirectory(prefix="this-") as new:
         copy_sim_core(new)
         baseline_tree(old)
         trees = {("new", "rk4"): (new, {}), ("new", "generalized_alpha"): (new, alpha),
                  ("old", "rk4"): (old, {}), ("old", "generalized_alpha"): (old, alpha)}
-        for _ in range(SPEED_REPEATS):
+        for _ in range(children):
             for label, (tree, overrides) in trees.items():
-                for preset, r in run_child(_SPEED_CHILD % (SPEED_CASES, duration, overrides), tree).items():
-                    kept = best[label].get(preset)
-                    if kept is None or r["wall_per_simulated_s"] < kept["wall_per_simulated_s"]:
-                        best[label][preset] = r
-    return best
+                child = _SPEED_CHILD % (SPEED_CASES, duration, overrides, SPEED_RUNS_PER_CHILD)
+                for case, measured in run_child(child, tree).items():
+                    runs[label].setdefault(case, []).extend(measured)
+    return {label: {case: _best_and_median(measured) for case, measured in cases.items()}
+            for label, cases in runs.items()}
+
+
+def _best_and_median(measured: list[dict]) -> dict:
+    """The best run (least wall time) of ``measured``, with the median wall and CPU time of all
+    of them and their count."""
+    best = min(measured, key=lambda r: r["wall_per_simulated_s"])
+    return {**best, "median_wall_per_simulated_s": statistics.median(r["wall_per_simulated_s"] for r in measured),
+            "median_cpu_per_simulated_s": statistics.median(r["cpu_per_simulated_s"] for r in measured),
+            "runs": len(measured)}
 
 
 def bench_ensemble_cost(method: str) -> dict[int, dict]:
     """CPU time of one N-member loose_rub simulation over N single ones, for each N of
     ENSEMBLE_SIZES, at the scenario's default duration, as N separate jobs would compute them
-    (``worker.tasks``): ``simulate`` and the result's fingerprint (the model, its reduction and start, the integration, the
-    signatures; an ensemble's fingerprint of each member and their statistics), the queue and the
+    (``worker.tasks``): ``simulate_and_fingerprint`` (the model, its reduction and start, the integration, the
+    signatures; an ensemble's fingerprint of each member, member 1's the job's, and their statistics), the queue and the
     store left out.  Also the integration alone (``run`` of a prepared model, the kernel's own
     sharing).  Each of ENSEMBLE_REPEATS rounds times the two one after the other, in alternating
     order, and gives a ratio: the machine's speed swings by up to 2x over minutes (one run's 4
     members took 0.78 of 4 single runs best of 5 against best of 5, where rounds a second apart
     gave 0.56), and a round sees one speed.  The verdict reads the median of the rounds' ratios;
     the best of each is printed too."""
-    from sim_core.signatures import fingerprint
-    from sim_core.simulate import simulate
+    from sim_core.simulate import simulate_and_fingerprint
 
     def cpu(scenario):
         start = time.process_time()
-        fingerprint(simulate(scenario))
+        simulate_and_fingerprint(scenario)
         return time.process_time() - start
 
     common = {"simulation.method": method}
@@ -455,23 +469,27 @@ def main(argv=None) -> int:
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     sp = bench_speed(cfg["rk4_duration"])
     first = sp["new", "rk4"][PRESETS[0]]
-    print(f"[speed] {cfg['rk4_duration']} s simulated after warm-up, best of {SPEED_REPEATS} (load average before "
+    print(f"[speed] {cfg['rk4_duration']} s simulated after warm-up, {first['runs']} runs per case and integrator "
+          f"({SPEED_CHILDREN} processes of {SPEED_RUNS_PER_CHILD}, the integrators in turn; load average before "
           f"{load:.2f} on {os.cpu_count()} cores), {first['coordinates']} coordinates, highest linearised mode "
-          f"{first['highest_linearized_frequency_hz']:.0f} Hz; wall (cpu) s per simulated s at the default step:",
-          flush=True)
+          f"{first['highest_linearized_frequency_hz']:.0f} Hz; wall (cpu) s per simulated s at the default step, "
+          f"best run and [median of the runs]:", flush=True)
     for preset in SPEED_CASES:
         for method in METHODS:
             new, old = sp["new", method][preset], sp["old", method][preset]
             ratio = old["wall_per_simulated_s"] / new["wall_per_simulated_s"]
             cpu_ratio = old["cpu_per_simulated_s"] / new["cpu_per_simulated_s"]
             print(f"[speed]   {preset:16s} this {method:17s} {new['wall_per_simulated_s']:.3f} "
-                  f"({new['cpu_per_simulated_s']:.3f}) | previous ({BASELINE_COMMIT}) "
-                  f"{old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) | x{ratio:.2f} wall, "
-                  f"x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)
+                  f"({new['cpu_per_simulated_s']:.3f}) [{new['median_wall_per_simulated_s']:.3f} "
+                  f"({new['median_cpu_per_simulated_s']:.3f})] | previous ({BASELINE_COMMIT}) "
+                  f"{old['wall_per_simulated_s']:.3f} ({old['cpu_per_simulated_s']:.3f}) "
+                  f"[{old['median_wall_per_simulated_s']:.3f} ({old['median_cpu_per_simulated_s']:.3f})] | "
+                  f"x{ratio:.2f} wall, x{cpu_ratio:.2f} cpu | step {new['step']:.3e} s", flush=True)
             verdicts.append(f"{_verdict(new['wall_per_simulated_s'] <= SPEED_TARGET)} {preset} speed ({method}): "
-                            f"{new['wall_per_simulated_s']:.3f} wall s per simulated s (cpu "
-                            f"{new['cpu_per_simulated_s']:.3f}; previous integrator "
-                            f"{old['wall_per_simulated_s']:.3f}, x{ratio:.2f}; target <= {SPEED_TARGET})")
+                            f"{new['wall_per_simulated_s']:.3f} wall s per simulated s, best of {new['runs']} "
+                            f"(cpu {new['cpu_per_simulated_s']:.3f}; median {new['median_wall_per_simulated_s']:.3f}; "
+                            f"previous integrator {old['wall_per_simulated_s']:.3f}, x{ratio:.2f}; "
+                            f"target <= {SPEED_TARGET})")
     rk4_wall_per_s = sp["new", "rk4"]["loose_rub"]["wall_per_simulated_s"]
     if args.speed_only:
         print()

@@ -124,7 +124,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
     from services.settings import get_settings
     from services.submission import check_steps
-    from sim_core.simulate import prepare, simulate
+    from sim_core.simulate import prepare, simulate, simulate_and_fingerprint
 
     scenario = _scenario_from_args(args)
     prep = prepare(scenario)
@@ -135,7 +135,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
             bar.n = round(100 * share)
             bar.refresh()
 
-        result = simulate(scenario, progress, prepared=prep)
+        # with --json the fingerprint too, computed once (an ensemble has it among its members')
+        result, result_fingerprint = (simulate_and_fingerprint(scenario, progress, prepared=prep) if args.json
+                                      else (simulate(scenario, progress, prepared=prep), None))
     if args.out:
         try:
             result.save_npz(args.out)
@@ -147,7 +149,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
               f"{result.t.size} samples)", file=sys.stderr if args.json else sys.stdout)
     if args.json:
         out = result.summary()
-        out["fingerprint"] = _fingerprint(result)
+        out["fingerprint"] = result_fingerprint
         _print_json(out)
     else:
         s = result.summary()

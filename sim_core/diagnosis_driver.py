@@ -11,15 +11,14 @@ from typing import Any, Callable, Mapping
 from .diagnosis import (CALIBRATION_RUNS, base_scenario, calibration_keys, hypotheses, hypothesis_scenario,
                         imbalance_step, parse_grid, rank, with_imbalance)
 from .scenario import parse_scenario
-from .signatures import fingerprint
-from .simulate import simulate
+from .simulate import simulate_and_fingerprint
 
 Runner = Callable[[dict[str, Any]], Mapping[str, Any]]
 
 
 def run_fingerprint(scenario: Mapping[str, Any]) -> dict[str, Any]:
     """Simulate a scenario (JSON form) and return its fingerprint (no cache)."""
-    return fingerprint(simulate(parse_scenario(dict(scenario))))
+    return simulate_and_fingerprint(parse_scenario(dict(scenario)))[1]
 
 
 def cached_runner(size: int = 512) -> Runner:

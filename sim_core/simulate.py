@@ -17,6 +17,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -425,6 +426,22 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
     then counts both), the differences of the fingerprint values going into the result.  An
     ensemble's result carries ``info["ensemble_fingerprint"]`` (mean, std, min and max of every
     fingerprint value over the members) and the ``multistable`` warning where it applies."""
+    return _simulate(scenario, progress, prepared, False)[0]
+
+
+def simulate_and_fingerprint(scenario: Scenario, progress: ProgressCallback | None = None,
+                             prepared: PreparedRun | None = None) -> tuple[SimulationResult, dict[str, Any]]:
+    """:func:`simulate` and the result's fingerprint (:func:`sim_core.signatures.fingerprint`,
+    member 1's), as a job stores them: an ensemble or a step check has computed it already,
+    among the members' (bit for bit the same)."""
+    result, fingerprints = _simulate(scenario, progress, prepared, True)
+    return result, fingerprints[0]
+
+
+def _simulate(scenario: Scenario, progress: ProgressCallback | None, prepared: PreparedRun | None,
+              with_fingerprint: bool) -> tuple[SimulationResult, list[dict[str, Any]]]:
+    """:func:`simulate`, and the members' fingerprints where it computed them or
+    ``with_fingerprint`` asks for them (else none)."""
     # imported here: the fingerprint pulls in scipy.signal, which prepare/run (the kernel's
     # start-up path) do not need
     from .ensemble import check_step, ensemble_fingerprint, flag_multistable, member_fingerprints
@@ -433,8 +450,9 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
     prep = prepared if prepared is not None else prepare(scenario)
     result, prep = _run_at_a_stable_step(prep, progress if progress is None or not sim.check_step
                                          else (lambda share: progress(share / 3.0)))
-    # the members' fingerprints, once, for the step check and the ensemble's statistics
-    fingerprints = member_fingerprints(result) if sim.check_step or sim.ensemble.size > 1 else []
+    # the members' fingerprints, once, for the step check, the ensemble's statistics and the caller
+    fingerprints = (member_fingerprints(result) if with_fingerprint or sim.check_step or sim.ensemble.size > 1
+                    else [])
     if sim.check_step:
         half = scenario.model_copy(update={"simulation": sim.model_copy(
             update={"step": prep.step / 2.0, "check_step": False})})
@@ -443,7 +461,7 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
     if sim.ensemble.size > 1:
         result.info["ensemble_fingerprint"] = ensemble_fingerprint(fingerprints)
         flag_multistable(result, fingerprints)
-    return result
+    return result, fingerprints
 
 
 def warm_up() -> float:

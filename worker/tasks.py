@@ -29,8 +29,7 @@ from services.store import Store, Study, Sweep, get_store
 from services.results import replace_arrays, save_result
 from services.submission import check_limits, check_steps, expand_study, expand_sweep
 from sim_core.scenario import ScenarioError, parse_scenario
-from sim_core.signatures import fingerprint
-from sim_core.simulate import SimulationDiverged, prepare, simulate as run_simulation
+from sim_core.simulate import SimulationDiverged, prepare, simulate as run_simulation, simulate_and_fingerprint
 
 from .celery_app import RETRY, app
 
@@ -121,9 +120,9 @@ def _run_job(task, job_id: str) -> str:
             t0 = time.perf_counter()
             prep = prepare(scenario)
             check_steps(prep.step, scenario, settings)
-            result = run_simulation(scenario, beat.check, prepared=prep)
+            result, result_fingerprint = simulate_and_fingerprint(scenario, beat.check, prepared=prep)
             duration = time.perf_counter() - t0
-            save_result(store, get_artifacts(), job, task_id, result, fingerprint(result), result.summary(), duration)
+            save_result(store, get_artifacts(), job, task_id, result, result_fingerprint, result.summary(), duration)
     except JobTakenOver:
         return "skipped: taken over"
     except ScenarioError as exc:

@@ -244,7 +244,7 @@ def line_vectors(signals: Mapping[Hashable, np.ndarray],
     order n of a rotor at angle theta).  ``|c_l|`` is the amplitude [peak] and
     :func:`phase_lag_deg` of ``c_l`` its phase lag: ``x ~ |c| cos(phi - phase)``.  Unlike one DFT
     window, the fit separates lines that do not fit whole cycles in the samples (another rotor's
-    1X, a steady window of any length).  The signals share one design matrix and one solve."""
+    1X, a steady window of any length).  The signals share one design matrix and its factor."""
     names = list(signals)
     if not names:
         return {}
@@ -258,10 +258,14 @@ def line_vectors(signals: Mapping[Hashable, np.ndarray],
         columns += [np.cos(phi), np.sin(phi)]
     design = np.column_stack(columns)
     gram = design.T @ design
+    # one signal at a time: a signal's vectors do not depend on which others share the call (an
+    # ensemble's member 1 gets its single run's fingerprint bit for bit, sim_core.ensemble)
     if np.linalg.cond(gram) < GRAM_CONDITION_LIMIT:
-        coefficients = scipy.linalg.solve(gram, design.T @ x, assume_a="pos", check_finite=False)
+        factor = scipy.linalg.cho_factor(gram, check_finite=False)
+        coefficients = np.column_stack([scipy.linalg.cho_solve(factor, design.T @ x[:, k], check_finite=False)
+                                        for k in range(x.shape[1])])
     else:
-        coefficients = np.linalg.lstsq(design, x, rcond=None)[0]
+        coefficients = np.column_stack([np.linalg.lstsq(design, x[:, k], rcond=None)[0] for k in range(x.shape[1])])
     # a cos(phi) + b sin(phi) = Re((a - i b) exp(i phi))
     return {name: {line: complex(coefficients[1 + 2 * i, k], -coefficients[2 + 2 * i, k])
                    for i, line in enumerate(lines)} for k, name in enumerate(names)}

@@ -77,7 +77,8 @@ def test_line_vectors_solve_as_the_svd_least_squares_well_and_ill_conditioned():
     """The normal equations give the SVD least squares' vectors to round-off where the lines
     are apart (a resolution, or 0.03 of it: condition number 1.4e3); two lines 1e-4 of the
     window's resolution apart make them ill-conditioned (1e8), and the fit is then the SVD one
-    (no round-off amplified by the squared condition number)."""
+    (no round-off amplified by the squared condition number), each signal's its own (bit for bit
+    as if fitted alone)."""
     rng = np.random.default_rng(3)
     t = np.arange(8_000) / FS
     x = rng.standard_normal((t.size, 3))
@@ -87,7 +88,7 @@ def test_line_vectors_solve_as_the_svd_least_squares_well_and_ill_conditioned():
         angles = {"a": 200.0 * t, "b": (200.0 + spacing * resolution) * t, "c": 480.0 * t}
         design = np.column_stack([np.ones(t.size)] + [f(phi) for phi in angles.values() for f in (np.cos, np.sin)])
         assert (np.linalg.cond(design.T @ design) < GRAM_CONDITION_LIMIT) == (spacing > 1e-4)
-        c = np.linalg.lstsq(design, x, rcond=None)[0]
+        c = np.column_stack([np.linalg.lstsq(design, x[:, k], rcond=None)[0] for k in range(3)])   # each signal alone
         svd_vectors = [{line: complex(c[1 + 2 * i, k], -c[2 + 2 * i, k]) for i, line in enumerate(angles)}
                        for k in range(3)]
         vectors = line_vectors({k: x[:, k] for k in range(3)}, angles)

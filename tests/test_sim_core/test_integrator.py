@@ -583,6 +583,22 @@ def test_ensemble_fingerprint_carries_spread(loose_ensemble):
     assert ef["rub_H.class"] == {"mode": "none", "values": ["none"]}
 
 
+def test_a_job_s_fingerprint_is_its_result_s_computed_once():
+    """``simulate_and_fingerprint`` hands back member 1's fingerprint from the members' (an
+    ensemble computes them for its statistics; a job does not compute it again): bit for bit
+    what ``fingerprint`` gives for the result, and for the single run, which member 1 is; a
+    signal's phase-line fit does not depend on the other signals fitted with it."""
+    from sim_core.signatures import fingerprint
+    from sim_core.simulate import simulate_and_fingerprint
+
+    common = {**ENSEMBLE_RUN, "simulation.duration": 0.2}
+    ensemble, job_fingerprint = simulate_and_fingerprint(build_scenario("rub", None, {
+        **common, "simulation.ensemble.size": 3}))
+    single, single_fingerprint = simulate_and_fingerprint(build_scenario("rub", None, common))
+    assert job_fingerprint == fingerprint(ensemble) == single_fingerprint == fingerprint(single)
+    assert sum(1 for key in job_fingerprint if key.endswith("_phase") and job_fingerprint[key] is not None) >= 8
+
+
 def test_ensemble_npz_round_trip_and_old_files(loose_ensemble):
     back = SimulationResult.from_npz(loose_ensemble.to_npz_bytes())
     assert back.ensemble_size == 3 and back.warnings == loose_ensemble.warnings
