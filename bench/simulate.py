@@ -262,10 +262,10 @@ def print_start(c: dict) -> str:
 
 
 # ----------------------------------------------------------------------------- 2. speed
-def bench_speed(duration: float, children: int = SPEED_CHILDREN) -> dict:
+def bench_speed(duration: float) -> dict:
     """Every run's wall (and CPU) s per simulated s of each case, this integrator and the previous
     one, both from a copy in a temporary folder (like for like: one run measured the same kernel
-    from the work tree 1.35-1.44x faster in wall time than from an extracted copy): ``children``
+    from the work tree 1.35-1.44x faster in wall time than from an extracted copy): ``SPEED_CHILDREN``
     fresh processes per integrator and method, in turn, each running every case
     ``SPEED_RUNS_PER_CHILD`` times.  The machine's speed swings by up to 2x over seconds to
     minutes (other tenants of the host: docs/model.md section 13), and contention only ever adds
@@ -278,7 +278,7 @@ def bench_speed(duration: float, children: int = SPEED_CHILDREN) -> dict:
         baseline_tree(old)
         trees = {("new", "rk4"): (new, {}), ("new", "generalized_alpha"): (new, alpha),
                  ("old", "rk4"): (old, {}), ("old", "generalized_alpha"): (old, alpha)}
-        for _ in range(children):
+        for _ in range(SPEED_CHILDREN):
             for label, (tree, overrides) in trees.items():
                 child = _SPEED_CHILD % (SPEED_CASES, duration, overrides, SPEED_RUNS_PER_CHILD)
                 for case, measured in run_child(child, tree).items():

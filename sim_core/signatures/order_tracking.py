@@ -248,13 +248,13 @@ def line_vectors(signals: Mapping[Hashable, np.ndarray],
     names = list(signals)
     if not names:
         return {}
-    x = np.column_stack([np.asarray(signals[name], float) for name in names])
+    samples = np.asarray(signals[names[0]]).shape[0]
     lines = list(angles)
-    columns = [np.ones(x.shape[0])]
+    columns = [np.ones(samples)]
     for line in lines:
         phi = np.asarray(angles[line], float)
-        if phi.shape != (x.shape[0],):
-            raise ValueError(f"angles: {line} has shape {phi.shape}, the signals ({x.shape[0]},)")
+        if phi.shape != (samples,):
+            raise ValueError(f"angles: {line} has shape {phi.shape}, the signals ({samples},)")
         columns += [np.cos(phi), np.sin(phi)]
     design = np.column_stack(columns)
     gram = design.T @ design
@@ -262,13 +262,18 @@ def line_vectors(signals: Mapping[Hashable, np.ndarray],
     # ensemble's member 1 gets its single run's fingerprint bit for bit, sim_core.ensemble)
     if np.linalg.cond(gram) < GRAM_CONDITION_LIMIT:
         factor = scipy.linalg.cho_factor(gram, check_finite=False)
-        coefficients = np.column_stack([scipy.linalg.cho_solve(factor, design.T @ x[:, k], check_finite=False)
-                                        for k in range(x.shape[1])])
+
+        def fit(x: np.ndarray) -> np.ndarray:
+            return scipy.linalg.cho_solve(factor, design.T @ x, check_finite=False)
     else:
-        coefficients = np.column_stack([np.linalg.lstsq(design, x[:, k], rcond=None)[0] for k in range(x.shape[1])])
-    # a cos(phi) + b sin(phi) = Re((a - i b) exp(i phi))
-    return {name: {line: complex(coefficients[1 + 2 * i, k], -coefficients[2 + 2 * i, k])
-                   for i, line in enumerate(lines)} for k, name in enumerate(names)}
+        def fit(x: np.ndarray) -> np.ndarray:
+            return np.linalg.lstsq(design, x, rcond=None)[0]
+    out = {}
+    for name in names:
+        c = fit(np.asarray(signals[name], float))
+        # a cos(phi) + b sin(phi) = Re((a - i b) exp(i phi))
+        out[name] = {line: complex(c[1 + 2 * i], -c[2 + 2 * i]) for i, line in enumerate(lines)}
+    return out
 
 
 # ----------------------------------------------------------------------------- order tracking
