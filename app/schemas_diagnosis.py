@@ -104,7 +104,10 @@ class RankedHypothesis(BaseModel):
                                                       "counts as healthy/loose)")
     label: str
     params: dict[str, float] = Field(..., description="severity: k_p1_ratio [-], delta_1 [m], gap [m]")
-    distance: float = Field(..., description="D, 0 = identical fingerprints (sim_core.diagnosis)")
+    distance: float = Field(..., description="D, 0 = identical fingerprints: the mean over the hypothesis' "
+                                             "ensemble members (sim_core.diagnosis) [-]")
+    distance_sd: float = Field(0.0, description="standard deviation of D over the members [-]")
+    members: int = Field(1, description="ensemble members of the hypothesis' simulation [-]")
     group_loss: dict[str, float]
     rub_rotor: str | None
     job_id: str | None

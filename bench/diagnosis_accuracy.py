@@ -16,9 +16,11 @@ apart" rather than wrong).
 
 Prints one line per case, the confusion matrix (truth rows, ranked-first columns; a case
 flagged "cannot tell apart" counts under its first family and is listed), and the share of
-right families whose severity lies within the neighbouring grid values of the best one.
-Runs single-process (about 10-15 s per case after the first; the library runs of the rub
-families are shared between cases through the cache).
+right families whose severity lies within the diagnosis' severity range (the grid neighbours
+around the values whose hypotheses are within the margin: tied hypotheses, the best among them
+is chance).  Each hypothesis is an ensemble of ``sim_core.diagnosis.LIBRARY_MEMBERS`` members.
+Runs single-process (the library runs of the rub families are shared between cases through
+the cache).
 """
 
 from __future__ import annotations
@@ -98,13 +100,13 @@ def draw_case(family: str, grid: dict, rng: np.random.Generator) -> dict[str, fl
     return params
 
 
-def within_neighbours(result: dict, params: dict[str, float]) -> bool:
-    """Every identified severity parameter of the truth within the best's neighbouring grid values."""
+def within_severity_range(result: dict, params: dict[str, float]) -> bool:
+    """Every severity parameter of the truth within the diagnosis' severity ``range``: the grid
+    neighbours around the values within the margin (``sim_core.diagnosis.severity``)."""
     for name, info in result["severity"]["params"].items():
         if name == "delta_1" and params.get("k_p1_ratio", 0.0) > 0.0:
             continue        # a held pedestal never reaches its gap: delta_1 has no effect to recover
-        lo = info["lower_neighbour"] if info["lower_neighbour"] is not None else info["value"]
-        hi = info["upper_neighbour"] if info["upper_neighbour"] is not None else info["value"]
+        lo, hi = info["range"]
         if not lo - 1e-12 <= params[name] <= hi + 1e-12:
             return False
     return True
@@ -139,7 +141,7 @@ def main() -> None:
             result = driver.diagnose(measurement.fingerprint(), grid, runner)
             got = result["family"]
             confusion[family][got] += 1
-            ok_sev = got == family and within_neighbours(result, params)
+            ok_sev = got == family and within_severity_range(result, params)
             severity_ok[family] += ok_sev
             if not result["distinguishable"]:
                 flagged.append((family, got, result["indistinguishable_from"]))
@@ -160,7 +162,7 @@ def main() -> None:
     wrong_unflagged = sum(confusion[f][g] for f in families for g in dg.FAMILIES if g != f) - sum(
         1 for truth, got, close in flagged if got != truth and truth in close)
     print(f"right family {right}/{n * len(families)} (wrong and not flagged: {wrong_unflagged}), "
-          "severity within the neighbouring grid values "
+          "severity within its range "
           f"{sum(severity_ok.values())}/{n * len(families)}; flagged cannot-tell-apart: {flagged or 'none'}; "
           f"{time.perf_counter() - t_start:.0f} s, {runner.cache_info().currsize} distinct simulations")
 

@@ -36,6 +36,7 @@ CASES = [("loose_rub rk4", "loose_rub", {}),
          ("paper rk4", "paper", {}),
          ("loose_rub generalized_alpha", "loose_rub", {"simulation.method": "generalized_alpha"}),
          ("rub rk4, 4 members", "rub", {"simulation.ensemble.size": 4}),
+         ("loose_rub rk4, 4 members", "loose_rub", {"simulation.ensemble.size": 4}),
          ("loose_rub rk4 ramp", "loose_rub", {"operating.profile.kind": "ramp", "operating.profile.omega_L_end": 260.0,
                                               "operating.profile.omega_H_end": 300.0})]
 REPEATS = 3

@@ -135,9 +135,12 @@ def _library_state(store: Store, d: Diagnosis) -> dict[str, Any]:
     hypotheses = [_hypothesis(h) for h in d.state["hypotheses"]]
     ids = [jobs[i].id if i in jobs else None for i in range(len(hypotheses))]
     finished = [jobs[i].id for i in range(len(hypotheses)) if i in jobs and jobs[i].status == SUCCEEDED]
-    fps, warnings = store.fingerprints(finished), store.result_warnings(finished)
-    entries = [(h, fps.get(j) if j else None) for h, j in zip(hypotheses, ids)]
-    extra = [{"job_id": j, "status": jobs[i].status if i in jobs else "queued", "warnings": warnings.get(j, [])}
+    fps, summaries = store.fingerprints(finished), store.summaries(finished)
+    # an ensemble's members, as the ranking reads them (a result stored without them: its fingerprint)
+    simulated = {j: summaries.get(j, {}).get("member_fingerprints") or fp for j, fp in fps.items()}
+    entries = [(h, simulated.get(j) if j else None) for h, j in zip(hypotheses, ids)]
+    extra = [{"job_id": j, "status": jobs[i].status if i in jobs else "queued",
+              "warnings": summaries.get(j, {}).get("warnings", []) if j else []}
              for i, j in enumerate(ids)]
     ranking = dg.rank(measurement.fingerprint, entries, d.spec["grid"], tuple(d.state["e_fit"]), n_hyp, extra)
     failed = [{"label": h.label, "job_id": j, "error": jobs[i].error} for i, (h, j) in enumerate(zip(hypotheses, ids))

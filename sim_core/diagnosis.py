@@ -88,6 +88,9 @@ force).
 
 Ranking and confidence (:func:`rank`)
 -------------------------------------
+Each hypothesis runs as an ensemble of :data:`LIBRARY_MEMBERS` members; its ``D`` is the mean
+of its members' distances, ``distance_sd`` their standard deviation: a loose pedestal's response
+is chaotic, and one realisation is an anecdote (measured: ``docs/diagnosis.md`` section 2).
 Hypotheses sort by ``D``.  Each (effective) family scores its best ``D_f``; family
 probabilities are ``p_f ~ exp(-(D_f - D_best) / TEMPERATURE)`` (0.1) and the confidence is
 ``p`` of the first family.  **Cannot tell apart** (``distinguishable = False``) when the best
@@ -95,10 +98,12 @@ hypothesis of another family is within ``MARGIN`` (0.12) of the best; both famil
 named (``indistinguishable_from``).  ``MARGIN`` is about the spread of ``D`` between chaotic
 realisations of one hypothesis (initial LP disc offsets of -0.2 .. 0.8 um, 2 % noise):
 0.03-0.05 for rub, 0.1-0.15 for looseness, more for loose+rub, whose pedestal wanders.
-Severity: per parameter of the best hypothesis its value, the neighbouring grid values and
+Severity: per parameter of the best hypothesis its value, the neighbouring grid values,
 the values whose best hypothesis (same family) lies within ``MARGIN`` (a parameter without
 effect there - ``delta_1`` once ``k_p1 > 0`` holds the pedestal out of its gap - spans its
-grid and is reported ``identified: False``).
+grid and is reported ``identified: False``) and the ``range`` the truth is read to lie in, from
+the grid neighbour below the least value within the margin to the one above the largest (tied
+hypotheses: which of them comes first is chance).
 """
 
 from __future__ import annotations
@@ -106,6 +111,8 @@ from __future__ import annotations
 import copy
 import itertools
 import math
+import statistics
+from collections import Counter
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping, Sequence
 
@@ -131,6 +138,9 @@ FAMILY_PARAMS = {"healthy": (), "loose": ("k_p1_ratio", "delta_1"), "rub": ("gap
 PARAM_BOUNDS = {"k_p1_ratio": (0.0, 10.0), "delta_1": (1e-7, 1e-3), "gap": (1e-7, 1e-3)}
 #: at most this many library points (grid limit)
 MAX_HYPOTHESES = 200
+#: each hypothesis runs as an ensemble of at least this many members (``simulation.ensemble``),
+#: and ranks by its members' mean distance: one realisation of a chaotic response is an anecdote
+LIBRARY_MEMBERS = 4
 
 # ------------------------------------------------------------------- imbalance calibration
 NOMINAL_E = 1e-5
@@ -284,6 +294,7 @@ def hypothesis_scenario(base: Mapping[str, Any], hypothesis: Hypothesis, e_fit: 
     """The validated scenario of one hypothesis (imbalance as the module docstring states)."""
     e_L, e_H = rub_imbalance(e_fit) if hypothesis.family in ("rub", "loose_rub") else e_fit
     data = with_imbalance(base, e_L, e_H, name=f"diagnosis {hypothesis.label}")
+    data["simulation"]["ensemble"]["size"] = max(data["simulation"]["ensemble"]["size"], LIBRARY_MEMBERS)
     p = hypothesis.param_dict
     if hypothesis.family in ("loose", "loose_rub"):
         loose = data["faults"]["looseness"]
@@ -447,16 +458,22 @@ def distance(measured: Mapping[str, Any], simulated: Mapping[str, Any]) -> float
 
 
 # =================================================================== ranking
-def effective_family(hypothesis: Hypothesis, simulated: Mapping[str, Any]) -> str:
-    """The family a simulation shows: a rub hypothesis that never touches is not rubbing."""
-    if hypothesis.family in ("rub", "loose_rub"):
-        if simulated.get("rub_L.class", "none") == "none" and simulated.get("rub_H.class", "none") == "none":
-            return "healthy" if hypothesis.family == "rub" else "loose"
+def members_of(simulated: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The member fingerprints of a simulation given as a list of them or as one fingerprint."""
+    return [simulated] if isinstance(simulated, Mapping) else list(simulated)
+
+
+def effective_family(hypothesis: Hypothesis, simulated: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> str:
+    """The family a simulation shows: a rub hypothesis none of whose members touches is not rubbing."""
+    if hypothesis.family in ("rub", "loose_rub") and _rub_rotor(simulated) is None:
+        return "healthy" if hypothesis.family == "rub" else "loose"
     return hypothesis.family
 
 
-def _rub_rotor(simulated: Mapping[str, Any]) -> str | None:
-    rotors = [r for r in ("L", "H") if simulated.get(f"rub_{r}.class", "none") != "none"]
+def _rub_rotor(simulated: Mapping[str, Any] | Sequence[Mapping[str, Any]]) -> str | None:
+    """The rotors that touch their casing in any member ("L", "H", "L+H"), None for none."""
+    rotors = [r for r in ("L", "H")
+              if any(fp.get(f"rub_{r}.class", "none") != "none" for fp in members_of(simulated))]
     return "+".join(rotors) if rotors else None
 
 
@@ -471,10 +488,15 @@ def rank(measured: Mapping[str, Any], entries: Sequence[tuple[Hypothesis, Mappin
     for i, (hypothesis, simulated) in enumerate(entries):
         if simulated is None:
             continue
-        terms = feature_terms(measured, simulated)
-        d, losses = combine(terms)
-        scored.append({"hypothesis": hypothesis, "fingerprint": simulated, "terms": terms, "distance": d,
-                       "group_loss": losses, "effective_family": effective_family(hypothesis, simulated),
+        members = members_of(simulated)
+        terms = [feature_terms(measured, fp) for fp in members]
+        combined = [combine(t) for t in terms]
+        distances, groups = [d for d, _ in combined], set.intersection(*(set(losses) for _, losses in combined))
+        scored.append({"hypothesis": hypothesis, "members": members, "terms": terms,
+                       "distance": statistics.fmean(distances),
+                       "distance_sd": statistics.stdev(distances) if len(distances) > 1 else 0.0,
+                       "group_loss": {g: sum(losses[g] for _, losses in combined) / len(combined) for g in groups},
+                       "effective_family": effective_family(hypothesis, members),
                        "extra": dict(extra[i]) if extra else {}})
     scored.sort(key=lambda s: (s["distance"], s["hypothesis"].label))
     n_done = len(scored)
@@ -521,33 +543,38 @@ def rank(measured: Mapping[str, Any], entries: Sequence[tuple[Hypothesis, Mappin
 def _entry(s: Mapping[str, Any], index: int) -> dict[str, Any]:
     h: Hypothesis = s["hypothesis"]
     return dict(rank=index + 1, family=h.family, effective_family=s["effective_family"], params=h.param_dict,
-                label=h.label, distance=s["distance"], group_loss=s["group_loss"],
-                rub_rotor=_rub_rotor(s["fingerprint"]), **s["extra"])
+                label=h.label, distance=s["distance"], distance_sd=s["distance_sd"], members=len(s["members"]),
+                group_loss=s["group_loss"], rub_rotor=_rub_rotor(s["members"]), **s["extra"])
 
 
 def deciding_features(best: Mapping[str, Any], runner: Mapping[str, Any], top: int = 8) -> list[dict[str, Any]]:
-    """The features whose weighted losses separate the best hypothesis from the best of
-    another family most, largest first: ``contribution`` is their share of ``D_runner - D_best``."""
-    def weighted(s: Mapping[str, Any]) -> dict[str, tuple[float, Term]]:
-        counts: dict[str, int] = {}
-        for t in s["terms"]:
-            counts[t.group] = counts.get(t.group, 0) + 1
-        weight = sum(GROUPS[g][0] for g in counts)
-        return {t.key: (GROUPS[t.group][0] * t.rho / counts[t.group] / weight, t) for t in s["terms"]}
+    """The features whose weighted losses separate the best hypothesis from the best of another
+    family most, largest first: ``contribution`` is their share of ``D_runner - D_best``; each a
+    mean over the hypothesis' members, as ``D`` is (``best``, ``runner_up``: mean simulated values)."""
+    def weighted(s: Mapping[str, Any]) -> dict[str, tuple[float, float, float, Term]]:
+        per_member = []
+        for terms in s["terms"]:
+            counts = Counter(t.group for t in terms)
+            weight = sum(GROUPS[g][0] for g in counts)
+            per_member.append({t.key: (GROUPS[t.group][0] * t.rho / counts[t.group] / weight, t) for t in terms})
+        n = len(per_member)
+        return {key: (sum(m[key][0] for m in per_member) / n, sum(m[key][1].simulated for m in per_member) / n,
+                      sum(m[key][1].z for m in per_member) / n, per_member[0][key][1])
+                for key in set.intersection(*(set(m) for m in per_member))}
 
     wb, wr = weighted(best), weighted(runner)
     rows = []
     for key in wb.keys() & wr.keys():
-        (cb, tb), (cr, tr) = wb[key], wr[key]
+        (cb, simulated_b, zb, tb), (cr, simulated_r, zr, _) = wb[key], wr[key]
         rows.append({"key": key, "group": tb.group, "contribution": cr - cb, "measured": tb.measured,
-                     "best": tb.simulated, "runner_up": tr.simulated, "z_best": tb.z, "z_runner_up": tr.z})
+                     "best": simulated_b, "runner_up": simulated_r, "z_best": zb, "z_runner_up": zr})
     rows.sort(key=lambda r: -r["contribution"])
     return [r for r in rows[:top] if r["contribution"] > 0.0]
 
 
 def severity(best: Mapping[str, Any], scored: Sequence[Mapping[str, Any]], grid: Mapping[str, Any]) -> dict[str, Any]:
-    """Per severity parameter of the best hypothesis: its value, the neighbouring grid values
-    and the values whose best hypothesis (same family) lies within MARGIN."""
+    """Per severity parameter of the best hypothesis: its value, its grid neighbours, the values
+    within MARGIN and their ``range`` (module docstring; the grid's ends where there is none)."""
     h: Hypothesis = best["hypothesis"]
     out: dict[str, Any] = {"family": best["effective_family"], "params": {}}
     if best["effective_family"] != h.family:
@@ -559,12 +586,15 @@ def severity(best: Mapping[str, Any], scored: Sequence[Mapping[str, Any]], grid:
         i = axis.index(value)
         within = sorted({s["hypothesis"].param_dict[name] for s in same
                          if s["distance"] - best["distance"] < MARGIN})
+        low, high = axis.index(within[0]), axis.index(within[-1])
         out["params"][name] = {
             "value": value,
             "lower_neighbour": axis[i - 1] if i > 0 else None,
             "upper_neighbour": axis[i + 1] if i + 1 < len(axis) else None,
             "grid": axis,
             "within_margin": within,
+            # the values within the margin are tied: the truth lies between their outer neighbours
+            "range": [axis[max(low - 1, 0)], axis[min(high + 1, len(axis) - 1)]],
             "identified": len(within) < len(axis) or len(axis) == 1,
         }
     return out

@@ -9,25 +9,28 @@ from functools import lru_cache
 from typing import Any, Callable, Mapping
 
 from .diagnosis import (CALIBRATION_RUNS, base_scenario, calibration_keys, hypotheses, hypothesis_scenario,
-                        imbalance_step, parse_grid, rank, with_imbalance)
+                        imbalance_step, members_of, parse_grid, rank, with_imbalance)
 from .scenario import parse_scenario
 from .simulate import simulate_and_fingerprint
 
-Runner = Callable[[dict[str, Any]], Mapping[str, Any]]
+#: scenario (JSON form) -> its fingerprint, or an ensemble's member fingerprints
+Runner = Callable[[dict[str, Any]], Mapping[str, Any] | list[Mapping[str, Any]]]
 
 
-def run_fingerprint(scenario: Mapping[str, Any]) -> dict[str, Any]:
-    """Simulate a scenario (JSON form) and return its fingerprint (no cache)."""
-    return simulate_and_fingerprint(parse_scenario(dict(scenario)))[1]
+def run_fingerprint(scenario: Mapping[str, Any]) -> dict[str, Any] | list[dict[str, Any]]:
+    """Simulate a scenario (JSON form) and return its fingerprint, or an ensemble's member
+    fingerprints (member 1 first), as the service reads them from a job (no cache)."""
+    result, fingerprint = simulate_and_fingerprint(parse_scenario(dict(scenario)))
+    return result.info.get("member_fingerprints") or fingerprint
 
 
 def cached_runner(size: int = 512) -> Runner:
     """A runner memoised on the canonical scenario JSON (as the service's job cache is)."""
     @lru_cache(maxsize=size)
-    def run(canonical: str) -> dict[str, Any]:
+    def run(canonical: str) -> dict[str, Any] | list[dict[str, Any]]:
         return run_fingerprint(json.loads(canonical))
 
-    def runner(scenario: Mapping[str, Any]) -> Mapping[str, Any]:
+    def runner(scenario: Mapping[str, Any]) -> Mapping[str, Any] | list[Mapping[str, Any]]:
         return run(json.dumps(scenario, sort_keys=True, separators=(",", ":")))
 
     runner.cache_info = run.cache_info  # type: ignore[attr-defined]
@@ -42,7 +45,7 @@ def calibrate(measured: Mapping[str, Any], base: Mapping[str, Any], runner: Runn
     log = []
     for k in range(runs):
         e = imbalance_step(measured, history)
-        fp = runner(with_imbalance(base, *e, name=f"diagnosis calibration {k}"))
+        fp = members_of(runner(with_imbalance(base, *e, name=f"diagnosis calibration {k}")))[0]
         history.append((e, fp))
         log.append({"e_L": e[0], "e_H": e[1]})
     return imbalance_step(measured, history), log

@@ -41,7 +41,26 @@ def ball_bearing_force_rotated(dx: float, dy: float, c: float, s: float, par) ->
     cp, sp = par[BEARING_COS_PITCH], par[BEARING_SIN_PITCH]
     fx = 0.0
     fy = 0.0
-    for _ in range(int(par[BEARING_N])):
+    n = int(par[BEARING_N])
+    if n % 2 == 0:
+        # ball j + n/2 is ball j's opposite: (cos, sin) negated, and at most one of the two is
+        # loaded (their approaches sum to -2 clearance <= 0), so one rotation serves both
+        for _ in range(n // 2):
+            approach = dx * c + dy * s
+            w = approach - clearance                          # eq. 17, ball j
+            if w > 0.0:
+                f = stiffness * w * math.sqrt(w)              # eqs. 18-19
+                fx += f * c
+                fy += f * s
+            else:
+                w = -approach - clearance                     # eq. 17, ball j + n/2
+                if w > 0.0:
+                    f = stiffness * w * math.sqrt(w)
+                    fx -= f * c
+                    fy -= f * s
+            c, s = c * cp - s * sp, s * cp + c * sp
+        return fx, fy
+    for _ in range(n):
         w = dx * c + dy * s - clearance                       # eq. 17
         if w > 0.0:
             f = stiffness * w * math.sqrt(w)                  # eqs. 18-19

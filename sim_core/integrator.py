@@ -96,9 +96,10 @@ ALPHA_STABILITY = math.sqrt(12.0 * (1.0 + RHO_B) ** 3 * (2.0 - RHO_B)
                             / (10.0 + 15.0 * RHO_B - RHO_B ** 2 + RHO_B ** 3 - RHO_B ** 4))
 #: the output rows R (n_out, n), station channels = ``R @ p``, by their non-zero entries
 #: (:func:`output_probes`): coordinate i's are ``R_weight[q]`` into channel ``R_channel[q]`` for
-#: ``R_start[i] <= q < R_start[i + 1]``; divergence check of the ``bound_idx`` coordinates
-#: against ``bound`` [m]
-Probes = namedtuple("Probes", ["R_start", "R_channel", "R_weight", "n_out", "bound", "bound_idx"])
+#: ``R_start[i] <= q < R_start[i + 1]``; divergence check: ``|S[m, i]| <= limit[i]`` for every
+#: state value, ``limit`` the bound [m] on the bounded coordinates and the largest float elsewhere
+#: (so an infinite or NaN value fails it everywhere)
+Probes = namedtuple("Probes", ["R_start", "R_channel", "R_weight", "n_out", "limit"])
 #: the kernel's scratch: force columns, rub outputs and stage derivatives per member; the trial
 #: and sampled steps' start states; angle phases of a step's stages, of a sample, of a split
 #: step's stages, and the half-step rotations (:mod:`sim_core.angles`)
@@ -116,14 +117,17 @@ MAX_SPLITS = 6
 
 
 def output_probes(R, bound: float, bound_idx) -> Probes:
-    """The :data:`Probes` of output rows R (n_out, n).  A station channel reads a few coordinates
+    """The :data:`Probes` of output rows R (n_out, n) and of the divergence check of the
+    ``bound_idx`` coordinates against ``bound`` [m] (a state of 2n values).  A station channel reads a few coordinates
     (``loose_rub``: 72 of R's 1152 entries), so a sample adds the non-zero entries alone, each
     channel's in the order of its coordinates: the sums of the dense product, its zeros left out."""
     R_T = np.asarray(R, float).T
     coordinate, channel = np.nonzero(R_T)                   # by coordinate, then channel
     start = np.searchsorted(coordinate, np.arange(R_T.shape[0] + 1)).astype(np.int64)
+    limit = np.full(2 * R_T.shape[0], np.finfo(float).max)
+    limit[np.asarray(bound_idx, np.int64)] = bound
     return Probes(start, channel.astype(np.int64), np.ascontiguousarray(R_T[coordinate, channel]), R_T.shape[1],
-                  float(bound), np.asarray(bound_idx, np.int64))
+                  limit)
 
 
 def contact_state(members: int, el: ForceElements, coordinates: int = 0) -> ContactState:
@@ -451,14 +455,22 @@ def _split_members(S, span, crossing, lin, el, ph3, contacts, work, method, tria
 @inner_kernel
 def _diverged(S, probes):
     """(status, member, coordinate index) of the first member with a non-finite state or a
-    ``bound_idx`` coordinate beyond ``bound``; STATUS_OK if none."""
+    bounded coordinate beyond its bound (``Probes.limit``); STATUS_OK if none."""
+    limit = probes.limit
     for m in range(S.shape[0]):
-        for i in range(S.shape[1]):
-            if not math.isfinite(S[m, i]):
-                return STATUS_NONFINITE, m, i
-        for i in probes.bound_idx:
-            if abs(S[m, i]) > probes.bound:
-                return STATUS_BOUND, m, i
+        x = S[m]
+        # one pass of a flag or-ed without an early exit vectorises, a branch per value does not;
+        # NaN fails the comparison, as an infinite value does against the largest float
+        failed = False
+        for i in range(x.shape[0]):
+            failed |= not abs(x[i]) <= limit[i]
+        if failed:                          # rare: which value, and why
+            for i in range(x.shape[0]):
+                if not math.isfinite(x[i]):
+                    return STATUS_NONFINITE, m, i
+            for i in range(x.shape[0]):
+                if abs(x[i]) > limit[i]:
+                    return STATUS_BOUND, m, i
     return STATUS_OK, 0, -1
 
 
@@ -514,7 +526,7 @@ def advance(S, schedule, lin, el, contacts, probes, out):
     output samples inside them (:data:`Schedule`, :func:`_write_sample`) until ``out`` is full.
 
     Returns (status, next sample, steps taken, member, coordinate index); the status flags a
-    non-finite state or a displacement of a ``bound_idx`` coordinate beyond ``bound``, looked
+    non-finite state or a displacement of a bounded coordinate beyond its bound, looked
     for after every step that holds a sample and after the last.  This call allocates the
     scratch; the steps run in :func:`_integrate`, an inner kernel.
     """

@@ -96,7 +96,8 @@ class SimulationResult:
                 "wall_time_s": info.get("wall_time_s"), "steps": info.get("steps"), "step_s": info.get("step"),
                 "method": info.get("method"), "transient": info.get("transient"),
                 "reduction": info.get("reduction"), "ensemble_size": self.ensemble_size,
-                "ensemble_fingerprint": info.get("ensemble_fingerprint"), "step_check": info.get("step_check"),
+                "ensemble_fingerprint": info.get("ensemble_fingerprint"),
+                "member_fingerprints": info.get("member_fingerprints"), "step_check": info.get("step_check"),
                 "warnings": self.warnings}
 
     def to_npz_bytes(self, compressed: bool = True) -> bytes:

@@ -425,7 +425,8 @@ def simulate(scenario: Scenario, progress: ProgressCallback | None = None,
     bound on its step first); with ``simulation.check_step`` also its twin at half the step (progress
     then counts both), the differences of the fingerprint values going into the result.  An
     ensemble's result carries ``info["ensemble_fingerprint"]`` (mean, std, min and max of every
-    fingerprint value over the members) and the ``multistable`` warning where it applies."""
+    fingerprint value over the members), ``info["member_fingerprints"]`` (each member's, member 1
+    first: what a diagnosis ranks) and the ``multistable`` warning where it applies."""
     return _simulate(scenario, progress, prepared, False)[0]
 
 
@@ -460,6 +461,7 @@ def _simulate(scenario: Scenario, progress: ProgressCallback | None, prepared: P
         check_step(result, twin.info["step"], fingerprints, member_fingerprints(twin))
     if sim.ensemble.size > 1:
         result.info["ensemble_fingerprint"] = ensemble_fingerprint(fingerprints)
+        result.info["member_fingerprints"] = fingerprints
         flag_multistable(result, fingerprints)
     return result, fingerprints
 

@@ -15,6 +15,7 @@ import pytest
 from deployments import ApiServer, embedded_env, wait_until
 
 from services.ingest import MeasuredRecord
+from sim_core import diagnosis as dg
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
@@ -91,7 +92,9 @@ def test_upload_diagnose_and_overlay(client):
     assert ranking["family"] == "rub", [(e["label"], e["distance"]) for e in ranking["ranking"]]
     assert ranking["distinguishable"] and ranking["confidence"] > 0.5
     gap = ranking["severity"]["params"]["gap"]
-    assert (gap["lower_neighbour"] or gap["value"]) <= 1.7e-5 <= (gap["upper_neighbour"] or gap["value"])
+    assert gap["range"][0] <= 1.7e-5 <= gap["range"][1]
+    # every hypothesis ranked by its ensemble members' distances, read from the stored results
+    assert all(e["members"] == dg.LIBRARY_MEMBERS and e["distance_sd"] >= 0.0 for e in ranking["ranking"])
     assert ranking["deciding_features"] and ranking["best"]["job_id"]
     assert [e["rank"] for e in ranking["ranking"]] == list(range(1, len(ranking["ranking"]) + 1))
 

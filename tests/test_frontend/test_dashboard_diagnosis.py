@@ -76,9 +76,10 @@ def test_upload_and_diagnose_in_the_browser(server, tmp_path):
         # while it runs: the count, and a verdict only once every family has a finished simulation
         counts, early_verdicts = set(), 0
         while page.evaluate("() => document.querySelector('#diagnosis-status .badge')?.dataset.status") != "succeeded":
-            waiting = page.locator("#verdict-waiting")
-            if waiting.count():
-                counts.add(re.match(r"(\d+) of 10 hypotheses computed", waiting.inner_text()).group(1))
+            # read in one evaluation: a re-render between a count and a read would remove the element
+            waiting = page.evaluate("() => document.querySelector('#verdict-waiting')?.innerText ?? null")
+            if waiting is not None:
+                counts.add(re.match(r"(\d+) of 10 hypotheses computed", waiting).group(1))
             elif page.locator("#verdict-family").count():
                 # the page shows what the API said before; the API's state now is as new or newer
                 d = httpx.get(diagnosis_url, timeout=10).json()

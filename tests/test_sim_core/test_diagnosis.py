@@ -6,7 +6,7 @@ Part 1 checks every validation rule of ``services.ingest`` on small synthetic re
 simulations with parameters off the library grid, an imbalance away from the nominal one,
 true speeds 0.5 % off the stated ones, another initial state and 2 % white sensor noise,
 written to CSV in um and parsed back; the right family must rank first and the severity lie
-within the neighbouring grid values.  Simulations are shared through one cached runner (the
+within the diagnosis' severity range.  Simulations are shared through one cached runner (the
 rub families' library runs at the same imbalance for every case).
 """
 
@@ -15,6 +15,7 @@ from __future__ import annotations
 import io
 import json
 import math
+import statistics
 import sys
 from pathlib import Path
 
@@ -29,7 +30,7 @@ from sim_core.signatures import FINGERPRINT_KEYS
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 
-from diagnosis_accuracy import SENSORS, STATED, TEST_GRID, holdout_csv, parse_upload, within_neighbours  # noqa: E402
+from diagnosis_accuracy import SENSORS, STATED, TEST_GRID, holdout_csv, parse_upload, within_severity_range  # noqa: E402
 
 FS = 4000.0
 WL, WH = 200.0, 240.0
@@ -362,6 +363,44 @@ def test_distance_is_normalised_and_uses_shared_features_only():
     assert dg.distance({"omega_L": WL}, fp) == math.inf
 
 
+def test_a_hypothesis_ranks_by_its_members_mean_distance_and_its_severity_range_spans_the_ties():
+    """An ensemble's D is its members' mean with their spread; one lucky member does not win.
+    The severity range runs from the grid neighbour below the least tied value to the one above
+    the largest (the grid's ends where there is none)."""
+    t, ch = sine_record()
+    fp = ms.read_csv(csv_text(t, ch).encode(), omega_L=WL, omega_H=WH).fingerprint()
+
+    def off(factor):    # the measured fingerprint with every line amplitude scaled
+        return dict(fp, **{k: v * factor for k, v in fp.items() if k.endswith("_amp") and v is not None})
+
+    grid = dg.parse_grid({"loose": {"k_p1_ratio": [0.0], "delta_1": [2e-5, 3e-5, 5e-5, 7e-5]}})
+    loose = [dg.Hypothesis("loose", (("k_p1_ratio", 0.0), ("delta_1", d))) for d in (2e-5, 3e-5, 5e-5, 7e-5)]
+    # D: lucky 0, 0.57, 0.57 (mean 0.38); steady 0.07; tied 0.11 (within the margin); far 0.38
+    lucky, steady, tied, far = [fp, off(8.0), off(8.0)], [off(1.3)] * 3, [off(1.5)] * 3, [off(4.0)] * 3
+    out = dg.rank(fp, list(zip(loose, (lucky, steady, tied, far))), grid)
+    by_label = {e["label"]: e for e in out["ranking"]}
+    d_lucky = [dg.distance(fp, m) for m in lucky]
+    assert by_label[loose[0].label]["distance"] == pytest.approx(sum(d_lucky) / 3)
+    assert by_label[loose[0].label]["distance_sd"] == pytest.approx(statistics.stdev(d_lucky))
+    assert by_label[loose[0].label]["members"] == 3 and by_label[loose[1].label]["distance_sd"] == 0.0
+    assert out["best"]["label"] == loose[1].label            # not the member at distance 0
+    delta = out["severity"]["params"]["delta_1"]
+    assert delta["within_margin"] == [3e-5, 5e-5] and delta["range"] == [2e-5, 7e-5] and delta["identified"]
+    assert out["severity"]["params"]["k_p1_ratio"]["range"] == [0.0, 0.0]
+    # a single fingerprint is a one-member ensemble
+    single = dg.rank(fp, [(loose[1], off(1.3))], grid)["best"]
+    assert (single["members"], single["distance_sd"]) == (1, 0.0)
+    assert single["distance"] == pytest.approx(by_label[loose[1].label]["distance"])
+
+
+def test_library_hypotheses_run_as_ensembles():
+    base = dg.base_scenario(WL, WH)
+    for h in dg.hypotheses(dg.parse_grid(TEST_GRID)):
+        assert dg.hypothesis_scenario(base, h, (1e-5, 1e-5))["simulation"]["ensemble"]["size"] == dg.LIBRARY_MEMBERS
+    wide = dg.base_scenario(WL, WH, {"ensemble": {"size": 6}})
+    assert dg.hypothesis_scenario(wide, dg.Hypothesis("healthy"), (1e-5, 1e-5))["simulation"]["ensemble"]["size"] == 6
+
+
 def test_ranking_names_the_families_still_without_a_finished_simulation():
     """After 1 of 4 hypotheses the first family is only the first computed: the ranking says
     which families of the library wait, and none once each has a finished simulation."""
@@ -410,7 +449,7 @@ def test_holdout_ranks_the_right_family_first(family):
     ranked = [(e["label"], round(e["distance"], 3)) for e in result["ranking"][:5]]
     assert result["family"] == family, ranked
     assert result["best"]["effective_family"] == family
-    assert within_neighbours(result, params), (result["severity"], ranked)
+    assert within_severity_range(result, params), (result["severity"], ranked)
     assert result["distinguishable"], (result["indistinguishable_from"], ranked)
     assert result["confidence"] > 0.5
     assert result["deciding_features"] and result["deciding_features"][0]["contribution"] > 0

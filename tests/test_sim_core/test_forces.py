@@ -75,7 +75,7 @@ def test_cage_speed_eq16_and_bearing_twins(case, bearing, omega_L, omega_H, expe
 
 
 @pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("n_balls", [1, 3, 8, 17])
+@pytest.mark.parametrize("n_balls", [1, 2, 3, 8, 12, 17])   # even counts: opposite balls in pairs
 def test_ball_bearing_twins_random(seed, n_balls):
     rng = np.random.default_rng(seed)
     for _ in range(25):

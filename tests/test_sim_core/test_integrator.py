@@ -22,8 +22,8 @@ import pytest
 from sim_core.forces import RUB_N
 from sim_core.angles import KIN_SPEED, angle_phases, constant_angles, kinematics_rows
 from sim_core.crossings import hermite_root
-from sim_core.integrator import (METHOD_RK4, METHOD_ALPHA, STATUS_BOUND, ForceElements, Schedule, advance,
-                                 contact_state, output_probes)
+from sim_core.integrator import (METHOD_RK4, METHOD_ALPHA, STATUS_BOUND, STATUS_NONFINITE, STATUS_OK, ForceElements,
+                                 Schedule, _diverged, advance, contact_state, output_probes)
 from sim_core.linear_part import linear_part
 from sim_core.presets import build_scenario
 from sim_core.result import SimulationResult
@@ -334,6 +334,34 @@ def test_divergence_names_time_and_channel():
     assert f"t = {exc.time_s:.6f} s" in str(exc)
     assert exc.channel in prep.coordinate_names and exc.channel in str(exc)
     assert re.fullmatch(r"[A-Za-z0-9_]+\.[xy]", exc.channel)   # a station channel, not "coordinate i"
+
+
+def test_divergence_check_names_the_first_offending_value_as_the_plain_rule_does():
+    """The kernel's one-pass check against the rule it stands for: the first member with a
+    non-finite value (anywhere in its state), else with a bounded coordinate beyond the bound."""
+    def plain(S, bound, bounded):
+        for m in range(S.shape[0]):
+            bad = [i for i in range(S.shape[1]) if not math.isfinite(S[m, i])]
+            if bad:
+                return STATUS_NONFINITE, m, bad[0]
+            beyond = [i for i in bounded if abs(S[m, i]) > bound]
+            if beyond:
+                return STATUS_BOUND, m, beyond[0]
+        return STATUS_OK, 0, -1
+
+    rng = np.random.default_rng(11)
+    n, bound, bounded = 7, 1e-3, [1, 2, 5]
+    probes = output_probes(np.eye(2, n), bound, bounded)
+    seen = set()
+    for _ in range(400):
+        S = rng.uniform(-0.9e-3, 0.9e-3, (3, 2 * n))
+        for _ in range(rng.integers(0, 3)):
+            m, i = rng.integers(3), rng.integers(2 * n)
+            S[m, i] = rng.choice([np.inf, -np.inf, np.nan, 2e-3, -5e-3, 1e300])
+        expected = plain(S, bound, bounded)
+        assert _diverged(S, probes) == expected, S
+        seen.add(expected[0])
+    assert seen == {STATUS_OK, STATUS_NONFINITE, STATUS_BOUND}
 
 
 # ----------------------------------------------------------------------------- (e) progress

@@ -216,8 +216,9 @@ function verdictBlock(r, status, measurementId) {
   const value = (k, v) => (k === 'k_p1_ratio' ? `${fmt(v)} k_p2` : LEN(v));
   const bracket = Object.entries(sev).map(([k, p]) => h('li', {'data-param': k},
     `${(PARAM[k] || ((v) => `${k} = ${fmt(v)}`))(p.value)}`,
-    h('span', {class: 'hint'}, ` (grid neighbours ${value(k, p.lower_neighbour ?? p.value)} .. ` +
-      `${value(k, p.upper_neighbour ?? p.value)}${p.identified ? '' : '; not identified: every grid value fits'})`)));
+    h('span', {class: 'hint'}, ` (range ${value(k, p.range[0])} .. ${value(k, p.range[1])}: the grid neighbours ` +
+      `around ${p.within_margin.map((v) => value(k, v)).join(', ')}, within the margin` +
+      `${p.identified ? '' : '; not identified: every grid value fits'})`)));
   const cannot = r.distinguishable === false;
   return h('div', {},
     h('p', {class: 'verdict-line'}, h('strong', {id: 'verdict-family', 'data-family': r.family}, FAMILY[r.family]),
@@ -225,7 +226,8 @@ function verdictBlock(r, status, measurementId) {
     cannot ? h('p', {class: 'warn', id: 'cannot-tell', style: {color: '#a61e1e', fontWeight: 600}}, `Cannot tell apart from ${r.indistinguishable_from
       .map((f) => FAMILY[f]).join(', ')}: their best hypotheses are within the margin ${fmt(r.margin)} of the distance. ` +
       'Measure more stations (a pedestal, a casing) to separate them.') : null,
-    h('p', {}, `best hypothesis: ${best.label} (D = ${fmt(best.distance, 3)}) `,
+    h('p', {}, `best hypothesis: ${best.label} (D = ${fmt(best.distance, 3)} ± ${fmt(best.distance_sd, 3)} ` +
+      `over ${best.members} members) `,
       best.job_id ? h('a', {href: `#/compare?ids=${measurementId},${best.job_id}`, class: 'btn btn-small',
         id: 'compare-with-best'}, 'compare measured with best match') : null),
     best.warnings?.length ? h('p', {class: 'warn', id: 'best-flagged', style: {color: '#a61e1e', fontWeight: 600}},
@@ -238,12 +240,13 @@ function verdictBlock(r, status, measurementId) {
 
 function rankingTable(r) {
   return h('table', {class: 'table compact', id: 'ranking-table'},
-    h('thead', {}, h('tr', {}, ['#', 'family', 'severity', 'D', 'simulation'].map((t) => h('th', {}, t)))),
+    h('thead', {}, h('tr', {}, ['#', 'family', 'severity', 'D (mean ± sd of the members)', 'simulation']
+      .map((t) => h('th', {}, t)))),
     h('tbody', {}, r.ranking.map((e) => h('tr', {'data-family': e.effective_family},
       h('td', {}, e.rank),
       h('td', {}, FAMILY[e.effective_family], e.effective_family !== e.family
         ? h('span', {class: 'hint'}, ` (asked: ${FAMILY[e.family]}, never touched)`) : null),
-      h('td', {}, paramText(e.params)), h('td', {class: 'num'}, fmt(e.distance, 3)),
+      h('td', {}, paramText(e.params)), h('td', {class: 'num'}, `${fmt(e.distance, 3)} ± ${fmt(e.distance_sd, 3)}`),
       h('td', {}, e.job_id ? h('a', {href: `#/result/${e.job_id}`, class: 'mono'}, shortId(e.job_id)) : '—')))),
     h('caption', {class: 'hint'}, `${r.n_finished} of ${r.n_hypotheses} hypotheses; families: ` +
       Object.entries(r.families).map(([f, v]) => `${f} p = ${fmt(v.probability, 2)}`).join(', ')));
