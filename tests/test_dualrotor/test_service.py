@@ -115,8 +115,10 @@ def test_stop_and_restart_accounts_for_queued_running_and_finished_jobs(tmp_path
     try:
         finished, _ = submit_simulation(d.store, build_scenario("paper", overrides=SHORT))
         d.wait_final(finished.id)
+        # the longest run the default limit allows (DUALROTOR_MAX_DURATION, 30 s): 8 s of loose_rub
+        # once ran to its end between the poll below and the stop
         running, _ = submit_simulation(d.store, build_scenario(
-            "loose_rub", overrides={**SHORT, "simulation.duration": 8.0, "simulation.sample_rate": 2000.0}))
+            "loose_rub", overrides={**SHORT, "simulation.duration": 30.0, "simulation.sample_rate": 2000.0}))
         queued, _ = submit_simulation(d.store, build_scenario("paper", overrides={**SHORT, "operating.omega_L": 190.0}))
         wait_until(lambda: d.job(running.id).status == RUNNING and d.job(running.id).progress > 0.05, 60,
                    what="the long job to run")

@@ -27,11 +27,15 @@ from sim_core.signatures import FINGERPRINT_KEYS
 from sim_core.signatures.fingerprint import FINGERPRINT_TEXT_KEYS
 from sim_core.simulate import simulate
 
-#: members of the chaotic presets' ensembles
-MEMBERS = 8
+#: members of the chaotic presets' ensembles.  With 8, the RMS rub force of ``rub`` moved by
+#: 0.05-1.07 % at h/2 over six starts 1e-10 m apart (RK4; resolution 2.2-3.3 %): the default start
+#: sat at 0.97 % and, after a round-off change of the ball loop, at 1.07 %, so "< 1 %" read one
+#: realisation's luck.  16 members halve the scatter of the means
+MEMBERS = 16
 #: rub statistics an analyst reads first (issue 15.3) and the turbine disc's response: in the rub
-#: presets they are resolved to < 5 % by 8 members and move by < 1 % (measured: RMS rub force
-#: 0.3 % / 0.5 % with resolution 3.4 % / 3.1 %, contact fraction 0.1 %, HP disc RMS and 1X_H < 0.1 %)
+#: presets they are resolved to < 5 % by 16 members and move by < 1 % (measured, rub / loose_rub:
+#: RMS rub force 0.65 % / 0.41 % with resolution 1.7 % / 1.9 %, contact fraction 0.20 % / 0.14 %,
+#: HP disc RMS and 1X_H <= 0.03 %)
 RESOLVED = ("rub_H.rms_force", "rub_H.contact_fraction", "HP_turbine_disc.x.rms", "HP_turbine_disc.x.1X_H_amp")
 
 def _checked(preset: str, members: int, **overrides) -> dict:
@@ -56,10 +60,10 @@ def test_paper_every_value_within_one_percent_at_half_the_step():
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", ["loose", "rub", "loose_rub"])
 def test_fault_presets_no_value_moves_beyond_the_ensemble_scatter(preset):
-    """Every numeric fingerprint value of the 8-member ensemble moves by < 1 % at h/2 or by less
+    """Every numeric fingerprint value of the 16-member ensemble moves by < 1 % at h/2 or by less
     than the ensemble's scatter (no value significant).  In the rub presets the robust
     statistics are also resolved (< 5 %) and within 1 %.  ``loose`` (no rub) is more chaotic:
-    its disc RMS is resolved only to ~10 % by 8 members (moved 1.5 %, not significant)."""
+    its disc RMS is resolved only to ~7 % by 16 members (moved 0.74 %, not significant)."""
     _assert_converged(_checked(preset, MEMBERS), preset)
 
 
@@ -89,10 +93,10 @@ def test_generalized_alpha_paper_every_value_within_one_percent_at_half_the_step
 @pytest.mark.slow
 @pytest.mark.parametrize("preset", ["loose", "rub", "loose_rub"])
 def test_generalized_alpha_fault_presets_no_value_moves_beyond_the_ensemble_scatter(preset):
-    """The fault presets' check with the generalized-alpha method: no value of the 8-member
+    """The fault presets' check with the generalized-alpha method: no value of the 16-member
     ensembles moves significantly, and the robust rub and disc statistics are resolved and move
-    < 1 % (measured: RMS rub force 0.1 % / 0.4 %, contact fraction < 0.1 %, HP disc RMS and 1X_H
-    < 0.2 %)."""
+    < 1 % (measured, rub / loose_rub: RMS rub force 0.35 % / 0.31 %, contact fraction <= 0.04 %, HP
+    disc RMS and 1X_H <= 0.07 %)."""
     _assert_converged(_checked(preset, MEMBERS, **{"simulation.method": "generalized_alpha"}), preset)
 
 
