@@ -88,22 +88,20 @@ force).
 
 Ranking and confidence (:func:`rank`)
 -------------------------------------
-Each hypothesis runs as an ensemble of :data:`LIBRARY_MEMBERS` members; its ``D`` is the mean
-of its members' distances, ``distance_sd`` their standard deviation: a loose pedestal's response
-is chaotic, and one realisation is an anecdote (measured: ``docs/diagnosis.md`` section 2).
-Hypotheses sort by ``D``.  Each (effective) family scores its best ``D_f``; family
+A hypothesis (a :data:`LIBRARY_MEMBERS`-member ensemble: one realisation of a chaotic response
+is an anecdote, ``docs/diagnosis.md`` section 2) scores its members' mean ``D``, their standard
+deviation ``distance_sd`` beside it.  Hypotheses sort by ``D``.  Each (effective) family scores its best ``D_f``; family
 probabilities are ``p_f ~ exp(-(D_f - D_best) / TEMPERATURE)`` (0.1) and the confidence is
 ``p`` of the first family.  **Cannot tell apart** (``distinguishable = False``) when the best
 hypothesis of another family is within ``MARGIN`` (0.12) of the best; both families are then
 named (``indistinguishable_from``).  ``MARGIN`` is about the spread of ``D`` between chaotic
 realisations of one hypothesis (initial LP disc offsets of -0.2 .. 0.8 um, 2 % noise):
 0.03-0.05 for rub, 0.1-0.15 for looseness, more for loose+rub, whose pedestal wanders.
-Severity: per parameter of the best hypothesis its value, the neighbouring grid values,
-the values whose best hypothesis (same family) lies within ``MARGIN`` (a parameter without
-effect there - ``delta_1`` once ``k_p1 > 0`` holds the pedestal out of its gap - spans its
-grid and is reported ``identified: False``) and the ``range`` the truth is read to lie in, from
-the grid neighbour below the least value within the margin to the one above the largest (tied
-hypotheses: which of them comes first is chance).
+Severity: per parameter of the best hypothesis its value, the neighbouring grid values, the
+values whose best hypothesis (same family) lies within ``MARGIN`` (a parameter without effect
+there - ``delta_1`` once ``k_p1 > 0`` holds the pedestal out of its gap - spans its grid and is
+``identified: False``) and the ``range`` of the truth: from the grid neighbour below the least
+value within the margin to the one above the largest (tied hypotheses come first by chance).
 """
 
 from __future__ import annotations
@@ -138,8 +136,7 @@ FAMILY_PARAMS = {"healthy": (), "loose": ("k_p1_ratio", "delta_1"), "rub": ("gap
 PARAM_BOUNDS = {"k_p1_ratio": (0.0, 10.0), "delta_1": (1e-7, 1e-3), "gap": (1e-7, 1e-3)}
 #: at most this many library points (grid limit)
 MAX_HYPOTHESES = 200
-#: each hypothesis runs as an ensemble of at least this many members (``simulation.ensemble``),
-#: and ranks by its members' mean distance: one realisation of a chaotic response is an anecdote
+#: each hypothesis runs as an ensemble of at least this many members (``simulation.ensemble``)
 LIBRARY_MEMBERS = 4
 
 # ------------------------------------------------------------------- imbalance calibration
@@ -494,7 +491,7 @@ def rank(measured: Mapping[str, Any], entries: Sequence[tuple[Hypothesis, Mappin
         distances, groups = [d for d, _ in combined], set.intersection(*(set(losses) for _, losses in combined))
         scored.append({"hypothesis": hypothesis, "members": members, "terms": terms,
                        "distance": statistics.fmean(distances),
-                       "distance_sd": statistics.stdev(distances) if len(distances) > 1 else 0.0,
+                       "distance_sd": _spread(distances),
                        "group_loss": {g: sum(losses[g] for _, losses in combined) / len(combined) for g in groups},
                        "effective_family": effective_family(hypothesis, members),
                        "extra": dict(extra[i]) if extra else {}})
@@ -538,6 +535,11 @@ def rank(measured: Mapping[str, Any], entries: Sequence[tuple[Hypothesis, Mappin
         severity=severity(best, scored, grid),
     )
     return out
+
+
+def _spread(distances: Sequence[float]) -> float:
+    """Sample standard deviation of the members' D (0 for one member or an infinite D)."""
+    return statistics.stdev(distances) if len(distances) > 1 and all(map(math.isfinite, distances)) else 0.0
 
 
 def _entry(s: Mapping[str, Any], index: int) -> dict[str, Any]:
@@ -585,16 +587,14 @@ def severity(best: Mapping[str, Any], scored: Sequence[Mapping[str, Any]], grid:
         axis = list(grid[h.family][name])
         i = axis.index(value)
         within = sorted({s["hypothesis"].param_dict[name] for s in same
-                         if s["distance"] - best["distance"] < MARGIN})
-        low, high = axis.index(within[0]), axis.index(within[-1])
+                         if s["distance"] - best["distance"] < MARGIN}) or axis     # none: D infinite
         out["params"][name] = {
             "value": value,
             "lower_neighbour": axis[i - 1] if i > 0 else None,
             "upper_neighbour": axis[i + 1] if i + 1 < len(axis) else None,
             "grid": axis,
             "within_margin": within,
-            # the values within the margin are tied: the truth lies between their outer neighbours
-            "range": [axis[max(low - 1, 0)], axis[min(high + 1, len(axis) - 1)]],
+            "range": [axis[max(axis.index(within[0]) - 1, 0)], axis[min(axis.index(within[-1]) + 1, len(axis) - 1)]],
             "identified": len(within) < len(axis) or len(axis) == 1,
         }
     return out

@@ -96,9 +96,8 @@ ALPHA_STABILITY = math.sqrt(12.0 * (1.0 + RHO_B) ** 3 * (2.0 - RHO_B)
                             / (10.0 + 15.0 * RHO_B - RHO_B ** 2 + RHO_B ** 3 - RHO_B ** 4))
 #: the output rows R (n_out, n), station channels = ``R @ p``, by their non-zero entries
 #: (:func:`output_probes`): coordinate i's are ``R_weight[q]`` into channel ``R_channel[q]`` for
-#: ``R_start[i] <= q < R_start[i + 1]``; divergence check: ``|S[m, i]| <= limit[i]`` for every
-#: state value, ``limit`` the bound [m] on the bounded coordinates and the largest float elsewhere
-#: (so an infinite or NaN value fails it everywhere)
+#: ``R_start[i] <= q < R_start[i + 1]``; divergence check: ``|S[m, i]| <= limit[i]``, ``limit`` the bound [m]
+#: on the bounded coordinates and the largest float elsewhere (an infinite or NaN value fails it everywhere)
 Probes = namedtuple("Probes", ["R_start", "R_channel", "R_weight", "n_out", "limit"])
 #: the kernel's scratch: force columns, rub outputs and stage derivatives per member; the trial
 #: and sampled steps' start states; angle phases of a step's stages, of a sample, of a split
@@ -118,9 +117,10 @@ MAX_SPLITS = 6
 
 def output_probes(R, bound: float, bound_idx) -> Probes:
     """The :data:`Probes` of output rows R (n_out, n) and of the divergence check of the
-    ``bound_idx`` coordinates against ``bound`` [m] (a state of 2n values).  A station channel reads a few coordinates
-    (``loose_rub``: 72 of R's 1152 entries), so a sample adds the non-zero entries alone, each
-    channel's in the order of its coordinates: the sums of the dense product, its zeros left out."""
+    ``bound_idx`` coordinates against ``bound`` [m] (a state of 2n values).  A station channel
+    reads a few coordinates (``loose_rub``: 72 of R's 1152 entries), so a sample adds the
+    non-zero entries alone, each channel's in the order of its coordinates: the sums of the dense
+    product, its zeros left out."""
     R_T = np.asarray(R, float).T
     coordinate, channel = np.nonzero(R_T)                   # by coordinate, then channel
     start = np.searchsorted(coordinate, np.arange(R_T.shape[0] + 1)).astype(np.int64)

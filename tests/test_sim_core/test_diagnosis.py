@@ -387,6 +387,10 @@ def test_a_hypothesis_ranks_by_its_members_mean_distance_and_its_severity_range_
     delta = out["severity"]["params"]["delta_1"]
     assert delta["within_margin"] == [3e-5, 5e-5] and delta["range"] == [2e-5, 7e-5] and delta["identified"]
     assert out["severity"]["params"]["k_p1_ratio"]["range"] == [0.0, 0.0]
+    # no shared feature: D is infinite, and its spread 0 rather than undefined
+    speeds_only = {"omega_L": WL, "omega_H": WH}
+    nothing = dg.rank(speeds_only, [(loose[1], steady)], grid)["best"]
+    assert nothing["distance"] == math.inf and nothing["distance_sd"] == 0.0
     # a single fingerprint is a one-member ensemble
     single = dg.rank(fp, [(loose[1], off(1.3))], grid)["best"]
     assert (single["members"], single["distance_sd"]) == (1, 0.0)
