@@ -74,16 +74,18 @@ def test_too_many_steps_is_a_422_naming_the_step_and_cli_exit_2(service_env):
 
 
 def test_a_long_run_beats_by_wall_time_runs_once_and_stops_at_the_soft_limit(deployment):
-    """A run of well over 8 s (2.5e6 steps of 1e-5 s) on a worker with a soft limit of 8 s: while it runs its
+    """A run of well over 8 s (7.5e6 steps of 4e-6 s; 2.5e6 steps of 1e-5 s once ran to its end in
+    under 8 s) on a worker with a soft limit of 8 s: while it runs its
     heartbeat is never older than a few progress intervals, the API's recovery (stale after
     4 s) does not take it over, and it fails with the limit's message well before the hard
     limit (60 s), after one attempt."""
     api = ApiServer(deployment.senv, **deployment.extra_env).wait_ready()
     deployment.worker("w")
     try:
-        scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 25.0,
+        scenario = build_scenario(preset="loose_rub", overrides={"simulation.duration": 30.0,
                                                                  "simulation.discard": 0.1,
-                                                                 "simulation.step": 1e-5})
+                                                                 "simulation.sample_rate": 2000.0,
+                                                                 "simulation.step": 4e-6})
         job, _ = submit_simulation(deployment.store, scenario)
         wait_until(lambda: deployment.job(job.id).status == RUNNING, 60, what="running")
         t_claimed = time.monotonic()

@@ -214,10 +214,12 @@ function verdictBlock(r, status, measurementId) {
   const best = r.best;
   const sev = r.severity?.params || {};
   const value = (k, v) => (k === 'k_p1_ratio' ? `${fmt(v)} k_p2` : LEN(v));
+  // a ranking stored before the range existed: the best's neighbours
+  const range = (p) => p.range ?? [p.lower_neighbour ?? p.value, p.upper_neighbour ?? p.value];
   const bracket = Object.entries(sev).map(([k, p]) => h('li', {'data-param': k},
     `${(PARAM[k] || ((v) => `${k} = ${fmt(v)}`))(p.value)}`,
-    h('span', {class: 'hint'}, ` (range ${value(k, p.range[0])} .. ${value(k, p.range[1])}: the grid neighbours ` +
-      `around ${p.within_margin.map((v) => value(k, v)).join(', ')}, within the margin` +
+    h('span', {class: 'hint'}, ` (range ${value(k, range(p)[0])} .. ${value(k, range(p)[1])}: the grid neighbours ` +
+      `around ${(p.within_margin ?? [p.value]).map((v) => value(k, v)).join(', ')}, within the margin` +
       `${p.identified ? '' : '; not identified: every grid value fits'})`)));
   const cannot = r.distinguishable === false;
   return h('div', {},
